@@ -1,0 +1,10 @@
+find_package(CLI11 REQUIRED)
+add_executable(softmanip_cli
+  main.cpp
+  options.cpp
+  json_io.cpp
+  commands.cpp
+)
+set_target_properties(softmanip_cli PROPERTIES OUTPUT_NAME softmanip)
+target_link_libraries(softmanip_cli PRIVATE softmanip::softmanip CLI11::CLI11)
+target_compile_options(softmanip_cli PRIVATE -Wall -Wextra)

@@ -1,0 +1,34 @@
+#pragma once
+/// @file derivative_check.hpp
+/// Central finite-difference checks of ∇E against E and of ∇²E against ∇E (the course's
+/// CHECK_dEdx / CHECK_d2Edx2), per energy term and in total, at any state.
+
+#include "softmanip/energy.hpp"
+
+#include <string>
+#include <vector>
+
+namespace softmanip {
+
+struct DerivativeCheck {
+  std::string term;             ///< "elastic", "pins", "external", "inertia" or "total"
+  double gradient_abs_error = 0; ///< max_i |g_i − (E(x+εe_i) − E(x−εe_i))/2ε|
+  double gradient_rel_error = 0; ///< gradient_abs_error / reference magnitude (see check_derivatives)
+  double hessian_abs_error = 0;  ///< max_ij |H_ij − (g_j(x+εe_i) − g_j(x−εe_i))/2ε|
+  double hessian_rel_error = 0;
+  bool passed = false;          ///< both relative errors ≤ tolerance
+};
+
+struct DerivativeCheckSettings {
+  double step = 1e-6;       ///< ε [length units]: central differences at x ± ε e_i
+  double tolerance = 1e-5;  ///< allowed relative error
+  int max_dofs = 400;       ///< check at most this many dofs (a fixed-seed random subset on big meshes)
+};
+
+/// Checks every term selected in `energy.terms()` separately, then their sum ("total").
+/// Relative errors divide by max(‖exact‖_∞, 1e-8 · force_scale), so a derivative that vanishes
+/// (the elastic gradient at rest) is judged against the problem's force scale, not against zero.
+std::vector<DerivativeCheck> check_derivatives(const Energy& energy, const Eigen::VectorXd& x,
+                                               const DerivativeCheckSettings& settings = {});
+
+} // namespace softmanip

@@ -1,0 +1,25 @@
+#pragma once
+/// @file dynamics.hpp
+/// Implicit Euler: x_k = argmin_x E(x; u) + 1/(2h²) ‖x − x_{k−1} − h v_{k−1}‖²_M,
+/// v_k = (x_k − x_{k−1}) / h.
+
+#include "softmanip/newton.hpp"
+
+namespace softmanip {
+
+struct DynamicsState {
+  Eigen::VectorXd x; ///< positions, length 2N
+  Eigen::VectorXd v; ///< velocities, length 2N
+};
+
+/// Rest positions, zero velocity.
+DynamicsState rest_state(const Model& model);
+
+/// Advances one step of length h under controls u. On failure the state is unchanged.
+NewtonReport step_implicit_euler(const Model& model, const Eigen::VectorXd& u, double h, DynamicsState& state,
+                                 StaticsWorkspace& workspace, const NewtonSettings& settings = {});
+
+/// Kinetic energy ½ vᵀ M v with the lumped masses.
+double kinetic_energy(const Model& model, const Eigen::VectorXd& v);
+
+} // namespace softmanip

@@ -1,0 +1,73 @@
+#pragma once
+/// @file energy.hpp
+/// The total potential E(x; u) = E_FEM(x) + E_pins(x; u) + E_ext(x) [+ E_inertia(x)] and its
+/// derivatives, assembled from per-element kernels (src/energy/).
+///
+///   E_FEM     = Σ_t A_t Ψ(F_t),  F_t = Ds(x) Dm⁻¹, Ψ neo-Hookean (docs/model.md); +∞ if any J ≤ 0
+///   E_pins    = Σ_j k/2 ‖x_{n_j} − p′_j‖²
+///   E_ext     = −Σ_i f_i · x_i     (gravity m_i g and nodal loads)
+///   E_inertia = 1/(2h²) ‖x − x̂‖²_M (implicit Euler, x̂ = x_{k−1} + h v_{k−1})
+
+#include "softmanip/model.hpp"
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+#include <string>
+
+namespace softmanip {
+
+/// Bit flags selecting energy terms (for per-term derivative checks and plots).
+enum EnergyTerm : unsigned {
+  term_elastic = 1u << 0,
+  term_pins = 1u << 1,
+  term_external = 1u << 2,
+  term_inertia = 1u << 3,
+  term_all = 0xFu,
+};
+const char* term_name(EnergyTerm t);
+
+/// Inertia of one implicit-Euler step.
+struct Inertia {
+  Eigen::VectorXd predicted; ///< x̂ = x_{k−1} + h v_{k−1}, length 2N
+  double timestep = 0.01;    ///< h > 0
+};
+
+/// E(x) for fixed anchors (and optional inertia). Holds references: the model, layout and inertia
+/// must outlive it.
+class Energy {
+public:
+  /// anchors: p′ stacked per pin (pin_anchors(model, u)).
+  Energy(const Model& model, const HessianLayout& layout, Eigen::VectorXd anchors,
+         const Inertia* inertia = nullptr, unsigned terms = term_all);
+
+  /// E(x); +∞ when a triangle has J ≤ 0.
+  double value(const Eigen::VectorXd& x) const;
+  /// ∇E(x) into g (resized). Undefined (not called by the solvers) where value is +∞.
+  void gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const;
+  /// ∇²E(x) written into the values of H, which must carry the layout's pattern (lower triangle).
+  /// project_psd: project each element's d²Ψ/dF² onto the PSD cone first.
+  void hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>& H, bool project_psd = false) const;
+
+  const Model& model() const { return model_; }
+  const HessianLayout& layout() const { return layout_; }
+  const Eigen::VectorXd& anchors() const { return anchors_; }
+  unsigned terms() const { return terms_; }
+  const Inertia* inertia() const { return inertia_; }
+  /// The same energy restricted to the terms in `terms` (for per-term checks).
+  Energy restricted(unsigned terms) const { return Energy(model_, layout_, anchors_, inertia_, terms); }
+  /// Characteristic force for relative convergence tests: ‖f_ext‖₂ + μ·sqrt(total rest area)
+  /// (μ·length is the force an O(1) strain exerts across the body).
+  double force_scale() const;
+
+private:
+  const Model& model_;
+  const HessianLayout& layout_;
+  Eigen::VectorXd anchors_;
+  const Inertia* inertia_;
+  unsigned terms_;
+};
+
+/// Ψ(F_t) per triangle at x (for coloring); +∞ for inverted triangles.
+Eigen::VectorXd energy_densities(const Model& model, const Eigen::VectorXd& x);
+
+} // namespace softmanip

@@ -1,0 +1,61 @@
+#pragma once
+/// @file model.hpp
+/// The Model is the precomputed, solver-ready form of a Scene: per-triangle rest data (Dm⁻¹, area),
+/// lumped masses, the constant external force, and one pin per handle node. Built once per scene.
+
+#include "softmanip/scene.hpp"
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+#include <array>
+#include <vector>
+
+namespace softmanip {
+
+/// A zero-length spring from node `node` to its anchor p′ = c_h + t_h + R(θ_h) offset.
+struct Pin {
+  int node = 0;
+  int handle = 0;
+  Eigen::Vector2d offset = Eigen::Vector2d::Zero(); ///< X_node − c_h (rest space)
+};
+
+struct Model {
+  int num_nodes = 0;
+  Eigen::VectorXd rest;                        ///< X, length 2N
+  std::vector<std::array<int, 3>> triangles;
+  std::vector<Eigen::Matrix2d> Dm_inv;         ///< inverse rest edge matrix [X_b − X_a, X_c − X_a]⁻¹ per triangle
+  std::vector<double> area;                    ///< rest area A_t per triangle
+  Eigen::VectorXd mass;                        ///< lumped mass per node, m_i = Σ_{t∋i} ρ A_t / 3 (length N)
+  Eigen::VectorXd external_force;              ///< gravity m_i g plus loads, length 2N
+  Material material;
+  double pin_stiffness = 0.0;
+  std::vector<Pin> pins;
+  std::vector<Eigen::Vector2d> handle_centers; ///< c_h per handle
+  int num_handles() const { return static_cast<int>(handle_centers.size()); }
+  int num_controls() const { return 3 * num_handles(); }
+  int num_dofs() const { return 2 * num_nodes; }
+};
+
+/// Precomputes the model of a validated scene.
+Model build_model(const Scene& scene);
+
+/// Rotation matrix R(θ), counter-clockwise for θ > 0.
+Eigen::Matrix2d rotation(double theta);
+
+/// Pin anchors p′_j(u) = c + t + R(θ)(X_j − c) stacked per pin (length 2P).
+/// u = [t_1, …, t_H, θ_1, …, θ_H] (length 3H).
+Eigen::VectorXd pin_anchors(const Model& model, const Eigen::VectorXd& u);
+
+/// ∂p′/∂u, a 2P × 3H matrix: identity blocks for the translations, R′(θ)(X_j − c) for the angles.
+Eigen::MatrixXd pin_anchors_jacobian(const Model& model, const Eigen::VectorXd& u);
+
+/// The sparsity layout of the Hessian (lower triangle in CSC) and where each element writes in it.
+/// Fixed for a model: built once, values overwritten in place on every assembly.
+struct HessianLayout {
+  Eigen::SparseMatrix<double> matrix;              ///< 2N × 2N, lower triangle, pattern only
+  std::vector<std::array<int, 21>> triangle_slots; ///< per triangle, value index of local (a ≥ b) pairs
+  std::vector<int> diagonal_slots;                 ///< value index of (i, i) for every dof
+};
+HessianLayout make_hessian_layout(const Model& model);
+
+} // namespace softmanip

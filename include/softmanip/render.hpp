@@ -1,0 +1,40 @@
+#pragma once
+/// @file render.hpp
+/// Anti-aliased pictures (Cairo, no GUI): the deformed mesh colored by energy density with a color
+/// bar, edges, pins, handles as arrows, features and targets; and convergence plots.
+
+#include "softmanip/model.hpp"
+#include "softmanip/scene.hpp"
+
+#include <string>
+#include <vector>
+
+namespace softmanip {
+
+struct RenderOptions {
+  int width = 1200;          ///< pixels (PNG) or points (SVG)
+  int height = 700;
+  bool color_by_energy = true;
+  bool draw_edges = true;
+  bool draw_pins = true;
+  bool draw_handles = true;
+  bool draw_features = true; ///< features green, targets red, with correspondence lines
+  std::string title;         ///< drawn top-left when non-empty
+};
+
+/// Draws the scene at configuration x under controls u to `path`; the format follows the extension
+/// (.png or .svg). Throws InputError("--output", …) for another extension or an unwritable path.
+void render_scene(const Scene& scene, const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& u,
+                  const std::string& path, const RenderOptions& options = {});
+
+/// One series of a convergence plot.
+struct PlotSeries {
+  std::string label;
+  std::vector<double> values; ///< one value per iteration (> 0 for the log axis)
+};
+
+/// Plots series against iteration index on a logarithmic y axis (PNG or SVG by extension).
+void plot_convergence(const std::vector<PlotSeries>& series, const std::string& path, const std::string& title,
+                      const std::string& y_label = "objective O");
+
+} // namespace softmanip

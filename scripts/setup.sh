@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Installs softmanip's build and test dependencies from Debian's packages (only what is missing).
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config
+  libeigen3-dev libsuitesparse-dev libopenblas-dev   # CHOLMOD on OpenBLAS (reference BLAS is ~2.5x slower)
+  nlohmann-json3-dev libcli11-dev libcairo2-dev libtbb-dev
+  libgtest-dev libbenchmark-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "setup: installing ${missing[*]}"
+  SUDO=""
+  [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi

@@ -1,0 +1,23 @@
+# Core library: no GUI dependency. Source lists are explicit.
+add_library(softmanip
+  core/mesh.cpp
+  core/scene.cpp
+  core/scene_json.cpp
+  core/model.cpp
+  energy/neo_hookean.cpp
+  energy/triangle.cpp
+  energy/assembly.cpp
+  solve/cholmod_solver.cpp
+  solve/newton.cpp
+  solve/dynamics.cpp
+  solve/derivative_check.cpp
+  render/render.cpp
+)
+add_library(softmanip::softmanip ALIAS softmanip)
+target_include_directories(softmanip
+  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(softmanip
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE softmanip_cholmod PkgConfig::CAIRO)
+target_compile_options(softmanip PRIVATE -Wall -Wextra)

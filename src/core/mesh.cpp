@@ -1,0 +1,34 @@
+#include "softmanip/mesh.hpp"
+
+#include <cassert>
+
+namespace softmanip {
+
+Mesh make_bar(const BarSpec& bar) {
+  assert(bar.columns >= 2 && bar.rows >= 2);
+  Mesh mesh;
+  mesh.rest.resize(2 * bar.columns * bar.rows);
+  const double dx = bar.length / (bar.columns - 1);
+  const double dy = bar.height / (bar.rows - 1);
+  for (int c = 0; c < bar.columns; ++c)
+    for (int r = 0; r < bar.rows; ++r)
+      node(mesh.rest, bar_node(bar, r, c)) = bar.origin + Eigen::Vector2d(c * dx, r * dy);
+  mesh.triangles.reserve(2 * (bar.columns - 1) * (bar.rows - 1));
+  for (int c = 0; c + 1 < bar.columns; ++c)
+    for (int r = 0; r + 1 < bar.rows; ++r) {
+      // Cell corners; the diagonal runs from (r, c) to (r+1, c+1). Both triangles are CCW.
+      const int a = bar_node(bar, r, c), b = bar_node(bar, r, c + 1);
+      const int d = bar_node(bar, r + 1, c + 1), e = bar_node(bar, r + 1, c);
+      mesh.triangles.push_back({a, b, d});
+      mesh.triangles.push_back({a, d, e});
+    }
+  return mesh;
+}
+
+double signed_area(const Eigen::VectorXd& x, const std::array<int, 3>& t) {
+  const Eigen::Vector2d e1 = node(x, t[1]) - node(x, t[0]);
+  const Eigen::Vector2d e2 = node(x, t[2]) - node(x, t[0]);
+  return 0.5 * (e1.x() * e2.y() - e1.y() * e2.x());
+}
+
+} // namespace softmanip

@@ -1,0 +1,26 @@
+#pragma once
+// Layer 1 of the energy: the compressible neo-Hookean density and its derivatives with respect to
+// the deformation gradient F (2×2). Matrices over F use column-major vec(F) = [F11, F21, F12, F22].
+//
+//   Ψ(F)       = μ/2 (‖F‖²_F − 2) − μ ln J + κ/2 (ln J)²,   J = det F
+//   P = ∂Ψ/∂F  = μ F + (κ ln J − μ) F⁻ᵀ
+//   ∂²Ψ/∂F²    = μ I₄ + (κ(1 − ln J) + μ)/J² vec(C)vec(C)ᵀ + (κ ln J − μ)/J ∂vec(C)/∂vec(F)
+// with C = J F⁻ᵀ the cofactor matrix (∂J/∂F = C). docs/model.md derives these.
+
+#include "softmanip/scene.hpp"
+
+#include <Eigen/Core>
+
+namespace softmanip {
+
+/// Ψ(F); +∞ when J ≤ 0 (inverted or degenerate), so line searches back away from inversion.
+double psi_neohookean(const Eigen::Matrix2d& F, const Material& mat);
+/// P = ∂Ψ/∂F. Precondition: det F > 0.
+Eigen::Matrix2d dpsi_neohookean_dF(const Eigen::Matrix2d& F, const Material& mat);
+/// ∂²Ψ/∂F² as a 4×4 matrix over vec(F). Precondition: det F > 0.
+Eigen::Matrix4d d2psi_neohookean_dF2(const Eigen::Matrix2d& F, const Material& mat);
+
+/// Replaces a symmetric matrix by its projection onto the PSD cone (negative eigenvalues → 0).
+Eigen::Matrix4d project_psd(const Eigen::Matrix4d& A);
+
+} // namespace softmanip

@@ -1,0 +1,72 @@
+#include "softmanip/derivative_check.hpp"
+
+#include <algorithm>
+#include <numeric>
+#include <random>
+
+namespace softmanip {
+
+namespace {
+
+std::vector<int> checked_dofs(int n, int max_dofs) {
+  std::vector<int> dofs(n);
+  std::iota(dofs.begin(), dofs.end(), 0);
+  if (n > max_dofs) {
+    std::mt19937 rng(12345);
+    std::shuffle(dofs.begin(), dofs.end(), rng);
+    dofs.resize(max_dofs);
+    std::sort(dofs.begin(), dofs.end());
+  }
+  return dofs;
+}
+
+DerivativeCheck check_one(const Energy& E, const Eigen::VectorXd& x, const std::vector<int>& dofs, double floor,
+                          const DerivativeCheckSettings& s, const char* name) {
+  DerivativeCheck c;
+  c.term = name;
+  const double eps = s.step;
+  Eigen::VectorXd g, gp, gm, xp = x;
+  E.gradient(x, g);
+  Eigen::SparseMatrix<double> Hl = E.layout().matrix;
+  E.hessian(x, Hl);
+  const Eigen::SparseMatrix<double> Hlt = Hl.transpose();
+  // Full symmetric H = L + Lᵀ − diag(L).
+  Eigen::SparseMatrix<double> H = Hl + Hlt;
+  H.diagonal() -= Hl.diagonal();
+
+  double g_max = 0, h_max = 0;
+  for (int i : dofs) {
+    xp[i] = x[i] + eps;
+    const double Ep = E.value(xp);
+    E.gradient(xp, gp);
+    xp[i] = x[i] - eps;
+    const double Em = E.value(xp);
+    E.gradient(xp, gm);
+    xp[i] = x[i];
+    c.gradient_abs_error = std::max(c.gradient_abs_error, std::abs(g[i] - (Ep - Em) / (2 * eps)));
+    g_max = std::max(g_max, std::abs(g[i]));
+    const Eigen::VectorXd fd_col = (gp - gm) / (2 * eps);
+    const Eigen::VectorXd col = H.col(i);
+    c.hessian_abs_error = std::max(c.hessian_abs_error, (col - fd_col).lpNorm<Eigen::Infinity>());
+    h_max = std::max(h_max, col.lpNorm<Eigen::Infinity>());
+  }
+  c.gradient_rel_error = c.gradient_abs_error / std::max(g_max, floor);
+  c.hessian_rel_error = c.hessian_abs_error / std::max(h_max, floor);
+  c.passed = c.gradient_rel_error <= s.tolerance && c.hessian_rel_error <= s.tolerance;
+  return c;
+}
+
+} // namespace
+
+std::vector<DerivativeCheck> check_derivatives(const Energy& energy, const Eigen::VectorXd& x,
+                                               const DerivativeCheckSettings& s) {
+  const std::vector<int> dofs = checked_dofs(static_cast<int>(x.size()), s.max_dofs);
+  const double floor = std::max(1e-8 * energy.force_scale(), 1e-300);
+  std::vector<DerivativeCheck> out;
+  for (EnergyTerm t : {term_elastic, term_pins, term_external, term_inertia})
+    if (energy.terms() & t) out.push_back(check_one(energy.restricted(t), x, dofs, floor, s, term_name(t)));
+  out.push_back(check_one(energy, x, dofs, floor, s, "total"));
+  return out;
+}
+
+} // namespace softmanip

@@ -1,0 +1,23 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One executable per area, mirroring src/. Each registers its tests with ctest.
+function(softmanip_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE softmanip::softmanip GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE SOFTMANIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+softmanip_test(test_core core/test_mesh_model.cpp core/test_scene.cpp)
+softmanip_test(test_energy energy/test_energy.cpp)
+softmanip_test(test_solve solve/test_newton.cpp solve/test_dynamics.cpp)
+softmanip_test(test_render render/test_render.cpp)
+
+# The command-line tool, run as a user would: exit codes, files written (or not), messages.
+if(TARGET softmanip_cli)
+  softmanip_test(test_cli cli/test_cli.cpp)
+  target_compile_definitions(test_cli PRIVATE SOFTMANIP_CLI="$<TARGET_FILE:softmanip_cli>")
+  add_dependencies(test_cli softmanip_cli)
+endif()

@@ -1,0 +1,67 @@
+// Implicit Euler: momentum conservation of a free body and the method's energy behaviour.
+
+#include "softmanip/dynamics.hpp"
+
+#include "test_util.hpp"
+
+#include <gtest/gtest.h>
+
+using namespace softmanip;
+
+namespace {
+Eigen::Vector2d linear_momentum(const Model& m, const Eigen::VectorXd& v) {
+  Eigen::Vector2d p = Eigen::Vector2d::Zero();
+  for (int i = 0; i < m.num_nodes; ++i) p += m.mass[i] * node(v, i);
+  return p;
+}
+} // namespace
+
+TEST(Dynamics, FreeBodyConservesLinearMomentumAndNeverGainsEnergy) {
+  const Scene scene = test::free_bar();
+  const Model model = build_model(scene);
+  StaticsWorkspace ws(model);
+  DynamicsState s = rest_state(model);
+  // Start stretched and moving: elastic energy plus a drift velocity and a spin.
+  s.x = test::perturbed(model.rest, 0.003, 11);
+  for (int i = 0; i < model.num_nodes; ++i) {
+    const Eigen::Vector2d r = node(model.rest, i) - Eigen::Vector2d(0.5, 0.5);
+    node(s.v, i) = Eigen::Vector2d(0.3, -0.2) + 0.5 * Eigen::Vector2d(-r.y(), r.x());
+  }
+  const Energy elastic(model, ws.layout, Eigen::VectorXd(0), nullptr, term_elastic);
+  const Eigen::Vector2d p0 = linear_momentum(model, s.v);
+  double total_prev = elastic.value(s.x) + kinetic_energy(model, s.v);
+  for (int k = 0; k < 50; ++k) {
+    const NewtonReport r = step_implicit_euler(model, scene.control, scene.timestep, s, ws);
+    ASSERT_TRUE(r.converged) << "step " << k << ": " << r.message;
+    EXPECT_LT((linear_momentum(model, s.v) - p0).norm(), 1e-9 * (1 + p0.norm())) << "step " << k;
+    const double total = elastic.value(s.x) + kinetic_energy(model, s.v);
+    EXPECT_LE(total, total_prev * (1 + 1e-9)) << "implicit Euler never adds energy (step " << k << ")";
+    total_prev = total;
+  }
+}
+
+TEST(Dynamics, HangingBarSettlesToTheStaticEquilibrium) {
+  const Scene scene = default_scene();
+  const Model model = build_model(scene);
+  StaticsWorkspace ws(model);
+  Eigen::VectorXd x_static = model.rest;
+  ASSERT_TRUE(solve_statics(model, scene.control, x_static, ws).converged);
+  DynamicsState s = rest_state(model);
+  for (int k = 0; k < 400; ++k) ASSERT_TRUE(step_implicit_euler(model, scene.control, 0.01, s, ws).converged);
+  EXPECT_LT((s.x - x_static).lpNorm<Eigen::Infinity>(), 1e-4);
+}
+
+TEST(Dynamics, FailedStepLeavesTheStateUnchanged) {
+  const Scene scene = default_scene();
+  const Model model = build_model(scene);
+  StaticsWorkspace ws(model);
+  DynamicsState s = rest_state(model);
+  NewtonSettings s1;
+  s1.max_iterations = 1;
+  s1.tolerance = 1e-300; // unreachable: the step must fail
+  const DynamicsState before = s;
+  const NewtonReport r = step_implicit_euler(model, scene.control, 0.01, s, ws, s1);
+  EXPECT_FALSE(r.converged);
+  EXPECT_EQ(s.x, before.x);
+  EXPECT_EQ(s.v, before.v);
+}
