@@ -11,6 +11,9 @@ add_library(softmanip
   solve/newton.cpp
   solve/dynamics.cpp
   solve/derivative_check.cpp
+  ik/objective.cpp
+  ik/sensitivity.cpp
+  ik/optimizers.cpp
   render/render.cpp
 )
 add_library(softmanip::softmanip ALIAS softmanip)

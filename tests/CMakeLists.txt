@@ -14,6 +14,7 @@ softmanip_test(test_core core/test_mesh_model.cpp core/test_scene.cpp)
 softmanip_test(test_energy energy/test_energy.cpp)
 softmanip_test(test_solve solve/test_newton.cpp solve/test_dynamics.cpp)
 softmanip_test(test_render render/test_render.cpp)
+target_link_libraries(test_render PRIVATE PkgConfig::CAIRO) # the test loads PNGs back
 
 # The command-line tool, run as a user would: exit codes, files written (or not), messages.
 if(TARGET softmanip_cli)
@@ -21,3 +22,4 @@ if(TARGET softmanip_cli)
   target_compile_definitions(test_cli PRIVATE SOFTMANIP_CLI="$<TARGET_FILE:softmanip_cli>")
   add_dependencies(test_cli softmanip_cli)
 endif()
+softmanip_test(test_ik ik/test_ik.cpp)

@@ -26,7 +26,7 @@ struct DerivativeCheckSettings {
 };
 
 /// Checks every term selected in `energy.terms()` separately, then their sum ("total").
-/// Relative errors divide by max(‖exact‖_∞, 1e-8 · force_scale), so a derivative that vanishes
+/// Relative errors divide by max(‖exact‖_∞, 1e-4 · force_scale), so a derivative that vanishes
 /// (the elastic gradient at rest) is judged against the problem's force scale, not against zero.
 std::vector<DerivativeCheck> check_derivatives(const Energy& energy, const Eigen::VectorXd& x,
                                                const DerivativeCheckSettings& settings = {});

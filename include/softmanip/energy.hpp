@@ -67,6 +67,11 @@ private:
   unsigned terms_;
 };
 
+/// E_FEM(x) = Σ_t A_t Ψ(F_t) alone; +∞ when a triangle has J ≤ 0.
+double elastic_energy(const Model& model, const Eigen::VectorXd& x);
+/// g += scale · ∇E_FEM(x). Precondition: no triangle inverted.
+void add_elastic_gradient(const Model& model, const Eigen::VectorXd& x, double scale, Eigen::VectorXd& g);
+
 /// Ψ(F_t) per triangle at x (for coloring); +∞ for inverted triangles.
 Eigen::VectorXd energy_densities(const Model& model, const Eigen::VectorXd& x);
 

@@ -28,6 +28,9 @@ struct NewtonSettings {
   double armijo = 1e-4;         ///< sufficient-decrease constant c in E(x + αd) ≤ E(x) + cα∇E·d
   int max_backtracks = 50;      ///< halvings of α before the line search fails
   Definiteness definiteness = Definiteness::adaptive_shift;
+  /// Extra full Newton steps after convergence, each kept only if it lowers ‖∇E‖: drives x* to the
+  /// round-off floor, for finite differences of x*(u). 0 for ordinary solves.
+  int polish_iterations = 0;
 };
 
 struct NewtonReport {

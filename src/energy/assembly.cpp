@@ -32,6 +32,24 @@ Vector6d gather(const Eigen::VectorXd& x, const std::array<int, 3>& t) {
 }
 } // namespace
 
+double elastic_energy(const Model& model, const Eigen::VectorXd& x) {
+  double E = 0.0;
+  for (size_t e = 0; e < model.triangles.size(); ++e) {
+    const double Ee = triangle_energy(gather(x, model.triangles[e]), model.Dm_inv[e], model.area[e], model.material);
+    if (!std::isfinite(Ee)) return std::numeric_limits<double>::infinity();
+    E += Ee;
+  }
+  return E;
+}
+
+void add_elastic_gradient(const Model& model, const Eigen::VectorXd& x, double scale, Eigen::VectorXd& g) {
+  for (size_t e = 0; e < model.triangles.size(); ++e) {
+    const auto& t = model.triangles[e];
+    const Vector6d ge = triangle_gradient(gather(x, t), model.Dm_inv[e], model.area[e], model.material);
+    for (int a = 0; a < 3; ++a) g.segment<2>(2 * t[a]) += scale * ge.segment<2>(2 * a);
+  }
+}
+
 Energy::Energy(const Model& model, const HessianLayout& layout, Eigen::VectorXd anchors, const Inertia* inertia,
                unsigned terms)
     : model_(model), layout_(layout), anchors_(std::move(anchors)), inertia_(inertia), terms_(terms) {
@@ -43,12 +61,8 @@ double Energy::value(const Eigen::VectorXd& x) const {
   assert(x.size() == model_.num_dofs());
   double E = 0.0;
   if (terms_ & term_elastic) {
-    for (size_t e = 0; e < model_.triangles.size(); ++e) {
-      const double Ee =
-          triangle_energy(gather(x, model_.triangles[e]), model_.Dm_inv[e], model_.area[e], model_.material);
-      if (!std::isfinite(Ee)) return std::numeric_limits<double>::infinity();
-      E += Ee;
-    }
+    E = elastic_energy(model_, x);
+    if (!std::isfinite(E)) return E;
   }
   if (terms_ & term_pins)
     for (size_t j = 0; j < model_.pins.size(); ++j)
@@ -64,13 +78,7 @@ double Energy::value(const Eigen::VectorXd& x) const {
 
 void Energy::gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const {
   g.setZero(model_.num_dofs());
-  if (terms_ & term_elastic) {
-    for (size_t e = 0; e < model_.triangles.size(); ++e) {
-      const auto& t = model_.triangles[e];
-      const Vector6d ge = triangle_gradient(gather(x, t), model_.Dm_inv[e], model_.area[e], model_.material);
-      for (int a = 0; a < 3; ++a) g.segment<2>(2 * t[a]) += ge.segment<2>(2 * a);
-    }
-  }
+  if (terms_ & term_elastic) add_elastic_gradient(model_, x, 1.0, g);
   if (terms_ & term_pins)
     for (size_t j = 0; j < model_.pins.size(); ++j) {
       const int i = model_.pins[j].node;

@@ -10,10 +10,12 @@ namespace {
 /// Relative size below which an energy difference is indistinguishable from round-off.
 constexpr double kRoundoff = 1e-10;
 
-/// Factorizes H (+βI): exact first; on an indefinite H, β grows ×10 from a start relative to the
-/// diagonal's magnitude. Returns false when even a large shift fails (non-finite entries).
+/// Factorizes H, or H + βI when H is indefinite (inertia correction as in IPOPT): the exact H is
+/// always tried first so that β returns to 0 near a stable equilibrium; on failure β starts at
+/// max(β_min, β_prev/3) — the last shift is a good guess within one solve — and grows ×8.
+/// β_min is relative to the diagonal's magnitude. Returns false only for non-finite entries.
 bool factorize_definite(const Eigen::SparseMatrix<double>& H, SparseCholesky& solver, const HessianLayout& layout,
-                        NewtonReport& report) {
+                        double& previous_shift, NewtonReport& report) {
   ++report.factorizations;
   if (solver.factorize(H, 0.0)) {
     report.last_shift = 0.0;
@@ -22,10 +24,11 @@ bool factorize_definite(const Eigen::SparseMatrix<double>& H, SparseCholesky& so
   double max_diag = 0.0;
   for (int slot : layout.diagonal_slots) max_diag = std::max(max_diag, std::abs(H.valuePtr()[slot]));
   if (!std::isfinite(max_diag)) return false;
-  for (double beta = 1e-8 * std::max(max_diag, 1e-300); beta < 1e3 * max_diag + 1.0; beta *= 10.0) {
+  const double beta_min = 1e-8 * std::max(max_diag, 1e-300);
+  for (double beta = std::max(beta_min, previous_shift / 3.0); beta < 1e3 * max_diag + 1.0; beta *= 8.0) {
     ++report.factorizations;
     if (solver.factorize(H, beta)) {
-      report.last_shift = beta;
+      report.last_shift = previous_shift = beta;
       return true;
     }
   }
@@ -69,6 +72,7 @@ NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCho
     return r;
   }
   energy.gradient(xk, g);
+  double previous_shift = 0.0;
   for (;;) {
     r.gradient_norms.push_back(g.norm());
     r.gradient_norm = r.gradient_norms.back();
@@ -87,8 +91,8 @@ NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCho
     }
     ++r.iterations;
     energy.hessian(xk, H, s.definiteness == Definiteness::project_elements);
-    if (!factorize_definite(H, solver, energy.layout(), r)) {
-      r.message = "Hessian could not be factorized (non-finite entries)";
+    if (!factorize_definite(H, solver, energy.layout(), previous_shift, r)) {
+      r.message = "Hessian could not be made positive definite (non-finite entries or shift limit)";
       return r;
     }
     d = solver.solve(Eigen::VectorXd(-g));
@@ -120,6 +124,21 @@ NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCho
     xk = trial;
     E = ls.energy;
     energy.gradient(xk, g);
+  }
+  for (int k = 0; k < s.polish_iterations; ++k) {
+    energy.hessian(xk, H, false);
+    ++r.factorizations;
+    if (!solver.factorize(H)) break; // the caller sees !solver.factorized()
+    r.last_shift = 0.0;
+    trial = xk - solver.solve(g);
+    if (!std::isfinite(energy.value(trial))) break;
+    energy.gradient(trial, g_trial);
+    if (!(g_trial.norm() < r.gradient_norm)) break;
+    xk = trial;
+    g = g_trial;
+    r.gradient_norm = g.norm();
+    r.energy = energy.value(xk);
+    r.gradient_norms.push_back(r.gradient_norm);
   }
   r.converged = true;
   std::ostringstream m;

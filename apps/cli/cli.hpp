@@ -1,0 +1,184 @@
+#pragma once
+/// @file cli.hpp
+/// Internals of the `softmanip` command-line tool: exit statuses, option parsing helpers, JSON
+/// input/output and the subcommands. Nothing here is part of the library's public API.
+///
+/// Exit statuses (also printed in the --help footer):
+///   0  success
+///   1  a check failed (check-derivatives)
+///   2  bad input: scene errors (InputError), bad options, command-line parse errors,
+///      unsupported output extensions, unwritable output paths
+///   3  a solve failed (statics not converged, a dynamics step failed, a non-finite result)
+///   4  internal error (an unexpected exception: a bug in softmanip)
+/// On status 2, 3 or 4 no output file is written: inputs and output paths are validated before
+/// solving, and every output is staged in a temporary file and renamed into place only at the end.
+
+#include "softmanip/scene.hpp"
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace softmanip::cli {
+
+enum ExitStatus : int {
+  exit_success = 0,
+  exit_check_failed = 1,
+  exit_bad_input = 2,
+  exit_solve_failed = 3,
+  exit_internal_error = 4,
+};
+
+/// The --help footer describing the exit statuses.
+extern const char* const exit_status_help;
+
+/// A solve that did not succeed (exit status 3). `where` names the solve ("statics", "step 12").
+struct SolveError : std::runtime_error {
+  SolveError(std::string where, const std::string& problem)
+      : std::runtime_error(where + ": " + problem), where(std::move(where)) {}
+  std::string where;
+};
+
+// ---------------------------------------------------------------------------------------------
+// options.cpp
+
+/// Long options whose values are numbers or number lists; see normalize_arguments.
+extern const std::vector<std::string_view> numeric_options;
+
+/// Copies argv, joining "--opt VALUE" into "--opt=VALUE" for the options in `numeric_options` when
+/// VALUE starts like a negative number ("-0.1,…", "-.5"). CLI11 2.1 takes "-0.1" for a value (a
+/// dash followed by a digit is not a known short flag) but "-.5" for an unknown flag; joining makes
+/// both spellings of every negative list work the same way.
+std::vector<std::string> normalize_arguments(int argc, const char* const* argv);
+
+/// Parses a comma-separated list of finite numbers ("-0.1, 0,2e-3"); an empty string is an empty
+/// list. Throws InputError(option, …) on an empty item, a non-number or a non-finite value.
+Eigen::VectorXd parse_number_list(const std::string& option, const std::string& text);
+
+/// The controls u: `text` parsed as a list of exactly 3H numbers, or the scene's control when
+/// `text` is empty (option not given). Throws InputError("--control", …).
+Eigen::VectorXd parse_control(const std::string& text, bool given, const Scene& scene);
+
+/// Kinds of output file, by accepted extension.
+enum class OutputKind {
+  json,    ///< .json
+  picture, ///< .png or .svg
+};
+
+/// Checks an output path before any work is done: supported extension (case-insensitive), not a
+/// directory, and an existing writable parent directory. Throws InputError(option, …).
+void validate_output_path(const std::string& option, const std::string& path, OutputKind kind);
+
+/// Throws InputError(option_b, …) when two outputs name the same file.
+void require_distinct_outputs(const std::string& option_a, const std::string& a, const std::string& option_b,
+                              const std::string& b);
+
+/// Lower-case extension of `path` including the dot ("" if none).
+std::string extension_of(const std::string& path);
+
+// ---------------------------------------------------------------------------------------------
+// json_io.cpp
+
+/// Output files staged under temporary names and renamed into place together by commit(); the
+/// destructor removes whatever was staged but not committed, so a failure leaves nothing behind.
+class OutputTransaction {
+public:
+  OutputTransaction() = default;
+  OutputTransaction(const OutputTransaction&) = delete;
+  OutputTransaction& operator=(const OutputTransaction&) = delete;
+  ~OutputTransaction();
+
+  /// Registers `path` (written for `option`) and returns the temporary name to write instead:
+  /// "<path>.tmp", or "<path>.tmp.png" / "<path>.tmp.svg" for pictures (the renderer picks the
+  /// format from the extension).
+  std::string stage(const std::string& option, const std::string& path);
+  /// Writes JSON text (write_json_text) to the staged temporary file for `path`. Throws
+  /// InputError(option, …).
+  void write_json(const std::string& option, const std::string& path, const nlohmann::ordered_json& j);
+  /// Renames every staged file into place. Throws InputError(option, …) if a rename fails.
+  void commit();
+
+private:
+  struct Staged {
+    std::string option, path, temporary;
+  };
+  std::vector<Staged> staged_;
+};
+
+/// Pretty-printed JSON with arrays of plain values on one line ("[0.5, 0.25]"), so positions stay
+/// one node per line; numbers at full (round-trip) precision; invalid UTF-8 replaced.
+std::string json_text(const nlohmann::ordered_json& j);
+
+/// Positions as [[x, y], …] (one pair per node).
+nlohmann::ordered_json positions_to_json(const Eigen::VectorXd& x);
+nlohmann::ordered_json vector_to_json(const Eigen::VectorXd& v);
+/// The scene as a JSON value (scene_to_json parsed back), for embedding under "scene".
+nlohmann::ordered_json scene_value(const Scene& scene);
+
+/// True when every entry is finite.
+bool all_finite(const Eigen::VectorXd& v);
+
+/// load_scene, with errors about the whole document (empty JSON path) reported at the file name.
+Scene load_scene_file(const std::string& path_or_default);
+
+/// What `render` draws: a scene with a configuration and controls.
+struct LoadedState {
+  Scene scene;
+  Eigen::VectorXd x; ///< positions; empty means rest positions
+  Eigen::VectorXd u; ///< controls
+  std::string kind;  ///< "scene", "result" or "frames"
+};
+
+/// Reads a scene file (or "default"), a statics result JSON (detected by a "positions" key) or a
+/// simulate frames JSON (a "frames" key; the last frame is used). Throws InputError with the
+/// JSON path ("/positions/3", "/scene/material/mu", …).
+LoadedState load_scene_or_result(const std::string& path);
+
+// ---------------------------------------------------------------------------------------------
+// commands.cpp
+
+struct StaticsOptions {
+  std::string scene;
+  std::string control;
+  bool control_given = false;
+  std::string output;
+  std::string png;
+};
+int run_statics(const StaticsOptions& o);
+
+struct SimulateOptions {
+  std::string scene;
+  int steps = 0;
+  double timestep = 0.0;
+  bool timestep_given = false;
+  std::string control;
+  bool control_given = false;
+  std::string output;
+  std::string png;
+};
+int run_simulate(const SimulateOptions& o);
+
+struct CheckDerivativesOptions {
+  std::string scene;
+  std::string control;
+  bool control_given = false;
+  bool json = false;
+  double step = 1e-6;      ///< set from DerivativeCheckSettings{} in main
+  double tolerance = 1e-5; ///< set from DerivativeCheckSettings{} in main
+  unsigned seed = 12345;
+};
+int run_check_derivatives(const CheckDerivativesOptions& o);
+
+struct RenderCommandOptions {
+  std::string input;
+  std::string output;
+  int width = 1200;
+  int height = 700;
+  std::string title;
+};
+int run_render(const RenderCommandOptions& o);
+
+} // namespace softmanip::cli

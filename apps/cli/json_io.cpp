@@ -1,0 +1,240 @@
+// JSON input and output of the command-line tool: staged (atomic) output files, result and frames
+// JSON, and reading a scene, a statics result or a simulate frames file back for `render`.
+
+#include "cli.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+namespace softmanip::cli {
+
+using nlohmann::json;
+using nlohmann::ordered_json;
+
+// ---------------------------------------------------------------------------------------------
+// Staged output files
+
+OutputTransaction::~OutputTransaction() {
+  for (const Staged& s : staged_) std::remove(s.temporary.c_str());
+}
+
+std::string OutputTransaction::stage(const std::string& option, const std::string& path) {
+  const std::string ext = extension_of(path);
+  std::string temporary = path + ".tmp";
+  if (ext == ".png" || ext == ".svg") temporary += ext;
+  staged_.push_back({option, path, temporary});
+  return temporary;
+}
+
+void OutputTransaction::write_json(const std::string& option, const std::string& path, const ordered_json& j) {
+  const std::string temporary = stage(option, path);
+  std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+  if (!out) throw InputError(option, "cannot write \"" + path + "\": " + std::strerror(errno));
+  out << json_text(j);
+  out.close();
+  if (!out) throw InputError(option, "cannot write \"" + path + "\": write failed");
+}
+
+void OutputTransaction::commit() {
+  for (std::size_t i = 0; i < staged_.size(); ++i) {
+    const Staged& s = staged_[i];
+    if (std::rename(s.temporary.c_str(), s.path.c_str()) != 0) {
+      const std::string reason = std::strerror(errno);
+      // Undo the renames already done so that a failure leaves nothing behind.
+      for (std::size_t k = 0; k < i; ++k) std::remove(staged_[k].path.c_str());
+      throw InputError(s.option, "cannot write \"" + s.path + "\": " + reason);
+    }
+  }
+  staged_.clear();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Values
+
+namespace {
+
+std::string dump_scalar(const ordered_json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+
+bool is_flat(const ordered_json& j) {
+  return std::none_of(j.begin(), j.end(), [](const ordered_json& e) { return e.is_structured(); });
+}
+
+void write_compact(std::ostream& out, const ordered_json& j, int indent) {
+  const std::string pad(static_cast<std::size_t>(indent + 2), ' ');
+  if (!j.is_structured()) {
+    out << dump_scalar(j);
+  } else if (j.empty()) {
+    out << (j.is_array() ? "[]" : "{}");
+  } else if (j.is_array() && is_flat(j)) {
+    out << '[';
+    for (std::size_t k = 0; k < j.size(); ++k) out << (k ? ", " : "") << dump_scalar(j[k]);
+    out << ']';
+  } else if (j.is_array()) {
+    out << "[\n";
+    for (std::size_t k = 0; k < j.size(); ++k) {
+      out << (k ? ",\n" : "") << pad;
+      write_compact(out, j[k], indent + 2);
+    }
+    out << '\n' << std::string(static_cast<std::size_t>(indent), ' ') << ']';
+  } else {
+    out << "{\n";
+    bool first = true;
+    for (const auto& [key, value] : j.items()) {
+      out << (first ? "" : ",\n") << pad << dump_scalar(ordered_json(key)) << ": ";
+      write_compact(out, value, indent + 2);
+      first = false;
+    }
+    out << '\n' << std::string(static_cast<std::size_t>(indent), ' ') << '}';
+  }
+}
+
+} // namespace
+
+std::string json_text(const ordered_json& j) {
+  std::ostringstream out;
+  write_compact(out, j, 0);
+  out << '\n';
+  return out.str();
+}
+
+ordered_json positions_to_json(const Eigen::VectorXd& x) {
+  ordered_json a = ordered_json::array();
+  for (Eigen::Index i = 0; i + 1 < x.size(); i += 2) a.push_back(ordered_json::array({x[i], x[i + 1]}));
+  return a;
+}
+
+ordered_json vector_to_json(const Eigen::VectorXd& v) {
+  ordered_json a = ordered_json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v[i]);
+  return a;
+}
+
+ordered_json scene_value(const Scene& scene) { return ordered_json::parse(scene_to_json(scene)); }
+
+bool all_finite(const Eigen::VectorXd& v) { return v.allFinite(); }
+
+// ---------------------------------------------------------------------------------------------
+// Reading results back
+
+namespace {
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, std::string("cannot open file: ") + std::strerror(errno));
+  std::ostringstream s;
+  s << in.rdbuf();
+  if (in.bad()) throw InputError(path, "cannot read file");
+  return s.str();
+}
+
+/// The problem part of an InputError's message ("path: problem").
+std::string problem_of(const InputError& e) {
+  const std::string what = e.what();
+  const std::string prefix = e.path + ": ";
+  return what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what;
+}
+
+Scene embedded_scene(const json& j, const std::string& pointer) {
+  if (!j.contains("scene")) throw InputError(pointer.empty() ? "/" : pointer, "missing key \"scene\"");
+  try {
+    return parse_scene(j.at("scene").dump());
+  } catch (const InputError& e) {
+    const std::string inner = e.path == "/" || e.path.empty() ? "" : e.path;
+    throw InputError("/scene" + inner, problem_of(e));
+  }
+}
+
+Eigen::VectorXd read_positions(const json& a, const std::string& pointer, int num_nodes) {
+  if (!a.is_array()) throw InputError(pointer, "expected an array of [x, y] pairs");
+  if (static_cast<int>(a.size()) != num_nodes)
+    throw InputError(pointer, "expected " + std::to_string(num_nodes) + " positions (one per node), got " +
+                                  std::to_string(a.size()));
+  Eigen::VectorXd x(2 * num_nodes);
+  for (int i = 0; i < num_nodes; ++i) {
+    const json& p = a[static_cast<std::size_t>(i)];
+    const std::string here = pointer + "/" + std::to_string(i);
+    if (!p.is_array() || p.size() != 2) throw InputError(here, "expected an [x, y] pair");
+    for (int k = 0; k < 2; ++k) {
+      const json& v = p[static_cast<std::size_t>(k)];
+      if (!v.is_number()) throw InputError(here + "/" + std::to_string(k), "expected a number");
+      const double d = v.get<double>();
+      if (!std::isfinite(d)) throw InputError(here + "/" + std::to_string(k), "not finite");
+      x[2 * i + k] = d;
+    }
+  }
+  return x;
+}
+
+Eigen::VectorXd read_control(const json& j, const std::string& pointer, const Scene& scene) {
+  if (!j.contains("control")) return scene.control;
+  const json& a = j.at("control");
+  const std::string here = pointer + "/control";
+  if (!a.is_array()) throw InputError(here, "expected an array of numbers");
+  if (static_cast<int>(a.size()) != scene.num_controls())
+    throw InputError(here, "expected " + std::to_string(scene.num_controls()) + " values (3 per handle), got " +
+                               std::to_string(a.size()));
+  Eigen::VectorXd u(scene.num_controls());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (!a[i].is_number()) throw InputError(here + "/" + std::to_string(i), "expected a number");
+    u[static_cast<Eigen::Index>(i)] = a[i].get<double>();
+    if (!std::isfinite(u[static_cast<Eigen::Index>(i)]))
+      throw InputError(here + "/" + std::to_string(i), "not finite");
+  }
+  return u;
+}
+
+} // namespace
+
+Scene load_scene_file(const std::string& path_or_default) {
+  try {
+    return load_scene(path_or_default);
+  } catch (const InputError& e) {
+    if (!e.path.empty()) throw;
+    throw InputError(path_or_default, problem_of(e));
+  }
+}
+
+LoadedState load_scene_or_result(const std::string& path) {
+  LoadedState s;
+  if (path == "default") {
+    s.scene = load_scene_file(path);
+    s.u = s.scene.control;
+    s.kind = "scene";
+    return s;
+  }
+  const std::string text = read_file(path);
+  const json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
+  const bool is_result = j.is_object() && j.contains("positions");
+  const bool is_frames = j.is_object() && !is_result && j.contains("frames");
+  if (!is_result && !is_frames) {
+    // A scene file: the library parses it (and reports malformed JSON with its location).
+    s.scene = load_scene_file(path);
+    s.u = s.scene.control;
+    s.kind = "scene";
+    return s;
+  }
+  s.scene = embedded_scene(j, "");
+  const int n = s.scene.mesh.num_nodes();
+  if (is_result) {
+    s.x = read_positions(j.at("positions"), "/positions", n);
+    s.kind = "result";
+  } else {
+    const json& frames = j.at("frames");
+    if (!frames.is_array() || frames.empty()) throw InputError("/frames", "expected a non-empty array of frames");
+    const std::size_t last = frames.size() - 1;
+    const std::string here = "/frames/" + std::to_string(last);
+    if (!frames[last].is_object() || !frames[last].contains("positions"))
+      throw InputError(here, "missing key \"positions\"");
+    s.x = read_positions(frames[last].at("positions"), here + "/positions", n);
+    s.kind = "frames";
+  }
+  s.u = read_control(j, "", s.scene);
+  return s;
+}
+
+} // namespace softmanip::cli

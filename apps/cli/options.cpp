@@ -1,0 +1,144 @@
+// Command-line helpers: argument normalization, number lists, output path checks.
+
+#include "cli.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <system_error>
+#include <unistd.h>
+
+namespace softmanip::cli {
+
+namespace fs = std::filesystem;
+
+const char* const exit_status_help =
+    "Exit status:\n"
+    "  0  success\n"
+    "  1  a check failed (check-derivatives)\n"
+    "  2  bad input: scene error, bad option, unsupported output extension, unwritable output path\n"
+    "  3  a solve failed (statics did not converge, a dynamics step failed, non-finite result)\n"
+    "  4  internal error (a bug in softmanip)\n"
+    "On a status other than 0 and 1 no output file is written.\n"
+    "Errors are reported on stderr as \"softmanip: error: <where>: <problem>\", where <where> is a\n"
+    "JSON path in the scene (\"/handles/1/box\") or a command-line option (\"--control\").";
+
+const std::vector<std::string_view> numeric_options = {"--control", "--targets", "--timestep", "--step",
+                                                       "--tolerance"};
+
+namespace {
+
+bool starts_like_negative_number(std::string_view s) {
+  return s.size() >= 2 && s[0] == '-' && (std::isdigit(static_cast<unsigned char>(s[1])) || s[1] == '.');
+}
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
+  return s;
+}
+
+} // namespace
+
+std::vector<std::string> normalize_arguments(int argc, const char* const* argv) {
+  std::vector<std::string> out;
+  out.reserve(static_cast<std::size_t>(std::max(argc, 1)));
+  out.emplace_back(argc > 0 ? argv[0] : "softmanip");
+  bool positional_only = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view a = argv[i];
+    if (a == "--") positional_only = true;
+    const bool numeric = std::find(numeric_options.begin(), numeric_options.end(), a) != numeric_options.end();
+    if (!positional_only && numeric && i + 1 < argc && starts_like_negative_number(argv[i + 1])) {
+      out.push_back(std::string(a) + "=" + argv[i + 1]);
+      ++i;
+      continue;
+    }
+    out.emplace_back(a);
+  }
+  return out;
+}
+
+Eigen::VectorXd parse_number_list(const std::string& option, const std::string& text) {
+  std::vector<double> values;
+  const std::string_view all = trim(text);
+  if (!all.empty()) {
+    std::size_t start = 0;
+    while (true) {
+      const std::size_t comma = all.find(',', start);
+      const std::string_view raw = all.substr(start, comma == std::string_view::npos ? std::string_view::npos
+                                                                                     : comma - start);
+      std::string_view item = trim(raw);
+      const std::size_t position = values.size() + 1;
+      if (item.empty())
+        throw InputError(option, "value " + std::to_string(position) + " is empty in \"" + text + "\"");
+      std::string_view digits = item;
+      if (digits.front() == '+') digits.remove_prefix(1);
+      double v = 0.0;
+      const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), v);
+      if (ec == std::errc::result_out_of_range && end == digits.data() + digits.size())
+        throw InputError(option, "value " + std::to_string(position) + " (\"" + std::string(item) +
+                                     "\") is out of range");
+      if (ec != std::errc() || end != digits.data() + digits.size() || digits.empty())
+        throw InputError(option, "value " + std::to_string(position) + " (\"" + std::string(item) +
+                                     "\") is not a number");
+      if (!std::isfinite(v))
+        throw InputError(option, "value " + std::to_string(position) + " (\"" + std::string(item) +
+                                     "\") is not finite");
+      values.push_back(v);
+      if (comma == std::string_view::npos) break;
+      start = comma + 1;
+    }
+  }
+  return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+}
+
+Eigen::VectorXd parse_control(const std::string& text, bool given, const Scene& scene) {
+  if (!given) return scene.control;
+  Eigen::VectorXd u = parse_number_list("--control", text);
+  const int expected = scene.num_controls();
+  if (u.size() != expected)
+    throw InputError("--control", "expected " + std::to_string(expected) + " values (3 per handle), got " +
+                                      std::to_string(u.size()));
+  return u;
+}
+
+std::string extension_of(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext;
+}
+
+void validate_output_path(const std::string& option, const std::string& path, OutputKind kind) {
+  if (path.empty()) throw InputError(option, "empty output path");
+  const std::string ext = extension_of(path);
+  if (kind == OutputKind::json && ext != ".json")
+    throw InputError(option, "unsupported extension \"" + ext + "\" of \"" + path + "\" (expected .json)");
+  if (kind == OutputKind::picture && ext != ".png" && ext != ".svg")
+    throw InputError(option, "unsupported extension \"" + ext + "\" of \"" + path + "\" (expected .png or .svg)");
+
+  const fs::path p(path);
+  std::error_code ec;
+  if (fs::is_directory(p, ec)) throw InputError(option, "\"" + path + "\" is a directory");
+  const fs::path parent = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  if (!fs::is_directory(parent, ec))
+    throw InputError(option, "cannot write \"" + path + "\": directory \"" + parent.string() + "\" does not exist");
+  if (::access(parent.c_str(), W_OK | X_OK) != 0)
+    throw InputError(option, "cannot write \"" + path + "\": directory \"" + parent.string() + "\" is not writable");
+  if (fs::exists(p, ec) && ::access(p.c_str(), W_OK) != 0)
+    throw InputError(option, "cannot write \"" + path + "\": the file is not writable");
+}
+
+void require_distinct_outputs(const std::string& option_a, const std::string& a, const std::string& option_b,
+                              const std::string& b) {
+  if (a.empty() || b.empty()) return;
+  std::error_code ec;
+  const fs::path pa = fs::weakly_canonical(a, ec);
+  const fs::path pb = fs::weakly_canonical(b, ec);
+  if (a == b || (!pa.empty() && pa == pb))
+    throw InputError(option_b, "\"" + b + "\" is also the " + option_a + " file");
+}
+
+} // namespace softmanip::cli

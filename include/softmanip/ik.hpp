@@ -1,0 +1,165 @@
+#pragma once
+/// @file ik.hpp
+/// Soft manipulation: choose handle controls u so that feature points of the static equilibrium
+/// x*(u) reach targets.
+///
+///   O(u) = ½ Σ_f ‖s_f(x*(u)) − t_f‖² + R(x*(u))
+///   dO/du = (dx/du)ᵀ ∂O/∂x,   dx/du = H⁻¹ ∂F/∂u   (from F(x*(u); u) = 0, ∂F/∂x = −H)
+///   adjoint: H λ = ∂O/∂x,  dO/du = (∂F/∂u)ᵀ λ
+///
+/// The pieces are free functions; IkState + ik_iterate run one optimizer iteration (the viewer
+/// calls it once per frame), solve_ik loops it to convergence.
+
+#include "softmanip/ik_settings.hpp"
+#include "softmanip/newton.hpp"
+#include "softmanip/scene.hpp"
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace softmanip {
+
+/// What to reach: features carried by the body, one target each, and the regularizer.
+struct IkTargets {
+  std::vector<Feature> features;
+  std::vector<Eigen::Vector2d> targets;
+};
+
+// ---- the objective as a function of x --------------------------------------------------------
+
+/// Feature residuals r = [s_f(x) − t_f] stacked (length 2F).
+Eigen::VectorXd feature_residuals(const IkTargets& goal, const Eigen::VectorXd& x);
+/// ∂r/∂x as a dense 2F × 2N matrix (barycentric weights).
+Eigen::MatrixXd feature_jacobian(const IkTargets& goal, int num_dofs);
+
+/// The best rigid motion of the rest shape onto x (mass-weighted Procrustes, closed form in 2D).
+struct RigidFit {
+  double angle = 0.0;            ///< θ* of R*
+  Eigen::Vector2d translation;   ///< t* with fit_i = R* X_i + t*
+  Eigen::VectorXd deviation;     ///< x − fit, length 2N
+  double mean_square = 0.0;      ///< (1/M) Σ m_i ‖deviation_i‖² [length²]
+};
+RigidFit rigid_fit(const Model& model, const Eigen::VectorXd& x);
+
+/// R(x) at weight w (0 when w = 0).
+double regularizer_value(const Model& model, const RegularizerSettings& reg, double weight, const Eigen::VectorXd& x);
+/// O(x) = ½ ‖r(x)‖² + R(x).
+double objective_value(const Model& model, const IkTargets& goal, const RegularizerSettings& reg, double weight,
+                       const Eigen::VectorXd& x);
+/// ∂O/∂x (length 2N).
+Eigen::VectorXd objective_gradient_x(const Model& model, const IkTargets& goal, const RegularizerSettings& reg,
+                                     double weight, const Eigen::VectorXd& x);
+
+// ---- sensitivities ---------------------------------------------------------------------------
+
+/// ∂F/∂u = k S ∂p′/∂u (F = −∇E; only pinned nodes' rows are non-zero), dense 2N × 3H.
+Eigen::MatrixXd force_control_jacobian(const Model& model, const Eigen::VectorXd& u);
+/// (∂F/∂u)ᵀ λ in O(pins) work.
+Eigen::VectorXd force_control_jacobian_transpose_times(const Model& model, const Eigen::VectorXd& u,
+                                                       const Eigen::VectorXd& lambda);
+
+/// An equilibrium x*(u) together with the factorization of the Hessian used for sensitivities.
+struct Equilibrium {
+  Eigen::VectorXd u;
+  Eigen::VectorXd x;
+  NewtonReport report;
+  bool ok = false;       ///< statics converged and the Hessian factorization at x* is in the workspace
+  /// The factorization is of ∇²E at x* itself; otherwise it is the last Newton iterate's, and
+  /// solves with it are refined against ∇²E(x*) (see solve_with_hessian).
+  bool factor_at_solution = false;
+  std::string message;   ///< why not, when !ok
+};
+
+/// Solves statics at u warm-started from `x_start` and makes sure `ws.solver` holds a factorization
+/// of the exact Hessian near x*: the last Newton iteration's when it was exact (no shift, no
+/// projection), otherwise one fresh factorization at x*. When !ok, x = x_start and the message says
+/// whether statics failed or x* is not a strict minimum (Hessian not positive definite).
+Equilibrium solve_equilibrium(const Model& model, const Eigen::VectorXd& u,
+                                             const Eigen::VectorXd& x_start, StaticsWorkspace& ws,
+                                             const NewtonSettings& newton);
+
+/// Everything a gradient path needs. `eq` must be the equilibrium whose factorization `ws` holds.
+struct GradientContext {
+  const Model& model;
+  const IkTargets& goal;
+  const RegularizerSettings& regularizer;
+  double weight;                 ///< current regularizer weight
+  const Equilibrium& eq;
+  StaticsWorkspace& ws;          ///< holds the factorization at eq (read only)
+  const NewtonSettings& newton;
+  double fd_step = 1e-6;
+};
+
+/// dO/du by the chosen path. The finite-difference paths re-solve statics in their own workspace
+/// (warm-started from eq.x, with a tightened tolerance) and throw std::runtime_error if such a
+/// solve fails.
+Eigen::VectorXd objective_gradient_u(const GradientContext& ctx, GradientPath path);
+
+/// X = H(x*)⁻¹ B with the stored factorization. When that factorization is the last Newton
+/// iterate's, H(x_k) differs from H(x*) by O(‖x* − x_k‖); iterative refinement against H(x*)
+/// (one assembly, then r = B − H X, X += H_k⁻¹ r until ‖r‖ ≤ 1e-13 ‖B‖, at most 3 times) removes
+/// that error without a new factorization.
+Eigen::MatrixXd solve_with_hessian(const GradientContext& ctx, const Eigen::MatrixXd& B);
+
+/// dx/du = H⁻¹ ∂F/∂u at the equilibrium (3H right-hand sides in one solve).
+Eigen::MatrixXd equilibrium_jacobian(const GradientContext& ctx);
+
+// ---- optimizers ------------------------------------------------------------------------------
+
+struct IkIteration {
+  double objective = 0.0;        ///< O (regularizer included) after the iteration
+  double target_objective = 0.0; ///< ½ Σ ‖s_f − t_f‖² alone
+  double step_norm = 0.0;        ///< ‖Δu‖ of the accepted step
+  double weight = 0.0;           ///< regularizer weight in force
+  double damping = 0.0;          ///< Levenberg–Marquardt λ (Gauss–Newton only)
+  int statics_solves = 0;        ///< statics solves spent on this iteration (rejected trials included)
+  int newton_iterations = 0;     ///< Newton iterations spent on it
+};
+
+/// Optimizer state between iterations (plain data; the viewer keeps one and steps it per frame).
+struct IkState {
+  Equilibrium eq;                ///< current iterate u and its equilibrium
+  double weight = 0.0;           ///< regularizer weight of the current stage
+  int stage = 0;                 ///< continuation stage (0 = the given weight)
+  double damping = 1e-3;         ///< LM damping λ (relative to the diagonal of JᵀJ)
+  double objective = 0.0;
+  std::vector<IkIteration> history;
+  // L-BFGS memory: pairs (s_k, y_k) and the last gradient.
+  std::vector<Eigen::VectorXd> lbfgs_s, lbfgs_y;
+  Eigen::VectorXd gradient;
+  bool done = false;             ///< a stopping criterion was met
+  bool stalled = false;          ///< stopped at a stationary point without reaching the tolerance
+  std::string message;
+  /// Statics storage: `workspace` holds the factorization at `eq`; trials are solved in `spare`,
+  /// and the two swap when a trial is accepted, so a rejected trial never costs a re-solve.
+  std::unique_ptr<StaticsWorkspace> workspace, spare;
+};
+
+/// Starts an optimization at controls u0 from configuration x0. Throws std::invalid_argument for
+/// inconsistent settings and std::runtime_error if the initial statics solve fails.
+IkState ik_start(const Model& model, const IkTargets& goal, const IkSettings& settings, const Eigen::VectorXd& u0,
+                 const Eigen::VectorXd& x0, const NewtonSettings& newton = {});
+
+/// One optimizer iteration (a continuation stage change counts as part of the iteration that
+/// finishes a stage). Never leaves the state inconsistent: a statics failure rejects the trial.
+void ik_iterate(const Model& model, const IkTargets& goal, const IkSettings& settings, IkState& state,
+                const NewtonSettings& newton = {});
+
+struct IkResult {
+  Eigen::VectorXd u, x;
+  double objective = 0.0;        ///< ½ Σ ‖s_f − t_f‖² at the end (no regularizer)
+  double max_feature_error = 0.0;///< max_f ‖s_f − t_f‖
+  bool converged = false;        ///< a stopping criterion was met (not the iteration limit)
+  bool reachable = false;        ///< objective < tolerance
+  int iterations = 0;
+  std::vector<IkIteration> history;
+  std::string message;
+};
+
+/// Runs ik_start and ik_iterate until done or max_iterations.
+IkResult solve_ik(const Model& model, const IkTargets& goal, const IkSettings& settings, const Eigen::VectorXd& u0,
+                  const Eigen::VectorXd& x0, const NewtonSettings& newton = {});
+
+} // namespace softmanip

@@ -1,0 +1,206 @@
+// The built-in default scene and the invariants every Scene must satisfy before a Model is built.
+
+#include "softmanip/scene.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <string>
+#include <vector>
+
+namespace softmanip {
+
+// Shared with scene_json.cpp, which declares these itself (there is no private core header yet):
+// the default-scene rule for a bar, and the mesh checks (run early there, so that a bad mesh is
+// reported before anything that depends on it, such as a feature point's triangle search).
+namespace detail {
+
+/// Middle-row node features of columns ⌊C/4⌋ and ⌊3C/4⌋ (the course setup).
+std::vector<Feature> default_bar_features(const BarSpec& bar) {
+  std::vector<Feature> features;
+  for (int column : {bar.columns / 4, 3 * bar.columns / 4}) {
+    const int i = bar_node(bar, bar.rows / 2, column);
+    Feature f;
+    f.nodes = {i, i, i};
+    f.weights = Eigen::Vector3d(1.0, 0.0, 0.0);
+    features.push_back(f);
+  }
+  return features;
+}
+
+/// Two handles holding the first and last column, each rotating about its column's middle-row node.
+std::vector<Handle> default_bar_handles(const BarSpec& bar, const Mesh& mesh) {
+  std::vector<Handle> handles;
+  for (int column : {0, bar.columns - 1}) {
+    Handle h;
+    for (int r = 0; r < bar.rows; ++r)
+      h.nodes.push_back(bar_node(bar, r, column));
+    h.center = node(mesh.rest, bar_node(bar, bar.rows / 2, column));
+    handles.push_back(h);
+  }
+  return handles;
+}
+
+} // namespace detail
+
+namespace {
+
+std::string index_path(const std::string& base, size_t i) { return base + "/" + std::to_string(i); }
+
+/// Shortest text that reads back to v ("0.1", not "0.10000000000000001").
+std::string format_number(double v) {
+  char buffer[64];
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, v);
+  return std::string(buffer, result.ptr);
+}
+
+void require_positive(double v, const std::string& path) {
+  // Written so that NaN fails too.
+  if (!(std::isfinite(v) && v > 0.0))
+    throw InputError(path, "must be a positive finite number, got " + format_number(v));
+}
+
+void require_finite(const Eigen::Ref<const Eigen::VectorXd>& v, const std::string& path) {
+  for (Eigen::Index k = 0; k < v.size(); ++k)
+    if (!std::isfinite(v[k])) throw InputError(path, "must be finite, got " + format_number(v[k]));
+}
+
+void require_node(int i, int num_nodes, const std::string& path) {
+  if (i < 0 || i >= num_nodes)
+    throw InputError(path, "node index " + std::to_string(i) + " out of range [0, " + std::to_string(num_nodes) + ")");
+}
+
+/// Squared diagonal of the rest bounding box: the length scale for the degeneracy test.
+double bbox_diagonal_squared(const Mesh& mesh) {
+  if (mesh.num_nodes() == 0) return 0.0;
+  const auto xy = mesh.rest.reshaped(2, mesh.num_nodes());
+  return (xy.rowwise().maxCoeff() - xy.rowwise().minCoeff()).squaredNorm();
+}
+
+} // namespace
+
+namespace detail {
+
+void validate_mesh(const Mesh& mesh) {
+  if (mesh.rest.size() % 2 != 0) throw InputError("/mesh/vertices", "rest vector has odd length");
+  const int n = mesh.num_nodes();
+  for (int i = 0; i < n; ++i)
+    require_finite(node(mesh.rest, i), index_path("/mesh/vertices", i));
+  if (mesh.triangles.empty()) throw InputError("/mesh/triangles", "the mesh needs at least one triangle");
+
+  const double min_area = 1e-14 * bbox_diagonal_squared(mesh);
+  std::vector<bool> used(n, false);
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const std::string path = index_path("/mesh/triangles", t);
+    for (int k = 0; k < 3; ++k)
+      require_node(mesh.triangles[t][k], n, index_path(path, k));
+    const double area = signed_area(mesh.rest, mesh.triangles[t]);
+    if (area < -min_area)
+      throw InputError(path, "triangle is clockwise (inverted, signed rest area " + format_number(area) +
+                                 "); list its nodes counter-clockwise");
+    if (area <= min_area) throw InputError(path, "triangle is degenerate (rest area " + format_number(area) + ")");
+    for (int k = 0; k < 3; ++k)
+      used[mesh.triangles[t][k]] = true;
+  }
+  // A node in no triangle has no stiffness and (unless pinned) no mass: the Hessian would be singular.
+  for (int i = 0; i < n; ++i)
+    if (!used[i])
+      throw InputError(index_path("/mesh/vertices", i), "node " + std::to_string(i) + " belongs to no triangle");
+}
+
+} // namespace detail
+
+namespace {
+
+void validate_handles(const Scene& s) {
+  const int n = s.mesh.num_nodes();
+  for (size_t h = 0; h < s.handles.size(); ++h) {
+    const Handle& handle = s.handles[h];
+    const std::string path = index_path("/handles", h);
+    if (handle.nodes.empty()) throw InputError(path + "/nodes", "handle has no nodes");
+    std::vector<bool> seen(n, false);
+    for (size_t k = 0; k < handle.nodes.size(); ++k) {
+      const int i = handle.nodes[k];
+      require_node(i, n, index_path(path + "/nodes", k));
+      // A repeated node would silently double its pin stiffness: almost certainly a typo.
+      if (seen[i]) throw InputError(index_path(path + "/nodes", k), "node " + std::to_string(i) + " is listed twice");
+      seen[i] = true;
+    }
+    require_finite(handle.center, path + "/center");
+  }
+}
+
+void validate_features(const Scene& s) {
+  const int n = s.mesh.num_nodes();
+  for (size_t f = 0; f < s.features.size(); ++f) {
+    const std::string path = index_path("/features", f);
+    for (int k = 0; k < 3; ++k)
+      require_node(s.features[f].nodes[k], n, index_path(path + "/nodes", k));
+    require_finite(s.features[f].weights, path + "/weights");
+  }
+  if (s.targets.size() != s.features.size())
+    throw InputError("/targets", "expected " + std::to_string(s.features.size()) + " targets (one per feature), got " +
+                                     std::to_string(s.targets.size()));
+  for (size_t t = 0; t < s.targets.size(); ++t)
+    require_finite(s.targets[t], index_path("/targets", t));
+}
+
+void validate_ik(const IkSettings& ik) {
+  if (ik.max_iterations <= 0)
+    throw InputError("/ik/max_iterations", "must be a positive integer, got " + std::to_string(ik.max_iterations));
+  require_positive(ik.tolerance, "/ik/tolerance");
+  require_positive(ik.fd_step, "/ik/fd_step");
+  const RegularizerSettings& r = ik.regularizer;
+  if (!(std::isfinite(r.weight) && r.weight >= 0.0))
+    throw InputError("/ik/regularizer/weight", "must be a finite number >= 0, got " + format_number(r.weight));
+  if (!(r.continuation_factor > 0.0 && r.continuation_factor < 1.0))
+    throw InputError("/ik/regularizer/continuation_factor",
+                     "must lie strictly between 0 and 1, got " + format_number(r.continuation_factor));
+  if (r.continuation_stages < 0)
+    throw InputError("/ik/regularizer/continuation_stages",
+                     "must be >= 0, got " + std::to_string(r.continuation_stages));
+}
+
+} // namespace
+
+Scene default_scene() {
+  Scene s;
+  const BarSpec bar; // the course bar: 1 × 0.1 at (0, 0.45), 30 × 3 nodes
+  s.mesh = make_bar(bar);
+  s.material = Material{1024.0, 1024.0};
+  s.density = 1.0;
+  s.gravity = Eigen::Vector2d(0.0, -10.0);
+  s.pin_stiffness = 1e6;
+  s.handles = detail::default_bar_handles(bar, s.mesh);
+  s.features = detail::default_bar_features(bar);
+  for (const Feature& f : s.features)
+    s.targets.push_back(f.position(s.mesh.rest));
+  s.control = Eigen::VectorXd::Zero(s.num_controls());
+  s.timestep = 0.01;
+  s.ik = IkSettings{};
+  return s;
+}
+
+void validate_scene(const Scene& s) {
+  detail::validate_mesh(s.mesh);
+  require_positive(s.material.mu, "/material/mu");
+  require_positive(s.material.kappa, "/material/kappa");
+  require_positive(s.density, "/density");
+  require_finite(s.gravity, "/gravity");
+  require_positive(s.pin_stiffness, "/pin_stiffness");
+  require_positive(s.timestep, "/timestep");
+  validate_handles(s);
+  for (size_t l = 0; l < s.loads.size(); ++l) {
+    require_node(s.loads[l].node, s.mesh.num_nodes(), index_path("/loads", l) + "/node");
+    require_finite(s.loads[l].force, index_path("/loads", l) + "/force");
+  }
+  validate_features(s);
+  if (s.control.size() != s.num_controls())
+    throw InputError("/control", "expected " + std::to_string(s.num_controls()) + " numbers (3 per handle, " +
+                                     std::to_string(s.num_handles()) + " handles), got " +
+                                     std::to_string(s.control.size()));
+  for (Eigen::Index k = 0; k < s.control.size(); ++k)
+    require_finite(s.control.segment(k, 1), index_path("/control", k));
+  validate_ik(s.ik);
+}
+
+} // namespace softmanip

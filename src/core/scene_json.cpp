@@ -1,0 +1,820 @@
+// The JSON scene format (docs/scene-format.md): parsing with precise error paths, and writing back.
+//
+// Every reader below takes the JSON value and its JSON pointer, and throws InputError(pointer, …)
+// on the first problem, so that a user sees exactly which entry of which list is wrong.
+
+#include "softmanip/ik_settings.hpp"
+#include "softmanip/scene.hpp"
+
+#include <Eigen/LU> // Matrix2d::inverse(); without it Eigen recurses forever at run time
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <initializer_list>
+#include <limits>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace softmanip {
+
+// ---------------------------------------------------------------------------------------------
+// Names of the IK settings (declared in ik_settings.hpp).
+
+namespace {
+constexpr std::pair<IkMethod, const char*> kMethodNames[] = {
+    {IkMethod::gauss_newton, "gauss-newton"},
+    {IkMethod::gradient_descent, "gradient-descent"},
+    {IkMethod::lbfgs, "lbfgs"},
+};
+constexpr std::pair<GradientPath, const char*> kGradientNames[] = {
+    {GradientPath::fd_objective, "fd-objective"},   {GradientPath::fd_pieces, "fd-pieces"},
+    {GradientPath::analytic_dOdx, "analytic-dOdx"}, {GradientPath::solve_dxdu, "solve-dxdu"},
+    {GradientPath::analytic, "analytic"},           {GradientPath::adjoint, "adjoint"},
+};
+constexpr std::pair<RegularizerKind, const char*> kRegularizerNames[] = {
+    {RegularizerKind::rigidity, "rigidity"},
+    {RegularizerKind::elastic, "elastic"},
+};
+
+template <class Enum, size_t N> const char* name_of(const std::pair<Enum, const char*> (&table)[N], Enum e) {
+  for (const auto& [value, name] : table)
+    if (value == e) return name;
+  return "?";
+}
+
+template <class Enum, size_t N>
+bool value_of(const std::pair<Enum, const char*> (&table)[N], const std::string& s, Enum& e) {
+  for (const auto& [value, name] : table)
+    if (s == name) {
+      e = value;
+      return true;
+    }
+  return false;
+}
+
+template <class Enum, size_t N> std::string name_list(const std::pair<Enum, const char*> (&table)[N]) {
+  std::string list;
+  for (const auto& entry : table)
+    list += (list.empty() ? "" : ", ") + std::string(entry.second);
+  return list;
+}
+} // namespace
+
+const char* to_string(IkMethod m) { return name_of(kMethodNames, m); }
+const char* to_string(GradientPath p) { return name_of(kGradientNames, p); }
+const char* to_string(RegularizerKind k) { return name_of(kRegularizerNames, k); }
+bool from_string(const std::string& s, IkMethod& m) { return value_of(kMethodNames, s, m); }
+bool from_string(const std::string& s, GradientPath& p) { return value_of(kGradientNames, s, p); }
+bool from_string(const std::string& s, RegularizerKind& k) { return value_of(kRegularizerNames, s, k); }
+
+// Shared with scene.cpp (defined there).
+namespace detail {
+std::vector<Feature> default_bar_features(const BarSpec& bar);
+std::vector<Handle> default_bar_handles(const BarSpec& bar, const Mesh& mesh);
+void validate_mesh(const Mesh& mesh);
+} // namespace detail
+
+namespace {
+
+using json = nlohmann::json;
+using ordered_json = nlohmann::ordered_json;
+
+// ---------------------------------------------------------------------------------------------
+// Paths and messages.
+
+/// Escapes a key for use in a JSON pointer (RFC 6901: '~' → "~0", '/' → "~1").
+std::string escape_key(const std::string& key) {
+  std::string out;
+  for (char c : key) {
+    if (c == '~')
+      out += "~0";
+    else if (c == '/')
+      out += "~1";
+    else
+      out += c;
+  }
+  return out;
+}
+
+std::string child(const std::string& path, const std::string& key) { return path + "/" + escape_key(key); }
+std::string child(const std::string& path, size_t index) { return path + "/" + std::to_string(index); }
+
+/// Shortest round-trip text of a number, as a user would write it ("2", "0.1", "1e-06", "inf").
+std::string number_text(double v) {
+  if (!std::isfinite(v)) return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
+  std::string text = json(v).dump();
+  if (text.size() > 2 && text.compare(text.size() - 2, 2, ".0") == 0) text.resize(text.size() - 2);
+  return text;
+}
+
+std::string point_text(const Eigen::Vector2d& p) { return "(" + number_text(p.x()) + ", " + number_text(p.y()) + ")"; }
+
+std::string type_name(const json& j) { return j.type_name(); }
+
+[[noreturn]] void wrong_type(const json& j, const std::string& path, const std::string& expected) {
+  throw InputError(path, "expected " + expected + ", got " + type_name(j));
+}
+
+/// Edit distance with adjacent transpositions ("desnity" is one edit from "density").
+size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::vector<size_t>> d(a.size() + 1, std::vector<size_t>(b.size() + 1));
+  for (size_t i = 0; i <= a.size(); ++i)
+    d[i][0] = i;
+  for (size_t j = 0; j <= b.size(); ++j)
+    d[0][j] = j;
+  for (size_t i = 1; i <= a.size(); ++i)
+    for (size_t j = 1; j <= b.size(); ++j) {
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
+        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  return d[a.size()][b.size()];
+}
+
+using KeyList = std::initializer_list<const char*>;
+
+/// "unknown key 'desnity'; did you mean 'density'?" or, with no close match, the allowed keys.
+std::string unknown_key_message(const std::string& key, KeyList allowed) {
+  std::string best;
+  size_t best_distance = std::numeric_limits<size_t>::max();
+  for (const char* k : allowed) {
+    const size_t d = edit_distance(key, k);
+    if (d < best_distance) best_distance = d, best = k;
+  }
+  std::string message = "unknown key '" + key + "'";
+  if (best_distance <= 2 && best_distance < key.size()) return message + "; did you mean '" + best + "'?";
+  std::string list;
+  for (const char* k : allowed)
+    list += (list.empty() ? "" : ", ") + std::string(k);
+  return message + "; expected one of: " + list;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Typed access. Each checks the JSON type and range and names the path on failure.
+
+void expect_object(const json& j, const std::string& path) {
+  if (!j.is_object()) wrong_type(j, path, "an object");
+}
+
+void expect_array(const json& j, const std::string& path) {
+  if (!j.is_array()) wrong_type(j, path, "an array");
+}
+
+/// Rejects keys outside `allowed`: a typo must not silently fall back to a default.
+void check_keys(const json& obj, const std::string& path, KeyList allowed) {
+  for (const auto& [key, value] : obj.items()) {
+    const bool known = std::any_of(allowed.begin(), allowed.end(), [&](const char* k) { return key == k; });
+    if (!known) throw InputError(child(path, key), unknown_key_message(key, allowed));
+  }
+}
+
+/// The member `key` of an object, or nullptr when absent.
+const json* member(const json& obj, const char* key) {
+  const auto it = obj.find(key);
+  return it == obj.end() ? nullptr : &*it;
+}
+
+const json& required_member(const json& obj, const std::string& path, const char* key, const std::string& why = "") {
+  const json* j = member(obj, key);
+  if (!j) throw InputError(child(path, key), "missing" + (why.empty() ? std::string() : " (" + why + ")"));
+  return *j;
+}
+
+double read_number(const json& j, const std::string& path) {
+  if (!j.is_number()) wrong_type(j, path, "a number");
+  const double v = j.get<double>();
+  // JSON has no NaN/inf literals, but an overflowing literal such as 1e400 parses to inf.
+  if (!std::isfinite(v)) throw InputError(path, "number is not finite (" + number_text(v) + ")");
+  return v;
+}
+
+double read_positive(const json& j, const std::string& path) {
+  const double v = read_number(j, path);
+  if (!(v > 0)) throw InputError(path, "must be positive, got " + number_text(v));
+  return v;
+}
+
+/// An integer that fits in int. Integral floats ("3.0", as some writers emit) are accepted.
+int read_int(const json& j, const std::string& path) {
+  constexpr double lo = std::numeric_limits<int>::min(), hi = std::numeric_limits<int>::max();
+  const auto out_of_range = [&] { return InputError(path, "integer " + j.dump() + " is out of range"); };
+  if (j.is_number_unsigned()) {
+    if (j.get<std::uint64_t>() > static_cast<std::uint64_t>(hi)) throw out_of_range();
+    return static_cast<int>(j.get<std::uint64_t>());
+  }
+  if (j.is_number_integer()) {
+    const std::int64_t v = j.get<std::int64_t>();
+    if (v < lo || v > hi) throw out_of_range();
+    return static_cast<int>(v);
+  }
+  if (j.is_number_float()) {
+    const double v = j.get<double>();
+    if (!std::isfinite(v) || v != std::floor(v)) throw InputError(path, "expected an integer, got " + number_text(v));
+    if (v < lo || v > hi) throw out_of_range();
+    return static_cast<int>(v);
+  }
+  wrong_type(j, path, "an integer");
+}
+
+int read_node(const json& j, const std::string& path, int num_nodes) {
+  const int i = read_int(j, path);
+  if (i < 0 || i >= num_nodes)
+    throw InputError(path, "node index " + std::to_string(i) + " out of range [0, " + std::to_string(num_nodes) + ")");
+  return i;
+}
+
+std::string read_string(const json& j, const std::string& path) {
+  if (!j.is_string()) wrong_type(j, path, "a string");
+  return j.get<std::string>();
+}
+
+/// An array of exactly n elements.
+void expect_array_of(const json& j, const std::string& path, size_t n, const std::string& what) {
+  if (!j.is_array()) wrong_type(j, path, what);
+  if (j.size() != n) throw InputError(path, "expected " + what + ", got an array of " + std::to_string(j.size()));
+}
+
+Eigen::Vector2d read_vec2(const json& j, const std::string& path) {
+  expect_array_of(j, path, 2, "[x, y] (an array of 2 numbers)");
+  return {read_number(j[0], child(path, 0)), read_number(j[1], child(path, 1))};
+}
+
+std::vector<Eigen::Vector2d> read_vec2_list(const json& j, const std::string& path) {
+  expect_array(j, path);
+  std::vector<Eigen::Vector2d> out;
+  for (size_t k = 0; k < j.size(); ++k)
+    out.push_back(read_vec2(j[k], child(path, k)));
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// "mesh"
+
+/// The mesh and, when it came from "bar", its spec (which drives the default handles/features).
+struct MeshSource {
+  Mesh mesh;
+  std::optional<BarSpec> bar;
+};
+
+BarSpec read_bar(const json& j, const std::string& path) {
+  expect_object(j, path);
+  check_keys(j, path, {"length", "height", "columns", "rows", "origin"});
+  BarSpec bar; // missing fields keep the default bar's values
+  if (const json* v = member(j, "length")) bar.length = read_positive(*v, child(path, "length"));
+  if (const json* v = member(j, "height")) bar.height = read_positive(*v, child(path, "height"));
+  for (const char* key : {"columns", "rows"})
+    if (const json* v = member(j, key)) {
+      const int n = read_int(*v, child(path, key));
+      if (n < 2) throw InputError(child(path, key), "must be at least 2 (it counts nodes), got " + std::to_string(n));
+      (std::string(key) == "columns" ? bar.columns : bar.rows) = n;
+    }
+  if (const json* v = member(j, "origin")) bar.origin = read_vec2(*v, child(path, "origin"));
+  // Guards against int overflow and absurd allocations from a typo such as 30000000 columns.
+  constexpr long long max_nodes = 10'000'000;
+  if (static_cast<long long>(bar.columns) * bar.rows > max_nodes)
+    throw InputError(path, "too many nodes (" + std::to_string(static_cast<long long>(bar.columns) * bar.rows) + " > " +
+                               std::to_string(max_nodes) + ")");
+  return bar;
+}
+
+Mesh read_explicit_mesh(const json& j, const std::string& path) {
+  const std::string vpath = child(path, "vertices"), tpath = child(path, "triangles");
+  const json& vertices = required_member(j, path, "vertices", "required with 'triangles'");
+  const json& triangles = required_member(j, path, "triangles", "required with 'vertices'");
+  const std::vector<Eigen::Vector2d> points = read_vec2_list(vertices, vpath);
+  Mesh mesh;
+  mesh.rest.resize(2 * static_cast<Eigen::Index>(points.size()));
+  for (size_t i = 0; i < points.size(); ++i)
+    node(mesh.rest, static_cast<int>(i)) = points[i];
+  expect_array(triangles, tpath);
+  for (size_t t = 0; t < triangles.size(); ++t) {
+    const std::string p = child(tpath, t);
+    expect_array_of(triangles[t], p, 3, "[a, b, c] (an array of 3 node indices)");
+    std::array<int, 3> tri;
+    for (size_t k = 0; k < 3; ++k)
+      tri[k] = read_node(triangles[t][k], child(p, k), mesh.num_nodes());
+    mesh.triangles.push_back(tri);
+  }
+  return mesh;
+}
+
+MeshSource read_mesh(const json& j, const std::string& path) {
+  expect_object(j, path);
+  check_keys(j, path, {"bar", "vertices", "triangles"});
+  const bool has_bar = j.contains("bar"), has_explicit = j.contains("vertices") || j.contains("triangles");
+  if (has_bar && has_explicit) throw InputError(path, "give either 'bar' or 'vertices' and 'triangles', not both");
+  if (!has_bar && !has_explicit) throw InputError(path, "expected 'bar' or 'vertices' and 'triangles'");
+  MeshSource source;
+  if (has_bar) {
+    source.bar = read_bar(j["bar"], child(path, "bar"));
+    source.mesh = make_bar(*source.bar);
+  } else {
+    source.mesh = read_explicit_mesh(j, path);
+  }
+  return source;
+}
+
+// ---------------------------------------------------------------------------------------------
+// "material"
+
+/// Plane-strain Lamé parameters: μ = E / (2(1+ν)), λ = Eν / ((1+ν)(1−2ν)); κ takes λ's role.
+Material material_from_youngs(double E, double nu) {
+  return Material{E / (2.0 * (1.0 + nu)), E * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))};
+}
+
+Material read_material(const json& j, const std::string& path) {
+  expect_object(j, path);
+  check_keys(j, path, {"mu", "kappa", "youngs_modulus", "poisson_ratio"});
+  const bool lame = j.contains("mu") || j.contains("kappa");
+  const bool engineering = j.contains("youngs_modulus") || j.contains("poisson_ratio");
+  if (lame && engineering)
+    throw InputError(path, "give either 'mu' and 'kappa' or 'youngs_modulus' and 'poisson_ratio', not a mix");
+  Material m; // defaults μ = κ = 1024
+  if (engineering) {
+    const double E = read_number(required_member(j, path, "youngs_modulus", "required with 'poisson_ratio'"),
+                                 child(path, "youngs_modulus"));
+    const double nu = read_number(required_member(j, path, "poisson_ratio", "required with 'youngs_modulus'"),
+                                  child(path, "poisson_ratio"));
+    if (!(E > 0)) throw InputError(child(path, "youngs_modulus"), "must be positive, got " + number_text(E));
+    // ν ≤ 0 gives κ ≤ 0 (the energy would not be convex in ln J); ν → 0.5 makes κ blow up.
+    if (!(nu > 0 && nu < 0.5))
+      throw InputError(child(path, "poisson_ratio"), "must lie strictly between 0 and 0.5, got " + number_text(nu));
+    return material_from_youngs(E, nu);
+  }
+  if (const json* v = member(j, "mu")) m.mu = read_positive(*v, child(path, "mu"));
+  if (const json* v = member(j, "kappa")) m.kappa = read_positive(*v, child(path, "kappa"));
+  return m;
+}
+
+// ---------------------------------------------------------------------------------------------
+// "handles", "loads"
+
+std::vector<int> read_node_list(const json& j, const std::string& path, int num_nodes) {
+  expect_array(j, path);
+  std::vector<int> nodes;
+  for (size_t k = 0; k < j.size(); ++k)
+    nodes.push_back(read_node(j[k], child(path, k), num_nodes));
+  return nodes;
+}
+
+/// Nodes whose rest position lies in the closed box [[xmin, ymin], [xmax, ymax]].
+std::vector<int> read_box(const json& j, const std::string& path, const Mesh& mesh) {
+  expect_array_of(j, path, 2, "[[xmin, ymin], [xmax, ymax]]");
+  const Eigen::Vector2d lo = read_vec2(j[0], child(path, 0)), hi = read_vec2(j[1], child(path, 1));
+  if (lo.x() > hi.x() || lo.y() > hi.y())
+    throw InputError(path, "min corner " + point_text(lo) + " exceeds max corner " + point_text(hi));
+  std::vector<int> nodes;
+  for (int i = 0; i < mesh.num_nodes(); ++i) {
+    const Eigen::Vector2d X = node(mesh.rest, i);
+    if ((X.array() >= lo.array()).all() && (X.array() <= hi.array()).all()) nodes.push_back(i);
+  }
+  if (nodes.empty()) throw InputError(path, "box selects no node");
+  return nodes;
+}
+
+Handle read_handle(const json& j, const std::string& path, const Mesh& mesh) {
+  expect_object(j, path);
+  check_keys(j, path, {"nodes", "box", "center"});
+  if (j.contains("nodes") == j.contains("box")) throw InputError(path, "give exactly one of 'nodes' or 'box'");
+  Handle h;
+  if (j.contains("nodes")) {
+    h.nodes = read_node_list(j["nodes"], child(path, "nodes"), mesh.num_nodes());
+    if (h.nodes.empty()) throw InputError(child(path, "nodes"), "handle has no nodes");
+  } else {
+    h.nodes = read_box(j["box"], child(path, "box"), mesh);
+  }
+  if (const json* c = member(j, "center")) {
+    h.center = read_vec2(*c, child(path, "center"));
+  } else {
+    h.center = Eigen::Vector2d::Zero();
+    for (int i : h.nodes)
+      h.center += node(mesh.rest, i);
+    h.center /= static_cast<double>(h.nodes.size());
+  }
+  return h;
+}
+
+std::vector<Handle> read_handles(const json& j, const std::string& path, const Mesh& mesh) {
+  expect_array(j, path);
+  std::vector<Handle> handles;
+  for (size_t k = 0; k < j.size(); ++k)
+    handles.push_back(read_handle(j[k], child(path, k), mesh));
+  return handles;
+}
+
+std::vector<Load> read_loads(const json& j, const std::string& path, const Mesh& mesh) {
+  expect_array(j, path);
+  std::vector<Load> loads;
+  for (size_t k = 0; k < j.size(); ++k) {
+    const std::string p = child(path, k);
+    expect_object(j[k], p);
+    check_keys(j[k], p, {"node", "force"});
+    Load load;
+    load.node = read_node(required_member(j[k], p, "node"), child(p, "node"), mesh.num_nodes());
+    load.force = read_vec2(required_member(j[k], p, "force"), child(p, "force"));
+    loads.push_back(load);
+  }
+  return loads;
+}
+
+// ---------------------------------------------------------------------------------------------
+// "features", "targets", "control"
+
+Feature node_feature(int i) {
+  Feature f;
+  f.nodes = {i, i, i};
+  f.weights = Eigen::Vector3d(1.0, 0.0, 0.0);
+  return f;
+}
+
+/// The rest-space point p as a feature: the barycentric weights of the triangle holding it. Of
+/// several candidates (p on a shared edge or vertex) it takes the one where p is most interior.
+Feature point_feature(const Eigen::Vector2d& p, const Mesh& mesh, const std::string& path) {
+  std::optional<Feature> best;
+  double best_min = -std::numeric_limits<double>::infinity();
+  for (const auto& t : mesh.triangles) {
+    Eigen::Matrix2d Dm;
+    Dm.col(0) = node(mesh.rest, t[1]) - node(mesh.rest, t[0]);
+    Dm.col(1) = node(mesh.rest, t[2]) - node(mesh.rest, t[0]);
+    const Eigen::Vector2d l = Dm.inverse() * (p - node(mesh.rest, t[0]));
+    const Eigen::Vector3d w(1.0 - l.x() - l.y(), l.x(), l.y());
+    if (w.minCoeff() >= -1e-12 && w.minCoeff() > best_min) {
+      best_min = w.minCoeff();
+      best = Feature{t, w};
+    }
+  }
+  if (!best) throw InputError(path, "point " + point_text(p) + " lies outside the mesh");
+  return *best;
+}
+
+/// The explicit form scene_to_json writes: {"nodes": [a, b, c], "weights": [w0, w1, w2]}.
+Feature weighted_feature(const json& j, const std::string& path, const Mesh& mesh) {
+  const std::string npath = child(path, "nodes"), wpath = child(path, "weights");
+  const json& nodes = required_member(j, path, "nodes", "required with 'weights'");
+  const json& weights = required_member(j, path, "weights", "required with 'nodes'");
+  expect_array_of(nodes, npath, 3, "an array of 3 node indices");
+  expect_array_of(weights, wpath, 3, "an array of 3 numbers");
+  Feature f;
+  for (size_t k = 0; k < 3; ++k) {
+    f.nodes[k] = read_node(nodes[k], child(npath, k), mesh.num_nodes());
+    f.weights[k] = read_number(weights[k], child(wpath, k));
+  }
+  // Weights off a partition of unity would make s(x) move under a rigid translation of the body.
+  if (std::abs(f.weights.sum() - 1.0) > 1e-9)
+    throw InputError(wpath, "weights must sum to 1, got " + number_text(f.weights.sum()));
+  return f;
+}
+
+Feature read_feature(const json& j, const std::string& path, const Mesh& mesh) {
+  expect_object(j, path);
+  check_keys(j, path, {"node", "point", "nodes", "weights"});
+  const int forms =
+      int(j.contains("node")) + int(j.contains("point")) + int(j.contains("nodes") || j.contains("weights"));
+  if (forms != 1) throw InputError(path, "give exactly one of 'node', 'point', or 'nodes' with 'weights'");
+  if (const json* v = member(j, "node")) return node_feature(read_node(*v, child(path, "node"), mesh.num_nodes()));
+  if (const json* v = member(j, "point")) {
+    const std::string p = child(path, "point");
+    return point_feature(read_vec2(*v, p), mesh, p);
+  }
+  return weighted_feature(j, path, mesh);
+}
+
+std::vector<Feature> read_features(const json& j, const std::string& path, const Mesh& mesh) {
+  expect_array(j, path);
+  std::vector<Feature> features;
+  for (size_t k = 0; k < j.size(); ++k)
+    features.push_back(read_feature(j[k], child(path, k), mesh));
+  return features;
+}
+
+Eigen::VectorXd read_control(const json& j, const std::string& path) {
+  expect_array(j, path);
+  Eigen::VectorXd u(j.size());
+  for (size_t k = 0; k < j.size(); ++k)
+    u[static_cast<Eigen::Index>(k)] = read_number(j[k], child(path, k));
+  return u;
+}
+
+// ---------------------------------------------------------------------------------------------
+// "ik"
+
+/// A name from `table`; unknown names are errors listing the allowed ones.
+template <class Enum, size_t N>
+Enum read_name(const json& j, const std::string& path, const char* what,
+               const std::pair<Enum, const char*> (&table)[N]) {
+  const std::string name = read_string(j, path);
+  Enum e{};
+  if (!value_of(table, name, e))
+    throw InputError(path, "unknown " + std::string(what) + " '" + name + "'; expected one of: " + name_list(table));
+  return e;
+}
+
+bool read_bool(const json& j, const std::string& path) {
+  if (!j.is_boolean()) wrong_type(j, path, "a boolean");
+  return j.get<bool>();
+}
+
+RegularizerSettings read_regularizer(const json& j, const std::string& path) {
+  expect_object(j, path);
+  check_keys(j, path, {"kind", "weight", "continuation", "continuation_factor", "continuation_stages"});
+  RegularizerSettings r;
+  if (const json* v = member(j, "kind"))
+    r.kind = read_name(*v, child(path, "kind"), "regularizer kind", kRegularizerNames);
+  if (const json* v = member(j, "weight")) {
+    r.weight = read_number(*v, child(path, "weight"));
+    if (r.weight < 0) throw InputError(child(path, "weight"), "must be >= 0, got " + number_text(r.weight));
+  }
+  if (const json* v = member(j, "continuation")) r.continuation = read_bool(*v, child(path, "continuation"));
+  if (const json* v = member(j, "continuation_factor")) {
+    r.continuation_factor = read_number(*v, child(path, "continuation_factor"));
+    if (!(r.continuation_factor > 0 && r.continuation_factor < 1))
+      throw InputError(child(path, "continuation_factor"),
+                       "must lie strictly between 0 and 1, got " + number_text(r.continuation_factor));
+  }
+  if (const json* v = member(j, "continuation_stages")) {
+    r.continuation_stages = read_int(*v, child(path, "continuation_stages"));
+    if (r.continuation_stages < 0)
+      throw InputError(child(path, "continuation_stages"),
+                       "must be >= 0, got " + std::to_string(r.continuation_stages));
+  }
+  return r;
+}
+
+IkSettings read_ik(const json& j, const std::string& path) {
+  expect_object(j, path);
+  check_keys(j, path, {"method", "gradient", "regularizer", "max_iterations", "tolerance", "fd_step"});
+  IkSettings ik;
+  if (const json* v = member(j, "method")) ik.method = read_name(*v, child(path, "method"), "method", kMethodNames);
+  if (const json* v = member(j, "gradient"))
+    ik.gradient = read_name(*v, child(path, "gradient"), "gradient", kGradientNames);
+  if (const json* v = member(j, "regularizer")) ik.regularizer = read_regularizer(*v, child(path, "regularizer"));
+  if (const json* v = member(j, "max_iterations")) {
+    ik.max_iterations = read_int(*v, child(path, "max_iterations"));
+    if (ik.max_iterations <= 0)
+      throw InputError(child(path, "max_iterations"), "must be positive, got " + std::to_string(ik.max_iterations));
+  }
+  if (const json* v = member(j, "tolerance")) ik.tolerance = read_positive(*v, child(path, "tolerance"));
+  if (const json* v = member(j, "fd_step")) ik.fd_step = read_positive(*v, child(path, "fd_step"));
+  return ik;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Whole documents.
+
+/// Follows the parse to know the JSON pointer of the value being read, for two errors nlohmann
+/// cannot place: a repeated key (which it would silently resolve to the last value, as suspicious
+/// as a typo) and a number overflowing a double (which it throws on without a location).
+class ParsePathTracker {
+public:
+  /// The nlohmann parser callback; throws InputError on a repeated key.
+  bool operator()(int /*depth*/, json::parse_event_t event, json& parsed) {
+    using E = json::parse_event_t;
+    switch (event) {
+    case E::object_start: open(false); break;
+    case E::array_start: open(true); break;
+    case E::key: {
+      Frame& f = frames_.back();
+      const std::string key = parsed.get<std::string>();
+      if (!f.keys.insert(key).second)
+        throw InputError(parent_path() + "/" + escape_key(key), "duplicate key '" + key + "'");
+      f.key = key;
+      break;
+    }
+    case E::value: advance(); break;
+    case E::object_end:
+    case E::array_end:
+      frames_.pop_back();
+      advance();
+      break;
+    }
+    return true;
+  }
+
+  /// Pointer to the value being parsed.
+  std::string current_path() const {
+    return frames_.empty() ? std::string() : parent_path() + component(frames_.back());
+  }
+
+private:
+  struct Frame {
+    bool is_array = false;
+    size_t index = 0;           // arrays: index of the element being parsed
+    std::string key;            // objects: key of the member being parsed
+    std::set<std::string> keys; // objects: keys seen so far
+  };
+  void open(bool is_array) {
+    frames_.emplace_back();
+    frames_.back().is_array = is_array;
+  }
+  void advance() {
+    if (!frames_.empty() && frames_.back().is_array) ++frames_.back().index;
+  }
+  static std::string component(const Frame& f) {
+    return "/" + (f.is_array ? std::to_string(f.index) : escape_key(f.key));
+  }
+  /// Pointer to the innermost open container.
+  std::string parent_path() const {
+    std::string path;
+    for (size_t k = 0; k + 1 < frames_.size(); ++k)
+      path += component(frames_[k]);
+    return path;
+  }
+  std::vector<Frame> frames_;
+};
+
+/// An nlohmann message without its "[json.exception.parse_error.101] " prefix, which means
+/// nothing to a user.
+std::string without_prefix(const json::exception& e) {
+  const std::string message = e.what();
+  const auto close = message.find("] ");
+  return message.rfind("[json.exception", 0) == 0 && close != std::string::npos ? message.substr(close + 2) : message;
+}
+
+/// Parses JSON text; syntax errors are reported at `source` ("" or the file name).
+json parse_json(const std::string& text, const std::string& source) {
+  ParsePathTracker tracker;
+  try {
+    return json::parse(
+        text, [&tracker](int depth, json::parse_event_t event, json& parsed) { return tracker(depth, event, parsed); });
+  } catch (const json::parse_error& e) {
+    throw InputError(source, "malformed JSON (byte " + std::to_string(e.byte) + "): " + without_prefix(e));
+  } catch (const json::out_of_range& e) {
+    // A literal beyond double range (1e400): nlohmann refuses it rather than returning inf.
+    // The tracker knows where it was.
+    throw InputError(tracker.current_path(), "number is not finite (" + without_prefix(e) + ")");
+  }
+}
+
+/// Rest positions of the features: the default targets ("reach where you already are").
+std::vector<Eigen::Vector2d> rest_positions(const std::vector<Feature>& features, const Mesh& mesh) {
+  std::vector<Eigen::Vector2d> out;
+  for (const Feature& f : features)
+    out.push_back(f.position(mesh.rest));
+  return out;
+}
+
+Scene scene_from_json(const json& doc) {
+  expect_object(doc, "");
+  check_keys(doc, "",
+             {"name", "description", "mesh", "material", "density", "gravity", "pin_stiffness", "handles", "loads",
+              "features", "targets", "control", "timestep", "ik"});
+  for (const char* key : {"name", "description"})
+    if (const json* v = member(doc, key)) read_string(*v, child("", key));
+
+  Scene s = default_scene();
+  MeshSource source{s.mesh, BarSpec{}};
+  if (const json* v = member(doc, "mesh")) source = read_mesh(*v, "/mesh");
+  s.mesh = source.mesh;
+  // Checked now so that a bad mesh is reported as such, not as a symptom (a point "outside" it).
+  detail::validate_mesh(s.mesh);
+
+  if (const json* v = member(doc, "material")) s.material = read_material(*v, "/material");
+  if (const json* v = member(doc, "density")) s.density = read_positive(*v, "/density");
+  if (const json* v = member(doc, "gravity")) s.gravity = read_vec2(*v, "/gravity");
+  if (const json* v = member(doc, "pin_stiffness")) s.pin_stiffness = read_positive(*v, "/pin_stiffness");
+  if (const json* v = member(doc, "timestep")) s.timestep = read_positive(*v, "/timestep");
+
+  // An explicit mesh has no natural "ends": it gets handles and features only if it names them.
+  const json* handles = member(doc, "handles");
+  s.handles = handles      ? read_handles(*handles, "/handles", s.mesh)
+              : source.bar ? detail::default_bar_handles(*source.bar, s.mesh)
+                           : std::vector<Handle>{};
+  const json* loads = member(doc, "loads");
+  s.loads = loads ? read_loads(*loads, "/loads", s.mesh) : std::vector<Load>{};
+  const json* features = member(doc, "features");
+  s.features = features     ? read_features(*features, "/features", s.mesh)
+               : source.bar ? detail::default_bar_features(*source.bar)
+                            : std::vector<Feature>{};
+  const json* targets = member(doc, "targets");
+  s.targets = targets ? read_vec2_list(*targets, "/targets") : rest_positions(s.features, s.mesh);
+  const json* control = member(doc, "control");
+  s.control = control ? read_control(*control, "/control") : Eigen::VectorXd::Zero(s.num_controls());
+  if (const json* v = member(doc, "ik")) s.ik = read_ik(*v, "/ik");
+
+  validate_scene(s);
+  return s;
+}
+
+Scene parse_scene_from(const std::string& text, const std::string& source) {
+  return scene_from_json(parse_json(text, source));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writing.
+
+ordered_json vec2_json(const Eigen::Vector2d& v) { return ordered_json::array({v.x(), v.y()}); }
+
+ordered_json scene_json(const Scene& s) {
+  ordered_json mesh;
+  mesh["vertices"] = ordered_json::array();
+  for (int i = 0; i < s.mesh.num_nodes(); ++i)
+    mesh["vertices"].push_back(vec2_json(node(s.mesh.rest, i)));
+  mesh["triangles"] = ordered_json::array();
+  for (const auto& t : s.mesh.triangles)
+    mesh["triangles"].push_back(t);
+
+  ordered_json handles = ordered_json::array();
+  for (const Handle& h : s.handles)
+    handles.push_back({{"nodes", h.nodes}, {"center", vec2_json(h.center)}});
+  ordered_json loads = ordered_json::array();
+  for (const Load& l : s.loads)
+    loads.push_back({{"node", l.node}, {"force", vec2_json(l.force)}});
+  ordered_json features = ordered_json::array();
+  for (const Feature& f : s.features)
+    features.push_back({{"nodes", f.nodes}, {"weights", {f.weights[0], f.weights[1], f.weights[2]}}});
+  ordered_json targets = ordered_json::array();
+  for (const auto& t : s.targets)
+    targets.push_back(vec2_json(t));
+
+  ordered_json doc;
+  doc["mesh"] = mesh;
+  doc["material"] = {{"mu", s.material.mu}, {"kappa", s.material.kappa}};
+  doc["density"] = s.density;
+  doc["gravity"] = vec2_json(s.gravity);
+  doc["pin_stiffness"] = s.pin_stiffness;
+  doc["handles"] = handles;
+  doc["loads"] = loads;
+  doc["features"] = features;
+  doc["targets"] = targets;
+  doc["control"] = std::vector<double>(s.control.data(), s.control.data() + s.control.size());
+  doc["timestep"] = s.timestep;
+  const RegularizerSettings& r = s.ik.regularizer;
+  doc["ik"] = {{"method", to_string(s.ik.method)},
+               {"gradient", to_string(s.ik.gradient)},
+               {"regularizer",
+                {{"kind", to_string(r.kind)},
+                 {"weight", r.weight},
+                 {"continuation", r.continuation},
+                 {"continuation_factor", r.continuation_factor},
+                 {"continuation_stages", r.continuation_stages}}},
+               {"max_iterations", s.ik.max_iterations},
+               {"tolerance", s.ik.tolerance},
+               {"fd_step", s.ik.fd_step}};
+  return doc;
+}
+
+/// One-line rendering with spaces after separators: [0.5, 0.25], {"node": 3, "force": [0.0, 1.0]}.
+std::string one_line(const ordered_json& j) {
+  if (!j.is_structured()) return j.dump();
+  std::string out(1, j.is_array() ? '[' : '{');
+  bool first = true;
+  for (const auto& [key, value] : j.items()) {
+    out += first ? "" : ", ";
+    if (j.is_object()) out += ordered_json(key).dump() + ": ";
+    out += one_line(value);
+    first = false;
+  }
+  return out + (j.is_array() ? ']' : '}');
+}
+
+/// Pretty-prints, keeping any value that fits in a short line on one line, so that a mesh reads
+/// one vertex per line and a handle as {"nodes": [...], "center": [...]}.
+void write_compact(std::ostream& out, const ordered_json& j, int indent) {
+  constexpr size_t max_line = 80;
+  if (const std::string line = one_line(j); !j.is_structured() || j.empty() || indent + line.size() <= max_line) {
+    out << line;
+    return;
+  }
+  const std::string pad(indent + 2, ' ');
+  out << (j.is_array() ? "[\n" : "{\n");
+  bool first = true;
+  for (const auto& [key, value] : j.items()) {
+    out << (first ? "" : ",\n") << pad;
+    if (j.is_object()) out << ordered_json(key).dump() << ": ";
+    write_compact(out, value, indent + 2);
+    first = false;
+  }
+  out << '\n' << std::string(indent, ' ') << (j.is_array() ? ']' : '}');
+}
+
+} // namespace
+
+Scene parse_scene(const std::string& json_text) { return parse_scene_from(json_text, ""); }
+
+Scene load_scene(const std::string& path_or_default) {
+  if (path_or_default == "default") return default_scene();
+  std::error_code ec;
+  if (std::filesystem::is_directory(path_or_default, ec))
+    throw InputError(path_or_default, "cannot read file (it is a directory)");
+  std::ifstream in(path_or_default, std::ios::binary);
+  if (!in) throw InputError(path_or_default, "cannot read file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw InputError(path_or_default, "cannot read file");
+  return parse_scene_from(text.str(), path_or_default);
+}
+
+std::string scene_to_json(const Scene& scene) {
+  std::ostringstream out;
+  write_compact(out, scene_json(scene), 0);
+  out << '\n';
+  return out.str();
+}
+
+} // namespace softmanip

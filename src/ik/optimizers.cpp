@@ -1,0 +1,271 @@
+// Optimizers over the controls u: Gauss–Newton / Levenberg–Marquardt, gradient descent with the
+// course's backtracking, and L-BFGS; continuation on the regularizer weight. Every trial point is
+// a statics solve warm-started from the current equilibrium; a failed solve rejects the trial.
+
+#include "softmanip/ik.hpp"
+
+#include "ik/least_squares.hpp"
+
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace softmanip {
+
+namespace {
+
+constexpr int kLbfgsMemory = 8;
+constexpr double kMaxDamping = 1e12;
+
+bool final_stage(const IkSettings& s, const IkState& st) {
+  return st.weight == 0.0 || !s.regularizer.continuation;
+}
+
+double target_objective(const IkTargets& goal, const Eigen::VectorXd& x) {
+  return 0.5 * feature_residuals(goal, x).squaredNorm();
+}
+
+/// A stage is finished: move on to the next weight of the continuation, or stop.
+void finish_stage(const Model& model, const IkTargets& goal, const IkSettings& s, IkState& st, bool stalled,
+                  const std::string& why) {
+  if (final_stage(s, st)) {
+    st.done = true;
+    st.stalled = stalled;
+    st.message = why;
+    return;
+  }
+  ++st.stage;
+  st.weight = st.stage > s.regularizer.continuation_stages ? 0.0 : st.weight * s.regularizer.continuation_factor;
+  st.objective = objective_value(model, goal, s.regularizer, st.weight, st.eq.x);
+  st.lbfgs_s.clear();
+  st.lbfgs_y.clear();
+  st.gradient.resize(0);
+}
+
+/// Relative decrease below which a stage counts as stationary: loose while the regularizer only
+/// steers (its minimizer is not the answer), tight in the last stage.
+double stationary_decrease(const IkSettings& s, const IkState& st) {
+  return final_stage(s, st) ? 1e-10 : 1e-5;
+}
+
+struct Trial {
+  Equilibrium eq;
+  double objective = 0.0;
+};
+
+Trial try_controls(const Model& model, const IkTargets& goal, const IkSettings& s, const IkState& st,
+                   const Eigen::VectorXd& u, const NewtonSettings& newton, IkIteration& it) {
+  Trial t{solve_equilibrium(model, u, st.eq.x, *st.spare, newton), 0.0};
+  ++it.statics_solves;
+  it.newton_iterations += t.eq.report.iterations;
+  t.objective = t.eq.ok ? objective_value(model, goal, s.regularizer, st.weight, t.eq.x)
+                        : std::numeric_limits<double>::infinity();
+  return t;
+}
+
+void accept(IkState& st, Trial&& t, IkIteration& it) {
+  it.step_norm = (t.eq.u - st.eq.u).norm();
+  st.eq = std::move(t.eq);
+  st.objective = t.objective;
+  std::swap(st.workspace, st.spare); // the trial's factorization is now the current one
+}
+
+Eigen::VectorXd gradient_at(const Model& model, const IkTargets& goal, const IkSettings& s, const IkState& st,
+                            const NewtonSettings& newton) {
+  const GradientContext ctx{model, goal, s.regularizer, st.weight, st.eq, *st.workspace, newton, s.fd_step};
+  return objective_gradient_u(ctx, s.gradient);
+}
+
+void iterate_gauss_newton(const Model& model, const IkTargets& goal, const IkSettings& s, IkState& st,
+                          const NewtonSettings& newton, IkIteration& it) {
+  const GradientContext ctx{model, goal, s.regularizer, st.weight, st.eq, *st.workspace, newton, s.fd_step};
+  Eigen::VectorXd r;
+  Eigen::MatrixXd J;
+  least_squares_system(model, goal, s.regularizer, st.weight, st.eq.x, equilibrium_jacobian(ctx), r, J);
+  const Eigen::MatrixXd A = J.transpose() * J;
+  const Eigen::VectorXd b = J.transpose() * r;
+  const double diag_floor = 1e-12 * std::max(A.diagonal().maxCoeff(), 1e-300);
+  const double O0 = st.objective;
+  while (st.damping <= kMaxDamping) {
+    Eigen::MatrixXd Ad = A;
+    for (Eigen::Index i = 0; i < A.rows(); ++i) Ad(i, i) += st.damping * std::max(A(i, i), diag_floor);
+    const Eigen::VectorXd du = -Ad.ldlt().solve(b);
+    Trial t = try_controls(model, goal, s, st, st.eq.u + du, newton, it);
+    if (t.objective < O0) {
+      accept(st, std::move(t), it);
+      st.damping = std::max(st.damping / 3.0, 1e-12);
+      it.damping = st.damping;
+      if (st.objective >= O0 * (1.0 - stationary_decrease(s, st)))
+        finish_stage(model, goal, s, st, true, "stationary: the objective stopped decreasing");
+      return;
+    }
+    st.damping *= 10.0;
+  }
+  it.damping = st.damping;
+  st.damping = 1e-3;
+  finish_stage(model, goal, s, st, true, "stationary: no damped Gauss-Newton step decreases the objective");
+}
+
+void iterate_gradient_descent(const Model& model, const IkTargets& goal, const IkSettings& s, IkState& st,
+                              const NewtonSettings& newton, IkIteration& it) {
+  const Eigen::VectorXd g = gradient_at(model, goal, s, st, newton);
+  double alpha = 1.0;
+  for (int k = 0; k <= 15; ++k, alpha *= 0.5) {
+    Trial t = try_controls(model, goal, s, st, st.eq.u - alpha * g, newton, it);
+    if (t.objective < st.objective) {
+      const double O0 = st.objective;
+      accept(st, std::move(t), it);
+      if (st.objective >= O0 * (1.0 - stationary_decrease(s, st) * 1e-2))
+        finish_stage(model, goal, s, st, true, "stationary: the objective stopped decreasing");
+      return;
+    }
+  }
+  finish_stage(model, goal, s, st, true, "stationary: no step along -dO/du decreases the objective");
+}
+
+/// Two-loop recursion: d = −H_k g with the L-BFGS inverse-Hessian approximation.
+Eigen::VectorXd lbfgs_direction(const IkState& st, const Eigen::VectorXd& g) {
+  Eigen::VectorXd q = g;
+  const size_t m = st.lbfgs_s.size();
+  std::vector<double> alpha(m), rho(m);
+  for (size_t k = m; k-- > 0;) {
+    rho[k] = 1.0 / st.lbfgs_y[k].dot(st.lbfgs_s[k]);
+    alpha[k] = rho[k] * st.lbfgs_s[k].dot(q);
+    q -= alpha[k] * st.lbfgs_y[k];
+  }
+  if (m > 0) q *= st.lbfgs_s.back().dot(st.lbfgs_y.back()) / st.lbfgs_y.back().squaredNorm();
+  for (size_t k = 0; k < m; ++k) {
+    const double beta = rho[k] * st.lbfgs_y[k].dot(q);
+    q += (alpha[k] - beta) * st.lbfgs_s[k];
+  }
+  return -q;
+}
+
+void iterate_lbfgs(const Model& model, const IkTargets& goal, const IkSettings& s, IkState& st,
+                   const NewtonSettings& newton, IkIteration& it) {
+  if (st.gradient.size() == 0) st.gradient = gradient_at(model, goal, s, st, newton);
+  const Eigen::VectorXd g = st.gradient;
+  Eigen::VectorXd d = lbfgs_direction(st, g);
+  if (!(g.dot(d) < 0)) {
+    st.lbfgs_s.clear();
+    st.lbfgs_y.clear();
+    d = -g;
+  }
+  const double slope = g.dot(d);
+  double alpha = 1.0;
+  for (int k = 0; k <= 20; ++k, alpha *= 0.5) {
+    Trial t = try_controls(model, goal, s, st, st.eq.u + alpha * d, newton, it);
+    if (t.objective <= st.objective + 1e-4 * alpha * slope) {
+      const double O0 = st.objective;
+      const Eigen::VectorXd u0 = st.eq.u;
+      accept(st, std::move(t), it);
+      st.gradient = gradient_at(model, goal, s, st, newton);
+      const Eigen::VectorXd sk = st.eq.u - u0, yk = st.gradient - g;
+      if (sk.dot(yk) > 1e-12 * sk.norm() * yk.norm()) {
+        st.lbfgs_s.push_back(sk);
+        st.lbfgs_y.push_back(yk);
+        if (st.lbfgs_s.size() > kLbfgsMemory) {
+          st.lbfgs_s.erase(st.lbfgs_s.begin());
+          st.lbfgs_y.erase(st.lbfgs_y.begin());
+        }
+      }
+      if (st.objective >= O0 * (1.0 - stationary_decrease(s, st) * 1e-2))
+        finish_stage(model, goal, s, st, true, "stationary: the objective stopped decreasing");
+      return;
+    }
+  }
+  finish_stage(model, goal, s, st, true, "stationary: the line search found no decrease");
+}
+
+} // namespace
+
+IkState ik_start(const Model& model, const IkTargets& goal, const IkSettings& s, const Eigen::VectorXd& u0,
+                 const Eigen::VectorXd& x0, const NewtonSettings& newton) {
+  if (goal.features.size() != goal.targets.size())
+    throw std::invalid_argument("IK: one target per feature is required");
+  if (u0.size() != model.num_controls()) throw std::invalid_argument("IK: control vector has the wrong length");
+  if (s.method == IkMethod::gauss_newton && s.regularizer.weight > 0 && s.regularizer.kind == RegularizerKind::elastic)
+    throw std::invalid_argument("IK: the elastic regularizer is not least squares; use lbfgs or gradient-descent");
+  IkState st;
+  st.workspace = std::make_unique<StaticsWorkspace>(model);
+  st.spare = std::make_unique<StaticsWorkspace>(model);
+  st.eq = solve_equilibrium(model, u0, x0, *st.workspace, newton);
+  if (!st.eq.ok) throw std::runtime_error("IK: initial " + st.eq.message);
+  st.weight = s.regularizer.weight;
+  st.objective = objective_value(model, goal, s.regularizer, st.weight, st.eq.x);
+  IkIteration first;
+  first.objective = st.objective;
+  first.target_objective = target_objective(goal, st.eq.x);
+  first.weight = st.weight;
+  first.statics_solves = 1;
+  first.newton_iterations = st.eq.report.iterations;
+  st.history.push_back(first);
+  if (goal.features.empty() || model.num_controls() == 0) {
+    st.done = true;
+    st.message = goal.features.empty() ? "no features: nothing to reach" : "no handles: nothing to control";
+  }
+  return st;
+}
+
+void ik_iterate(const Model& model, const IkTargets& goal, const IkSettings& s, IkState& st,
+                const NewtonSettings& newton) {
+  if (st.done) return;
+  if (final_stage(s, st) && target_objective(goal, st.eq.x) < s.tolerance && st.weight == 0.0) {
+    st.done = true;
+    st.message = "targets reached";
+    return;
+  }
+  IkIteration it;
+  it.weight = st.weight;
+  switch (s.method) {
+  case IkMethod::gauss_newton: iterate_gauss_newton(model, goal, s, st, newton, it); break;
+  case IkMethod::gradient_descent: iterate_gradient_descent(model, goal, s, st, newton, it); break;
+  case IkMethod::lbfgs: iterate_lbfgs(model, goal, s, st, newton, it); break;
+  }
+  it.objective = st.objective;
+  it.target_objective = target_objective(goal, st.eq.x);
+  st.history.push_back(it);
+  if (!st.done && st.weight == 0.0 && it.target_objective < s.tolerance) {
+    st.done = true;
+    st.stalled = false;
+    st.message = "targets reached";
+  }
+}
+
+IkResult solve_ik(const Model& model, const IkTargets& goal, const IkSettings& s, const Eigen::VectorXd& u0,
+                  const Eigen::VectorXd& x0, const NewtonSettings& newton) {
+  IkState st = ik_start(model, goal, s, u0, x0, newton);
+  int iterations = 0;
+  while (!st.done && iterations < s.max_iterations) {
+    ik_iterate(model, goal, s, st, newton);
+    ++iterations;
+  }
+  IkResult res;
+  res.u = st.eq.u;
+  res.x = st.eq.x;
+  res.objective = target_objective(goal, st.eq.x);
+  const Eigen::VectorXd r = feature_residuals(goal, st.eq.x);
+  for (Eigen::Index f = 0; f < r.size() / 2; ++f)
+    res.max_feature_error = std::max(res.max_feature_error, r.segment<2>(2 * f).norm());
+  res.reachable = res.objective < s.tolerance;
+  res.converged = st.done;
+  res.iterations = iterations;
+  res.history = std::move(st.history);
+  if (st.done) {
+    res.message = st.message;
+    if (!res.reachable) {
+      std::ostringstream m;
+      m << "; targets not reached (O = " << res.objective << ", max feature error " << res.max_feature_error
+        << "): not reachable from here, this is the best least-squares fit the method found";
+      res.message += m.str();
+    }
+  } else {
+    std::ostringstream m;
+    m << "iteration limit (" << s.max_iterations << ") reached with O = " << res.objective;
+    res.message = m.str();
+  }
+  return res;
+}
+
+} // namespace softmanip

@@ -1,0 +1,171 @@
+// Gradients through the static equilibrium: ∂F/∂u of the pins on rotating handles, dx/du by
+// sparse solves, the adjoint, and every finite-difference path of the course for checking them.
+
+#include "softmanip/ik.hpp"
+
+#include <stdexcept>
+
+namespace softmanip {
+
+Eigen::MatrixXd force_control_jacobian(const Model& model, const Eigen::VectorXd& u) {
+  // F = −∇E and ∇_{x_i} E_pin = k (x_i − p′_j(u)), so ∂F_i/∂u = k ∂p′_j/∂u.
+  const Eigen::MatrixXd dp = pin_anchors_jacobian(model, u);
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(model.num_dofs(), model.num_controls());
+  for (size_t j = 0; j < model.pins.size(); ++j)
+    G.middleRows<2>(2 * model.pins[j].node) += model.pin_stiffness * dp.middleRows<2>(2 * j);
+  return G;
+}
+
+Eigen::VectorXd force_control_jacobian_transpose_times(const Model& model, const Eigen::VectorXd& u,
+                                                       const Eigen::VectorXd& lambda) {
+  const int H = model.num_handles();
+  Eigen::VectorXd out = Eigen::VectorXd::Zero(3 * H);
+  for (const Pin& pin : model.pins) {
+    const Eigen::Vector2d l = model.pin_stiffness * node(lambda, pin.node);
+    const double th = u[2 * H + pin.handle];
+    const Eigen::Vector2d dR_offset(-std::sin(th) * pin.offset.x() - std::cos(th) * pin.offset.y(),
+                                    std::cos(th) * pin.offset.x() - std::sin(th) * pin.offset.y());
+    out.segment<2>(2 * pin.handle) += l;
+    out[2 * H + pin.handle] += l.dot(dR_offset);
+  }
+  return out;
+}
+
+Equilibrium solve_equilibrium(const Model& model, const Eigen::VectorXd& u, const Eigen::VectorXd& x_start,
+                              StaticsWorkspace& ws, const NewtonSettings& newton) {
+  Equilibrium eq;
+  eq.u = u;
+  eq.x = x_start;
+  Eigen::VectorXd x = x_start;
+  eq.report = solve_statics(model, u, x, ws, newton);
+  if (!eq.report.converged) {
+    eq.message = "statics failed: " + eq.report.message;
+    return eq;
+  }
+  const bool exact_factor = eq.report.iterations > 0 && ws.solver.factorized() && eq.report.last_shift == 0.0 &&
+                            newton.definiteness == Definiteness::adaptive_shift;
+  if (!exact_factor) {
+    const Energy energy(model, ws.layout, pin_anchors(model, u));
+    energy.hessian(x, ws.hessian);
+    if (!ws.solver.factorize(ws.hessian)) {
+      eq.message = "the equilibrium is not a strict minimum (Hessian not positive definite)";
+      return eq;
+    }
+  }
+  eq.factor_at_solution = !exact_factor;
+  eq.x = x;
+  eq.ok = true;
+  return eq;
+}
+
+namespace {
+
+/// x*(u') for the finite-difference paths: warm-started from the equilibrium, driven to round-off.
+Eigen::VectorXd resolve(const GradientContext& c, StaticsWorkspace& scratch, const Eigen::VectorXd& u) {
+  NewtonSettings tight = c.newton;
+  tight.polish_iterations = 3;
+  Eigen::VectorXd x = c.eq.x;
+  const NewtonReport r = solve_statics(c.model, u, x, scratch, tight);
+  if (!r.converged) throw std::runtime_error("finite-difference statics solve failed: " + r.message);
+  return x;
+}
+
+/// Central differences of x*(u): a 2N × 3H matrix.
+Eigen::MatrixXd fd_dxdu(const GradientContext& c) {
+  StaticsWorkspace scratch(c.model);
+  const Eigen::Index n = c.eq.u.size();
+  Eigen::MatrixXd D(c.eq.x.size(), n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    Eigen::VectorXd up = c.eq.u, um = c.eq.u;
+    up[k] += c.fd_step;
+    um[k] -= c.fd_step;
+    D.col(k) = (resolve(c, scratch, up) - resolve(c, scratch, um)) / (2 * c.fd_step);
+  }
+  return D;
+}
+
+/// Central differences of O(x) per dof.
+Eigen::VectorXd fd_dOdx(const GradientContext& c) {
+  const double eps = 1e-6;
+  Eigen::VectorXd x = c.eq.x, g(x.size());
+  for (Eigen::Index i = 0; i < x.size(); ++i) {
+    x[i] = c.eq.x[i] + eps;
+    const double Op = objective_value(c.model, c.goal, c.regularizer, c.weight, x);
+    x[i] = c.eq.x[i] - eps;
+    const double Om = objective_value(c.model, c.goal, c.regularizer, c.weight, x);
+    x[i] = c.eq.x[i];
+    g[i] = (Op - Om) / (2 * eps);
+  }
+  return g;
+}
+
+/// Central differences of F(x*; u) = −∇E in u at fixed x*.
+Eigen::MatrixXd fd_dFdu(const GradientContext& c) {
+  const Eigen::Index n = c.eq.u.size();
+  Eigen::MatrixXd G(c.eq.x.size(), n);
+  Eigen::VectorXd gp, gm;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    Eigen::VectorXd up = c.eq.u, um = c.eq.u;
+    up[k] += c.fd_step;
+    um[k] -= c.fd_step;
+    Energy(c.model, c.ws.layout, pin_anchors(c.model, up)).gradient(c.eq.x, gp);
+    Energy(c.model, c.ws.layout, pin_anchors(c.model, um)).gradient(c.eq.x, gm);
+    G.col(k) = -(gp - gm) / (2 * c.fd_step);
+  }
+  return G;
+}
+
+Eigen::VectorXd dOdx(const GradientContext& c) {
+  return objective_gradient_x(c.model, c.goal, c.regularizer, c.weight, c.eq.x);
+}
+
+} // namespace
+
+Eigen::MatrixXd solve_with_hessian(const GradientContext& c, const Eigen::MatrixXd& B) {
+  Eigen::MatrixXd X = c.ws.solver.solve(B);
+  if (c.eq.factor_at_solution) return X;
+  // The Newton workspace's matrix is free once the factorization exists: assemble H(x*) into it.
+  const Energy energy(c.model, c.ws.layout, pin_anchors(c.model, c.eq.u));
+  energy.hessian(c.eq.x, c.ws.hessian);
+  const double target = 1e-13 * B.norm();
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::MatrixXd R = B - c.ws.hessian.selfadjointView<Eigen::Lower>() * X;
+    if (R.norm() <= target) break;
+    X += c.ws.solver.solve(R);
+  }
+  return X;
+}
+
+Eigen::MatrixXd equilibrium_jacobian(const GradientContext& c) {
+  return solve_with_hessian(c, force_control_jacobian(c.model, c.eq.u));
+}
+
+Eigen::VectorXd objective_gradient_u(const GradientContext& c, GradientPath path) {
+  if (c.eq.u.size() == 0) return Eigen::VectorXd(0);
+  switch (path) {
+  case GradientPath::fd_objective: {
+    StaticsWorkspace scratch(c.model);
+    Eigen::VectorXd g(c.eq.u.size());
+    for (Eigen::Index k = 0; k < g.size(); ++k) {
+      Eigen::VectorXd up = c.eq.u, um = c.eq.u;
+      up[k] += c.fd_step;
+      um[k] -= c.fd_step;
+      const double Op = objective_value(c.model, c.goal, c.regularizer, c.weight, resolve(c, scratch, up));
+      const double Om = objective_value(c.model, c.goal, c.regularizer, c.weight, resolve(c, scratch, um));
+      g[k] = (Op - Om) / (2 * c.fd_step);
+    }
+    return g;
+  }
+  case GradientPath::fd_pieces: return fd_dxdu(c).transpose() * fd_dOdx(c);
+  case GradientPath::analytic_dOdx: return fd_dxdu(c).transpose() * dOdx(c);
+  case GradientPath::solve_dxdu: return solve_with_hessian(c, fd_dFdu(c)).transpose() * dOdx(c);
+  case GradientPath::analytic: return equilibrium_jacobian(c).transpose() * dOdx(c);
+  case GradientPath::adjoint: {
+    const Eigen::VectorXd lambda = solve_with_hessian(c, dOdx(c));
+    return force_control_jacobian_transpose_times(c.model, c.eq.u, lambda);
+  }
+  }
+  throw std::logic_error("unknown gradient path");
+}
+
+} // namespace softmanip

@@ -1,0 +1,63 @@
+#pragma once
+/// @file colormap.hpp
+/// A small perceptual colormap (viridis) for the energy coloring, plus the categorical palette of
+/// the convergence plots. Header-only: a table and a linear interpolation, nothing to link.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+
+namespace softmanip::render_detail {
+
+struct Rgb {
+  double r = 0.0, g = 0.0, b = 0.0; ///< components in [0, 1]
+};
+
+/// Viridis (matplotlib's default map by van der Walt & Smith) sampled at 11 evenly spaced points.
+/// Its lightness rises monotonically, so the picture reads correctly in grayscale and for
+/// color-blind viewers; piecewise-linear interpolation between these samples is visually
+/// indistinguishable from the full 256-entry table at the sizes we draw.
+inline constexpr std::array<Rgb, 11> kViridis = {{
+    {68 / 255.0, 1 / 255.0, 84 / 255.0},
+    {72 / 255.0, 36 / 255.0, 117 / 255.0},
+    {65 / 255.0, 68 / 255.0, 135 / 255.0},
+    {53 / 255.0, 95 / 255.0, 141 / 255.0},
+    {42 / 255.0, 120 / 255.0, 142 / 255.0},
+    {33 / 255.0, 145 / 255.0, 140 / 255.0},
+    {34 / 255.0, 168 / 255.0, 132 / 255.0},
+    {68 / 255.0, 191 / 255.0, 112 / 255.0},
+    {122 / 255.0, 209 / 255.0, 81 / 255.0},
+    {189 / 255.0, 223 / 255.0, 38 / 255.0},
+    {253 / 255.0, 231 / 255.0, 37 / 255.0},
+}};
+
+/// Viridis at t ∈ [0, 1] (clamped; NaN maps to 0).
+inline Rgb viridis(double t) {
+  if (!(t > 0.0)) return kViridis.front(); // also catches NaN
+  if (t >= 1.0) return kViridis.back();
+  const double s = t * static_cast<double>(kViridis.size() - 1);
+  const auto i = static_cast<std::size_t>(std::floor(s));
+  const double f = s - static_cast<double>(i);
+  const Rgb& a = kViridis[i];
+  const Rgb& b = kViridis[std::min(i + 1, kViridis.size() - 1)];
+  return {a.r + f * (b.r - a.r), a.g + f * (b.g - a.g), a.b + f * (b.b - a.b)};
+}
+
+/// Matplotlib's "tab10" palette: ten well-separated hues for plot series (cycled beyond ten).
+inline constexpr std::array<Rgb, 10> kSeriesPalette = {{
+    {0.122, 0.467, 0.706},
+    {1.000, 0.498, 0.055},
+    {0.173, 0.627, 0.173},
+    {0.839, 0.153, 0.157},
+    {0.580, 0.404, 0.741},
+    {0.549, 0.337, 0.294},
+    {0.890, 0.467, 0.761},
+    {0.498, 0.498, 0.498},
+    {0.737, 0.741, 0.133},
+    {0.090, 0.745, 0.812},
+}};
+
+inline Rgb series_color(std::size_t i) { return kSeriesPalette[i % kSeriesPalette.size()]; }
+
+} // namespace softmanip::render_detail

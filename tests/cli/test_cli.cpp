@@ -1,0 +1,403 @@
+// The `softmanip` command-line tool, run as a user would: exit statuses, files written (or not),
+// messages. Each test runs the built binary (SOFTMANIP_CLI) in a fresh temporary directory.
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct Outcome {
+  int status = -1;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class Cli : public ::testing::Test {
+protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    std::random_device rd;
+    dir_ = fs::temp_directory_path() /
+           ("softmanip_cli_" + std::string(info->name()) + "_" + std::to_string(rd()) + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    std::error_code ec;
+    if (!HasFailure()) fs::remove_all(dir_, ec);
+    else std::cerr << "keeping " << dir_ << " for inspection\n";
+  }
+
+  /// Runs `softmanip ARGS` in the test directory; stdout and stderr are captured.
+  Outcome run(const std::string& args) const {
+    const std::string command = "cd '" + dir_.string() + "' && '" SOFTMANIP_CLI "' " + args +
+                                " >stdout.txt 2>stderr.txt </dev/null";
+    const int raw = std::system(command.c_str());
+    Outcome r;
+    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + (WIFSIGNALED(raw) ? WTERMSIG(raw) : 0);
+    r.out = slurp(dir_ / "stdout.txt");
+    r.err = slurp(dir_ / "stderr.txt");
+    fs::remove(dir_ / "stdout.txt");
+    fs::remove(dir_ / "stderr.txt");
+    return r;
+  }
+
+  void write(const std::string& name, const std::string& text) const {
+    std::ofstream(dir_ / name, std::ios::binary) << text;
+  }
+  bool exists(const std::string& name) const { return fs::exists(dir_ / name); }
+  json read_json(const std::string& name) const { return json::parse(slurp(dir_ / name)); }
+  /// The files in the test directory, besides `keep`.
+  std::vector<std::string> files_except(const std::string& keep = "") const {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir_))
+      if (e.path().filename() != keep) names.push_back(e.path().filename().string());
+    return names;
+  }
+  bool is_png(const std::string& name) const {
+    const std::string bytes = slurp(dir_ / name);
+    return bytes.size() > 8 && bytes.compare(0, 8, std::string("\x89PNG\r\n\x1a\n", 8)) == 0;
+  }
+
+  fs::path dir_;
+};
+
+std::string describe(const Outcome& r) {
+  return "status " + std::to_string(r.status) + "\n--- stdout:\n" + r.out + "\n--- stderr:\n" + r.err;
+}
+
+/// Every number in j is finite and every position is an [x, y] pair of numbers.
+void expect_positions(const json& positions, std::size_t n) {
+  ASSERT_TRUE(positions.is_array());
+  ASSERT_EQ(positions.size(), n);
+  for (const json& p : positions) {
+    ASSERT_TRUE(p.is_array());
+    ASSERT_EQ(p.size(), 2u);
+    for (const json& v : p) {
+      ASSERT_TRUE(v.is_number());
+      EXPECT_TRUE(std::isfinite(v.get<double>()));
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// statics
+
+TEST_F(Cli, StaticsDefaultWritesResult) {
+  const Outcome r = run("statics default --output result.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(r.out.find("converged"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("90 nodes"), std::string::npos) << r.out;
+  ASSERT_TRUE(exists("result.json"));
+  EXPECT_FALSE(exists("result.json.tmp"));
+  const json j = read_json("result.json");
+  expect_positions(j.at("positions"), 90);
+  EXPECT_EQ(j.at("converged"), true);
+  EXPECT_GE(j.at("iterations").get<int>(), 1);
+  for (const char* key : {"energy", "gradient_norm", "force_scale"}) {
+    ASSERT_TRUE(j.at(key).is_number()) << key;
+    EXPECT_TRUE(std::isfinite(j.at(key).get<double>())) << key;
+  }
+  EXPECT_TRUE(j.at("message").is_string());
+  EXPECT_EQ(j.at("control").size(), 6u);
+  EXPECT_TRUE(j.at("scene").is_object());
+}
+
+TEST_F(Cli, StaticsPngHasPngSignature) {
+  const Outcome r = run("statics default --png picture.png");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  ASSERT_TRUE(exists("picture.png"));
+  EXPECT_TRUE(is_png("picture.png"));
+  EXPECT_EQ(files_except().size(), 1u) << "no temporary file may remain";
+}
+
+TEST_F(Cli, ControlMovesLeftHandleInBothSpellings) {
+  const Outcome base = run("statics default --output base.json");
+  ASSERT_EQ(base.status, 0) << describe(base);
+  const Outcome joined = run("statics default --control=-0.1,0,0,0,0,0 --output joined.json");
+  ASSERT_EQ(joined.status, 0) << describe(joined);
+  const Outcome separate = run("statics default --control -0.1,0,0,0,0,0 --output separate.json");
+  ASSERT_EQ(separate.status, 0) << describe(separate);
+  const Outcome leading_dot = run("statics default --control -.1,0,0,0,0,0 --output dot.json");
+  ASSERT_EQ(leading_dot.status, 0) << describe(leading_dot);
+
+  const json b = read_json("base.json").at("positions");
+  for (const char* name : {"joined.json", "separate.json", "dot.json"}) {
+    const json m = read_json(name).at("positions");
+    ASSERT_EQ(m.size(), 90u);
+    // The default bar has 3 rows: nodes 0, 1, 2 are the left column (glued to handle 0),
+    // nodes 87, 88, 89 the right one.
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(m[i][0].get<double>() - b[i][0].get<double>(), -0.1, 1e-3) << name << " node " << i;
+      EXPECT_NEAR(m[i][1].get<double>() - b[i][1].get<double>(), 0.0, 1e-3) << name << " node " << i;
+      EXPECT_NEAR(m[89 - i][0].get<double>() - b[89 - i][0].get<double>(), 0.0, 1e-3) << name;
+    }
+    EXPECT_EQ(read_json(name).at("control")[0].get<double>(), -0.1) << name;
+  }
+}
+
+TEST_F(Cli, WrongControlCountIsBadInput) {
+  const Outcome r = run("statics default --control=-0.1,0,0,0 --output result.json");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("softmanip: error: --control: expected 6 values (3 per handle), got 4"), std::string::npos)
+      << r.err;
+  EXPECT_FALSE(exists("result.json"));
+}
+
+TEST_F(Cli, MalformedControlIsBadInput) {
+  for (const char* control : {"--control=0,0,abc,0,0,0", "--control=0,,0,0,0,0", "--control=0,0,0,0,0,inf",
+                              "--control 0,0,0,0,0,1e999"}) {
+    const Outcome r = run(std::string("statics default ") + control + " --output result.json");
+    EXPECT_EQ(r.status, 2) << control << "\n" << describe(r);
+    EXPECT_NE(r.err.find("--control"), std::string::npos) << r.err;
+    EXPECT_FALSE(exists("result.json"));
+  }
+}
+
+TEST_F(Cli, UnsupportedOutputExtensionsWriteNothing) {
+  Outcome r = run("statics default --output result.json --png picture.jpg");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("--png"), std::string::npos) << r.err;
+  r = run("statics default --output result.txt --png picture.png");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("--output"), std::string::npos) << r.err;
+  r = run("render default --output picture.bmp");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_TRUE(files_except().empty());
+}
+
+TEST_F(Cli, UnwritableOutputPathWritesNothing) {
+  const Outcome r = run("statics default --output no/such/dir/result.json --png picture.png");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("softmanip: error: --output:"), std::string::npos) << r.err;
+  EXPECT_TRUE(files_except().empty());
+}
+
+TEST_F(Cli, StaticsFailureIsStatus3AndWritesNothing) {
+  // A load far beyond what the bar can carry: Newton hits its iteration limit.
+  write("overload.json", R"({"loads": [{"node": 45, "force": [0, -1e12]}]})");
+  const Outcome r = run("statics overload.json --output result.json --png picture.png");
+  EXPECT_EQ(r.status, 3) << describe(r);
+  EXPECT_NE(r.err.find("softmanip: error: statics:"), std::string::npos) << r.err;
+  EXPECT_EQ(files_except("overload.json").size(), 0u);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Bad scenes: exit 2, the JSON path named, nothing written.
+
+struct BadScene {
+  const char* name;
+  const char* json;  ///< nullptr: the file does not exist
+  const char* where; ///< expected in the message
+};
+
+const BadScene bad_scenes[] = {
+    {"malformed_json", R"({"density": 1,)", "bad.json: malformed JSON"},
+    {"unknown_key", R"({"desnity": 2})", "/desnity"},
+    {"wrong_type", R"({"density": "heavy"})", "/density"},
+    {"handle_node_out_of_range", R"({"handles": [{"nodes": [0, 1000]}]})", "/handles/0/nodes/1"},
+    {"inverted_triangle",
+     R"({"mesh": {"vertices": [[0, 0], [1, 0], [0, 1]], "triangles": [[0, 2, 1]]}})", "/mesh/triangles/0"},
+    {"negative_mu", R"({"material": {"mu": -1}})", "/material/mu"},
+    {"zero_timestep", R"({"timestep": 0})", "/timestep"},
+    {"box_selects_no_node", R"({"handles": [{"box": [[5, 5], [6, 6]]}]})", "/handles/0/box"},
+    {"feature_outside_mesh", R"({"features": [{"point": [5, 5]}], "targets": [[0, 0]]})", "/features/0/point"},
+    {"missing_file", nullptr, "bad.json"},
+};
+
+TEST_F(Cli, BadScenesAreBadInputAndWriteNothing) {
+  for (const BadScene& c : bad_scenes) {
+    SCOPED_TRACE(c.name);
+    fs::remove(dir_ / "bad.json");
+    if (c.json) write("bad.json", c.json);
+    const std::vector<std::string> commands = {
+        "statics bad.json --output result.json --png picture.png",
+        "simulate bad.json --steps 2 --output frames.json --png last.png",
+        "check-derivatives bad.json --json",
+        "render bad.json --output picture.png",
+    };
+    for (const std::string& command : commands) {
+      const Outcome r = run(command);
+      EXPECT_EQ(r.status, 2) << command << "\n" << describe(r);
+      EXPECT_NE(r.err.find(std::string("softmanip: error: ") + c.where), std::string::npos)
+          << command << "\n" << r.err;
+      EXPECT_TRUE(r.out.empty()) << command << "\n" << r.out;
+      EXPECT_TRUE(files_except("bad.json").empty()) << command;
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// simulate
+
+TEST_F(Cli, SimulateDefaultWritesFrames) {
+  const Outcome r = run("simulate default --steps 5 --output frames.json --png last.png");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(r.out.find("kinetic energy"), std::string::npos) << r.out;
+  EXPECT_TRUE(r.err.empty()) << "no progress bar when stderr is not a terminal: " << r.err;
+  EXPECT_TRUE(is_png("last.png"));
+  const json j = read_json("frames.json");
+  EXPECT_EQ(j.at("timestep").get<double>(), 0.01);
+  const json& frames = j.at("frames");
+  ASSERT_EQ(frames.size(), 6u);
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    EXPECT_NEAR(frames[k].at("time").get<double>(), 0.01 * static_cast<double>(k), 1e-15);
+    expect_positions(frames[k].at("positions"), 90);
+  }
+  // Frame 0 is the rest state: the default bar's nodes on a regular grid from (0, 0.45).
+  const json& first = frames[0].at("positions");
+  EXPECT_EQ(first[0][0].get<double>(), 0.0);
+  EXPECT_EQ(first[0][1].get<double>(), 0.45);
+  EXPECT_NEAR(first[89][0].get<double>(), 1.0, 1e-15);
+  EXPECT_NEAR(first[89][1].get<double>(), 0.55, 1e-15);
+  // Under gravity the bar sags: the middle moves down.
+  EXPECT_LT(frames[5].at("positions")[46][1].get<double>(), first[46][1].get<double>());
+  EXPECT_TRUE(j.at("scene").is_object());
+}
+
+TEST_F(Cli, SimulateTimestepOption) {
+  const Outcome r = run("simulate default --steps 2 --timestep 0.005 --output frames.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  const json j = read_json("frames.json");
+  EXPECT_EQ(j.at("timestep").get<double>(), 0.005);
+  EXPECT_EQ(j.at("frames").size(), 3u);
+}
+
+TEST_F(Cli, SimulateBadOptionsAreBadInput) {
+  for (const char* args : {"--steps 0", "--steps -2", "--steps two", "--steps 2 --timestep 0",
+                           "--steps 2 --timestep -0.01", "", "--steps 2 --png last.gif"}) {
+    const Outcome r = run(std::string("simulate default ") + args + " --output frames.json");
+    EXPECT_EQ(r.status, 2) << args << "\n" << describe(r);
+    EXPECT_NE(r.err.find("softmanip: error: "), std::string::npos) << r.err;
+    EXPECT_TRUE(files_except().empty()) << args;
+  }
+}
+
+TEST_F(Cli, SimulateFailureIsStatus3AndWritesNothing) {
+  write("overload.json", R"({"loads": [{"node": 45, "force": [0, -1e12]}]})");
+  const Outcome r = run("simulate overload.json --steps 3 --output frames.json --png last.png");
+  EXPECT_EQ(r.status, 3) << describe(r);
+  EXPECT_NE(r.err.find("softmanip: error: step 1:"), std::string::npos) << r.err;
+  EXPECT_EQ(files_except("overload.json").size(), 0u);
+}
+
+// ---------------------------------------------------------------------------------------------
+// check-derivatives
+
+TEST_F(Cli, CheckDerivativesDefaultPasses) {
+  const Outcome r = run("check-derivatives default");
+  EXPECT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(r.out.find("elastic"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("perturbed"), std::string::npos) << r.out;
+}
+
+TEST_F(Cli, CheckDerivativesJson) {
+  const Outcome r = run("check-derivatives default --control=0.01,-0.02,0.03,0,0.1,-0.2 --json");
+  EXPECT_EQ(r.status, 0) << describe(r);
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j.at("passed"), true);
+  ASSERT_EQ(j.at("states").size(), 2u);
+  EXPECT_EQ(j["states"][0].at("name"), "rest");
+  EXPECT_EQ(j["states"][1].at("name"), "perturbed");
+  for (const json& state : j.at("states")) {
+    EXPECT_EQ(state.at("passed"), true) << state.dump(2);
+    std::vector<std::string> terms;
+    for (const json& c : state.at("checks")) {
+      terms.push_back(c.at("term"));
+      for (const char* key : {"gradient_abs_error", "gradient_rel_error", "hessian_abs_error", "hessian_rel_error"})
+        EXPECT_TRUE(c.at(key).is_number()) << key;
+      EXPECT_TRUE(c.at("passed").is_boolean());
+    }
+    EXPECT_EQ(terms, (std::vector<std::string>{"elastic", "pins", "external", "total"}));
+  }
+}
+
+TEST_F(Cli, CheckDerivativesFailureIsStatus1) {
+  // A tolerance no finite difference can meet.
+  const Outcome r = run("check-derivatives default --tolerance 1e-30 --json");
+  EXPECT_EQ(r.status, 1) << describe(r);
+  EXPECT_EQ(json::parse(r.out).at("passed"), false);
+}
+
+// ---------------------------------------------------------------------------------------------
+// render
+
+TEST_F(Cli, RenderResultJson) {
+  ASSERT_EQ(run("statics default --control=0,0,0,0.1,0,0.3 --output result.json").status, 0);
+  const Outcome r = run("render result.json --output picture.png");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_TRUE(is_png("picture.png"));
+  EXPECT_NE(r.out.find("result"), std::string::npos) << r.out;
+}
+
+TEST_F(Cli, RenderSceneFramesAndSvg) {
+  write("scene.json", R"({"mesh": {"bar": {"columns": 10, "rows": 2}}, "density": 2})");
+  Outcome r = run("render scene.json --output scene.svg");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(slurp(dir_ / "scene.svg").find("<svg"), std::string::npos);
+  r = run("render default --output default.png");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_TRUE(is_png("default.png"));
+  ASSERT_EQ(run("simulate scene.json --steps 2 --output frames.json").status, 0);
+  r = run("render frames.json --output last.png");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_TRUE(is_png("last.png"));
+}
+
+TEST_F(Cli, RenderBadResultNamesJsonPath) {
+  ASSERT_EQ(run("statics default --output result.json").status, 0);
+  json j = read_json("result.json");
+  j["positions"][3] = json::array({1.0});
+  write("broken.json", j.dump());
+  Outcome r = run("render broken.json --output picture.png");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("/positions/3"), std::string::npos) << r.err;
+  j = read_json("result.json");
+  j["scene"]["material"]["mu"] = -5;
+  write("broken.json", j.dump());
+  r = run("render broken.json --output picture.png");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("/scene/material/mu"), std::string::npos) << r.err;
+  EXPECT_FALSE(exists("picture.png"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// help and command-line errors
+
+TEST_F(Cli, HelpForEverySubcommand) {
+  for (const char* sub : {"", "statics ", "simulate ", "check-derivatives ", "render "}) {
+    const Outcome r = run(std::string(sub) + "--help");
+    EXPECT_EQ(r.status, 0) << sub << "\n" << describe(r);
+    EXPECT_NE(r.out.find("Usage:"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("Exit status"), std::string::npos) << r.out;
+  }
+}
+
+TEST_F(Cli, CommandLineErrorsAreBadInput) {
+  for (const char* args : {"", "no-such-command", "statics", "statics default --no-such-option",
+                           "render default"}) {
+    const Outcome r = run(args);
+    EXPECT_EQ(r.status, 2) << args << "\n" << describe(r);
+    EXPECT_NE(r.err.find("softmanip: error: "), std::string::npos) << r.err;
+  }
+}
+
+} // namespace

@@ -1,0 +1,319 @@
+// Rendering: pictures are checked by loading them back and probing pixels, not by comparing with
+// stored reference images (which would break on any font or anti-aliasing change).
+
+#include "render/colormap.hpp"
+#include "softmanip/model.hpp"
+#include "softmanip/render.hpp"
+#include "softmanip/scene.hpp"
+
+#include <cairo.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <numbers>
+#include <random>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+using namespace softmanip;
+
+namespace {
+
+/// A fresh directory per test, removed afterwards.
+class RenderTest : public ::testing::Test {
+protected:
+  void SetUp() override {
+    std::random_device rd;
+    dir_ = fs::temp_directory_path() / ("softmanip-render-" + std::to_string(rd()) + std::to_string(rd()));
+    fs::create_directories(dir_);
+    scene_ = default_scene();
+    model_ = build_model(scene_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::string file(const std::string& name) const { return (dir_ / name).string(); }
+  std::vector<std::string> listing() const {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir_)) names.push_back(e.path().filename().string());
+    return names;
+  }
+  Eigen::VectorXd zero_controls() const { return Eigen::VectorXd::Zero(model_.num_controls()); }
+
+  fs::path dir_;
+  Scene scene_;
+  Model model_;
+};
+
+/// A PNG loaded back into memory, pixels as cairo's native-endian ARGB32 / RGB24 words.
+struct Image {
+  int width = 0, height = 0;
+  std::vector<std::uint32_t> pixels;
+  std::uint32_t at(int x, int y) const { return pixels[static_cast<size_t>(y) * width + x] & 0xFFFFFFu; }
+  bool white(int x, int y) const { return at(x, y) == 0xFFFFFFu; }
+};
+
+Image load_png(const std::string& path) {
+  cairo_surface_t* s = cairo_image_surface_create_from_png(path.c_str());
+  Image img;
+  if (cairo_surface_status(s) == CAIRO_STATUS_SUCCESS) {
+    cairo_surface_flush(s);
+    img.width = cairo_image_surface_get_width(s);
+    img.height = cairo_image_surface_get_height(s);
+    const int stride = cairo_image_surface_get_stride(s);
+    const unsigned char* data = cairo_image_surface_get_data(s);
+    img.pixels.resize(static_cast<size_t>(img.width) * img.height);
+    for (int y = 0; y < img.height; ++y)
+      for (int x = 0; x < img.width; ++x)
+        img.pixels[static_cast<size_t>(y) * img.width + x] =
+            reinterpret_cast<const std::uint32_t*>(data + static_cast<size_t>(y) * stride)[x];
+  }
+  cairo_surface_destroy(s);
+  return img;
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+/// The non-white run of a column closest to the picture's vertical middle: [first, last] rows.
+std::pair<int, int> non_white_run(const Image& img, int x) {
+  int best_first = -1, best_last = -1;
+  for (int y = 0; y < img.height; ++y) {
+    if (img.white(x, y)) continue;
+    int last = y;
+    while (last + 1 < img.height && !img.white(x, last + 1)) ++last;
+    if (best_first < 0 || std::abs((y + last) / 2 - img.height / 2) < std::abs((best_first + best_last) / 2 - img.height / 2)) {
+      best_first = y;
+      best_last = last;
+    }
+    y = last;
+  }
+  return {best_first, best_last};
+}
+
+int channel_distance(std::uint32_t a, std::uint32_t b) {
+  int d = 0;
+  for (int shift : {0, 8, 16}) d = std::max(d, std::abs(static_cast<int>((a >> shift) & 0xFF) - static_cast<int>((b >> shift) & 0xFF)));
+  return d;
+}
+
+std::uint32_t packed(const render_detail::Rgb& c) {
+  auto byte = [](double v) { return static_cast<std::uint32_t>(std::lround(v * 255.0)); };
+  return byte(c.r) << 16 | byte(c.g) << 8 | byte(c.b);
+}
+
+/// A smooth downward bend of the bar (no inversion): y −= 0.1 sin(π X).
+Eigen::VectorXd bent(const Model& model) {
+  Eigen::VectorXd x = model.rest;
+  for (int i = 0; i < model.num_nodes; ++i) x[2 * i + 1] -= 0.1 * std::sin(std::numbers::pi * (model.rest[2 * i] - model.rest[0]));
+  return x;
+}
+
+} // namespace
+
+TEST_F(RenderTest, RestPictureShowsTheBarOnWhite) {
+  const RenderOptions options; // 1200 × 700, everything on, no title
+  const std::string path = file("rest.png");
+  render_scene(scene_, model_, model_.rest, zero_controls(), path, options);
+
+  const Image img = load_png(path);
+  ASSERT_EQ(img.width, options.width);
+  ASSERT_EQ(img.height, options.height);
+  for (auto [x, y] : {std::pair{1, 1}, {img.width - 2, 1}, {1, img.height - 2}, {img.width - 2, img.height - 2}})
+    EXPECT_TRUE(img.white(x, y)) << "corner (" << x << ", " << y << ")";
+
+  // The bar is centered horizontally in the area left of the color bar; the column through its
+  // middle crosses it somewhere near the vertical middle of the picture.
+  const int mid_x = (img.width - 150) / 2;
+  const auto [first, last] = non_white_run(img, mid_x);
+  ASSERT_GE(first, 0) << "no mesh in the middle column";
+  EXPECT_GT(last - first, 30) << "the bar (0.1 tall, ~1000 px wide view) should be ~90 px tall";
+  EXPECT_GT(first, img.height / 4);
+  EXPECT_LT(last, 3 * img.height / 4);
+  // At rest Ψ = 0: the inside of the bar shows the bottom of the colormap.
+  const int center_y = (first + last) / 2;
+  EXPECT_LE(channel_distance(img.at(mid_x + 7, center_y + 5), packed(render_detail::viridis(0.0))), 40);
+
+  // Fill, edges and their anti-aliased blends: many distinct colors in the mesh region.
+  std::set<std::uint32_t> colors;
+  for (int y = first; y <= last; ++y)
+    for (int x = mid_x - 100; x <= mid_x + 100; ++x) colors.insert(img.at(x, y));
+  EXPECT_GE(colors.size(), 3u);
+
+  // Nothing but the picture is left in the directory (the temporary was renamed).
+  EXPECT_EQ(listing(), std::vector<std::string>{"rest.png"});
+}
+
+TEST_F(RenderTest, DeformedAndRotatedPictureDiffers) {
+  RenderOptions options;
+  options.title = "bent, right handle rotated 0.5 rad";
+  const std::string rest = file("rest.png"), moved = file("moved.png");
+  render_scene(scene_, model_, model_.rest, zero_controls(), rest, options);
+  Eigen::VectorXd u = zero_controls();
+  u[2 * model_.num_handles() + 1] = 0.5; // θ of the second handle
+  render_scene(scene_, model_, bent(model_), u, moved, options);
+
+  const Image a = load_png(rest), b = load_png(moved);
+  ASSERT_EQ(a.width, b.width);
+  ASSERT_EQ(a.height, b.height);
+  int differing = 0;
+  for (size_t i = 0; i < a.pixels.size(); ++i) differing += (a.pixels[i] & 0xFFFFFF) != (b.pixels[i] & 0xFFFFFF);
+  EXPECT_GT(differing, 2000);
+
+  // Bending stores energy: some mesh pixel is far from the colormap's bottom.
+  const std::uint32_t bottom = packed(render_detail::viridis(0.0));
+  bool energetic = false;
+  for (int y = 0; y < b.height && !energetic; ++y)
+    for (int x = 0; x < b.width - 160 && !energetic; ++x) {
+      const std::uint32_t p = b.at(x, y);
+      const auto hi = packed(render_detail::viridis(0.6));
+      energetic = channel_distance(p, hi) < 30 && channel_distance(p, bottom) > 100;
+    }
+  EXPECT_TRUE(energetic);
+}
+
+TEST_F(RenderTest, OverwritesAnExistingPicture) {
+  const std::string path = file("a.png");
+  { std::ofstream(path) << "old"; }
+  render_scene(scene_, model_, model_.rest, zero_controls(), path);
+  EXPECT_EQ(load_png(path).width, RenderOptions{}.width);
+  EXPECT_EQ(listing(), std::vector<std::string>{"a.png"});
+}
+
+TEST_F(RenderTest, CustomSizeAndPlainColoring) {
+  RenderOptions options;
+  options.width = 400;
+  options.height = 300;
+  options.color_by_energy = false;
+  options.draw_edges = false;
+  const std::string path = file("small.png");
+  render_scene(scene_, model_, bent(model_), zero_controls(), path, options);
+  const Image img = load_png(path);
+  EXPECT_EQ(img.width, 400);
+  EXPECT_EQ(img.height, 300);
+  // Without a color bar the mesh is centered in the whole width.
+  const auto [first, last] = non_white_run(img, img.width / 2);
+  EXPECT_GE(first, 0);
+  EXPECT_GT(last, first);
+}
+
+TEST_F(RenderTest, WritesSvg) {
+  const std::string path = file("scene.svg");
+  RenderOptions options;
+  options.title = "svg";
+  render_scene(scene_, model_, model_.rest, zero_controls(), path, options);
+  ASSERT_TRUE(fs::exists(path));
+  const std::string text = read_text(path);
+  EXPECT_TRUE(text.rfind("<?xml", 0) == 0 || text.find("<svg") != std::string::npos);
+  EXPECT_NE(text.find("<svg"), std::string::npos);
+  EXPECT_EQ(listing(), std::vector<std::string>{"scene.svg"});
+}
+
+TEST_F(RenderTest, RejectsOtherFormatsWithoutCreatingAnything) {
+  const std::string path = file("a.jpg");
+  try {
+    render_scene(scene_, model_, model_.rest, zero_controls(), path);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.path, "--output");
+    EXPECT_NE(std::string(e.what()).find("'.jpg'"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(render_scene(scene_, model_, model_.rest, zero_controls(), file("noextension")), InputError);
+  EXPECT_THROW(plot_convergence({{"a", {1.0}}}, file("plot.pdf"), "t"), InputError);
+  EXPECT_TRUE(listing().empty());
+}
+
+TEST_F(RenderTest, UnwritableLocationThrowsAndLeavesNothing) {
+  const std::string path = "/nonexistent/dir/a.png";
+  try {
+    render_scene(scene_, model_, model_.rest, zero_controls(), path);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.path, "--output");
+    EXPECT_NE(std::string(e.what()).find("cannot write '/nonexistent/dir/a.png'"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(path));
+  EXPECT_THROW(plot_convergence({{"a", {1.0}}}, "/nonexistent/dir/p.svg", "t"), InputError);
+  EXPECT_FALSE(fs::exists("/nonexistent/dir"));
+}
+
+TEST_F(RenderTest, DestinationIsADirectoryThrowsAndLeavesNoTemporary) {
+  fs::create_directory(dir_ / "taken.png");
+  EXPECT_THROW(render_scene(scene_, model_, model_.rest, zero_controls(), file("taken.png")), InputError);
+  EXPECT_EQ(listing(), std::vector<std::string>{"taken.png"});
+}
+
+TEST_F(RenderTest, RejectsWrongSizes) {
+  EXPECT_THROW(render_scene(scene_, model_, Eigen::VectorXd::Zero(4), zero_controls(), file("a.png")),
+               std::invalid_argument);
+  RenderOptions options;
+  options.width = 0;
+  EXPECT_THROW(render_scene(scene_, model_, model_.rest, zero_controls(), file("a.png"), options), InputError);
+  EXPECT_TRUE(listing().empty());
+}
+
+TEST_F(RenderTest, InvertedTrianglesDoNotBreakTheRange) {
+  Eigen::VectorXd x = model_.rest;
+  x[2 * 40 + 1] += 0.2; // fold a node over its neighbours
+  const std::string path = file("inverted.png");
+  render_scene(scene_, model_, x, zero_controls(), path);
+  const Image img = load_png(path);
+  bool magenta = false;
+  for (std::uint32_t p : img.pixels) magenta |= (p & 0xFFFFFF) == 0xFF00FFu;
+  EXPECT_TRUE(magenta);
+}
+
+TEST_F(RenderTest, ConvergencePlot) {
+  std::vector<PlotSeries> series(2);
+  series[0].label = "gauss-newton";
+  series[1].label = "gradient descent";
+  for (int i = 0; i < 10; ++i) series[0].values.push_back(std::pow(10.0, -1.5 * i));
+  for (int i = 0; i < 30; ++i) series[1].values.push_back(std::pow(0.8, i));
+  series[0].values.push_back(0.0);                                     // drawn on the floor
+  series[1].values.push_back(std::numeric_limits<double>::quiet_NaN()); // skipped
+  const std::string path = file("plot.png");
+  plot_convergence(series, path, "convergence");
+
+  const Image img = load_png(path);
+  ASSERT_EQ(img.width, 900);
+  ASSERT_EQ(img.height, 600);
+  EXPECT_TRUE(img.white(1, 1));
+  // Both series colors appear.
+  int first_color = 0, second_color = 0;
+  for (std::uint32_t p : img.pixels) {
+    first_color += channel_distance(p & 0xFFFFFF, packed(render_detail::series_color(0))) < 20;
+    second_color += channel_distance(p & 0xFFFFFF, packed(render_detail::series_color(1))) < 20;
+  }
+  EXPECT_GT(first_color, 100);
+  EXPECT_GT(second_color, 100);
+
+  plot_convergence(series, file("plot.svg"), "convergence", "residual");
+  EXPECT_NE(read_text(file("plot.svg")).find("<svg"), std::string::npos);
+  // Degenerate inputs still give a picture.
+  plot_convergence({}, file("empty.png"), "nothing");
+  plot_convergence({{"", {0.0, -1.0}}}, file("zeros.png"), "zeros");
+  EXPECT_EQ(load_png(file("zeros.png")).width, 900);
+}
+
+TEST(Colormap, ViridisEndsAndMonotoneLightness) {
+  using render_detail::viridis;
+  EXPECT_EQ(packed(viridis(0.0)), 0x440154u);
+  EXPECT_EQ(packed(viridis(1.0)), 0xFDE725u);
+  EXPECT_EQ(packed(viridis(-3.0)), packed(viridis(0.0)));
+  EXPECT_EQ(packed(viridis(std::nan(""))), packed(viridis(0.0)));
+  double previous = -1.0;
+  for (int i = 0; i <= 100; ++i) {
+    const auto c = viridis(i / 100.0);
+    const double luma = 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b;
+    EXPECT_GT(luma, previous) << "at " << i;
+    previous = luma;
+  }
+}
