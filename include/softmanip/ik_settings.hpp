@@ -31,7 +31,7 @@ struct RegularizerSettings {
   /// the targets. false: a single solve of O + R at the given weight.
   bool continuation = true;
   double continuation_factor = 0.1;  ///< in (0, 1)
-  int continuation_stages = 3;       ///< ≥ 0
+  int continuation_stages = 1;       ///< ≥ 0
 };
 
 /// Default weight of `--regularize` (docs/manipulation.md: chosen so the vertical-targets case
