@@ -4,6 +4,7 @@ add_executable(softmanip_cli
   options.cpp
   json_io.cpp
   commands.cpp
+  ik_commands.cpp
 )
 set_target_properties(softmanip_cli PROPERTIES OUTPUT_NAME softmanip)
 target_link_libraries(softmanip_cli PRIVATE softmanip::softmanip CLI11::CLI11)

@@ -5,7 +5,7 @@
 ///
 /// Exit statuses (also printed in the --help footer):
 ///   0  success
-///   1  a check failed (check-derivatives)
+///   1  a check failed (check-derivatives, check-gradient)
 ///   2  bad input: scene errors (InputError), bad options, command-line parse errors,
 ///      unsupported output extensions, unwritable output paths
 ///   3  a solve failed (statics not converged, a dynamics step failed, a non-finite result)
@@ -13,9 +13,11 @@
 /// On status 2, 3 or 4 no output file is written: inputs and output paths are validated before
 /// solving, and every output is staged in a temporary file and renamed into place only at the end.
 
+#include "softmanip/model.hpp"
 #include "softmanip/scene.hpp"
 
 #include <Eigen/Core>
+#include <chrono>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
@@ -48,10 +50,21 @@ struct SolveError : std::runtime_error {
 /// Long options whose values are numbers or number lists; see normalize_arguments.
 extern const std::vector<std::string_view> numeric_options;
 
+/// The option with an optional numeric value, "--regularize [W]"; see normalize_arguments.
+extern const char* const regularize_option;
+/// The value a bare "--regularize" stands for: kDefaultRegularizerWeight, written exactly.
+std::string default_regularize_text();
+
 /// Copies argv, joining "--opt VALUE" into "--opt=VALUE" for the options in `numeric_options` when
 /// VALUE starts like a negative number ("-0.1,…", "-.5"). CLI11 2.1 takes "-0.1" for a value (a
 /// dash followed by a digit is not a known short flag) but "-.5" for an unknown flag; joining makes
 /// both spellings of every negative list work the same way.
+///
+/// "--regularize" is joined with the next argument when that argument reads as one number
+/// ("0.3", "-1", "inf"), and becomes "--regularize=<default weight>" otherwise. CLI11 cannot tell
+/// an optional value from a positional: "ik --regularize default --method lbfgs" would take the
+/// scene "default" for the weight. So a scene file whose name is a number needs "--regularize=W"
+/// or the scene before the option.
 std::vector<std::string> normalize_arguments(int argc, const char* const* argv);
 
 /// Parses a comma-separated list of finite numbers ("-0.1, 0,2e-3"); an empty string is an empty
@@ -138,6 +151,22 @@ struct LoadedState {
 LoadedState load_scene_or_result(const std::string& path);
 
 // ---------------------------------------------------------------------------------------------
+// commands.cpp: helpers shared by the subcommands
+
+using Clock = std::chrono::steady_clock;
+double milliseconds_since(Clock::time_point start);
+std::string format_number(double v, int precision = 6);
+/// "1.23e-04"
+std::string format_sci(double v);
+/// "[0.1, -0.2, 0]"
+std::string format_vector(const Eigen::VectorXd& v);
+/// "default scene" for "default", else the path.
+std::string scene_label(const std::string& path);
+/// Draws the scene at (x, u) into a file staged in `out` for `option`; render errors name `option`.
+void stage_picture(OutputTransaction& out, const std::string& option, const std::string& path, const Scene& scene,
+                   const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& u, const std::string& title);
+
+// ---------------------------------------------------------------------------------------------
 // commands.cpp
 
 struct StaticsOptions {
@@ -180,5 +209,44 @@ struct RenderCommandOptions {
   std::string title;
 };
 int run_render(const RenderCommandOptions& o);
+
+// ---------------------------------------------------------------------------------------------
+// ik_commands.cpp
+
+/// What to reach, shared by `ik` and `check-gradient`: empty strings / false mean "the scene's".
+struct GoalOptions {
+  std::string targets;       ///< --targets x1,y1,…: 2 numbers per feature
+  bool targets_given = false;
+  std::string regularize;    ///< --regularize [W]: the weight as text (a bare flag gives the default)
+  bool regularize_given = false;
+  std::string regularizer;   ///< --regularizer rigidity|elastic
+};
+
+struct IkOptions {
+  std::string scene;
+  GoalOptions goal;
+  std::string method;        ///< empty: the scene's ik.method
+  std::string gradient;      ///< empty: the scene's ik.gradient
+  int max_iterations = 0;
+  bool max_iterations_given = false;
+  double tolerance = 0.0;
+  bool tolerance_given = false;
+  std::string control;
+  bool control_given = false;
+  std::string output;
+  std::string png;
+  std::string plot;
+};
+int run_ik(const IkOptions& o);
+
+struct CheckGradientOptions {
+  std::string scene;
+  GoalOptions goal;
+  std::string control;
+  bool control_given = false;
+  bool json = false;
+  double tolerance = 1e-4;   ///< allowed relative error of every path against fd-objective
+};
+int run_check_gradient(const CheckGradientOptions& o);
 
 } // namespace softmanip::cli

@@ -1,4 +1,5 @@
-// The subcommands of `softmanip`: statics, simulate, check-derivatives, render.
+// The subcommands of `softmanip`: statics, simulate, check-derivatives, render, and the formatting
+// and picture helpers they share with ik_commands.cpp (declared in cli.hpp).
 // Each validates all of its inputs and output paths first, then solves, then writes its outputs
 // through an OutputTransaction (nothing is written unless everything succeeded).
 
@@ -26,15 +27,11 @@ namespace softmanip::cli {
 using nlohmann::json;
 using nlohmann::ordered_json;
 
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
 double milliseconds_since(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
-std::string format_number(double v, int precision = 6) {
+std::string format_number(double v, int precision) {
   std::ostringstream s;
   s << std::setprecision(precision) << v;
   return s.str();
@@ -56,18 +53,6 @@ std::string format_vector(const Eigen::VectorXd& v) {
 
 std::string scene_label(const std::string& path) { return path == "default" ? "default scene" : path; }
 
-/// Throws SolveError unless the report converged to finite values.
-void require_converged(const std::string& where, const NewtonReport& r, const Eigen::VectorXd& x) {
-  if (!r.converged) {
-    if (!r.message.empty()) throw SolveError(where, r.message);
-    throw SolveError(where, "did not converge (after " + std::to_string(r.iterations) +
-                                " Newton iterations, |grad E| = " + format_sci(r.gradient_norm) + ")");
-  }
-  if (!all_finite(x) || !std::isfinite(r.energy) || !std::isfinite(r.gradient_norm))
-    throw SolveError(where, "the solver returned non-finite values");
-}
-
-/// Draws the picture for `option` into the transaction.
 void stage_picture(OutputTransaction& out, const std::string& option, const std::string& path, const Scene& scene,
                    const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& u, const std::string& title) {
   RenderOptions ro;
@@ -79,6 +64,19 @@ void stage_picture(OutputTransaction& out, const std::string& option, const std:
     // The renderer names "--output" and the temporary file; report the option and file the user gave.
     throw InputError(option, "cannot write \"" + path + "\" (" + e.what() + ")");
   }
+}
+
+namespace {
+
+/// Throws SolveError unless the report converged to finite values.
+void require_converged(const std::string& where, const NewtonReport& r, const Eigen::VectorXd& x) {
+  if (!r.converged) {
+    if (!r.message.empty()) throw SolveError(where, r.message);
+    throw SolveError(where, "did not converge (after " + std::to_string(r.iterations) +
+                                " Newton iterations, |grad E| = " + format_sci(r.gradient_norm) + ")");
+  }
+  if (!all_finite(x) || !std::isfinite(r.energy) || !std::isfinite(r.gradient_norm))
+    throw SolveError(where, "the solver returned non-finite values");
 }
 
 /// A progress bar on stderr, drawn only when stderr is a terminal.

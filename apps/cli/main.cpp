@@ -4,6 +4,8 @@
 //   softmanip simulate SCENE --steps N [--timestep h] [--control …] [--output frames.json] [--png last.png]
 //   softmanip check-derivatives SCENE [--control …] [--json]
 //   softmanip render SCENE|RESULT --output picture.png|.svg
+//   softmanip ik SCENE [--targets x1,y1,…] [--method …] [--gradient …] [--regularize [W]] [--output …]
+//   softmanip check-gradient SCENE [--control …] [--targets …] [--regularize [W]] [--json]
 //
 // Exit statuses: 0 success; 1 a check failed; 2 bad input (scene errors, bad options, command-line
 // parse errors, unsupported output extension, unwritable output path); 3 a solve failed;
@@ -12,6 +14,7 @@
 #include "cli.hpp"
 
 #include "softmanip/derivative_check.hpp"
+#include "softmanip/ik_settings.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -28,13 +31,33 @@ constexpr const char* control_help =
     "(translations, then angles in radians); default: the scene's control. Write --control=-0.1,0,... "
     "or --control -0.1,0,...";
 
+constexpr const char* targets_help =
+    "feature targets x1,y1,x2,y2,...: 2 comma-separated numbers per scene feature; default: the scene's targets";
+constexpr const char* regularize_help =
+    "add the regularizer at weight W >= 0: --regularize W or --regularize=W; a bare --regularize means the "
+    "default weight shown; without the option: the scene's ik.regularizer.weight. (A number after --regularize "
+    "is always its weight, so a scene file named like a number must come first.)";
+constexpr const char* regularizer_help = "regularizer kind: rigidity or elastic; default: the scene's";
+
+/// --targets, --regularize [W] and --regularizer, shared by ik and check-gradient.
+void add_goal_options(CLI::App* cmd, GoalOptions& goal, CLI::Option*& targets, CLI::Option*& regularize) {
+  targets = cmd->add_option("--targets", goal.targets, targets_help);
+  // normalize_arguments always supplies the value (see cli.hpp); expected(0, 1) shows it as optional.
+  regularize = cmd->add_option("--regularize", goal.regularize, regularize_help)
+                   ->expected(0, 1)
+                   ->default_str(default_regularize_text())
+                   ->type_name("[W]");
+  cmd->add_option("--regularizer", goal.regularizer, regularizer_help);
+}
+
 void print_error(const std::string& what) { std::cerr << "softmanip: error: " << what << std::endl; }
 
 } // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"softmanip: statics, dynamics and derivative checks of a soft 2D neo-Hookean bar glued to "
-               "rigid handles.",
+  CLI::App app{"softmanip: statics, dynamics, manipulation (inverse kinematics: move the handles so that "
+               "feature points reach targets) and derivative and gradient checks of a soft 2D neo-Hookean bar "
+               "glued to rigid handles.",
                "softmanip"};
   app.footer(exit_status_help);
   app.require_subcommand(1);
@@ -104,6 +127,54 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   cmd_render->add_option("--title", render.title, "title drawn at the top left");
 
+  // ik -------------------------------------------------------------------------------------------
+  IkOptions ik;
+  CLI::App* cmd_ik = app.add_subcommand(
+      "ik", "Manipulate: find handle controls u whose static equilibrium puts the scene's features on their "
+            "targets, minimizing O(u) = 1/2 sum |s_f(x*(u)) - t_f|^2 (+ a regularizer), starting from the "
+            "scene's ik settings. Prints the convergence table and a summary; unreachable targets (the best "
+            "fit is printed) and the iteration limit (a warning) still exit 0.");
+  cmd_ik->footer(exit_status_help);
+  cmd_ik->add_option("scene", ik.scene, scene_help)->required();
+  CLI::Option* ik_targets = nullptr;
+  CLI::Option* ik_regularize = nullptr;
+  add_goal_options(cmd_ik, ik.goal, ik_targets, ik_regularize);
+  cmd_ik->add_option("--method", ik.method, "optimizer: gauss-newton, gradient-descent or lbfgs; default: the scene's");
+  cmd_ik->add_option("--gradient", ik.gradient,
+                     "dO/du path (gradient-descent and lbfgs): fd-objective, fd-pieces, analytic-dOdx, solve-dxdu, "
+                     "analytic or adjoint; default: the scene's");
+  CLI::Option* ik_max_iterations =
+      cmd_ik->add_option("--max-iterations", ik.max_iterations, "iteration limit (> 0); default: the scene's");
+  CLI::Option* ik_tolerance = cmd_ik->add_option(
+      "--tolerance", ik.tolerance, "targets reached when O_targets < T (> 0, length^2); default: the scene's");
+  CLI::Option* ik_control = cmd_ik->add_option("--control", ik.control, "start controls; " + std::string(control_help));
+  cmd_ik->add_option("-o,--output", ik.output,
+                     "write the result JSON here (.json): control, positions, objective, converged, reachable, "
+                     "history, rigid_fit, ..., and the scene with the targets used (softmanip render reads it)");
+  cmd_ik->add_option("--png", ik.png, "draw the final equilibrium with features and targets here (.png or .svg)");
+  cmd_ik->add_option("--plot", ik.plot, "plot the objective per iteration here (.png or .svg, log scale)");
+
+  // check-gradient -------------------------------------------------------------------------------
+  CheckGradientOptions check_gradient;
+  CLI::App* cmd_check_gradient = app.add_subcommand(
+      "check-gradient",
+      "Compare every dO/du path (fd-pieces, analytic-dOdx, solve-dxdu, analytic, adjoint) with central "
+      "differences of the objective (fd-objective) at the static equilibrium under the given controls. "
+      "Exits with status 1 when a path's relative error exceeds the tolerance.");
+  cmd_check_gradient->footer(exit_status_help);
+  cmd_check_gradient->add_option("scene", check_gradient.scene, scene_help)->required();
+  CLI::Option* cg_control = cmd_check_gradient->add_option("--control", check_gradient.control, control_help);
+  CLI::Option* cg_targets = nullptr;
+  CLI::Option* cg_regularize = nullptr;
+  add_goal_options(cmd_check_gradient, check_gradient.goal, cg_targets, cg_regularize);
+  cmd_check_gradient->add_flag("--json", check_gradient.json,
+                               "print JSON instead of a table: {\"fd\": [...], \"paths\": {\"adjoint\": [...], ...}, "
+                               "\"errors\": {\"adjoint\": relative error, ...}, \"passed\", \"tolerance\", ...}");
+  cmd_check_gradient
+      ->add_option("--tolerance", check_gradient.tolerance,
+                   "allowed relative error |g - g_fd| / |g_fd| of every path")
+      ->capture_default_str();
+
   // parse ----------------------------------------------------------------------------------------
   const std::vector<std::string> args = normalize_arguments(argc, argv);
   std::vector<const char*> arg_pointers;
@@ -117,7 +188,8 @@ int main(int argc, char** argv) {
                                  args[1][0] != '-';
     if (unknown_command)
       print_error("command line: unknown subcommand \"" + args[1] +
-                  "\" (expected statics, simulate, check-derivatives or render)");
+                  "\" (expected statics, simulate, check-derivatives, render, ik or "
+                  "check-gradient)");
     else
       print_error(std::string("command line: ") + e.what());
     std::cerr << "Run with --help for more information." << std::endl;
@@ -140,6 +212,20 @@ int main(int argc, char** argv) {
       return run_check_derivatives(check);
     }
     if (cmd_render->parsed()) return run_render(render);
+    if (cmd_ik->parsed()) {
+      ik.goal.targets_given = ik_targets->count() > 0;
+      ik.goal.regularize_given = ik_regularize->count() > 0;
+      ik.control_given = ik_control->count() > 0;
+      ik.max_iterations_given = ik_max_iterations->count() > 0;
+      ik.tolerance_given = ik_tolerance->count() > 0;
+      return run_ik(ik);
+    }
+    if (cmd_check_gradient->parsed()) {
+      check_gradient.goal.targets_given = cg_targets->count() > 0;
+      check_gradient.goal.regularize_given = cg_regularize->count() > 0;
+      check_gradient.control_given = cg_control->count() > 0;
+      return run_check_gradient(check_gradient);
+    }
   } catch (const softmanip::InputError& e) {
     print_error(e.what());
     return exit_bad_input;

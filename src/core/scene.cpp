@@ -158,6 +158,9 @@ void validate_ik(const IkSettings& ik) {
   if (r.continuation_stages < 0)
     throw InputError("/ik/regularizer/continuation_stages",
                      "must be >= 0, got " + std::to_string(r.continuation_stages));
+  if (ik.method == IkMethod::gauss_newton && r.kind == RegularizerKind::elastic && r.weight > 0.0)
+    throw InputError("/ik/regularizer/kind", "the elastic regularizer is not a least-squares term and cannot be used "
+                                             "with gauss-newton; use method lbfgs or gradient-descent");
 }
 
 } // namespace

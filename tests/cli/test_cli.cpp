@@ -4,10 +4,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <random>
 #include <sstream>
 #include <string>
@@ -233,6 +235,8 @@ TEST_F(Cli, BadScenesAreBadInputAndWriteNothing) {
         "simulate bad.json --steps 2 --output frames.json --png last.png",
         "check-derivatives bad.json --json",
         "render bad.json --output picture.png",
+        "ik bad.json --output result.json --png picture.png --plot plot.png",
+        "check-gradient bad.json --json",
     };
     for (const std::string& command : commands) {
       const Outcome r = run(command);
@@ -380,10 +384,315 @@ TEST_F(Cli, RenderBadResultNamesJsonPath) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// ik
+
+/// Features moved up and pulled slightly apart (0.6 between them, 0.52 at rest): the bar stays in
+/// tension, so Gauss-Newton goes straight there.
+constexpr const char* reachable_targets = "0.2,0.55,0.8,0.5";
+constexpr const char* vertical_targets = "0.5,0.75,0.5,0.25";
+
+/// The default bar held by its left end only (one handle: 3 controls).
+constexpr const char* one_handle_scene = R"({
+  "mesh": {"bar": {"length": 1, "height": 0.1, "columns": 30, "rows": 3, "origin": [0, 0.45]}},
+  "handles": [{"box": [[-0.01, 0.44], [0.01, 0.56]]}]
+})";
+
+void expect_consistent_ik_result(const json& j) {
+  for (const char* key : {"control", "positions", "objective", "max_feature_error", "iterations", "converged",
+                          "reachable", "message", "history", "history_detail", "method", "gradient", "regularizer",
+                          "features", "targets", "rigid_fit", "time_ms", "scene"})
+    ASSERT_TRUE(j.contains(key)) << key;
+  expect_positions(j.at("positions"), j.at("scene").at("mesh").at("vertices").size());
+  ASSERT_EQ(j.at("history").size(), j.at("history_detail").size());
+  ASSERT_GE(j.at("history").size(), 1u);
+  EXPECT_EQ(j.at("history").size(), static_cast<std::size_t>(j.at("iterations").get<int>()) + 1)
+      << "iteration 0 plus one entry per iteration";
+  for (std::size_t k = 0; k < j.at("history").size(); ++k)
+    EXPECT_EQ(j["history"][k], j["history_detail"][k].at("objective"));
+  // The embedded scene carries the targets used, so `render` draws them.
+  EXPECT_EQ(j.at("scene").at("targets"), j.at("targets"));
+  EXPECT_EQ(j.at("features").size(), j.at("targets").size());
+}
+
+TEST_F(Cli, IkReachesMovedTargets) {
+  const Outcome r = run(std::string("ik default --targets ") + reachable_targets +
+                        " --output result.json --png picture.png --plot plot.png");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  for (const char* text : {"O_targets", "statics", "Newton", "gauss-newton", "targets reached", "handle angles"})
+    EXPECT_NE(r.out.find(text), std::string::npos) << text << "\n" << r.out;
+  const json j = read_json("result.json");
+  expect_consistent_ik_result(j);
+  EXPECT_EQ(j.at("converged"), true) << j.at("message");
+  EXPECT_EQ(j.at("reachable"), true);
+  EXPECT_LT(j.at("objective").get<double>(), 1e-12);
+  EXPECT_LE(j.at("iterations").get<int>(), 10);
+  const json& history = j.at("history");
+  for (std::size_t k = 1; k < history.size(); ++k)
+    EXPECT_LE(history[k].get<double>(), history[k - 1].get<double>()) << "iteration " << k;
+  EXPECT_EQ(j.at("method"), "gauss-newton");
+  EXPECT_EQ(j.at("regularizer").at("weight").get<double>(), 0.0);
+  EXPECT_EQ(j.at("targets"), json::parse("[[0.2, 0.55], [0.8, 0.5]]"));
+  for (std::size_t f = 0; f < 2; ++f)
+    for (std::size_t k = 0; k < 2; ++k)
+      EXPECT_NEAR(j["features"][f][k].get<double>(), j["targets"][f][k].get<double>(), 1e-5);
+  EXPECT_TRUE(is_png("picture.png"));
+  EXPECT_TRUE(is_png("plot.png"));
+  EXPECT_EQ(files_except().size(), 3u) << "no temporary file may remain";
+
+  const Outcome rendered = run("render result.json --output again.png");
+  ASSERT_EQ(rendered.status, 0) << describe(rendered);
+  EXPECT_TRUE(is_png("again.png"));
+}
+
+TEST_F(Cli, IkCompressedTargetsAreReachedByLbfgs) {
+  // Features pushed together (0.41 apart, 0.52 at rest) compress the bar: Gauss-Newton can end on
+  // the buckling point where the equilibrium branch folds (exit 0 with the best fit found);
+  // L-BFGS goes around it.
+  const Outcome gn = run("ik default --targets 0.3,0.55,0.7,0.45 --output gn.json");
+  ASSERT_EQ(gn.status, 0) << describe(gn);
+  const json a = read_json("gn.json");
+  expect_consistent_ik_result(a);
+  EXPECT_EQ(a.at("reachable").get<bool>(), a.at("objective").get<double>() < 1e-12);
+  const Outcome lbfgs = run("ik default --targets 0.3,0.55,0.7,0.45 --method lbfgs --output lbfgs.json");
+  ASSERT_EQ(lbfgs.status, 0) << describe(lbfgs);
+  const json b = read_json("lbfgs.json");
+  EXPECT_EQ(b.at("reachable"), true) << b.at("message");
+  EXPECT_LT(b.at("objective").get<double>(), 1e-12);
+}
+
+TEST_F(Cli, IkVerticalTargetsWithTheRegularizerTurnTheBar) {
+  const Outcome r = run(std::string("ik default --targets ") + vertical_targets +
+                        " --regularize --output result.json --plot plot.png");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  const json j = read_json("result.json");
+  expect_consistent_ik_result(j);
+  EXPECT_EQ(j.at("converged"), true) << j.at("message");
+  EXPECT_EQ(j.at("regularizer").at("kind"), "rigidity");
+  EXPECT_EQ(j.at("regularizer").at("weight").get<double>(), 1.0);
+  EXPECT_NEAR(j.at("control")[4].get<double>(), -std::numbers::pi / 2, 0.05);
+  EXPECT_NEAR(j.at("control")[5].get<double>(), -std::numbers::pi / 2, 0.05);
+  EXPECT_LT(j.at("max_feature_error").get<double>(), 1e-4);
+  EXPECT_LT(j.at("rigid_fit").at("rms").get<double>(), 0.015);
+  EXPECT_NEAR(j.at("rigid_fit").at("angle").get<double>(), -std::numbers::pi / 2, 0.05);
+  // The regularizer is in O, not in O_targets: they differ while the weight is non-zero.
+  EXPECT_GT(j["history_detail"][1].at("objective").get<double>(),
+            j["history_detail"][1].at("target_objective").get<double>());
+  EXPECT_TRUE(is_png("plot.png"));
+}
+
+TEST_F(Cli, IkVerticalTargetsWithoutTheRegularizerCrumpleTheBar) {
+  const Outcome r = run(std::string("ik default --targets ") + vertical_targets +
+                        " --method gradient-descent --max-iterations 1000 --output result.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  const json j = read_json("result.json");
+  expect_consistent_ik_result(j);
+  EXPECT_EQ(j.at("reachable"), true) << j.at("message");
+  EXPECT_EQ(j.at("method"), "gradient-descent");
+  EXPECT_LT(std::abs(j.at("control")[4].get<double>()), 0.5) << "the handles barely rotate";
+  EXPECT_LT(std::abs(j.at("control")[5].get<double>()), 0.5);
+  EXPECT_GT(j.at("rigid_fit").at("rms").get<double>(), 0.04) << "the bar is crumpled";
+  // A long run prints its first and last rows only.
+  EXPECT_NE(r.out.find("not shown"), std::string::npos) << r.out;
+}
+
+TEST_F(Cli, IkUnreachableTargetsAreNotAFailure) {
+  write("one-handle.json", one_handle_scene);
+  const Outcome r = run("ik one-handle.json --targets 0.1,0.5,1.7,0.5 --output result.json --png picture.png");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(r.out.find("reachable:         no"), std::string::npos) << r.out;
+  const json j = read_json("result.json");
+  expect_consistent_ik_result(j);
+  EXPECT_EQ(j.at("converged"), true);
+  EXPECT_EQ(j.at("reachable"), false);
+  EXPECT_GT(j.at("objective").get<double>(), 0.1);
+  EXPECT_NE(j.at("message").get<std::string>().find("not reached"), std::string::npos) << j.at("message");
+  EXPECT_EQ(j.at("control").size(), 3u);
+  EXPECT_TRUE(is_png("picture.png"));
+}
+
+TEST_F(Cli, IkLbfgsWithTheFiniteDifferenceGradient) {
+  const Outcome r = run(std::string("ik default --targets ") + reachable_targets +
+                        " --method lbfgs --gradient fd-objective --output result.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  const json j = read_json("result.json");
+  expect_consistent_ik_result(j);
+  EXPECT_EQ(j.at("method"), "lbfgs");
+  EXPECT_EQ(j.at("gradient"), "fd-objective");
+  EXPECT_EQ(j.at("reachable"), true) << j.at("message");
+  EXPECT_EQ(j.at("scene").at("ik").at("gradient"), "fd-objective") << "the embedded scene reproduces the run";
+}
+
+TEST_F(Cli, IkRegularizeTakesAnOptionalWeightAnywhere) {
+  struct Case {
+    const char* args;
+    double weight;
+    const char* method;
+  };
+  const Case cases[] = {
+      {"ik default --regularize --method lbfgs", 1.0, "lbfgs"},
+      {"ik --regularize default", 1.0, "gauss-newton"},
+      {"ik --regularize default --method lbfgs", 1.0, "lbfgs"},
+      {"ik default --regularize", 1.0, "gauss-newton"},
+      {"ik default --regularize 0.3", 0.3, "gauss-newton"},
+      {"ik --regularize 0.3 default --method lbfgs", 0.3, "lbfgs"},
+      {"ik default --regularize=0.3 --method lbfgs", 0.3, "lbfgs"},
+      {"ik default --regularize 0", 0.0, "gauss-newton"},
+  };
+  for (const Case& c : cases) {
+    fs::remove(dir_ / "result.json");
+    const Outcome r = run(std::string(c.args) + " --targets " + vertical_targets + " --output result.json");
+    ASSERT_EQ(r.status, 0) << c.args << "\n" << describe(r);
+    const json j = read_json("result.json");
+    EXPECT_EQ(j.at("regularizer").at("weight").get<double>(), c.weight) << c.args;
+    EXPECT_EQ(j.at("method"), c.method) << c.args;
+  }
+}
+
+TEST_F(Cli, IkIterationLimitIsAWarning) {
+  const Outcome r = run(std::string("ik default --targets ") + vertical_targets +
+                        " --method gradient-descent --max-iterations 2 --output result.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(r.err.find("softmanip: warning: ik did not converge"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("converged:         no"), std::string::npos) << r.out;
+  const json j = read_json("result.json");
+  EXPECT_EQ(j.at("converged"), false);
+  EXPECT_EQ(j.at("iterations"), 2);
+  EXPECT_EQ(j.at("history").size(), 3u);
+}
+
+TEST_F(Cli, IkBadInputIsStatus2AndWritesNothing) {
+  write("newton.json", R"({"ik": {"method": "newton"}})");
+  write("no-iterations.json", R"({"ik": {"max_iterations": 0}})");
+  write("elastic.json", R"({"ik": {"regularizer": {"kind": "elastic", "weight": 1}}})");
+  write("no-features.json", R"({"mesh": {"vertices": [[0, 0], [1, 0], [0, 1]], "triangles": [[0, 1, 2]]}})");
+  const std::vector<std::string> inputs = {"newton.json", "no-iterations.json", "elastic.json", "no-features.json"};
+  struct Case {
+    const char* args;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"default --method newton",
+       "--method: unknown method 'newton'; expected one of: gauss-newton, gradient-descent, lbfgs"},
+      {"default --gradient exact", "--gradient: unknown gradient path 'exact'; expected one of: fd-objective, "
+                                   "fd-pieces, analytic-dOdx, solve-dxdu, analytic, adjoint"},
+      {"default --regularizer smooth", "--regularizer: unknown regularizer 'smooth'; expected one of: rigidity, elastic"},
+      {"default --regularize -0.3", "--regularize: the weight must be non-negative, got -0.3"},
+      {"default --regularize=-1", "--regularize: the weight must be non-negative"},
+      {"default --regularize inf", "--regularize:"},
+      {"default --regularize=1e999", "--regularize:"},
+      {"default --targets 0.1,0.2,0.3", "--targets: expected 4 values (2 per feature), got 3"},
+      {"default --targets 0.1,0.2,x,0.4", "--targets: value 3"},
+      {"default --regularizer elastic --regularize", "--regularizer: the elastic regularizer is not a least-squares"},
+      {"elastic.json", "/ik/regularizer/kind: the elastic regularizer is not a least-squares"},
+      {"newton.json", "/ik/method: unknown method 'newton'"},
+      {"no-iterations.json", "/ik/max_iterations: must be positive, got 0"},
+      {"no-features.json", "no-features.json: scene has no features to manipulate"},
+      {"default --max-iterations 0", "--max-iterations: must be positive, got 0"},
+      {"default --tolerance -1", "--tolerance: must be a positive finite number"},
+      {"default --control=0,0,0", "--control: expected 6 values (3 per handle), got 3"},
+      {"default --png picture.jpg", "--png: unsupported extension"},
+      {"default --png plot.png", "--plot: \"plot.png\" is also the --png file"},
+  };
+  for (const Case& c : cases) {
+    const Outcome r = run(std::string("ik ") + c.args + " --output result.json --plot plot.png");
+    EXPECT_EQ(r.status, 2) << c.args << "\n" << describe(r);
+    EXPECT_NE(r.err.find(std::string("softmanip: error: ") + c.message), std::string::npos)
+        << c.args << "\n" << r.err;
+    std::vector<std::string> left = files_except();
+    std::erase_if(left, [&](const std::string& f) { return std::find(inputs.begin(), inputs.end(), f) != inputs.end(); });
+    EXPECT_TRUE(left.empty()) << c.args << ": " << (left.empty() ? "" : left.front());
+  }
+}
+
+TEST_F(Cli, IkInitialStaticsFailureIsStatus3) {
+  write("overload.json", R"({"loads": [{"node": 45, "force": [0, -1e12]}]})");
+  const Outcome r = run("ik overload.json --output result.json --png picture.png --plot plot.png");
+  EXPECT_EQ(r.status, 3) << describe(r);
+  EXPECT_NE(r.err.find("softmanip: error: ik: initial statics failed"), std::string::npos) << r.err;
+  EXPECT_EQ(files_except("overload.json").size(), 0u);
+}
+
+// ---------------------------------------------------------------------------------------------
+// check-gradient
+
+constexpr const char* gradient_control = "--control=0.05,-0.03,-0.04,0.02,0.3,-0.5 --targets 0.3,0.6,0.7,0.4";
+const char* const other_paths[] = {"fd-pieces", "analytic-dOdx", "solve-dxdu", "analytic", "adjoint"};
+
+void expect_gradient_paths_agree(const json& j, std::size_t num_controls) {
+  EXPECT_EQ(j.at("passed"), true) << j.dump(2);
+  EXPECT_EQ(j.at("tolerance").get<double>(), 1e-4);
+  ASSERT_EQ(j.at("fd").size(), num_controls);
+  for (const char* path : other_paths) {
+    ASSERT_EQ(j.at("paths").at(path).size(), num_controls) << path;
+    EXPECT_LT(j.at("errors").at(path).get<double>(), 1e-4) << path;
+  }
+}
+
+TEST_F(Cli, CheckGradientEveryPathAgrees) {
+  Outcome r = run(std::string("check-gradient default ") + gradient_control + " --json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  expect_gradient_paths_agree(json::parse(r.out), 6);
+  EXPECT_GT(json::parse(r.out).at("fd")[0].get<double>(), 1e-3) << "an informative gradient";
+
+  r = run(std::string("check-gradient default ") + gradient_control + " --regularize --json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  const json j = json::parse(r.out);
+  expect_gradient_paths_agree(j, 6);
+  EXPECT_EQ(j.at("regularizer").at("weight").get<double>(), 1.0);
+
+  r = run(std::string("check-gradient default ") + gradient_control + " --regularizer elastic --regularize 0.5 --json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  expect_gradient_paths_agree(json::parse(r.out), 6);
+
+  r = run(std::string("check-gradient default ") + gradient_control);
+  ASSERT_EQ(r.status, 0) << describe(r);
+  for (const char* path : other_paths) EXPECT_NE(r.out.find(path), std::string::npos) << path;
+  EXPECT_NE(r.out.find("all gradient paths agree"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("note:"), std::string::npos) << r.out;
+}
+
+TEST_F(Cli, CheckGradientThreeHandles) {
+  const Outcome r = run("check-gradient '" SOFTMANIP_SOURCE_DIR
+                        "/scenes/three-handles.json' --control=0.01,-0.02,0.02,0.01,-0.01,0.03,0.1,-0.2,0.05 --json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  expect_gradient_paths_agree(json::parse(r.out), 9);
+}
+
+TEST_F(Cli, CheckGradientAtRestNotesThatTheGradientSaysLittle) {
+  const Outcome r = run("check-gradient default");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(r.out.find("note:"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("--control"), std::string::npos) << r.out;
+  const Outcome j = run("check-gradient default --json");
+  ASSERT_EQ(j.status, 0) << describe(j);
+  EXPECT_TRUE(json::parse(j.out).contains("note")) << "stdout stays one JSON document";
+}
+
+TEST_F(Cli, CheckGradientFailureIsStatus1) {
+  const Outcome r = run(std::string("check-gradient default ") + gradient_control + " --tolerance 1e-30 --json");
+  EXPECT_EQ(r.status, 1) << describe(r);
+  EXPECT_EQ(json::parse(r.out).at("passed"), false);
+}
+
+TEST_F(Cli, CheckGradientBadInput) {
+  for (const char* args : {"--tolerance 0", "--targets 1,2", "--regularize -1", "--regularizer smooth",
+                           "--control=0,0"}) {
+    const Outcome r = run(std::string("check-gradient default ") + args);
+    EXPECT_EQ(r.status, 2) << args << "\n" << describe(r);
+    EXPECT_NE(r.err.find("softmanip: error: --"), std::string::npos) << args << "\n" << r.err;
+  }
+  write("overload.json", R"({"loads": [{"node": 45, "force": [0, -1e12]}]})");
+  const Outcome r = run("check-gradient overload.json");
+  EXPECT_EQ(r.status, 3) << describe(r);
+  EXPECT_NE(r.err.find("softmanip: error: check-gradient: statics failed"), std::string::npos) << r.err;
+}
+
+// ---------------------------------------------------------------------------------------------
 // help and command-line errors
 
 TEST_F(Cli, HelpForEverySubcommand) {
-  for (const char* sub : {"", "statics ", "simulate ", "check-derivatives ", "render "}) {
+  for (const char* sub : {"", "statics ", "simulate ", "check-derivatives ", "render ", "ik ", "check-gradient "}) {
     const Outcome r = run(std::string(sub) + "--help");
     EXPECT_EQ(r.status, 0) << sub << "\n" << describe(r);
     EXPECT_NE(r.out.find("Usage:"), std::string::npos) << r.out;
@@ -393,7 +702,7 @@ TEST_F(Cli, HelpForEverySubcommand) {
 
 TEST_F(Cli, CommandLineErrorsAreBadInput) {
   for (const char* args : {"", "no-such-command", "statics", "statics default --no-such-option",
-                           "render default"}) {
+                           "render default", "ik", "check-gradient", "ik default --no-such-option"}) {
     const Outcome r = run(args);
     EXPECT_EQ(r.status, 2) << args << "\n" << describe(r);
     EXPECT_NE(r.err.find("softmanip: error: "), std::string::npos) << r.err;

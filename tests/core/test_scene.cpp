@@ -670,3 +670,16 @@ TEST(LoadScene, MalformedFileIsReportedAtTheFileName) {
   }
   std::remove(path.c_str());
 }
+
+TEST(ParseScene, ElasticRegularizerNeedsAnOptimizerForGeneralObjectives) {
+  try {
+    parse_scene(R"({"ik": {"method": "gauss-newton", "regularizer": {"kind": "elastic", "weight": 1}}})");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.path, "/ik/regularizer/kind");
+    EXPECT_NE(std::string(e.what()).find("lbfgs"), std::string::npos) << e.what();
+  }
+  // Disabled (weight 0) it is harmless, and L-BFGS takes it.
+  EXPECT_NO_THROW(parse_scene(R"({"ik": {"regularizer": {"kind": "elastic"}}})"));
+  EXPECT_NO_THROW(parse_scene(R"({"ik": {"method": "lbfgs", "regularizer": {"kind": "elastic", "weight": 1}}})"));
+}
