@@ -26,6 +26,10 @@ target_include_directories(softmanip_cholmod SYSTEM INTERFACE ${CHOLMOD_INCLUDE_
 target_link_libraries(softmanip_cholmod INTERFACE ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
 
 add_subdirectory(src)
+option(SOFTMANIP_BUILD_VALIDATION "Build the physics validation (softmanip_validate)" ${PROJECT_IS_TOP_LEVEL})
+if(SOFTMANIP_BUILD_VALIDATION OR SOFTMANIP_BUILD_TESTS)
+  add_subdirectory(validation)
+endif()
 if(SOFTMANIP_BUILD_CLI)
   add_subdirectory(apps/cli)
 endif()
