@@ -20,7 +20,8 @@ add_library(softmanip::softmanip ALIAS softmanip)
 target_include_directories(softmanip
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+find_package(TBB REQUIRED) # parallel assembly (Debian's libtbb-dev)
 target_link_libraries(softmanip
-  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE softmanip_cholmod PkgConfig::CAIRO)
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json TBB::tbb
+  PRIVATE softmanip_cholmod PkgConfig::CAIRO ${CMAKE_DL_LIBS})
 target_compile_options(softmanip PRIVATE -Wall -Wextra)

@@ -23,6 +23,7 @@ if(TARGET softmanip_cli)
   add_dependencies(test_cli softmanip_cli)
 endif()
 softmanip_test(test_ik ik/test_ik.cpp)
+softmanip_test(test_parallel solve/test_parallel.cpp)
 
 # Validation against physics (the fast cases; validation/ holds the shared case code and the report program).
 softmanip_test(test_validation validation/test_validation.cpp)

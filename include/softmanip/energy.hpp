@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
+#include <memory>
 #include <string>
 
 namespace softmanip {
@@ -32,8 +33,18 @@ struct Inertia {
   double timestep = 0.01;    ///< h > 0
 };
 
+/// How the element loops run in parallel (src/energy/assembly.cpp): elements grouped by a greedy
+/// coloring in which no two elements of a color share a node. Opaque outside assembly.cpp.
+struct AssemblyPlan;
+
+/// Meshes with at least this many triangles are assembled in parallel (TBB) by color; smaller ones
+/// run the plain serial loop. Either way the result does not depend on the number of threads: every
+/// Hessian slot and gradient entry is summed in the same order (color by color, at most one
+/// element per color touching it) and energies are summed in fixed chunks in a fixed order.
+constexpr int kParallelAssemblyTriangles = 1024;
+
 /// E(x) for fixed anchors (and optional inertia). Holds references: the model, layout and inertia
-/// must outlive it.
+/// must outlive it. const member functions may run concurrently.
 class Energy {
 public:
   /// anchors: p′ stacked per pin (pin_anchors(model, u)).
@@ -65,9 +76,11 @@ private:
   Eigen::VectorXd anchors_;
   const Inertia* inertia_;
   unsigned terms_;
+  std::shared_ptr<const AssemblyPlan> plan_; ///< null for small meshes (serial loops)
 };
 
-/// E_FEM(x) = Σ_t A_t Ψ(F_t) alone; +∞ when a triangle has J ≤ 0.
+/// E_FEM(x) = Σ_t A_t Ψ(F_t) alone; +∞ when a triangle has J ≤ 0. Summed in fixed chunks (in
+/// parallel for large meshes), so the value does not depend on the number of threads.
 double elastic_energy(const Model& model, const Eigen::VectorXd& x);
 /// g += scale · ∇E_FEM(x). Precondition: no triangle inverted.
 void add_elastic_gradient(const Model& model, const Eigen::VectorXd& x, double scale, Eigen::VectorXd& g);

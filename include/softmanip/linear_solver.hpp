@@ -2,6 +2,8 @@
 /// @file linear_solver.hpp
 /// Sparse symmetric positive-definite solves through CHOLMOD: symbolic analysis once per sparsity
 /// pattern, numeric factorization of A + βI on demand, solves with one or many right-hand sides.
+/// Mode::eigen_ldlt runs the same interface on Eigen's SimplicialLDLT (the course code's solver),
+/// as the baseline of the benchmarks (docs/performance.md).
 
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
@@ -11,7 +13,9 @@ namespace softmanip {
 
 class SparseCholesky {
 public:
-  enum class Mode { automatic, supernodal, simplicial };
+  /// automatic: CHOLMOD picks simplicial for small, sparse factors and supernodal (BLAS-3 on
+  /// dense blocks) for large ones. eigen_ldlt: Eigen::SimplicialLDLT, for comparison only.
+  enum class Mode { automatic, supernodal, simplicial, eigen_ldlt };
   explicit SparseCholesky(Mode mode = Mode::automatic);
   ~SparseCholesky();
   SparseCholesky(const SparseCholesky&) = delete;
@@ -27,11 +31,26 @@ public:
   Eigen::VectorXd solve(const Eigen::VectorXd& b) const;
   /// X = (A + shift I)⁻¹ B for many right-hand sides at once.
   Eigen::MatrixXd solve(const Eigen::MatrixXd& B) const;
+  /// x = (A + shift I)⁻¹ b into x (resized); x may alias b. After the first call with a given size
+  /// nothing is allocated (the solver keeps its workspace), which is what the Newton loop uses.
+  void solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const;
+
+  /// Forgets the numeric factorization but keeps the symbolic analysis (benchmarks of cold
+  /// solves; Newton then cannot reuse it).
+  void invalidate();
 
   bool factorized() const;
   double shift() const;             ///< shift of the current factorization
   int symbolic_analyses() const;    ///< how many times the pattern was analyzed
   int numeric_factorizations() const;
+  /// Cost figures of the current analysis (0 before the first): nonzeros of the factor L and
+  /// the flops of one numeric factorization. A solve costs about 4·nnz(L) flops; Newton compares
+  /// the two to decide whether reusing an old factorization as a preconditioner pays (newton.cpp).
+  double factor_nonzeros() const;
+  double factorization_flops() const;
+  bool supernodal() const;          ///< the current analysis chose the supernodal method
+  int supernodes() const;           ///< supernodes of the current analysis (0 if simplicial)
+  Mode mode() const;
 
 private:
   struct Impl;
@@ -41,5 +60,13 @@ private:
 /// The course's solve_AX_EQUALS_B: X = A⁻¹ B for a sparse SPD A (lower triangle) and a dense B.
 /// Throws std::runtime_error if A is not positive definite.
 Eigen::MatrixXd solve_AX_equals_B(const Eigen::SparseMatrix<double>& A_lower, const Eigen::MatrixXd& B);
+
+/// Whether SparseCholesky runs CHOLMOD's OpenMP regions serially (default: yes). Debian builds
+/// CHOLMOD with OpenMP and a hard-wired team of 4 threads for small per-supernode copy loops; each
+/// region costs a futex round trip, which on a 2-core virtual machine made a numeric factorization
+/// 3–5× slower than the arithmetic (docs/performance.md). The BLAS calls keep their own threads.
+/// Set false (or the environment variable SOFTMANIP_CHOLMOD_OPENMP=1) to measure the difference.
+void set_cholmod_serial_openmp(bool serial);
+bool cholmod_serial_openmp();
 
 } // namespace softmanip

@@ -15,12 +15,36 @@ namespace softmanip {
 enum class Definiteness {
   /// Factor the exact Hessian; if CHOLMOD reports it indefinite, retry with H + βI, β growing
   /// ×10 from a scale-relative start. Near a stable equilibrium β = 0 and convergence is quadratic,
-  /// and the last factorization is the exact Hessian (reusable for sensitivities).
+  /// and the last factorization is the exact Hessian (reusable for sensitivities; with factor reuse
+  /// see NewtonReport::factor_state and NewtonSettings::factorize_at_solution).
   adaptive_shift,
   /// Project every element's d²Ψ/dF² onto the PSD cone before assembly (always SPD, never exact
   /// where the material is compressed).
   project_elements,
 };
+
+/// Whether a Newton iteration may solve with an older factorization instead of a new one.
+enum class FactorReuse {
+  /// Factorize the Hessian of every iterate (the textbook method; the exact last factorization).
+  never,
+  /// When a factorization costs more than a few solves (large problems, judged from CHOLMOD's
+  /// flop and fill counts, never from clocks, so the result is deterministic): solve H d = −g by
+  /// conjugate gradients preconditioned with the factorization already held — from an earlier
+  /// iteration or an earlier solve — and refactorize only when that does not converge within a
+  /// budget worth less than one factorization, or meets negative curvature.
+  automatic,
+  /// Like automatic, for any problem size (tests, measurements).
+  always,
+};
+
+/// What the solver's factorization holds when minimize_newton returns.
+enum class FactorState {
+  none,         ///< no usable factorization
+  solution,     ///< ∇²E at the returned x, unshifted: sensitivities need one back-substitution
+  last_iterate, ///< ∇²E (+ last_shift·I) at the last iterate before the returned x
+  older,        ///< an older Hessian (reused as preconditioner, or from before this solve)
+};
+const char* to_string(FactorState s);
 
 struct NewtonSettings {
   double tolerance = 1e-9;      ///< converged when ‖∇E‖₂ ≤ tolerance · force_scale (relative, > 0)
@@ -31,6 +55,21 @@ struct NewtonSettings {
   /// Extra full Newton steps after convergence, each kept only if it lowers ‖∇E‖: drives x* to the
   /// round-off floor, for finite differences of x*(u). 0 for ordinary solves.
   int polish_iterations = 0;
+  FactorReuse factor_reuse = FactorReuse::automatic;
+  /// On convergence, make sure the solver holds the unshifted factorization of ∇²E at the returned
+  /// x (FactorState::solution), refactorizing if the last one is of another iterate. For callers
+  /// that solve with H(x*) next (sensitivities): one factorization instead of refinement.
+  bool factorize_at_solution = false;
+};
+
+/// Wall-clock seconds per phase of one minimize_newton call (steady_clock; for benchmarks).
+struct NewtonTimings {
+  double gradient = 0.0;      ///< ∇E at accepted iterates (assembly)
+  double hessian = 0.0;       ///< ∇²E assembly
+  double factorization = 0.0; ///< numeric factorizations, shift retries included
+  double solve = 0.0;         ///< back-substitutions and conjugate-gradient iterations
+  double line_search = 0.0;   ///< trial-point energies (and gradients in the round-off switch)
+  double total = 0.0;         ///< the whole call
 };
 
 struct NewtonReport {
@@ -41,13 +80,18 @@ struct NewtonReport {
   double force_scale = 0.0;     ///< the scale the tolerance is relative to
   int factorizations = 0;       ///< numeric factorizations (shift retries included)
   double last_shift = 0.0;      ///< β of the last factorization (0: exact Hessian)
+  int reused_factorizations = 0; ///< iterations solved by CG preconditioned with an older factorization
+  int linear_iterations = 0;    ///< CG iterations over all iterations (0 without reuse)
+  FactorState factor_state = FactorState::none;
+  NewtonTimings timings;
   std::vector<double> gradient_norms; ///< ‖∇E‖ before each iteration and at the end
   std::string message;          ///< why it stopped, in words
 };
 
 /// Minimizes E from x. On success x holds the minimizer; on failure x is left unchanged and the
 /// report says why (non-finite start, line-search failure, factorization failure, iteration limit).
-/// `solver` keeps the last factorization (of ∇²E at the last iterate before convergence).
+/// `solver` keeps the last factorization: report.factor_state says of which Hessian. With
+/// FactorReuse::never it is the last iterate's before convergence; with reuse it may be older.
 NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCholesky& solver,
                              Eigen::SparseMatrix<double>& hessian, const NewtonSettings& settings = {});
 

@@ -1,5 +1,9 @@
 // Layer 3 of the energy: local-to-global assembly of every term into one value, one gradient vector
 // and the values of one fixed-pattern CSC Hessian (slots precomputed by make_hessian_layout).
+// Large meshes run the element loops in parallel with TBB, with results bitwise independent of the
+// number of threads: elements are processed color by color (a color's elements share no node, so
+// each gradient entry and Hessian slot receives at most one addition per color, and the colors come
+// in a fixed order), and energies are summed in fixed chunks (chunked_sum).
 
 #include "softmanip/energy.hpp"
 
@@ -7,10 +11,16 @@
 #include "energy/pins.hpp"
 #include "energy/triangle.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <bit>
 #include <cassert>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numeric>
+#include <vector>
 
 namespace softmanip {
 
@@ -24,35 +34,114 @@ const char* term_name(EnergyTerm t) {
   }
 }
 
+/// Elements grouped by color: color c is order[color_begin[c] .. color_begin[c+1]).
+struct AssemblyPlan {
+  std::vector<int> order;
+  std::vector<int> color_begin;
+};
+
 namespace {
+
 Vector6d gather(const Eigen::VectorXd& x, const std::array<int, 3>& t) {
   Vector6d q;
   q << node(x, t[0]), node(x, t[1]), node(x, t[2]);
   return q;
 }
-} // namespace
 
-double elastic_energy(const Model& model, const Eigen::VectorXd& x) {
+/// Energies are summed in chunks of this many terms, each chunk in index order, then the chunk sums
+/// in chunk order: a fixed summation tree whatever the number of threads.
+constexpr size_t kSumChunk = 2048;
+
+/// Σ_{i<n} term(i) in the fixed chunked order; +∞ as soon as a term is not finite. Chunks run in
+/// parallel when there is more than one.
+template <class Term>
+double chunked_sum(size_t n, const Term& term) {
+  const size_t chunks = (n + kSumChunk - 1) / kSumChunk;
+  auto chunk_sum = [&](size_t c) {
+    double sum = 0.0;
+    for (size_t i = c * kSumChunk, end = std::min(n, (c + 1) * kSumChunk); i < end; ++i) {
+      const double v = term(i);
+      if (!std::isfinite(v)) return std::numeric_limits<double>::infinity();
+      sum += v;
+    }
+    return sum;
+  };
+  if (chunks <= 1) return chunks ? chunk_sum(0) : 0.0;
+  std::vector<double> sums(chunks);
+  tbb::parallel_for(size_t(0), chunks, [&](size_t c) { sums[c] = chunk_sum(c); });
   double E = 0.0;
-  for (size_t e = 0; e < model.triangles.size(); ++e) {
-    const double Ee = triangle_energy(gather(x, model.triangles[e]), model.Dm_inv[e], model.area[e], model.material);
-    if (!std::isfinite(Ee)) return std::numeric_limits<double>::infinity();
-    E += Ee;
+  for (double v : sums) {
+    if (!std::isfinite(v)) return std::numeric_limits<double>::infinity();
+    E += v;
   }
   return E;
 }
 
-void add_elastic_gradient(const Model& model, const Eigen::VectorXd& x, double scale, Eigen::VectorXd& g) {
-  for (size_t e = 0; e < model.triangles.size(); ++e) {
+/// Runs f(e) for every element, color by color; the elements of one color in parallel. No two
+/// elements of a color share a node, so they never write the same gradient entry or Hessian slot.
+template <class F>
+void for_each_element_by_color(const AssemblyPlan& plan, const F& f) {
+  for (size_t c = 0; c + 1 < plan.color_begin.size(); ++c)
+    tbb::parallel_for(tbb::blocked_range<int>(plan.color_begin[c], plan.color_begin[c + 1], 256),
+                      [&](const tbb::blocked_range<int>& r) {
+                        for (int k = r.begin(); k != r.end(); ++k) f(plan.order[k]);
+                      });
+}
+
+void add_triangle_gradient(const Model& model, const Eigen::VectorXd& x, double scale, size_t e, Eigen::VectorXd& g) {
+  const auto& t = model.triangles[e];
+  const Vector6d ge = triangle_gradient(gather(x, t), model.Dm_inv[e], model.area[e], model.material);
+  for (int a = 0; a < 3; ++a) g.segment<2>(2 * t[a]) += scale * ge.segment<2>(2 * a);
+}
+
+} // namespace
+
+namespace {
+
+/// Greedy coloring in element order: each element takes the lowest color unused at its 3 nodes.
+/// A node lies in few triangles (6 on the bars), so this uses few colors; more than 64 would need
+/// a node of degree > 64 and falls back to serial assembly.
+std::shared_ptr<const AssemblyPlan> make_plan(const Model& model) {
+  const size_t n = model.triangles.size();
+  if (n < static_cast<size_t>(kParallelAssemblyTriangles)) return nullptr;
+  std::vector<uint64_t> used(model.num_nodes, 0);
+  std::vector<int> color(n);
+  int num_colors = 0;
+  for (size_t e = 0; e < n; ++e) {
     const auto& t = model.triangles[e];
-    const Vector6d ge = triangle_gradient(gather(x, t), model.Dm_inv[e], model.area[e], model.material);
-    for (int a = 0; a < 3; ++a) g.segment<2>(2 * t[a]) += scale * ge.segment<2>(2 * a);
+    const uint64_t taken = used[t[0]] | used[t[1]] | used[t[2]];
+    if (taken == ~uint64_t(0)) return nullptr;
+    const int c = std::countr_one(taken);
+    color[e] = c;
+    for (int a = 0; a < 3; ++a) used[t[a]] |= uint64_t(1) << c;
+    num_colors = std::max(num_colors, c + 1);
   }
+  auto plan = std::make_shared<AssemblyPlan>();
+  plan->color_begin.assign(num_colors + 1, 0);
+  for (int c : color) ++plan->color_begin[c + 1];
+  for (int c = 0; c < num_colors; ++c) plan->color_begin[c + 1] += plan->color_begin[c];
+  plan->order.resize(n);
+  std::vector<int> next(plan->color_begin.begin(), plan->color_begin.end() - 1);
+  for (size_t e = 0; e < n; ++e) plan->order[next[color[e]]++] = static_cast<int>(e);
+  return plan;
+}
+
+} // namespace
+
+double elastic_energy(const Model& model, const Eigen::VectorXd& x) {
+  return chunked_sum(model.triangles.size(), [&](size_t e) {
+    return triangle_energy(gather(x, model.triangles[e]), model.Dm_inv[e], model.area[e], model.material);
+  });
+}
+
+void add_elastic_gradient(const Model& model, const Eigen::VectorXd& x, double scale, Eigen::VectorXd& g) {
+  for (size_t e = 0; e < model.triangles.size(); ++e) add_triangle_gradient(model, x, scale, e, g);
 }
 
 Energy::Energy(const Model& model, const HessianLayout& layout, Eigen::VectorXd anchors, const Inertia* inertia,
                unsigned terms)
-    : model_(model), layout_(layout), anchors_(std::move(anchors)), inertia_(inertia), terms_(terms) {
+    : model_(model), layout_(layout), anchors_(std::move(anchors)), inertia_(inertia), terms_(terms),
+      plan_(make_plan(model)) {
   assert(anchors_.size() == 2 * static_cast<Eigen::Index>(model.pins.size()));
   if (!inertia_) terms_ &= ~unsigned(term_inertia);
 }
@@ -70,15 +159,21 @@ double Energy::value(const Eigen::VectorXd& x) const {
   if (terms_ & term_external) E -= model_.external_force.dot(x);
   if (terms_ & term_inertia) {
     const double h2 = inertia_->timestep * inertia_->timestep;
-    for (int i = 0; i < model_.num_nodes; ++i)
-      E += 0.5 * model_.mass[i] / h2 * (node(x, i) - node(inertia_->predicted, i)).squaredNorm();
+    E += chunked_sum(model_.num_nodes, [&](size_t i) {
+      return 0.5 * model_.mass[i] / h2 * (node(x, i) - node(inertia_->predicted, i)).squaredNorm();
+    });
   }
   return E;
 }
 
 void Energy::gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const {
   g.setZero(model_.num_dofs());
-  if (terms_ & term_elastic) add_elastic_gradient(model_, x, 1.0, g);
+  if (terms_ & term_elastic) {
+    if (plan_)
+      for_each_element_by_color(*plan_, [&](int e) { add_triangle_gradient(model_, x, 1.0, e, g); });
+    else
+      add_elastic_gradient(model_, x, 1.0, g);
+  }
   if (terms_ & term_pins)
     for (size_t j = 0; j < model_.pins.size(); ++j) {
       const int i = model_.pins[j].node;
@@ -97,14 +192,19 @@ void Energy::hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>& H, b
   double* val = H.valuePtr();
   std::fill(val, val + H.nonZeros(), 0.0);
   if (terms_ & term_elastic) {
-    for (size_t e = 0; e < model_.triangles.size(); ++e) {
+    // Straight into the CSC values through the precomputed slots: no search, no allocation.
+    auto add_element = [&](size_t e) {
       const Matrix6d He =
           triangle_hessian(gather(x, model_.triangles[e]), model_.Dm_inv[e], model_.area[e], model_.material, project);
       const auto& slots = layout_.triangle_slots[e];
       int k = 0;
       for (int a = 0; a < 6; ++a)
         for (int b = 0; b <= a; ++b) val[slots[k++]] += He(a, b);
-    }
+    };
+    if (plan_)
+      for_each_element_by_color(*plan_, add_element);
+    else
+      for (size_t e = 0; e < model_.triangles.size(); ++e) add_element(e);
   }
   if (terms_ & term_pins)
     for (const Pin& pin : model_.pins) {

@@ -42,17 +42,21 @@ Equilibrium solve_equilibrium(const Model& model, const Eigen::VectorXd& u, cons
     eq.message = "statics failed: " + eq.report.message;
     return eq;
   }
-  const bool exact_factor = eq.report.iterations > 0 && ws.solver.factorized() && eq.report.last_shift == 0.0 &&
-                            newton.definiteness == Definiteness::adaptive_shift;
-  if (!exact_factor) {
+  // The factorization Newton leaves behind: at x* itself (nothing to do), of the last iterate
+  // and exact (solves are refined against H(x*), see solve_with_hessian), or anything else — an
+  // older factor kept for reuse, a shifted one, a projected Hessian — then factor H(x*) once.
+  const bool exact_last = eq.report.factor_state == FactorState::last_iterate && eq.report.last_shift == 0.0 &&
+                          newton.definiteness == Definiteness::adaptive_shift && ws.solver.factorized();
+  eq.factor_at_solution = eq.report.factor_state == FactorState::solution && ws.solver.factorized();
+  if (!eq.factor_at_solution && !exact_last) {
     const Energy energy(model, ws.layout, pin_anchors(model, u));
     energy.hessian(x, ws.hessian);
     if (!ws.solver.factorize(ws.hessian)) {
       eq.message = "the equilibrium is not a strict minimum (Hessian not positive definite)";
       return eq;
     }
+    eq.factor_at_solution = true;
   }
-  eq.factor_at_solution = !exact_factor;
   eq.x = x;
   eq.ok = true;
   return eq;

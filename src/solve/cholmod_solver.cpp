@@ -1,26 +1,116 @@
 // SparseCholesky over CHOLMOD. The matrix is passed as a view of Eigen's CSC arrays (no copy); the
 // symbolic analysis (fill-reducing ordering, elimination tree, supernodes) is kept while the
-// pattern stays the same, so each Newton iteration pays only the numeric factorization.
+// pattern stays the same, so each Newton iteration pays only the numeric factorization. Solves go
+// through cholmod_solve2 with workspace kept between calls, so a solve allocates nothing.
+// Mode::eigen_ldlt puts Eigen's SimplicialLDLT behind the same interface (the benchmark baseline).
 
 #include "softmanip/linear_solver.hpp"
 
+#include <Eigen/SparseCholesky>
 #include <cholmod.h>
+#include <dlfcn.h>
 
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
+#include <string>
 #include <vector>
+
+// ---- CHOLMOD's OpenMP regions, run serially --------------------------------------------------
+//
+// Debian's CHOLMOD is compiled with OpenMP and CHOLMOD_OMP_NUM_THREADS = 4: the supernodal
+// factorization opens a parallel region (to zero or copy one supernode, to clear a map) for
+// almost every supernode, with a fixed team of 4 threads, even on a 2-core machine. Each region
+// costs libgomp a futex system call even with a team of one, and the bars here have ~10⁴ supernodes
+// at 100k triangles: measured, 330 ms of a 67 ms factorization went there. The arithmetic is in
+// the BLAS (OpenBLAS, its own threads), which this does not touch.
+//
+// The fix interposes GOMP_parallel (the entry point GCC emits for `#pragma omp parallel`, the only
+// OpenMP symbol libcholmod imports): while this thread is inside a SparseCholesky call, the region's
+// body runs directly on the calling thread — exactly what a team of one computes (omp_get_num_threads
+// is 1, omp_get_thread_num is 0 outside a parallel region) — and every other call is forwarded to
+// libgomp unchanged. Other threads and other OpenMP users in the process are unaffected.
+
+namespace {
+
+bool serial_from_environment() {
+  const char* v = std::getenv("SOFTMANIP_CHOLMOD_OPENMP");
+  return !(v && std::string(v) == "1");
+}
+std::atomic<bool> g_serial_openmp{serial_from_environment()};
+thread_local bool t_inside_cholmod = false;
+
+/// Marks the current thread as inside CHOLMOD for the scope's duration (re-entrant).
+class CholmodScope {
+public:
+  CholmodScope() : previous_(t_inside_cholmod) { t_inside_cholmod = g_serial_openmp.load(std::memory_order_relaxed); }
+  ~CholmodScope() { t_inside_cholmod = previous_; }
+  CholmodScope(const CholmodScope&) = delete;
+  CholmodScope& operator=(const CholmodScope&) = delete;
+
+private:
+  bool previous_;
+};
+
+} // namespace
+
+extern "C" void GOMP_parallel(void (*fn)(void*), void* data, unsigned num_threads, unsigned flags) {
+  if (t_inside_cholmod) {
+    fn(data);
+    return;
+  }
+  using Entry = void (*)(void (*)(void*), void*, unsigned, unsigned);
+  static const Entry next = reinterpret_cast<Entry>(dlsym(RTLD_NEXT, "GOMP_parallel"));
+  if (!next) { // no OpenMP runtime behind us: a team of one is the only correct answer
+    fn(data);
+    return;
+  }
+  next(fn, data, num_threads, flags);
+}
 
 namespace softmanip {
 
+void set_cholmod_serial_openmp(bool serial) { g_serial_openmp.store(serial); }
+bool cholmod_serial_openmp() { return g_serial_openmp.load(); }
+
+namespace {
+
+/// A cholmod_dense view of a column-major block (no copy).
+cholmod_dense dense_view(const double* data, Eigen::Index rows, Eigen::Index cols) {
+  cholmod_dense b{};
+  b.nrow = rows;
+  b.ncol = cols;
+  b.nzmax = rows * cols;
+  b.d = rows;
+  b.x = const_cast<double*>(data);
+  b.xtype = CHOLMOD_REAL;
+  b.dtype = CHOLMOD_DOUBLE;
+  return b;
+}
+
+} // namespace
+
 struct SparseCholesky::Impl {
+  Mode mode;
   cholmod_common common;
   cholmod_factor* factor = nullptr;
+  // cholmod_solve2 workspace: solution X and internal Y, E, reused while the sizes stay the same.
+  // One set per right-hand-side count class (1 or many), so alternating calls do not reallocate.
+  struct Workspace {
+    cholmod_dense *X = nullptr, *Y = nullptr, *E = nullptr;
+  };
+  mutable Workspace single, multi;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt; // Mode::eigen_ldlt
+  bool ldlt_analyzed = false;
   std::vector<int> outer, inner; // pattern of the last analysis
   bool ok = false;
   double shift = 0.0;
   int analyses = 0, factorizations = 0;
+  double lnz = 0.0, flops = 0.0;
 
-  explicit Impl(Mode mode) {
+  explicit Impl(Mode m) : mode(m) {
     cholmod_start(&common);
     common.print = 0;
     common.error_handler = nullptr;
@@ -29,8 +119,19 @@ struct SparseCholesky::Impl {
                                                    : CHOLMOD_AUTO;
     // Keep an LLᵀ factor so that a non-positive pivot is always reported as CHOLMOD_NOT_POSDEF.
     common.final_ll = 1;
+    // AMD alone: on these meshes METIS gives no smaller factor (measured: +3% nnz(L) on the bars)
+    // but makes the analysis 5–10× slower, and the default tries both.
+    common.nmethods = 1;
+    common.method[0].ordering = CHOLMOD_AMD;
+    common.postorder = 1;
   }
   ~Impl() {
+    CholmodScope scope;
+    for (Workspace* w : {&single, &multi}) {
+      cholmod_free_dense(&w->X, &common);
+      cholmod_free_dense(&w->Y, &common);
+      cholmod_free_dense(&w->E, &common);
+    }
     if (factor) cholmod_free_factor(&factor, &common);
     cholmod_finish(&common);
   }
@@ -52,11 +153,89 @@ struct SparseCholesky::Impl {
     return s;
   }
 
+  bool analyzed() const { return mode == Mode::eigen_ldlt ? ldlt_analyzed : factor != nullptr; }
+
   bool same_pattern(const Eigen::SparseMatrix<double>& A) const {
     const size_t n = A.cols() + 1, nz = A.nonZeros();
-    return factor && outer.size() == n && inner.size() == nz &&
+    return analyzed() && outer.size() == n && inner.size() == nz &&
            std::memcmp(outer.data(), A.outerIndexPtr(), n * sizeof(int)) == 0 &&
            std::memcmp(inner.data(), A.innerIndexPtr(), nz * sizeof(int)) == 0;
+  }
+
+  void remember_pattern(const Eigen::SparseMatrix<double>& A) {
+    outer.assign(A.outerIndexPtr(), A.outerIndexPtr() + A.cols() + 1);
+    inner.assign(A.innerIndexPtr(), A.innerIndexPtr() + A.nonZeros());
+    ++analyses;
+  }
+
+  void analyze_cholmod(const Eigen::SparseMatrix<double>& A) {
+    cholmod_sparse s = view(A);
+    if (factor) cholmod_free_factor(&factor, &common);
+    factor = cholmod_analyze(&s, &common);
+    if (!factor) throw std::runtime_error("CHOLMOD analysis failed (status " + std::to_string(common.status) + ")");
+    lnz = common.lnz;
+    flops = common.fl;
+  }
+
+  void analyze_ldlt(const Eigen::SparseMatrix<double>& A) {
+    ldlt.analyzePattern(A);
+    ldlt_analyzed = true;
+    lnz = flops = 0.0; // known after the first factorization (cost_figures_ldlt)
+  }
+
+  /// Eigen reports no cost figures; compute them like CHOLMOD does from the column counts of L:
+  /// nnz(L) with the diagonal, flops = Σ_j c_j² with c_j the nonzeros of column j.
+  void cost_figures_ldlt() {
+    const auto& L = ldlt.matrixL().nestedExpression();
+    lnz = static_cast<double>(L.nonZeros() + L.cols());
+    flops = 0.0;
+    for (Eigen::Index j = 0; j < L.outerSize(); ++j) {
+      const double c = L.outerIndexPtr()[j + 1] - L.outerIndexPtr()[j] + 1.0;
+      flops += c * c;
+    }
+  }
+
+  bool factorize_ldlt(const Eigen::SparseMatrix<double>& A, double beta) {
+    ldlt.setShift(beta);
+    ldlt.factorize(A);
+    if (ldlt.info() != Eigen::Success) return false;
+    if (lnz == 0.0) cost_figures_ldlt();
+    // LDLᵀ does not stop at a negative pivot: A is positive definite exactly when every D_ii > 0.
+    const Eigen::VectorXd& D = ldlt.vectorD();
+    for (Eigen::Index i = 0; i < D.size(); ++i)
+      if (!(D[i] > 0.0 && std::isfinite(D[i]))) return false;
+    return true;
+  }
+
+  bool factorize_cholmod(const Eigen::SparseMatrix<double>& A, double beta) {
+    cholmod_sparse s = view(A);
+    double b[2] = {beta, 0.0};
+    const int status_ok = cholmod_factorize_p(&s, b, nullptr, 0, factor, &common);
+    return status_ok && common.status == CHOLMOD_OK && factor->minor == factor->n;
+  }
+
+  void check_solvable(Eigen::Index rows) const {
+    if (!ok) throw std::logic_error("SparseCholesky::solve without a successful factorization");
+    if (static_cast<size_t>(rows) != outer.size() - 1)
+      throw std::invalid_argument("SparseCholesky::solve: size mismatch");
+  }
+
+  /// X = A⁻¹ B for a column-major block of `cols` columns, written to `out` (may alias `in`).
+  void solve_block(const double* in, double* out, Eigen::Index rows, Eigen::Index cols) const {
+    check_solvable(rows);
+    if (mode == Mode::eigen_ldlt) {
+      Eigen::Map<const Eigen::MatrixXd> B(in, rows, cols);
+      Eigen::Map<Eigen::MatrixXd> X(out, rows, cols);
+      X = ldlt.solve(B);
+      return;
+    }
+    CholmodScope scope;
+    cholmod_dense b = dense_view(in, rows, cols);
+    Workspace& w = cols == 1 ? single : multi;
+    auto& c = const_cast<cholmod_common&>(common);
+    if (!cholmod_solve2(CHOLMOD_A, factor, &b, nullptr, &w.X, nullptr, &w.Y, &w.E, &c))
+      throw std::runtime_error("CHOLMOD solve failed (status " + std::to_string(common.status) + ")");
+    std::memcpy(out, w.X->x, sizeof(double) * rows * cols);
   }
 };
 
@@ -68,49 +247,48 @@ SparseCholesky& SparseCholesky::operator=(SparseCholesky&&) noexcept = default;
 bool SparseCholesky::factorize(const Eigen::SparseMatrix<double>& A, double shift) {
   if (!A.isCompressed()) throw std::logic_error("SparseCholesky: matrix must be compressed");
   Impl& m = *impl_;
-  cholmod_sparse s = Impl::view(A);
+  CholmodScope scope;
   if (!m.same_pattern(A)) {
-    if (m.factor) cholmod_free_factor(&m.factor, &m.common);
-    m.factor = cholmod_analyze(&s, &m.common);
-    if (!m.factor) throw std::runtime_error("CHOLMOD analysis failed (status " + std::to_string(m.common.status) + ")");
-    m.outer.assign(A.outerIndexPtr(), A.outerIndexPtr() + A.cols() + 1);
-    m.inner.assign(A.innerIndexPtr(), A.innerIndexPtr() + A.nonZeros());
-    ++m.analyses;
+    if (m.mode == Mode::eigen_ldlt)
+      m.analyze_ldlt(A);
+    else
+      m.analyze_cholmod(A);
+    m.remember_pattern(A);
   }
-  double beta[2] = {shift, 0.0};
-  const int status_ok = cholmod_factorize_p(&s, beta, nullptr, 0, m.factor, &m.common);
   ++m.factorizations;
-  m.ok = status_ok && m.common.status == CHOLMOD_OK && m.factor->minor == m.factor->n;
+  m.ok = m.mode == Mode::eigen_ldlt ? m.factorize_ldlt(A, shift) : m.factorize_cholmod(A, shift);
   m.shift = shift;
   return m.ok;
 }
 
+void SparseCholesky::invalidate() { impl_->ok = false; }
 bool SparseCholesky::factorized() const { return impl_->ok; }
 double SparseCholesky::shift() const { return impl_->shift; }
 int SparseCholesky::symbolic_analyses() const { return impl_->analyses; }
 int SparseCholesky::numeric_factorizations() const { return impl_->factorizations; }
+double SparseCholesky::factor_nonzeros() const { return impl_->lnz; }
+double SparseCholesky::factorization_flops() const { return impl_->flops; }
+bool SparseCholesky::supernodal() const {
+  return impl_->mode != Mode::eigen_ldlt && impl_->factor && impl_->factor->is_super;
+}
+int SparseCholesky::supernodes() const { return supernodal() ? static_cast<int>(impl_->factor->nsuper) : 0; }
+SparseCholesky::Mode SparseCholesky::mode() const { return impl_->mode; }
 
 Eigen::MatrixXd SparseCholesky::solve(const Eigen::MatrixXd& B) const {
-  Impl& m = *impl_;
-  if (!m.ok) throw std::logic_error("SparseCholesky::solve without a successful factorization");
-  if (static_cast<size_t>(B.rows()) != m.factor->n) throw std::invalid_argument("SparseCholesky::solve: size mismatch");
-  cholmod_dense b{};
-  b.nrow = B.rows();
-  b.ncol = B.cols();
-  b.nzmax = B.size();
-  b.d = B.rows();
-  b.x = const_cast<double*>(B.data());
-  b.xtype = CHOLMOD_REAL;
-  b.dtype = CHOLMOD_DOUBLE;
-  cholmod_dense* x = cholmod_solve(CHOLMOD_A, m.factor, &b, &m.common);
-  if (!x) throw std::runtime_error("CHOLMOD solve failed");
-  Eigen::MatrixXd X = Eigen::Map<Eigen::MatrixXd>(static_cast<double*>(x->x), B.rows(), B.cols());
-  cholmod_free_dense(&x, &m.common);
+  Eigen::MatrixXd X(B.rows(), B.cols());
+  impl_->solve_block(B.data(), X.data(), B.rows(), B.cols());
   return X;
 }
 
 Eigen::VectorXd SparseCholesky::solve(const Eigen::VectorXd& b) const {
-  return solve(Eigen::MatrixXd(b)).col(0);
+  Eigen::VectorXd x(b.size());
+  impl_->solve_block(b.data(), x.data(), b.size(), 1);
+  return x;
+}
+
+void SparseCholesky::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const {
+  if (&x != &b) x.resize(b.size());
+  impl_->solve_block(b.data(), x.data(), b.size(), 1);
 }
 
 Eigen::MatrixXd solve_AX_equals_B(const Eigen::SparseMatrix<double>& A_lower, const Eigen::MatrixXd& B) {

@@ -1,14 +1,41 @@
 #include "softmanip/newton.hpp"
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <sstream>
 
 namespace softmanip {
 
+const char* to_string(FactorState s) {
+  switch (s) {
+  case FactorState::none: return "none";
+  case FactorState::solution: return "solution";
+  case FactorState::last_iterate: return "last iterate";
+  case FactorState::older: return "older";
+  }
+  return "?";
+}
+
 namespace {
 
 /// Relative size below which an energy difference is indistinguishable from round-off.
 constexpr double kRoundoff = 1e-10;
+
+using Clock = std::chrono::steady_clock;
+
+/// Adds the wall time of its scope to a counter.
+class Timer {
+public:
+  explicit Timer(double& total) : total_(total), start_(Clock::now()) {}
+  ~Timer() { total_ += std::chrono::duration<double>(Clock::now() - start_).count(); }
+  Timer(const Timer&) = delete;
+  Timer& operator=(const Timer&) = delete;
+
+private:
+  double& total_;
+  Clock::time_point start_;
+};
 
 /// Factorizes H, or H + βI when H is indefinite (inertia correction as in IPOPT): the exact H is
 /// always tried first so that β returns to 0 near a stable equilibrium; on failure β starts at
@@ -16,6 +43,7 @@ constexpr double kRoundoff = 1e-10;
 /// β_min is relative to the diagonal's magnitude. Returns false only for non-finite entries.
 bool factorize_definite(const Eigen::SparseMatrix<double>& H, SparseCholesky& solver, const HessianLayout& layout,
                         double& previous_shift, NewtonReport& report) {
+  Timer timer(report.timings.factorization);
   ++report.factorizations;
   if (solver.factorize(H, 0.0)) {
     report.last_shift = 0.0;
@@ -33,6 +61,87 @@ bool factorize_definite(const Eigen::SparseMatrix<double>& H, SparseCholesky& so
     }
   }
   return false;
+}
+
+// ---- conjugate gradients preconditioned with an older factorization --------------------------
+
+/// y = A v for a symmetric A stored as its lower triangle (CSC). Fixed summation order.
+void symmetric_lower_times(const Eigen::SparseMatrix<double>& A, const Eigen::VectorXd& v, Eigen::VectorXd& y) {
+  const int* outer = A.outerIndexPtr();
+  const int* inner = A.innerIndexPtr();
+  const double* val = A.valuePtr();
+  y.setZero(A.rows());
+  for (Eigen::Index j = 0; j < A.cols(); ++j) {
+    double yj = 0.0;
+    const double vj = v[j];
+    for (int k = outer[j]; k < outer[j + 1]; ++k) {
+      const int i = inner[k];
+      y[i] += val[k] * vj;
+      if (i != j) yj += val[k] * v[i];
+    }
+    y[j] += yj;
+  }
+}
+
+/// Cost model of one reuse decision, in seconds of a nominal machine, from counts only (so that
+/// the iterates never depend on timing). Fitted on the development machine (docs/performance.md):
+/// a supernodal factorization costs ≈ flops / 12 GFlop/s (BLAS-3) plus ≈ 2 µs per supernode, a
+/// simplicial one flops / 2.5 GFlop/s; a CG iteration is memory bound: the two triangular solves
+/// stream L twice (16 bytes per nonzero), the product streams H (12 bytes per nonzero), at ≈ 7 GB/s.
+struct ReuseBudget {
+  int max_iterations = 0; ///< CG iterations allowed per Newton iteration; 0: do not try
+};
+
+ReuseBudget reuse_budget(const SparseCholesky& solver, const Eigen::SparseMatrix<double>& H, FactorReuse reuse) {
+  if (reuse == FactorReuse::never) return {};
+  if (reuse == FactorReuse::always) return {25};
+  const double factor_seconds = solver.supernodal()
+                                    ? solver.factorization_flops() / 12e9 + 2e-6 * solver.supernodes()
+                                    : solver.factorization_flops() / 2.5e9;
+  const double iteration_seconds = (16.0 * solver.factor_nonzeros() + 12.0 * H.nonZeros() + 80.0 * H.rows()) / 7e9;
+  // Spend at most one factorization's worth on an attempt; CG gives up early when its observed
+  // rate says it will not make it (preconditioned_cg), so a failed attempt usually costs less.
+  // Fewer than 2 iterations never pay.
+  const int m = static_cast<int>(factor_seconds / std::max(iteration_seconds, 1e-300));
+  return {m >= 2 ? std::min(m, 25) : 0};
+}
+
+struct CgWork {
+  Eigen::VectorXd r, z, p, q;
+};
+
+/// Solves H d = b (H the current Hessian, lower CSC) by conjugate gradients preconditioned with
+/// `solver`'s factorization, from d = 0, until ‖r‖ ≤ tolerance. Returns the iterations taken, or
+/// −1 if it did not converge within max_iterations, predicts from its observed contraction rate
+/// that it will not (checked from the second iteration on), or met non-positive curvature (H not
+/// SPD along a search direction) — the caller then refactorizes.
+int preconditioned_cg(const Eigen::SparseMatrix<double>& H, const SparseCholesky& solver, const Eigen::VectorXd& b,
+                      double tolerance, int max_iterations, Eigen::VectorXd& d, CgWork& w) {
+  d.setZero(b.size());
+  w.r = b;
+  const double r0 = w.r.norm();
+  solver.solve(w.r, w.z);
+  w.p = w.z;
+  double rz = w.r.dot(w.z);
+  for (int k = 1; k <= max_iterations; ++k) {
+    symmetric_lower_times(H, w.p, w.q);
+    const double curvature = w.p.dot(w.q);
+    if (!(curvature > 0.0) || !(rz > 0.0)) return -1;
+    const double alpha = rz / curvature;
+    d += alpha * w.p;
+    w.r -= alpha * w.q;
+    const double rnorm = w.r.norm();
+    if (rnorm <= tolerance) return k;
+    if (k >= 2) { // geometric extrapolation of the residual history
+      const double rate = std::pow(rnorm / r0, 1.0 / k);
+      if (!(rate < 1.0) || k + std::log(tolerance / rnorm) / std::log(rate) > max_iterations) return -1;
+    }
+    solver.solve(w.r, w.z);
+    const double rz_next = w.r.dot(w.z);
+    w.p = w.z + (rz_next / rz) * w.p;
+    rz = rz_next;
+  }
+  return -1;
 }
 
 struct LineSearchResult {
@@ -54,29 +163,143 @@ LineSearchResult backtrack(const Energy& energy, const Eigen::VectorXd& x, const
   return {};
 }
 
+/// Everything one minimize_newton call keeps between iterations (allocated once per call).
+struct NewtonState {
+  Eigen::VectorXd x, g, d, rhs, trial, g_trial;
+  CgWork cg;
+  double E = 0.0;
+  double previous_shift = 0.0;
+  int factor_iteration = -1; ///< Newton iteration whose Hessian `solver` holds; 0: from before this call
+};
+
+/// The Newton direction of iteration r.iterations: by CG on the held factorization when that pays
+/// and converges, otherwise by a new factorization. False when H cannot be made definite.
+bool newton_direction(const Energy& energy, SparseCholesky& solver, const Eigen::SparseMatrix<double>& H,
+                      const NewtonSettings& s, double threshold, NewtonState& st, NewtonReport& r) {
+  st.rhs = -st.g;
+  // Only an unshifted factorization is reused: it says the Hessian was positive definite where it
+  // was made, so nearby Hessians likely are too. After a shifted one (indefinite Hessian, far from
+  // equilibrium) CG could return the huge Newton step of an indefinite matrix; the shift is the
+  // safer regularization there, so Newton refactorizes until β is back to 0.
+  const bool reusable = st.factor_iteration >= 0 && solver.factorized() && solver.shift() == 0.0;
+  const ReuseBudget budget = reusable ? reuse_budget(solver, H, s.factor_reuse) : ReuseBudget{};
+  if (budget.max_iterations > 0) {
+    // Inexact Newton with forcing term η = min(0.01, ‖g‖/s_F) (s_F the force scale): quadratic
+    // convergence, and no more Newton iterations than with exact solves (each costs an assembly
+    // and a line search, about as much as a CG iteration here); never tighter than needed to land
+    // below the convergence threshold.
+    const double gnorm = r.gradient_norm;
+    const double eta = std::min(0.01, gnorm / r.force_scale);
+    const double tolerance = std::max(eta * gnorm, 0.5 * threshold);
+    Timer timer(r.timings.solve);
+    const int k = preconditioned_cg(H, solver, st.rhs, tolerance, budget.max_iterations, st.d, st.cg);
+    if (k > 0) {
+      r.linear_iterations += k;
+      ++r.reused_factorizations;
+      return true;
+    }
+  }
+  if (!factorize_definite(H, solver, energy.layout(), st.previous_shift, r)) return false;
+  st.factor_iteration = r.iterations;
+  Timer timer(r.timings.solve);
+  solver.solve(st.rhs, st.d);
+  return true;
+}
+
+/// The round-off switch (docs/model.md §7): near the solution the predicted decrease −∇E·d falls
+/// below the round-off of E itself, and comparing energies becomes noise. There the full step is
+/// judged by the gradient norm. Returns true if it took the step.
+bool try_full_step_by_gradient(const Energy& energy, double slope, NewtonState& st, NewtonReport& r) {
+  if (std::abs(slope) > kRoundoff * (std::abs(st.E) + 1.0)) return false;
+  Timer timer(r.timings.line_search);
+  st.trial = st.x + st.d;
+  const double E_trial = energy.value(st.trial);
+  if (!std::isfinite(E_trial)) return false;
+  energy.gradient(st.trial, st.g_trial);
+  if (!(st.g_trial.norm() < r.gradient_norm)) return false;
+  st.x.swap(st.trial);
+  st.g.swap(st.g_trial);
+  st.E = E_trial;
+  return true;
+}
+
+/// Extra full Newton steps with the exact Hessian, each kept only if it lowers ‖∇E‖.
+void polish(const Energy& energy, SparseCholesky& solver, Eigen::SparseMatrix<double>& H, const NewtonSettings& s,
+            NewtonState& st, NewtonReport& r) {
+  for (int k = 0; k < s.polish_iterations; ++k) {
+    energy.hessian(st.x, H, false);
+    ++r.factorizations;
+    if (!solver.factorize(H)) { // the caller sees !solver.factorized()
+      st.factor_iteration = -1;
+      break;
+    }
+    r.last_shift = 0.0;
+    st.factor_iteration = r.iterations + 1; // the Hessian of the current x: the solution if kept
+    solver.solve(st.g, st.d);
+    st.trial = st.x - st.d;
+    if (!std::isfinite(energy.value(st.trial))) break;
+    energy.gradient(st.trial, st.g_trial);
+    if (!(st.g_trial.norm() < r.gradient_norm)) break;
+    st.x.swap(st.trial);
+    st.g.swap(st.g_trial);
+    st.factor_iteration = r.iterations; // now the Hessian of the previous x
+    r.gradient_norm = st.g.norm();
+    r.energy = energy.value(st.x);
+    r.gradient_norms.push_back(r.gradient_norm);
+  }
+}
+
+/// Makes the held factorization the unshifted Hessian at the solution, if it is not already.
+void factorize_at_solution(const Energy& energy, SparseCholesky& solver, Eigen::SparseMatrix<double>& H,
+                           NewtonState& st, NewtonReport& r) {
+  if (st.factor_iteration == r.iterations + 1 && solver.factorized() && r.last_shift == 0.0) return;
+  {
+    Timer timer(r.timings.hessian);
+    energy.hessian(st.x, H, false);
+  }
+  Timer timer(r.timings.factorization);
+  ++r.factorizations;
+  st.factor_iteration = solver.factorize(H) ? r.iterations + 1 : -1;
+  r.last_shift = 0.0;
+}
+
+/// factor_iteration == iterations + 1 marks a factorization made at the returned x, which only
+/// polish and factorize_at_solution make, always of the exact, unshifted Hessian.
+FactorState factor_state(const SparseCholesky& solver, const NewtonState& st, const NewtonReport& r) {
+  if (!solver.factorized() || st.factor_iteration < 0) return FactorState::none;
+  if (st.factor_iteration == r.iterations + 1) return FactorState::solution;
+  if (st.factor_iteration == r.iterations && r.iterations > 0) return FactorState::last_iterate;
+  return FactorState::older;
+}
+
 } // namespace
 
 NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCholesky& solver,
                              Eigen::SparseMatrix<double>& H, const NewtonSettings& s) {
   NewtonReport r;
+  Timer total(r.timings.total);
   r.force_scale = energy.force_scale();
   const double threshold = s.tolerance * r.force_scale;
   if (!x.allFinite()) {
     r.message = "start state is not finite";
     return r;
   }
-  Eigen::VectorXd xk = x, g, d, trial, g_trial;
-  double E = energy.value(xk);
-  if (!std::isfinite(E)) {
+  NewtonState st;
+  st.x = x;
+  st.factor_iteration = solver.factorized() ? 0 : -1; // whatever an earlier solve left
+  st.E = energy.value(st.x);
+  if (!std::isfinite(st.E)) {
     r.message = "start state has an inverted triangle (energy is infinite)";
     return r;
   }
-  energy.gradient(xk, g);
-  double previous_shift = 0.0;
+  {
+    Timer timer(r.timings.gradient);
+    energy.gradient(st.x, st.g);
+  }
   for (;;) {
-    r.gradient_norms.push_back(g.norm());
+    r.gradient_norms.push_back(st.g.norm());
     r.gradient_norm = r.gradient_norms.back();
-    r.energy = E;
+    r.energy = st.E;
     if (!std::isfinite(r.gradient_norm)) {
       r.message = "gradient became non-finite";
       return r;
@@ -90,30 +313,21 @@ NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCho
       return r;
     }
     ++r.iterations;
-    energy.hessian(xk, H, s.definiteness == Definiteness::project_elements);
-    if (!factorize_definite(H, solver, energy.layout(), previous_shift, r)) {
+    {
+      Timer timer(r.timings.hessian);
+      energy.hessian(st.x, H, s.definiteness == Definiteness::project_elements);
+    }
+    if (!newton_direction(energy, solver, H, s, threshold, st, r)) {
       r.message = "Hessian could not be made positive definite (non-finite entries or shift limit)";
       return r;
     }
-    d = solver.solve(Eigen::VectorXd(-g));
-    const double slope = g.dot(d);
-    // Near the solution the predicted decrease −∇E·d falls below the round-off of E itself, and
-    // comparing energies becomes noise. There the full Newton step is judged by the gradient norm,
-    // the meaningful measure of progress; elsewhere by the Armijo condition on E.
-    if (std::abs(slope) <= kRoundoff * (std::abs(E) + 1.0)) {
-      trial = xk + d;
-      const double E_trial = energy.value(trial);
-      if (std::isfinite(E_trial)) {
-        energy.gradient(trial, g_trial);
-        if (g_trial.norm() < r.gradient_norm) {
-          xk = trial;
-          E = E_trial;
-          g = g_trial;
-          continue;
-        }
-      }
+    const double slope = st.g.dot(st.d);
+    if (try_full_step_by_gradient(energy, slope, st, r)) continue;
+    LineSearchResult ls;
+    {
+      Timer timer(r.timings.line_search);
+      ls = backtrack(energy, st.x, st.d, st.E, slope, s, st.trial);
     }
-    const LineSearchResult ls = backtrack(energy, xk, d, E, slope, s, trial);
     if (!ls.ok) {
       std::ostringstream m;
       m << "line search failed after " << s.max_backtracks << " halvings at iteration " << r.iterations
@@ -121,30 +335,19 @@ NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCho
       r.message = m.str();
       return r;
     }
-    xk = trial;
-    E = ls.energy;
-    energy.gradient(xk, g);
+    st.x.swap(st.trial);
+    st.E = ls.energy;
+    Timer timer(r.timings.gradient);
+    energy.gradient(st.x, st.g);
   }
-  for (int k = 0; k < s.polish_iterations; ++k) {
-    energy.hessian(xk, H, false);
-    ++r.factorizations;
-    if (!solver.factorize(H)) break; // the caller sees !solver.factorized()
-    r.last_shift = 0.0;
-    trial = xk - solver.solve(g);
-    if (!std::isfinite(energy.value(trial))) break;
-    energy.gradient(trial, g_trial);
-    if (!(g_trial.norm() < r.gradient_norm)) break;
-    xk = trial;
-    g = g_trial;
-    r.gradient_norm = g.norm();
-    r.energy = energy.value(xk);
-    r.gradient_norms.push_back(r.gradient_norm);
-  }
+  polish(energy, solver, H, s, st, r);
+  if (s.factorize_at_solution) factorize_at_solution(energy, solver, H, st, r);
+  r.factor_state = factor_state(solver, st, r);
   r.converged = true;
   std::ostringstream m;
   m << "converged in " << r.iterations << " iterations";
   r.message = m.str();
-  x = xk;
+  x = st.x;
   return r;
 }
 

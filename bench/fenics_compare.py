@@ -1,0 +1,138 @@
+#!/usr/bin/env python3
+"""Side-by-side static solve of the same neo-Hookean bar with FEniCSx (DOLFINx + PETSc/MUMPS) and
+with softmanip (bench/fenics_driver.cpp).
+
+Both solve the default scene's bar at other resolutions: a 1 x 0.1 bar, the same structured mesh
+(node (r, c) at index c*rows + r, each cell cut along the diagonal from (r, c) to (r+1, c+1)),
+Psi(F) = mu/2 (|F|^2 - 2) - mu ln J + kappa/2 (ln J)^2 with mu = kappa = 1024, density 1 and gravity
+(0, -10), Newton from rest until the residual is 1e-8 of the initial one. The ends differ in kind:
+DOLFINx fixes both end columns (Dirichlet), softmanip holds them with stiff zero-length springs
+(pins, k = 1e6 by default; --pin-stiffness changes it). P1 gravity loads equal softmanip's lumped
+ones (the integral of a hat function over a triangle is A/3).
+
+Times are wall clock of the Newton solve alone: DOLFINx's NewtonSolver.solve (assembly, MUMPS
+factorization and solve every iteration; form compilation excluded) and softmanip's
+solve_statics. "first" is the first solve (includes MUMPS's and CHOLMOD's symbolic analysis and
+softmanip's Hessian layout), "best" the minimum over repeated solves from rest.
+
+Usage (after scripts/install-fenics.sh; run with Debian's python, /usr/bin/python3):
+  /usr/bin/python3 bench/fenics_compare.py --driver build/bench/softmanip_fenics_driver \
+      [--sizes 300x30,1001x101] [--repeats 3] [--json out.json]
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+
+def bar_mesh(columns, rows, length=1.0, height=0.1, origin=(0.0, 0.45)):
+    """The same nodes and counter-clockwise triangles as softmanip's make_bar."""
+    import numpy as np
+
+    x = np.zeros((columns * rows, 2))
+    for c in range(columns):
+        for r in range(rows):
+            x[c * rows + r] = (origin[0] + length * c / (columns - 1), origin[1] + height * r / (rows - 1))
+    cells = []
+    for c in range(columns - 1):
+        for r in range(rows - 1):
+            a, b = c * rows + r, (c + 1) * rows + r  # (r, c), (r, c+1)
+            d, e = (c + 1) * rows + r + 1, c * rows + r + 1  # (r+1, c+1), (r+1, c)
+            cells.append((a, b, d))
+            cells.append((a, d, e))
+    return x, np.array(cells, dtype=np.int64)
+
+
+def solve_dolfinx(columns, rows, repeats, mu=1024.0, kappa=1024.0, rho=1.0, g=(0.0, -10.0)):
+    import numpy as np
+    import ufl
+    from mpi4py import MPI
+    from petsc4py import PETSc
+    from dolfinx import fem, mesh
+    from dolfinx.fem.petsc import NonlinearProblem
+    from dolfinx.nls.petsc import NewtonSolver
+
+    x, cells = bar_mesh(columns, rows)
+    domain = ufl.Mesh(ufl.VectorElement("Lagrange", ufl.triangle, 1))
+    msh = mesh.create_mesh(MPI.COMM_WORLD, cells, x, domain)
+    V = fem.VectorFunctionSpace(msh, ("Lagrange", 1))
+    u = fem.Function(V)  # displacement; softmanip's x = X + u
+    v, du = ufl.TestFunction(V), ufl.TrialFunction(V)
+    F = ufl.Identity(2) + ufl.grad(u)
+    J = ufl.det(F)
+    psi = mu / 2 * (ufl.inner(F, F) - 2) - mu * ufl.ln(J) + kappa / 2 * ufl.ln(J) ** 2
+    body = fem.Constant(msh, PETSc.ScalarType((rho * g[0], rho * g[1])))
+    Pi = psi * ufl.dx - ufl.dot(body, u) * ufl.dx
+    residual = ufl.derivative(Pi, u, v)
+    jacobian = ufl.derivative(residual, u, du)
+    x0, x1 = x[:, 0].min(), x[:, 0].max()
+    ends = fem.locate_dofs_geometrical(V, lambda p: np.isclose(p[0], x0) | np.isclose(p[0], x1))
+    zero = np.zeros(2, dtype=PETSc.ScalarType)
+    bc = fem.dirichletbc(zero, ends, V)
+    problem = NonlinearProblem(residual, u, bcs=[bc], J=jacobian)
+    solver = NewtonSolver(MPI.COMM_WORLD, problem)
+    solver.convergence_criterion = "residual"
+    solver.rtol = 1e-8
+    solver.atol = 1e-300
+    solver.max_it = 50
+    ksp = solver.krylov_solver
+    opts = PETSc.Options()
+    prefix = ksp.getOptionsPrefix()
+    opts[f"{prefix}ksp_type"] = "preonly"
+    opts[f"{prefix}pc_type"] = "lu"
+    opts[f"{prefix}pc_factor_mat_solver_type"] = "mumps"
+    ksp.setFromOptions()
+    times, iterations = [], 0
+    for _ in range(repeats):
+        u.x.array[:] = 0.0
+        t0 = time.perf_counter()
+        iterations, converged = solver.solve(u)
+        times.append(time.perf_counter() - t0)
+        if not converged:
+            raise RuntimeError("DOLFINx Newton did not converge")
+    return {"triangles": len(cells), "dofs": V.dofmap.index_map.size_global * 2, "iterations": int(iterations),
+            "first_ms": 1e3 * times[0], "best_ms": 1e3 * min(times[1:] or times)}
+
+
+def solve_softmanip(driver, columns, rows, repeats, extra):
+    out = subprocess.run([driver, str(columns), str(rows), str(repeats)] + extra, check=True, capture_output=True,
+                         text=True).stdout
+    return json.loads(out)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--driver", default="build/bench/softmanip_fenics_driver")
+    p.add_argument("--sizes", default="300x30,1001x101", help="columns x rows, comma separated")
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--pin-stiffness", type=float, default=None)
+    p.add_argument("--json", help="also write the results here")
+    a = p.parse_args()
+    if not os.path.exists(a.driver):
+        sys.exit(f"fenics_compare: driver {a.driver} not found (cmake --build build --target softmanip_fenics_driver)")
+    extra = ["--pin-stiffness", str(a.pin_stiffness)] if a.pin_stiffness else []
+    rows_out = []
+    print("| bar | triangles | FEniCSx iterations | FEniCSx first / best [ms] | softmanip mode | iterations | "
+          "factorizations | softmanip first / best [ms] | ratio (best) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for size in a.sizes.split(","):
+        columns, rows = (int(v) for v in size.split("x"))
+        fx = solve_dolfinx(columns, rows, a.repeats)
+        for mode in ("automatic", "eigen_ldlt"):
+            sm = solve_softmanip(a.driver, columns, rows, a.repeats, extra + ["--mode", mode])
+            ratio = fx["best_ms"] / sm["best_ms"]
+            rows_out.append({"columns": columns, "rows": rows, "fenicsx": fx, "softmanip": sm, "mode": mode,
+                             "ratio": ratio})
+            print(f"| {columns}x{rows} | {fx['triangles']} | {fx['iterations']} | {fx['first_ms']:.1f} / "
+                  f"{fx['best_ms']:.1f} | {mode} | {sm['iterations']} | {sm['factorizations']} | "
+                  f"{sm['first_ms']:.1f} / {sm['best_ms']:.1f} | {ratio:.1f}x |", flush=True)
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(rows_out, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Builds and runs the benchmark suite (bench/bench_softmanip.cpp, Google Benchmark), then writes
+# docs/performance.md (tables, targets) and docs/performance/scaling.png (log-log plot) from its
+# JSON output. If FEniCSx is installed (scripts/install-fenics.sh), also runs the side-by-side
+# comparison bench/fenics_compare.py; otherwise the report keeps the last stored comparison.
+#
+#   scripts/bench.sh                      # everything (~10 minutes on 2 cores)
+#   scripts/bench.sh --benchmark_filter=10k   # extra arguments go to the suite
+#   SOFTMANIP_BENCH_FENICS=0 scripts/bench.sh # skip the FEniCSx comparison
+#
+# Timings depend on machine load: run it on a quiet machine (the report records the load average).
+set -euo pipefail
+
+root=$(cd "$(dirname "$0")/.." && pwd)
+build=${SOFTMANIP_BENCH_BUILD:-$root/build-bench}
+out=$root/docs/performance
+mkdir -p "$out"
+
+cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DSOFTMANIP_BUILD_TESTS=OFF >/dev/null
+cmake --build "$build" -j"$(nproc)" --target softmanip_bench softmanip_plot_scaling softmanip_fenics_driver
+
+echo "bench: running the suite (JSON in $out/bench.json)"
+"$build/bench/softmanip_bench" --benchmark_out="$out/bench.json" --benchmark_out_format=json "$@"
+
+if [ "${SOFTMANIP_BENCH_FENICS:-1}" != 0 ] && /usr/bin/python3 -c "import dolfinx" 2>/dev/null; then
+  echo "bench: FEniCSx comparison"
+  /usr/bin/python3 "$root/bench/fenics_compare.py" --driver "$build/bench/softmanip_fenics_driver" \
+    --json "$out/fenics.json"
+else
+  echo "bench: FEniCSx not installed (scripts/install-fenics.sh) or skipped; keeping $out/fenics.json if any"
+fi
+
+"$build/bench/softmanip_plot_scaling" "$out/bench.json" "$out/scaling.png"
+python3 "$root/bench/make_report.py" "$out/bench.json" --fenics "$out/fenics.json" \
+  --notes "$root/bench/performance_notes.md" > "$root/docs/performance.md"
+echo "bench: wrote docs/performance.md and docs/performance/scaling.png"
