@@ -29,30 +29,10 @@ inline const std::vector<BarSize>& scaling_sizes() {
 /// A 1 × 0.1 bar of columns × rows nodes with the default scene's material, gravity, pins and
 /// handles; features at the middle-row nodes of columns ⌊C/4⌋ and ⌊3C/4⌋ (targets at rest).
 inline Scene bar_scene(int columns, int rows) {
-  Scene s = default_scene();
   BarSpec bar;
   bar.columns = columns;
   bar.rows = rows;
-  s.mesh = make_bar(bar);
-  s.handles.clear();
-  for (int c : {0, columns - 1}) {
-    Handle h;
-    for (int r = 0; r < rows; ++r) h.nodes.push_back(bar_node(bar, r, c));
-    h.center = node(s.mesh.rest, bar_node(bar, rows / 2, c));
-    s.handles.push_back(h);
-  }
-  s.features.clear();
-  s.targets.clear();
-  for (int c : {columns / 4, 3 * columns / 4}) {
-    const int i = bar_node(bar, rows / 2, c);
-    Feature f;
-    f.nodes = {i, i, i};
-    s.features.push_back(f);
-    s.targets.push_back(node(s.mesh.rest, i));
-  }
-  s.control = Eigen::VectorXd::Zero(6);
-  validate_scene(s);
-  return s;
+  return softmanip::bar_scene(bar);
 }
 
 } // namespace softmanip::bench

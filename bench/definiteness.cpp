@@ -20,25 +20,14 @@ struct Case {
 };
 
 Scene bar(int columns, int rows, double length, double height, Eigen::Vector2d gravity) {
-  Scene s = default_scene();
   BarSpec b;
   b.columns = columns;
   b.rows = rows;
   b.length = length;
   b.height = height;
   b.origin = Eigen::Vector2d(0, 0.5 - height / 2);
-  s.mesh = make_bar(b);
+  Scene s = bar_scene(b);
   s.gravity = gravity;
-  s.handles.clear();
-  for (int c : {0, columns - 1}) {
-    Handle h;
-    for (int r = 0; r < rows; ++r) h.nodes.push_back(bar_node(b, r, c));
-    h.center = node(s.mesh.rest, bar_node(b, rows / 2, c));
-    s.handles.push_back(h);
-  }
-  s.features.clear();
-  s.targets.clear();
-  s.control = Eigen::VectorXd::Zero(6);
   return s;
 }
 

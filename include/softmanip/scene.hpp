@@ -65,6 +65,12 @@ struct Scene {
 /// middle-row nodes of columns ⌊30/4⌋ and ⌊3·30/4⌋ with targets at their rest positions.
 Scene default_scene();
 
+/// The default scene's setup on any bar: the same material, gravity, pins and time step, two
+/// handles on the first and last column (centered at the middle-row node, row ⌊rows/2⌋), features
+/// at the middle-row nodes of columns ⌊C/4⌋ and ⌊3C/4⌋ with targets at rest, zero control.
+/// default_scene() is bar_scene(BarSpec{}); the benchmarks and large tests use it.
+Scene bar_scene(const BarSpec& bar);
+
 /// Raised for any problem with user input; `path` names where (a JSON pointer such as
 /// "/handles/1/box" or a command-line option).
 struct InputError : std::runtime_error {

@@ -165,9 +165,8 @@ void validate_ik(const IkSettings& ik) {
 
 } // namespace
 
-Scene default_scene() {
+Scene bar_scene(const BarSpec& bar) {
   Scene s;
-  const BarSpec bar; // the course bar: 1 × 0.1 at (0, 0.45), 30 × 3 nodes
   s.mesh = make_bar(bar);
   s.material = Material{1024.0, 1024.0};
   s.density = 1.0;
@@ -182,6 +181,8 @@ Scene default_scene() {
   s.ik = IkSettings{};
   return s;
 }
+
+Scene default_scene() { return bar_scene(BarSpec{}); } // the course bar: 1 × 0.1 at (0, 0.45), 30 × 3 nodes
 
 void validate_scene(const Scene& s) {
   detail::validate_mesh(s.mesh);

@@ -21,23 +21,10 @@ namespace {
 /// A 1 × 0.1 bar of columns × rows nodes, both end columns held, gravity: big enough (> 1024
 /// triangles) for the parallel, colored assembly path.
 Scene bar(int columns, int rows) {
-  Scene s = default_scene();
   BarSpec b;
   b.columns = columns;
   b.rows = rows;
-  s.mesh = make_bar(b);
-  s.handles.clear();
-  for (int c : {0, columns - 1}) {
-    Handle h;
-    for (int r = 0; r < rows; ++r) h.nodes.push_back(bar_node(b, r, c));
-    h.center = node(s.mesh.rest, bar_node(b, rows / 2, c));
-    s.handles.push_back(h);
-  }
-  s.features.clear();
-  s.targets.clear();
-  s.control = Eigen::VectorXd::Zero(6);
-  validate_scene(s);
-  return s;
+  return bar_scene(b);
 }
 
 /// Everything computed once with a given number of threads.
