@@ -7,6 +7,7 @@ packages=(
   libeigen3-dev libsuitesparse-dev libopenblas-dev   # CHOLMOD on OpenBLAS (reference BLAS is ~2.5x slower)
   nlohmann-json3-dev libcli11-dev libcairo2-dev libtbb-dev
   libgtest-dev libbenchmark-dev
+  libglfw3-dev libimgui-dev libepoxy-dev fonts-dejavu-core xvfb x11-xkb-utils xkb-data xdotool x11-xserver-utils libgl1-mesa-dri python3   # softmanip-viewer (apps/viewer) and its GUI tests (tests/gui: Xvfb + xdotool, Mesa llvmpipe)
 )
 
 missing=()

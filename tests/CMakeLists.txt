@@ -23,6 +23,27 @@ if(TARGET softmanip_cli)
   add_dependencies(test_cli softmanip_cli)
 endif()
 softmanip_test(test_ik ik/test_ik.cpp)
+
+# The interactive viewer (apps/viewer): its logic without a window (label viewer), and GUI tests
+# that drive the real program under their own Xvfb with xdotool (label gui; see tests/gui/gui_test.py).
+if(TARGET softmanip_viewer)
+  add_executable(test_viewer_logic gui/test_viewer_logic.cpp)
+  target_link_libraries(test_viewer_logic PRIVATE softmanip_viewer_logic GTest::gtest_main)
+  gtest_discover_tests(test_viewer_logic DISCOVERY_TIMEOUT 60 PROPERTIES LABELS viewer)
+
+  add_executable(viewer_png_stats gui/png_stats.cpp)
+  target_include_directories(viewer_png_stats PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(viewer_png_stats PRIVATE PkgConfig::CAIRO)
+
+  find_package(Python3 COMPONENTS Interpreter REQUIRED)
+  foreach(case translate rotate manipulate screenshot hidpi)
+    add_test(NAME gui_${case}
+      COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/gui/gui_test.py
+        --viewer $<TARGET_FILE:softmanip_viewer> --png-stats $<TARGET_FILE:viewer_png_stats>
+        --work-dir ${CMAKE_CURRENT_BINARY_DIR}/gui/${case} ${case})
+    set_tests_properties(gui_${case} PROPERTIES LABELS gui TIMEOUT 90)
+  endforeach()
+endif()
 softmanip_test(test_parallel solve/test_parallel.cpp)
 
 # Validation against physics (the fast cases; validation/ holds the shared case code and the report program).

@@ -1,0 +1,1018 @@
+// The viewer's state and logic (see app_state.hpp). No GL, GLFW or ImGui in here.
+
+#include "app_state.hpp"
+
+#include "softmanip/energy.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <numbers>
+#include <random>
+#include <regex>
+#include <sstream>
+
+namespace softmanip::viewer {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+/// Simulated time runs at this fraction of wall time in slow motion.
+constexpr double kSlowMotionFactor = 0.2;
+/// At most this many implicit-Euler steps per frame (the rest of the time is dropped, not owed).
+constexpr int kMaxStepsPerFrame = 4;
+/// Zoom factor per wheel step, and the zoom range relative to the fitted view.
+constexpr double kZoomStep = 1.15;
+
+double wrap_angle(double a) {
+  constexpr double two_pi = 2.0 * std::numbers::pi;
+  a = std::fmod(a + std::numbers::pi, two_pi);
+  if (a < 0) a += two_pi;
+  return a - std::numbers::pi;
+}
+
+struct Box {
+  Vector2d lo{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  Vector2d hi = -lo;
+  void extend(const Vector2d& p) {
+    if (!p.allFinite()) return;
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  bool empty() const { return !(lo.x() <= hi.x()); }
+  double extent() const { return empty() ? 0.0 : (hi - lo).maxCoeff(); }
+};
+
+nlohmann::ordered_json vec2(const Vector2d& p) { return nlohmann::ordered_json::array({p.x(), p.y()}); }
+
+nlohmann::ordered_json vector_json(const Eigen::VectorXd& v) {
+  nlohmann::ordered_json a = nlohmann::ordered_json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    a.push_back(std::isfinite(v[i]) ? nlohmann::ordered_json(v[i]) : nullptr);
+  return a;
+}
+
+} // namespace
+
+const char* to_string(Mode m) { return m == Mode::simulate ? "simulate" : "manipulate"; }
+
+bool from_string(const std::string& s, Mode& m) {
+  if (s == "simulate")
+    m = Mode::simulate;
+  else if (s == "manipulate")
+    m = Mode::manipulate;
+  else
+    return false;
+  return true;
+}
+
+Vector2d Geometry::framebuffer_per_window() const {
+  if (!(window_size.x() > 0.0 && window_size.y() > 0.0 && framebuffer_size.x() > 0.0 && framebuffer_size.y() > 0.0))
+    return {1.0, 1.0};
+  return framebuffer_size.cwiseQuotient(window_size);
+}
+
+// ───────────────────────────── construction, scene ─────────────────────────────
+
+AppState::AppState(Scene scene, std::string name) { load(std::move(scene), std::move(name)); }
+
+AppState::~AppState() { wait_for_checks(); }
+
+void AppState::load(Scene scene, std::string name) {
+  wait_for_checks();
+  energy_check_.reset();
+  gradient_check_.reset();
+  scene_ = std::move(scene);
+  scene_name_ = std::move(name);
+  params_.material = scene_.material;
+  params_.pin_stiffness = scene_.pin_stiffness;
+  params_.gravity = scene_.gravity.squaredNorm() > 0.0;
+  params_.timestep = scene_.timestep;
+  scene_gravity_ = params_.gravity ? scene_.gravity : Vector2d(0.0, -10.0);
+  ik_settings_ = scene_.ik;
+  ws_.reset();
+  rebuild_model(true);
+  ++topology_version_;
+  Box rest;
+  for (int i = 0; i < model_->num_nodes; ++i)
+    rest.extend(node(model_->rest, i));
+  arrow_length_ = kArrowLengthFraction * (rest.extent() > 0.0 ? rest.extent() : 1.0);
+  reset_state();
+  view_fitted_ = false;
+  if (have_geometry_) fit_view();
+}
+
+Eigen::VectorXd AppState::gravity_vector() const {
+  return params_.gravity ? Eigen::VectorXd(scene_gravity_) : Eigen::VectorXd(Eigen::VectorXd::Zero(2));
+}
+
+void AppState::rebuild_model(bool topology_changed) {
+  Scene s = scene_;
+  s.material = params_.material;
+  s.pin_stiffness = params_.pin_stiffness;
+  s.gravity = gravity_vector();
+  s.timestep = params_.timestep;
+  model_ = std::make_unique<Model>(build_model(s));
+  // The Hessian pattern depends on the topology (triangles, pinned nodes) only.
+  if (topology_changed || !ws_) ws_ = std::make_unique<StaticsWorkspace>(*model_);
+  ik_.reset();
+  ik_dirty_ = true;
+  invalidate_x();
+}
+
+void AppState::reset_state() {
+  const int H = model_->num_handles();
+  x_ = model_->rest;
+  v_ = Eigen::VectorXd::Zero(model_->num_dofs());
+  u_ = scene_.control.size() == 3 * H ? scene_.control : Eigen::VectorXd(Eigen::VectorXd::Zero(3 * H));
+  // The rest positions are the pins' rest state: the last good control for them is u = 0.
+  solved_u_ = Eigen::VectorXd::Zero(3 * H);
+  targets_ = scene_.targets;
+  time_accumulator_ = 0.0;
+  ik_.reset();
+  ik_dirty_ = true;
+  ik_status_ = {};
+  objective_log_.clear();
+  status_ = {};
+  drag_ = {};
+  invalidate_x();
+}
+
+void AppState::reset() { reset_state(); }
+
+Scene AppState::current_scene() const {
+  Scene s = scene_;
+  s.material = params_.material;
+  s.pin_stiffness = params_.pin_stiffness;
+  s.gravity = gravity_vector();
+  s.timestep = params_.timestep;
+  s.control = u_;
+  s.targets = targets_;
+  s.ik = ik_settings_;
+  return s;
+}
+
+std::string AppState::save_scene(const std::string& path) const {
+  if (path.empty()) return "no file name given";
+  std::string text;
+  try {
+    text = scene_to_json(current_scene());
+  } catch (const std::exception& e) {
+    return std::string("cannot serialize the scene: ") + e.what();
+  }
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) return "cannot write '" + path + "'";
+    out << text;
+    out.close();
+    if (!out) {
+      std::remove(tmp.c_str());
+      return "cannot write '" + path + "': write failed";
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    return "cannot write '" + path + "'";
+  }
+  return "";
+}
+
+// ───────────────────────────── geometry and view ─────────────────────────────
+
+void AppState::set_geometry(const Geometry& g) {
+  if (have_geometry_ && g == geometry_) return;
+  // A minimized window has no size: keep the view for when it comes back.
+  if (!(g.window_size.minCoeff() > 0.0 && g.framebuffer_size.minCoeff() > 0.0)) return;
+  const bool scale_changed = !have_geometry_ || g.content_scale != geometry_.content_scale ||
+                             g.framebuffer_per_window() != geometry_.framebuffer_per_window();
+  const Vector2d old_fb = geometry_.framebuffer_size;
+  geometry_ = g;
+  have_geometry_ = true;
+  if (!view_fitted_ || !view_user_ || scale_changed) {
+    fit_view();
+  } else {
+    // The user moved the view: keep the scale, keep the content where it was relative to the center.
+    view_.origin += 0.5 * (g.framebuffer_size - old_fb);
+  }
+}
+
+Rect AppState::scene_rect_window() const {
+  const double ui = geometry_.ui_scale();
+  const Vector2d W = geometry_.window_size;
+  Rect r{{kPanelWidth * ui, 0.0}, {W.x() - kLegendWidth * ui, W.y() - kStatusHeight * ui}};
+  if (r.hi.x() - r.lo.x() < 0.2 * W.x()) r.lo.x() = 0.0, r.hi.x() = W.x(); // a tiny window: use all of it
+  if (r.hi.y() - r.lo.y() < 0.2 * W.y()) r.lo.y() = 0.0, r.hi.y() = W.y();
+  return r;
+}
+
+Vector2d AppState::window_to_framebuffer(const Vector2d& p) const {
+  return p.cwiseProduct(geometry_.framebuffer_per_window());
+}
+
+Vector2d AppState::framebuffer_to_window(const Vector2d& p) const {
+  return p.cwiseQuotient(geometry_.framebuffer_per_window());
+}
+
+void AppState::fit_view() {
+  Box box;
+  for (int i = 0; i < model_->num_nodes; ++i)
+    box.extend(node(x_, i));
+  for (int h = 0; h < model_->num_handles(); ++h) {
+    box.extend(handle_center(h));
+    box.extend(handle_tip(h));
+  }
+  for (const Vector2d& p : feature_positions())
+    box.extend(p);
+  for (const Vector2d& p : targets_)
+    box.extend(p);
+  const Rect rw = scene_rect_window();
+  const Vector2d lo = window_to_framebuffer(rw.lo), hi = window_to_framebuffer(rw.hi);
+  const Vector2d center_fb = 0.5 * (lo + hi);
+  if (box.empty()) {
+    view_.scale = 1.0;
+    view_.origin = center_fb;
+  } else {
+    double extent = box.extent();
+    if (!(extent > 0.0)) extent = 1.0;
+    const Vector2d size = (box.hi - box.lo).array() + 2.0 * kViewMargin * extent;
+    view_.scale = std::max(1e-12, std::min((hi.x() - lo.x()) / size.x(), (hi.y() - lo.y()) / size.y()));
+    const Vector2d c = 0.5 * (box.lo + box.hi);
+    view_.origin = center_fb - view_.scale * Vector2d(c.x(), -c.y());
+  }
+  view_fitted_ = true;
+  view_user_ = false;
+}
+
+void AppState::zoom(double steps, const Vector2d& window_pos) {
+  const Vector2d p = window_to_framebuffer(window_pos);
+  const Vector2d w = view_.framebuffer_to_world(p);
+  view_.scale = std::clamp(view_.scale * std::pow(kZoomStep, steps), 1e-9, 1e12);
+  view_.origin = p - view_.scale * Vector2d(w.x(), -w.y());
+  view_user_ = true;
+}
+
+void AppState::pan(const Vector2d& window_delta) {
+  view_.origin += window_to_framebuffer(window_delta);
+  view_user_ = true;
+}
+
+// ───────────────────────────── picking and dragging ─────────────────────────────
+
+Vector2d AppState::handle_center(int h) const { return model_->handle_centers[h] + u_.segment<2>(2 * h); }
+
+Vector2d AppState::handle_tip(int h) const {
+  return handle_center(h) + rotation(handle_angle(h)) * Vector2d(0.0, arrow_length_);
+}
+
+Pick AppState::pick(const Vector2d& window_pos) const {
+  const Vector2d p = window_to_framebuffer(window_pos);
+  Pick best;
+  best.distance = kPickRadius * geometry_.pixel_scale();
+  bool found = false;
+  auto consider = [&](PickKind kind, int index, const Vector2d& world) {
+    const double d = (view_.world_to_framebuffer(world) - p).norm();
+    if (d <= best.distance) {
+      best = {kind, index, d};
+      found = true;
+    }
+  };
+  if (mode_ == Mode::simulate)
+    for (int h = 0; h < model_->num_handles(); ++h) {
+      consider(PickKind::handle_tip, h, handle_tip(h));
+      consider(PickKind::handle_center, h, handle_center(h));
+    }
+  for (int f = 0; f < static_cast<int>(targets_.size()); ++f)
+    consider(PickKind::target, f, targets_[f]);
+  return found ? best : Pick{};
+}
+
+void AppState::mouse_down(MouseButton b, const Vector2d& window_pos) {
+  drag_ = {};
+  if (b != MouseButton::left) {
+    drag_.kind = DragKind::pan;
+    drag_.last_window = window_pos;
+    return;
+  }
+  const Pick pk = pick(window_pos);
+  const Vector2d w = window_to_world(window_pos);
+  drag_.index = pk.index;
+  switch (pk.kind) {
+  case PickKind::handle_center:
+    drag_.kind = DragKind::translate_handle;
+    drag_.grab_offset = handle_center(pk.index) - w;
+    break;
+  case PickKind::handle_tip: {
+    drag_.kind = DragKind::rotate_handle;
+    const Vector2d d = w - handle_center(pk.index);
+    drag_.cursor_angle = std::atan2(d.y(), d.x());
+    break;
+  }
+  case PickKind::target:
+    drag_.kind = DragKind::move_target;
+    drag_.grab_offset = targets_[pk.index] - w;
+    break;
+  case PickKind::none: drag_.index = -1; break;
+  }
+  hover_ = pk;
+}
+
+void AppState::mouse_move(const Vector2d& window_pos) {
+  if (drag_.kind == DragKind::none) {
+    hover_ = pick(window_pos);
+    return;
+  }
+  const Vector2d w = window_to_world(window_pos);
+  const int H = model_->num_handles();
+  switch (drag_.kind) {
+  case DragKind::translate_handle:
+    u_.segment<2>(2 * drag_.index) = w + drag_.grab_offset - model_->handle_centers[drag_.index];
+    ik_dirty_ = true;
+    break;
+  case DragKind::rotate_handle: {
+    const Vector2d d = w - handle_center(drag_.index);
+    if (d.norm() <= 1e-9 * arrow_length_) break; // on the center the angle is undefined
+    const double a = std::atan2(d.y(), d.x());
+    u_[2 * H + drag_.index] += wrap_angle(a - drag_.cursor_angle);
+    drag_.cursor_angle = a;
+    ik_dirty_ = true;
+    break;
+  }
+  case DragKind::move_target:
+    targets_[drag_.index] = w + drag_.grab_offset;
+    ik_targets_moved_ = true;
+    break;
+  case DragKind::pan:
+    pan(window_pos - drag_.last_window);
+    drag_.last_window = window_pos;
+    break;
+  case DragKind::none: break;
+  }
+}
+
+void AppState::mouse_up(MouseButton, const Vector2d& window_pos) {
+  if (drag_.kind != DragKind::none && drag_.kind != DragKind::pan) mouse_move(window_pos);
+  drag_ = {};
+  hover_ = pick(window_pos);
+}
+
+// ───────────────────────────── switches ─────────────────────────────
+
+void AppState::set_mode(Mode m) {
+  if (m == mode_) return;
+  if (mode_ == Mode::manipulate) v_.setZero(); // the optimizer's iterates are not a motion
+  mode_ = m;
+  drag_ = {};
+  ik_.reset();
+  ik_dirty_ = true;
+  ik_status_ = {};
+  objective_log_.clear();
+  time_accumulator_ = 0.0;
+}
+
+void AppState::set_dynamics(bool on) {
+  dynamics_ = on;
+  v_.setZero();
+  time_accumulator_ = 0.0;
+}
+
+void AppState::set_parameters(const Parameters& p) {
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (!positive(p.material.mu) || !positive(p.material.kappa) || !positive(p.pin_stiffness) || !positive(p.timestep))
+    return;
+  const bool physics = p.material.mu != params_.material.mu || p.material.kappa != params_.material.kappa ||
+                       p.pin_stiffness != params_.pin_stiffness || p.gravity != params_.gravity;
+  params_ = p;
+  if (physics) rebuild_model(false);
+}
+
+void AppState::set_gravity(bool on) {
+  Parameters p = params_;
+  p.gravity = on;
+  set_parameters(p);
+}
+
+void AppState::set_ik_settings(const IkSettings& s) {
+  ik_settings_ = s;
+  ik_dirty_ = true;
+}
+
+void AppState::set_control(const Eigen::VectorXd& u) {
+  if (u.size() != u_.size()) return;
+  u_ = u;
+  ik_dirty_ = true;
+}
+
+void AppState::set_target(int f, const Vector2d& p) {
+  if (f < 0 || f >= static_cast<int>(targets_.size())) return;
+  targets_[f] = p;
+  ik_targets_moved_ = true;
+}
+
+std::vector<Vector2d> AppState::feature_positions() const {
+  std::vector<Vector2d> out;
+  for (const Feature& f : scene_.features)
+    out.push_back(f.position(x_));
+  return out;
+}
+
+double AppState::objective() const {
+  if (scene_.features.size() != targets_.size()) return 0.0;
+  const double weight = ik_ ? ik_->weight : ik_settings_.regularizer.weight;
+  return objective_value(*model_, goal(), ik_settings_.regularizer, weight, x_);
+}
+
+// ───────────────────────────── the per-frame step ─────────────────────────────
+
+void AppState::update(double frame_dt) {
+  poll_checks();
+  ++frames_;
+  status_.frame_iterations = 0;
+  const auto t0 = Clock::now();
+  const bool run = !paused_ || single_step_;
+  try {
+    if (run) {
+      if (mode_ == Mode::simulate) {
+        if (dynamics_)
+          step_dynamics(frame_dt);
+        else
+          step_statics();
+      } else {
+        step_ik(budget_);
+      }
+    }
+  } catch (const std::exception& e) {
+    // Nothing above should throw; if it does, the last good state stays and the panel says why.
+    status_.ok = false;
+    status_.failure = std::string("unexpected error: ") + e.what();
+    ++status_.failures;
+  }
+  single_step_ = false;
+  solver_seconds_ = seconds_since(t0);
+}
+
+void AppState::step_statics() {
+  Eigen::VectorXd x = x_;
+  const NewtonReport r = solve_statics(*model_, u_, x, *ws_, newton_);
+  status_.frame_iterations += r.iterations;
+  status_.iterations = r.iterations;
+  status_.message = r.message;
+  if (r.converged) {
+    if (r.iterations > 0) {
+      x_ = std::move(x);
+      invalidate_x();
+    }
+    solved_u_ = u_;
+    status_.ok = true;
+    status_.partial = false;
+    status_.failure.clear();
+    status_.gradient_norm = r.gradient_norm;
+    return;
+  }
+  ++status_.failures;
+  status_.ok = false;
+  status_.partial = false;
+  status_.failure = "statics failed: " + r.message;
+  if (!approach_on_failure || solved_u_.size() != u_.size() || solved_u_ == u_) return;
+  // Move part of the way from the last good control; the next frames continue from there.
+  for (double f : {0.5, 0.25, 0.125}) {
+    const Eigen::VectorXd ua = solved_u_ + f * (u_ - solved_u_);
+    x = x_;
+    const NewtonReport ra = solve_statics(*model_, ua, x, *ws_, newton_);
+    status_.frame_iterations += ra.iterations;
+    if (ra.converged) {
+      x_ = std::move(x);
+      solved_u_ = ua;
+      invalidate_x();
+      status_.partial = true;
+      status_.gradient_norm = ra.gradient_norm;
+      std::ostringstream m;
+      m << "; showing the equilibrium " << 100.0 * f << "% of the way from the last good control";
+      status_.failure += m.str();
+      return;
+    }
+  }
+}
+
+void AppState::step_dynamics(double frame_dt) {
+  const double h = params_.timestep;
+  int steps = 1;
+  if (!single_step_) {
+    const double dt = std::isfinite(frame_dt) && frame_dt > 0.0 ? frame_dt : 0.0;
+    time_accumulator_ =
+        std::min(time_accumulator_ + dt * (slow_motion_ ? kSlowMotionFactor : 1.0), kMaxStepsPerFrame * h);
+    // A tiny tolerance so that update(h) takes exactly one step despite rounding.
+    steps = static_cast<int>(std::floor(time_accumulator_ / h + 1e-9));
+  }
+  const auto t0 = Clock::now();
+  for (int k = 0; k < steps; ++k) {
+    DynamicsState st{x_, v_};
+    const NewtonReport r = step_implicit_euler(*model_, u_, h, st, *ws_, newton_);
+    status_.frame_iterations += r.iterations;
+    status_.iterations = r.iterations;
+    status_.message = r.message;
+    if (!r.converged) {
+      ++status_.failures;
+      status_.ok = false;
+      status_.partial = false;
+      status_.failure = "implicit Euler step failed: " + r.message;
+      time_accumulator_ = 0.0;
+      return;
+    }
+    x_ = std::move(st.x);
+    v_ = std::move(st.v);
+    solved_u_ = u_;
+    invalidate_x();
+    status_.ok = true;
+    status_.partial = false;
+    status_.failure.clear();
+    status_.gradient_norm = r.gradient_norm;
+    if (!single_step_) time_accumulator_ = std::max(0.0, time_accumulator_ - h);
+    if (k + 1 < steps && seconds_since(t0) > budget_) {
+      time_accumulator_ = 0.0; // over budget: slow down rather than fall ever further behind
+      return;
+    }
+  }
+}
+
+void AppState::log_objective(double O) {
+  objective_log_.push_back(O);
+  if (objective_log_.size() > kMaxObjectiveLog)
+    objective_log_.erase(objective_log_.begin(), objective_log_.begin() + (objective_log_.size() - kMaxObjectiveLog));
+}
+
+void AppState::retarget_ik() {
+  // The state ik_start(u, x) would make at the current equilibrium — which the optimizer state
+  // already holds, with its factorization — for the new targets: stage 0, fresh memory, O
+  // re-evaluated. ik_start itself would also build two new statics workspaces, i.e. two
+  // CHOLMOD symbolic analyses (~50–100 ms at 10k triangles), on every frame of a target drag.
+  ik_targets_moved_ = false;
+  IkState& st = *ik_;
+  // Like ik_start, make sure the start is a strict minimum (one factorization at x*, the analysis
+  // reused): an accepted iterate can sit on a stability limit, where every trial would be rejected.
+  bool snapped = false;
+  Equilibrium eq = solve_equilibrium(*model_, st.eq.u, st.eq.x, *st.workspace, newton_);
+  status_.frame_iterations += eq.report.iterations;
+  if (!eq.ok && eq.message.find("strict minimum") != std::string::npos) {
+    snapped = snap_to_stable(st.eq.u, st.eq.x, *st.workspace, eq);
+  }
+  if (!eq.ok) {
+    ik_.reset();
+    ++ik_status_.restarts;
+    ik_status_.running = false;
+    ik_status_.error = true;
+    ik_status_.message = "IK could not restart: " + eq.message;
+    status_.ok = false;
+    status_.failure = ik_status_.message;
+    ++status_.failures;
+    return;
+  }
+  st.eq = std::move(eq);
+  if (snapped) {
+    ++ik_status_.snaps;
+    u_ = st.eq.u;
+    x_ = st.eq.x;
+    solved_u_ = u_;
+    invalidate_x();
+  }
+  const IkTargets g = goal();
+  st.weight = ik_settings_.regularizer.weight;
+  st.stage = 0;
+  // The Levenberg–Marquardt damping is kept: it measures how far Gauss–Newton can be trusted
+  // around this state, which a target that moved a little does not change. (Reset to ik_start's
+  // 1e-3 on every frame of a drag, it has to climb back by ×10 trial solves each frame.)
+  st.lbfgs_s.clear();
+  st.lbfgs_y.clear();
+  st.gradient.resize(0);
+  st.done = false;
+  st.stalled = false;
+  st.message.clear();
+  st.objective = objective_value(*model_, g, ik_settings_.regularizer, st.weight, st.eq.x);
+  IkIteration first;
+  first.objective = st.objective;
+  first.target_objective = 0.5 * feature_residuals(g, st.eq.x).squaredNorm();
+  first.weight = st.weight;
+  st.history.assign(1, first);
+  if (g.features.empty() || model_->num_controls() == 0) {
+    st.done = true;
+    st.message = g.features.empty() ? "no features: nothing to reach" : "no handles: nothing to control";
+  }
+  ++ik_status_.restarts;
+  ik_status_.iterations = 0;
+  ik_status_.done = st.done;
+  ik_status_.error = false;
+  ik_status_.message = st.done ? st.message : "optimizing";
+  log_objective(st.objective);
+}
+
+void AppState::restart_ik() {
+  ik_dirty_ = false;
+  ik_targets_moved_ = false;
+  ik_.reset();
+  ++ik_status_.restarts;
+  ++ik_status_.cold_starts;
+  ik_status_.iterations = 0;
+  ik_status_.done = false;
+  ik_status_.error = false;
+  ik_status_.running = false;
+  std::string snapped;
+  try {
+    // Warm start: the current control and configuration.
+    ik_ = std::make_unique<IkState>(ik_start(*model_, goal(), ik_settings_, u_, x_, newton_));
+  } catch (const std::exception& e) {
+    std::string why = e.what();
+    // The optimizer judges stability at the last Newton iterate, so it can stop on (or just past)
+    // a stability limit, where the equilibrium at its own x* is a saddle: every warm restart from
+    // there would fail again. Let the body snap to a stable equilibrium at the same control (the
+    // shifted Newton steps descend from a slightly perturbed start), then start from that.
+    if (why.find("strict minimum") != std::string::npos && (ik_ = start_ik_from_stable_state())) {
+      snapped = "; the configuration was unstable there and snapped to a stable equilibrium";
+    } else {
+      ik_status_.error = true;
+      ik_status_.message = "IK could not start: " + why;
+      status_.ok = false;
+      status_.failure = ik_status_.message;
+      ++status_.failures;
+      return;
+    }
+  }
+  ik_status_.running = true;
+  ik_status_.done = ik_->done;
+  ik_status_.message = (ik_->done ? ik_->message : std::string("optimizing")) + snapped;
+  if (!snapped.empty()) ++ik_status_.snaps;
+  status_.frame_iterations += ik_->eq.report.iterations;
+  status_.iterations = ik_->eq.report.iterations;
+  status_.message = ik_->eq.report.message;
+  status_.ok = true;
+  status_.failure.clear();
+  status_.gradient_norm = ik_->eq.report.gradient_norm;
+  log_objective(ik_->objective);
+  u_ = ik_->eq.u;
+  x_ = ik_->eq.x;
+  solved_u_ = u_;
+  invalidate_x();
+}
+
+bool AppState::snap_to_stable(const Eigen::VectorXd& u, const Eigen::VectorXd& x0, StaticsWorkspace& ws,
+                              Equilibrium& eq) {
+  std::mt19937 rng(20240611u);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  Eigen::VectorXd noise(x0.size());
+  for (Eigen::Index k = 0; k < noise.size(); ++k) noise[k] = unit(rng);
+  const double size = arrow_length_ / kArrowLengthFraction;
+  for (double amplitude : {1e-5, 1e-4, 1e-3}) {
+    const Eigen::VectorXd x = x0 + amplitude * size * noise;
+    Equilibrium e = solve_equilibrium(*model_, u, x, ws, newton_);
+    status_.frame_iterations += e.report.iterations;
+    if (e.ok) {
+      eq = std::move(e);
+      return true;
+    }
+  }
+  return false;
+}
+
+std::unique_ptr<IkState> AppState::start_ik_from_stable_state() {
+  // A fixed pseudo-random direction (deterministic runs), scaled to a small fraction of the size.
+  std::mt19937 rng(20240611u);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  Eigen::VectorXd noise(x_.size());
+  for (Eigen::Index k = 0; k < noise.size(); ++k) noise[k] = unit(rng);
+  const double size = arrow_length_ / kArrowLengthFraction;
+  for (double amplitude : {1e-5, 1e-4, 1e-3}) {
+    Eigen::VectorXd x = x_ + amplitude * size * noise;
+    const NewtonReport r = solve_statics(*model_, u_, x, *ws_, newton_);
+    status_.frame_iterations += r.iterations;
+    if (!r.converged) continue;
+    try {
+      auto st = std::make_unique<IkState>(ik_start(*model_, goal(), ik_settings_, u_, x, newton_));
+      return st;
+    } catch (const std::exception&) {
+      // still not a strict minimum: a larger push
+    }
+  }
+  return nullptr;
+}
+
+void AppState::step_ik(double seconds_left) {
+  if (ik_dirty_ || (ik_targets_moved_ && (!ik_ || ik_status_.error))) restart_ik();
+  else if (ik_targets_moved_) retarget_ik();
+  if (!ik_) return;
+  const auto t0 = Clock::now();
+  double last_iteration = 0.0;
+  int done_now = 0;
+  while (!ik_->done && ik_status_.iterations < ik_settings_.max_iterations) {
+    const auto ti = Clock::now();
+    try {
+      ik_iterate(*model_, goal(), ik_settings_, *ik_, newton_);
+    } catch (const std::exception& e) {
+      ik_status_.error = true;
+      ik_status_.message = std::string("IK iteration failed: ") + e.what();
+      ik_->done = true;
+      break;
+    }
+    ++done_now;
+    ++ik_status_.iterations;
+    const IkIteration& it = ik_->history.back();
+    status_.frame_iterations += it.newton_iterations;
+    log_objective(it.objective);
+    last_iteration = seconds_since(ti);
+    if (single_step_) break;
+    // Stop when the next iteration (as long as the last one) would overrun the budget.
+    if (seconds_since(t0) + last_iteration > seconds_left) break;
+  }
+  if (done_now > 0) {
+    u_ = ik_->eq.u;
+    x_ = ik_->eq.x;
+    solved_u_ = u_;
+    invalidate_x();
+    status_.ok = true;
+    status_.failure.clear();
+    status_.iterations = ik_->eq.report.iterations;
+    status_.message = ik_->eq.report.message;
+    status_.gradient_norm = ik_->eq.report.gradient_norm;
+  }
+  ik_status_.done = ik_->done;
+  if (!ik_status_.error) {
+    if (ik_->done)
+      ik_status_.message = ik_->message;
+    else if (ik_status_.iterations >= ik_settings_.max_iterations)
+      ik_status_.message = "iteration limit (" + std::to_string(ik_settings_.max_iterations) + ") reached";
+    else
+      ik_status_.message = "optimizing";
+  }
+}
+
+// ───────────────────────────── energy coloring ─────────────────────────────
+
+const Eigen::VectorXd& AppState::energy_densities() const {
+  if (psi_version_ != x_version_) {
+    psi_ = softmanip::energy_densities(*model_, x_);
+    double top = 0.0;
+    psi_inverted_ = false;
+    for (double v : psi_) {
+      if (std::isfinite(v))
+        top = std::max(top, v);
+      else
+        psi_inverted_ = true;
+    }
+    // render.cpp's rule: [0, max finite Ψ], the top at least 1e-9 · max(μ, κ, 1) so that the
+    // rounding noise of the rest state does not fill the whole colormap.
+    psi_hi_ = std::max(top, 1e-9 * std::max({model_->material.mu, model_->material.kappa, 1.0}));
+    psi_version_ = x_version_;
+  }
+  return psi_;
+}
+
+double AppState::energy_range_hi() const {
+  energy_densities();
+  return psi_hi_;
+}
+
+bool AppState::any_inverted() const {
+  energy_densities();
+  return psi_inverted_;
+}
+
+// ───────────────────────────── derivative checks ─────────────────────────────
+
+void AppState::start_energy_check() {
+  if (energy_job_.valid()) return;
+  const bool with_inertia = dynamics_ && mode_ == Mode::simulate;
+  energy_job_ = std::async(
+      std::launch::async, [m = *model_, x = x_, u = solved_u_, v = v_, with_inertia, h = params_.timestep]() {
+        EnergyCheckResult r;
+        const auto t0 = Clock::now();
+        try {
+          const HessianLayout layout = make_hessian_layout(m);
+          const Inertia inertia{x + h * v, h};
+          const unsigned terms = term_elastic | term_pins | term_external | (with_inertia ? term_inertia : 0u);
+          const Energy energy(m, layout, pin_anchors(m, u), with_inertia ? &inertia : nullptr, terms);
+          r.checks = check_derivatives(energy, x);
+          r.where = with_inertia ? "current state, with the inertia of the next step" : "current state";
+        } catch (const std::exception& e) {
+          r.error = e.what();
+        }
+        r.seconds = seconds_since(t0);
+        return r;
+      });
+}
+
+void AppState::start_gradient_check() {
+  if (gradient_job_.valid()) return;
+  const double weight = ik_ ? ik_->weight : ik_settings_.regularizer.weight;
+  gradient_job_ = std::async(std::launch::async, [m = *model_, goal = goal(), reg = ik_settings_.regularizer, weight,
+                                                  u = u_, x = x_, newton = newton_, fd = ik_settings_.fd_step]() {
+    GradientCheckResult r;
+    const auto t0 = Clock::now();
+    try {
+      StaticsWorkspace ws(m);
+      const Equilibrium eq = solve_equilibrium(m, u, x, ws, newton);
+      if (!eq.ok) throw std::runtime_error("no equilibrium at the current control: " + eq.message);
+      const GradientContext ctx{m, goal, reg, weight, eq, ws, newton, fd};
+      r.objective = objective_value(m, goal, reg, weight, eq.x);
+      const GradientPath paths[] = {GradientPath::fd_objective, GradientPath::fd_pieces, GradientPath::analytic_dOdx,
+                                    GradientPath::solve_dxdu,   GradientPath::analytic,  GradientPath::adjoint};
+      Eigen::VectorXd reference;
+      for (GradientPath p : paths) {
+        GradientPathCheck c;
+        c.path = p;
+        const auto tp = Clock::now();
+        try {
+          c.gradient = objective_gradient_u(ctx, p);
+          if (p == GradientPath::fd_objective) reference = c.gradient;
+          if (reference.size() == c.gradient.size() && reference.size() > 0) {
+            const Eigen::VectorXd d = c.gradient - reference;
+            c.abs_error = d.lpNorm<Eigen::Infinity>();
+            c.rel_error = d.norm() / std::max({reference.norm(), c.gradient.norm(), 1e-300});
+          }
+        } catch (const std::exception& e) {
+          c.error = e.what();
+        }
+        c.seconds = seconds_since(tp);
+        r.paths.push_back(std::move(c));
+      }
+    } catch (const std::exception& e) {
+      r.error = e.what();
+    }
+    r.seconds = seconds_since(t0);
+    return r;
+  });
+}
+
+void AppState::poll_checks() {
+  using namespace std::chrono_literals;
+  if (energy_job_.valid() && energy_job_.wait_for(0s) == std::future_status::ready) energy_check_ = energy_job_.get();
+  if (gradient_job_.valid() && gradient_job_.wait_for(0s) == std::future_status::ready)
+    gradient_check_ = gradient_job_.get();
+}
+
+void AppState::wait_for_checks() {
+  if (energy_job_.valid()) energy_job_.wait();
+  if (gradient_job_.valid()) gradient_job_.wait();
+  poll_checks();
+}
+
+// ───────────────────────────── output ─────────────────────────────
+
+nlohmann::ordered_json AppState::state_json() const {
+  using json = nlohmann::ordered_json;
+  const int H = model_->num_handles();
+  json j;
+  j["scene"] = scene_name_;
+  j["mode"] = to_string(mode_);
+  j["dynamics"] = dynamics_;
+  j["gravity"] = params_.gravity;
+  j["paused"] = paused_;
+  j["frames"] = frames_;
+  j["content_scale"] = vec2(geometry_.content_scale);
+  j["window_size"] = vec2(geometry_.window_size);
+  j["framebuffer_size"] = vec2(geometry_.framebuffer_size);
+  j["view"] = {{"framebuffer_pixels_per_unit", view_.scale},
+               {"window_pixels_per_unit", window_pixels_per_unit()},
+               {"origin_framebuffer", vec2(view_.origin)},
+               {"scene_rect_window", json::array({vec2(scene_rect_window().lo), vec2(scene_rect_window().hi)})}};
+  j["control"] = vector_json(u_);
+  j["solved_control"] = vector_json(solved_u_);
+  json angles = json::array(), handles = json::array();
+  for (int h = 0; h < H; ++h) {
+    angles.push_back(handle_angle(h));
+    json nodes = json::array();
+    for (const Pin& p : model_->pins)
+      if (p.handle == h) nodes.push_back(p.node);
+    handles.push_back({{"translation", vec2(u_.segment<2>(2 * h))},
+                       {"angle", handle_angle(h)},
+                       {"center", vec2(handle_center(h))},
+                       {"tip", vec2(handle_tip(h))},
+                       {"center_window", vec2(world_to_window(handle_center(h)))},
+                       {"tip_window", vec2(world_to_window(handle_tip(h)))},
+                       {"nodes", nodes}});
+  }
+  j["handle_angles"] = angles;
+  j["handles"] = handles;
+  j["arrow_length"] = arrow_length_;
+  json positions = json::array(), rest = json::array();
+  for (int i = 0; i < model_->num_nodes; ++i) {
+    positions.push_back(vec2(node(x_, i)));
+    rest.push_back(vec2(node(model_->rest, i)));
+  }
+  j["positions"] = positions;
+  j["rest_positions"] = rest;
+  json targets = json::array(), targets_w = json::array(), features = json::array(), features_w = json::array(),
+       errors = json::array();
+  const std::vector<Vector2d> fp = feature_positions();
+  for (size_t f = 0; f < targets_.size(); ++f) {
+    targets.push_back(vec2(targets_[f]));
+    targets_w.push_back(vec2(world_to_window(targets_[f])));
+  }
+  for (size_t f = 0; f < fp.size(); ++f) {
+    features.push_back(vec2(fp[f]));
+    features_w.push_back(vec2(world_to_window(fp[f])));
+    errors.push_back(f < targets_.size() ? (fp[f] - targets_[f]).norm() : 0.0);
+  }
+  j["targets"] = targets;
+  j["targets_window"] = targets_w;
+  j["features"] = features;
+  j["features_window"] = features_w;
+  j["feature_errors"] = errors;
+  j["objective"] = objective();
+  j["solve"] = {{"ok", status_.ok},
+                {"partial", status_.partial},
+                {"message", status_.message},
+                {"failure", status_.failure},
+                {"iterations", status_.iterations},
+                {"gradient_norm", status_.gradient_norm},
+                {"failures", status_.failures}};
+  j["ik"] = {{"method", to_string(ik_settings_.method)},
+             {"gradient", to_string(ik_settings_.gradient)},
+             {"running", ik_status_.running},
+             {"done", ik_status_.done},
+             {"iterations", ik_status_.iterations},
+             {"restarts", ik_status_.restarts},
+             {"cold_starts", ik_status_.cold_starts},
+             {"snaps", ik_status_.snaps},
+             {"message", ik_status_.message},
+             {"error", ik_status_.error}};
+  return j;
+}
+
+void AppState::benchmark_drive(int frame) {
+  const double extent = arrow_length_ / kArrowLengthFraction;
+  const double s = 2.0 * std::numbers::pi * frame / 120.0;
+  if (mode_ == Mode::simulate) {
+    const int H = model_->num_handles();
+    if (H == 0) return;
+    const int h = H - 1;
+    Eigen::VectorXd u = u_;
+    const Eigen::VectorXd u0 =
+        scene_.control.size() == 3 * H ? scene_.control : Eigen::VectorXd(Eigen::VectorXd::Zero(3 * H));
+    u.segment<2>(2 * h) = u0.segment<2>(2 * h) + extent * Vector2d(-0.05 * (1.0 - std::cos(s)), 0.08 * std::sin(s));
+    u[2 * H + h] = u0[2 * H + h] + 0.5 * std::sin(s);
+    set_control(u);
+  } else {
+    if (targets_.empty()) return;
+    set_target(0, scene_.targets[0] + 0.08 * extent * Vector2d(std::sin(s), 1.0 - std::cos(s)));
+  }
+}
+
+const ShortcutHelp kShortcuts[8] = {
+    {"Space", "toggle simulate / manipulate"},
+    {"d", "dynamics (implicit Euler) on/off"},
+    {"g", "gravity on/off"},
+    {"s", "slow motion on/off (dynamics)"},
+    {"r", "reset positions, controls, targets"},
+    {"p", "run / pause"},
+    {"n", "single step (while paused)"},
+    {"f", "fit the view"},
+};
+
+bool apply_shortcut(AppState& app, char key) {
+  switch (key) {
+  case ' ': app.toggle_mode(); return true;
+  case 'd': app.set_dynamics(!app.dynamics()); return true;
+  case 'g': app.set_gravity(!app.parameters().gravity); return true;
+  case 's': app.set_slow_motion(!app.slow_motion()); return true;
+  case 'r': app.reset(); return true;
+  case 'p': app.set_paused(!app.paused()); return true;
+  case 'n': app.single_step(); return true;
+  case 'f': app.fit_view(); return true;
+  default: return false;
+  }
+}
+
+Scene parse_bar_scene(const std::string& spec) {
+  static const std::regex re(R"(^\s*(\d{1,8})\s*[xX]\s*(\d{1,8})\s*$)");
+  std::smatch m;
+  if (!std::regex_match(spec, m, re))
+    throw InputError("--scene-bar", "expected COLSxROWS such as 250x21, got '" + spec + "'");
+  const long cols = std::stol(m[1]), rows = std::stol(m[2]);
+  if (cols < 2 || rows < 2 || cols * rows > 10'000'000)
+    throw InputError("--scene-bar", "need at least 2 columns and 2 rows (at most 1e7 nodes), got '" + spec + "'");
+  BarSpec bar;
+  bar.columns = static_cast<int>(cols);
+  bar.rows = static_cast<int>(rows);
+  return bar_scene(bar); // the default scene's setup on this bar
+}
+
+TimingStats timing_stats(std::vector<double> v) {
+  TimingStats s;
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  double sum = 0.0;
+  for (double x : v)
+    sum += x;
+  const size_t n = v.size();
+  s.mean = sum / static_cast<double>(n);
+  s.median = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  s.p95 = v[std::min(n - 1, static_cast<size_t>(std::ceil(0.95 * static_cast<double>(n))) - 1)];
+  s.max = v.back();
+  return s;
+}
+
+} // namespace softmanip::viewer

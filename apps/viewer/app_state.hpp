@@ -1,0 +1,389 @@
+#pragma once
+/// @file app_state.hpp
+/// The viewer's state and logic, free of any GL, GLFW or ImGui: the simulation and manipulation
+/// loops (per-frame statics / implicit Euler / IK within a time budget, last good state on failure),
+/// the view transform (pan, zoom, fit; window ↔ framebuffer ↔ world with the content scale), picking
+/// and dragging of handles and targets, derivative checks in the background, scene save and the
+/// JSON state dump. main.cpp, ui.cpp and gl_renderer.cpp only read it and call its actions, so all
+/// of this is unit-tested without a window (tests/gui/test_viewer_logic.cpp).
+///
+/// Coordinates:
+///   window       — GLFW screen coordinates of the cursor (origin top left, y down);
+///   framebuffer  — pixels of the drawable = window × (framebuffer size / window size)
+///                  (2 on a Retina display, 1 under X11 whatever the DPI);
+///   world        — scene units, y up.
+///   A "logical pixel" (the unit of every size constant below) is content_scale framebuffer pixels
+///   (glfwGetWindowContentScale: 2 on Retina, Xft.dpi / 96 under X11).
+
+#include "softmanip/derivative_check.hpp"
+#include "softmanip/dynamics.hpp"
+#include "softmanip/ik.hpp"
+#include "softmanip/model.hpp"
+#include "softmanip/newton.hpp"
+#include "softmanip/scene.hpp"
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <future>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace softmanip::viewer {
+
+using Eigen::Vector2d;
+
+// ───────────────────────────── window geometry and view ─────────────────────────────
+
+/// Sizes in logical pixels of the screen areas the UI reserves around the scene (ui.cpp draws them
+/// at exactly these sizes, the view is fitted into what remains).
+inline constexpr double kPanelWidth = 380.0;  ///< control panel on the left
+inline constexpr double kLegendWidth = 120.0; ///< energy color bar on the right
+inline constexpr double kStatusHeight = 30.0; ///< status line at the bottom
+/// Pick radius around handle centers, arrow tips and targets.
+inline constexpr double kPickRadius = 12.0;
+/// Empty space around the fitted content, as a fraction of its larger extent (as render.cpp).
+inline constexpr double kViewMargin = 0.08;
+/// Handle arrow length as a fraction of the rest mesh's larger extent (render.hpp's convention).
+inline constexpr double kArrowLengthFraction = 0.15;
+
+struct Geometry {
+  Vector2d window_size{1280.0, 720.0};      ///< glfwGetWindowSize
+  Vector2d framebuffer_size{1280.0, 720.0}; ///< glfwGetFramebufferSize
+  Vector2d content_scale{1.0, 1.0};         ///< glfwGetWindowContentScale
+  /// Framebuffer pixels per window unit, per axis (1 when the window has no size yet).
+  Vector2d framebuffer_per_window() const;
+  /// Framebuffer pixels per logical pixel.
+  double pixel_scale() const { return content_scale.x() > 0.0 ? content_scale.x() : 1.0; }
+  /// Window units per logical pixel: what ImGui sizes (in window units) scale by.
+  double ui_scale() const { return pixel_scale() / framebuffer_per_window().x(); }
+  bool operator==(const Geometry&) const = default;
+};
+
+/// World (y up) → framebuffer pixels (y down), uniform scale.
+struct View {
+  double scale = 1.0;                 ///< framebuffer pixels per world unit
+  Vector2d origin = Vector2d::Zero(); ///< framebuffer position of the world origin
+  Vector2d world_to_framebuffer(const Vector2d& w) const {
+    return {origin.x() + scale * w.x(), origin.y() - scale * w.y()};
+  }
+  Vector2d framebuffer_to_world(const Vector2d& p) const {
+    return {(p.x() - origin.x()) / scale, (origin.y() - p.y()) / scale};
+  }
+};
+
+/// An axis-aligned rectangle (lo = top left in screen spaces).
+struct Rect {
+  Vector2d lo = Vector2d::Zero(), hi = Vector2d::Zero();
+};
+
+// ───────────────────────────── interaction ─────────────────────────────
+
+enum class Mode { simulate, manipulate };
+const char* to_string(Mode m);
+bool from_string(const std::string& s, Mode& m);
+
+enum class MouseButton { left, right, middle };
+
+enum class PickKind { none, handle_center, handle_tip, target };
+struct Pick {
+  PickKind kind = PickKind::none;
+  int index = -1;
+  double distance = 0.0; ///< framebuffer pixels from the cursor
+};
+
+enum class DragKind { none, translate_handle, rotate_handle, move_target, pan };
+struct Drag {
+  DragKind kind = DragKind::none;
+  int index = -1;
+  Vector2d grab_offset = Vector2d::Zero(); ///< world: grabbed point − cursor at press (translate, target)
+  double cursor_angle = 0.0;               ///< last angle of cursor − handle center (rotate)
+  Vector2d last_window = Vector2d::Zero(); ///< last cursor position (pan)
+};
+
+/// Parameters the panel's sliders change; set_parameters rebuilds the model when the physics change.
+struct Parameters {
+  Material material;
+  double pin_stiffness = 1e6;
+  bool gravity = true;
+  double timestep = 0.01;
+  bool operator==(const Parameters&) const = default;
+};
+
+/// What the last solve of a frame did.
+struct SolveStatus {
+  bool ok = true;             ///< the last solve converged at the requested control
+  bool partial = false;       ///< it failed there, but a step part of the way converged and is shown
+  std::string message;        ///< NewtonReport::message (or the exception text) of the last solve
+  std::string failure;        ///< non-empty while the shown state is not the requested one: what failed
+  int iterations = 0;         ///< Newton iterations of the last solve
+  int frame_iterations = 0;   ///< Newton iterations spent this frame (all solves and IK trials)
+  double gradient_norm = 0.0; ///< ‖∇E‖ at the shown state (last converged solve)
+  int failures = 0;           ///< failed solves since the start
+};
+
+struct IkStatus {
+  bool running = false; ///< an optimizer state exists (ik_start succeeded)
+  bool done = false;    ///< a stopping criterion was met
+  int iterations = 0;   ///< ik_iterate calls since the last (re)start
+  int restarts = 0;     ///< (re)starts: ik_start calls, and warm retargets when only the targets moved
+  int cold_starts = 0;  ///< ik_start calls (new mode, settings or model)
+  int snaps = 0;    ///< restarts that began on an unstable equilibrium and let it snap first
+  std::string message;  ///< the optimizer's message, or why it could not start / continue
+  bool error = false;   ///< message is an error (ik_start or ik_iterate threw)
+};
+
+// ───────────────────────────── derivative checks ─────────────────────────────
+
+struct EnergyCheckResult {
+  std::vector<DerivativeCheck> checks; ///< per term, then "total"
+  std::string where;                   ///< which state was checked
+  double seconds = 0.0;
+  std::string error;
+};
+
+struct GradientPathCheck {
+  GradientPath path = GradientPath::fd_objective;
+  Eigen::VectorXd gradient;
+  double abs_error = 0.0; ///< ‖g − g_fd-objective‖∞
+  double rel_error = 0.0; ///< ‖g − g_fd-objective‖₂ / max(‖g_fd-objective‖₂, ‖g‖₂, tiny)
+  double seconds = 0.0;
+  std::string error;
+};
+
+struct GradientCheckResult {
+  std::vector<GradientPathCheck> paths; ///< every path, fd-objective (the reference) first
+  double objective = 0.0;
+  double seconds = 0.0;
+  std::string error;
+};
+
+// ───────────────────────────── the application state ─────────────────────────────
+
+class AppState {
+public:
+  /// Loads `scene` (a validated Scene); `name` is shown and written to the state dump.
+  explicit AppState(Scene scene, std::string name = "default");
+  ~AppState();
+  AppState(const AppState&) = delete;
+  AppState& operator=(const AppState&) = delete;
+
+  // ---- scene ----
+  /// Replaces the scene (keeps mode, view options and settings that still apply), then fits the view.
+  void load(Scene scene, std::string name);
+  const Scene& scene() const { return scene_; }
+  const std::string& scene_name() const { return scene_name_; }
+  /// The scene as it stands: current parameters, control u and targets.
+  Scene current_scene() const;
+  /// Writes current_scene() as JSON (scene_to_json). Returns "" or the error.
+  std::string save_scene(const std::string& path) const;
+
+  // ---- geometry and view ----
+  void set_geometry(const Geometry& g);
+  const Geometry& geometry() const { return geometry_; }
+  const View& view() const { return view_; }
+  /// The window-space rectangle the scene is fitted into (the window minus panel, legend, status).
+  Rect scene_rect_window() const;
+  Vector2d window_to_framebuffer(const Vector2d& p) const;
+  Vector2d framebuffer_to_window(const Vector2d& p) const;
+  Vector2d window_to_world(const Vector2d& p) const { return view_.framebuffer_to_world(window_to_framebuffer(p)); }
+  Vector2d world_to_window(const Vector2d& w) const { return framebuffer_to_window(view_.world_to_framebuffer(w)); }
+  /// Window units per world unit along x.
+  double window_pixels_per_unit() const { return view_.scale / geometry_.framebuffer_per_window().x(); }
+  /// Fits the current content (nodes, handle arrows, features, targets) into scene_rect_window().
+  void fit_view();
+  /// Zooms by 1.15^steps keeping the world point under the cursor fixed.
+  void zoom(double steps, const Vector2d& window_pos);
+  void pan(const Vector2d& window_delta);
+
+  // ---- picking and dragging ----
+  /// The closest handle center / arrow tip (simulate mode) or target within the pick radius.
+  Pick pick(const Vector2d& window_pos) const;
+  void mouse_down(MouseButton b, const Vector2d& window_pos);
+  void mouse_move(const Vector2d& window_pos);
+  void mouse_up(MouseButton b, const Vector2d& window_pos);
+  const Drag& drag() const { return drag_; }
+  const Pick& hover() const { return hover_; }
+
+  // ---- modes and switches ----
+  Mode mode() const { return mode_; }
+  void set_mode(Mode m);
+  void toggle_mode() { set_mode(mode_ == Mode::simulate ? Mode::manipulate : Mode::simulate); }
+  bool dynamics() const { return dynamics_; }
+  void set_dynamics(bool on);
+  bool slow_motion() const { return slow_motion_; }
+  void set_slow_motion(bool on) { slow_motion_ = on; }
+  bool paused() const { return paused_; }
+  void set_paused(bool p) { paused_ = p; }
+  /// While paused: advance by one step (a dynamics step, a statics solve or one IK iteration).
+  void single_step() { single_step_ = true; }
+  /// Back to the scene's start: rest positions, zero velocity, the scene's control and targets.
+  void reset();
+
+  const Parameters& parameters() const { return params_; }
+  /// Applies new parameters; rebuilds the model (keeping x) when material, stiffness or gravity change.
+  void set_parameters(const Parameters& p);
+  void set_gravity(bool on);
+
+  const IkSettings& ik_settings() const { return ik_settings_; }
+  /// New optimizer settings: the optimization restarts from the current u and x.
+  void set_ik_settings(const IkSettings& s);
+  NewtonSettings& newton_settings() { return newton_; }
+  /// Seconds per frame for IK iterations and dynamics substeps (at least one runs per frame).
+  double frame_budget() const { return budget_; }
+  void set_frame_budget(double seconds) { budget_ = seconds; }
+  /// On a failed statics solve, try 1/2, 1/4, 1/8 of the way from the last good control.
+  bool approach_on_failure = true;
+
+  // ---- the per-frame step ----
+  /// Advances the simulation (statics solve, implicit-Euler steps for `frame_dt` seconds of
+  /// simulated time, or IK iterations within the budget). Never throws; failures go to status().
+  void update(double frame_dt);
+  /// Seconds spent in the solvers during the last update.
+  double solver_seconds() const { return solver_seconds_; }
+  int frame_count() const { return frames_; }
+
+  // ---- state ----
+  const Model& model() const { return *model_; }
+  const Eigen::VectorXd& x() const { return x_; } ///< last good positions (what is drawn)
+  const Eigen::VectorXd& velocity() const { return v_; }
+  const Eigen::VectorXd& control() const { return u_; }               ///< requested control (handles as dragged)
+  const Eigen::VectorXd& solved_control() const { return solved_u_; } ///< control x was solved at
+  void set_control(const Eigen::VectorXd& u);
+  const std::vector<Vector2d>& targets() const { return targets_; }
+  void set_target(int f, const Vector2d& p);
+  IkTargets goal() const { return {scene_.features, targets_}; }
+  std::vector<Vector2d> feature_positions() const;
+  /// ½ Σ ‖s_f − t_f‖² (+ the regularizer when enabled) at x.
+  double objective() const;
+  const SolveStatus& status() const { return status_; }
+  const IkStatus& ik_status() const { return ik_status_; }
+  /// O after every IK iteration since the last reset or mode change (warm restarts included),
+  /// at most kMaxObjectiveLog values.
+  const std::vector<double>& objective_log() const { return objective_log_; }
+  static constexpr size_t kMaxObjectiveLog = 2000;
+
+  /// Handle h's center c + t and its arrow tip c + t + R(θ)(0, L), world, under the requested control.
+  Vector2d handle_center(int h) const;
+  Vector2d handle_tip(int h) const;
+  double arrow_length() const { return arrow_length_; }
+  double handle_angle(int h) const { return u_[2 * model_->num_handles() + h]; }
+
+  /// Ψ per triangle at x (+∞ for inverted ones), recomputed when x changes, and the color range
+  /// [0, hi] (render.cpp's rule).
+  const Eigen::VectorXd& energy_densities() const;
+  double energy_range_hi() const;
+  bool any_inverted() const;
+  /// Bumped whenever x (or the model) changes: the renderer re-uploads its vertex buffers then.
+  std::uint64_t x_version() const { return x_version_; }
+  /// Bumped when the mesh topology changes (a new scene).
+  std::uint64_t topology_version() const { return topology_version_; }
+
+  // ---- derivative checks (run in a background thread on copies of the state) ----
+  void start_energy_check();
+  void start_gradient_check();
+  bool energy_check_running() const { return energy_job_.valid(); }
+  bool gradient_check_running() const { return gradient_job_.valid(); }
+  /// Collects finished checks (update() calls it too).
+  void poll_checks();
+  /// Waits for the running checks (tests).
+  void wait_for_checks();
+  const std::optional<EnergyCheckResult>& energy_check() const { return energy_check_; }
+  const std::optional<GradientCheckResult>& gradient_check() const { return gradient_check_; }
+
+  // ---- output ----
+  /// Everything a test or a script needs: mode, control, handle angles, positions, targets, feature
+  /// errors, window coordinates of handle centers / arrow tips / targets, view, content scale.
+  nlohmann::ordered_json state_json() const;
+  /// The benchmark's scripted interaction at frame k: swings the last handle (simulate mode) or
+  /// moves the first target on a circle (manipulate mode).
+  void benchmark_drive(int frame);
+
+private:
+  void rebuild_model(bool topology_changed);
+  void reset_state();
+  void invalidate_x() { ++x_version_; }
+  void step_statics();
+  void step_dynamics(double frame_dt);
+  void step_ik(double seconds_left);
+  void restart_ik();
+  void retarget_ik();
+  std::unique_ptr<IkState> start_ik_from_stable_state();
+  /// From an unstable equilibrium at u near x0: a stable one (Newton from slightly perturbed
+  /// starts descends to a minimum). Returns true and sets eq when found.
+  bool snap_to_stable(const Eigen::VectorXd& u, const Eigen::VectorXd& x0, StaticsWorkspace& ws, Equilibrium& eq);
+  void log_objective(double O);
+  Eigen::VectorXd gravity_vector() const;
+
+  Scene scene_; // as loaded (its material etc. are the parameters' start values)
+  std::string scene_name_;
+  Parameters params_;
+  Vector2d scene_gravity_; // gravity when switched on
+  std::unique_ptr<Model> model_;
+  std::unique_ptr<StaticsWorkspace> ws_;
+  double arrow_length_ = 0.15;
+
+  Eigen::VectorXd x_, v_, u_, solved_u_;
+  std::vector<Vector2d> targets_;
+
+  Mode mode_ = Mode::simulate;
+  bool dynamics_ = false, slow_motion_ = false, paused_ = false, single_step_ = false;
+  double time_accumulator_ = 0.0;
+  double budget_ = 0.010;
+  NewtonSettings newton_;
+  IkSettings ik_settings_;
+  std::unique_ptr<IkState> ik_;
+  bool ik_dirty_ = true;          // ik_start needed (mode, settings, model or controls changed)
+  bool ik_targets_moved_ = false; // only the targets moved: a warm retarget of the optimizer state
+  IkStatus ik_status_;
+  std::vector<double> objective_log_;
+  SolveStatus status_;
+  double solver_seconds_ = 0.0;
+  int frames_ = 0;
+
+  Geometry geometry_;
+  bool have_geometry_ = false;
+  bool view_fitted_ = false;
+  bool view_user_ = false; // panned or zoomed since the last fit
+  View view_;
+  Drag drag_;
+  Pick hover_;
+
+  std::uint64_t x_version_ = 1, topology_version_ = 1;
+  mutable std::uint64_t psi_version_ = 0;
+  mutable Eigen::VectorXd psi_;
+  mutable double psi_hi_ = 1.0;
+  mutable bool psi_inverted_ = false;
+
+  std::future<EnergyCheckResult> energy_job_;
+  std::future<GradientCheckResult> gradient_job_;
+  std::optional<EnergyCheckResult> energy_check_;
+  std::optional<GradientCheckResult> gradient_check_;
+};
+
+/// The keyboard shortcuts (the course apps' keys):
+///   Space  simulate ⇄ manipulate        d  dynamics (implicit Euler) on/off
+///   g      gravity on/off                s  slow motion on/off (dynamics)
+///   r      reset                         p  run / pause
+///   n      single step (while paused)    f  fit the view
+/// Returns true if `key` (lower-case ASCII or ' ') is one of them. Escape (quit) is main.cpp's.
+bool apply_shortcut(AppState& app, char key);
+struct ShortcutHelp {
+  const char* key;
+  const char* action;
+};
+extern const ShortcutHelp kShortcuts[8];
+
+/// Parses "COLSxROWS" (e.g. "250x21") into the default scene with that bar; throws InputError.
+Scene parse_bar_scene(const std::string& cols_x_rows);
+
+/// Frame-time statistics of a benchmark run.
+struct TimingStats {
+  double mean = 0.0, median = 0.0, p95 = 0.0, max = 0.0;
+};
+TimingStats timing_stats(std::vector<double> samples);
+
+} // namespace softmanip::viewer

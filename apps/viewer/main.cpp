@@ -1,0 +1,414 @@
+// softmanip-viewer: one window to simulate (drag the handles; statics or implicit-Euler dynamics
+// live) and manipulate (drag the targets; the IK optimizer follows live) a soft 2D neo-Hookean bar.
+// GLFW window + OpenGL 3.3 core (libepoxy) + Dear ImGui. The logic lives in app_state.cpp.
+
+#include "app_state.hpp"
+#include "gl_renderer.hpp"
+#include "ui.hpp"
+
+#include <epoxy/gl.h>
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+
+#include <backends/imgui_impl_glfw.h>
+#include <backends/imgui_impl_opengl3.h>
+#include <imgui.h>
+
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+using namespace softmanip;
+using namespace softmanip::viewer;
+
+namespace {
+
+volatile std::sig_atomic_t g_quit_signal = 0;
+extern "C" void on_quit_signal(int) { g_quit_signal = 1; }
+
+struct Options {
+  std::string scene = "default";
+  std::string scene_bar;
+  int width = 1280, height = 760;
+  int frames = 0;
+  bool no_vsync = false;
+  int benchmark_frames = 0;
+  std::string state_out, screenshot, ready_file;
+  std::string mode = "simulate";
+  bool dynamics = false;
+  double budget_ms = 10.0;
+  int msaa = -1; // auto: 4 on a GPU, 0 on a software rasterizer (llvmpipe: 4x costs ~30 ms a frame)
+};
+
+/// What the GLFW callbacks reach through the window's user pointer.
+struct Context {
+  AppState* app = nullptr;
+  bool quit = false;
+  /// The cursor position of the last motion event. Not glfwGetCursorPos: under X11 that asks the
+  /// server for the pointer's position now, which, when frames are slow and events queue up, is
+  /// already further along the drag than the press being handled.
+  Vector2d cursor = Vector2d::Zero();
+};
+
+Context& context(GLFWwindow* w) { return *static_cast<Context*>(glfwGetWindowUserPointer(w)); }
+
+Vector2d cursor(GLFWwindow* w) { return context(w).cursor; }
+
+// The callbacks are installed before ImGui's backend, which chains to them. Presses over an ImGui
+// window belong to ImGui; releases and motion always reach the app so a drag ends cleanly.
+void on_mouse_button(GLFWwindow* w, int button, int action, int /*mods*/) {
+  MouseButton b;
+  if (button == GLFW_MOUSE_BUTTON_LEFT)
+    b = MouseButton::left;
+  else if (button == GLFW_MOUSE_BUTTON_RIGHT)
+    b = MouseButton::right;
+  else if (button == GLFW_MOUSE_BUTTON_MIDDLE)
+    b = MouseButton::middle;
+  else
+    return;
+  AppState& app = *context(w).app;
+  if (action == GLFW_PRESS) {
+    if (ImGui::GetIO().WantCaptureMouse) return;
+    app.mouse_down(b, cursor(w));
+  } else if (action == GLFW_RELEASE) {
+    app.mouse_up(b, cursor(w));
+  }
+}
+
+void on_cursor(GLFWwindow* w, double x, double y) {
+  context(w).cursor = {x, y};
+  context(w).app->mouse_move({x, y});
+}
+
+void on_scroll(GLFWwindow* w, double /*dx*/, double dy) {
+  if (ImGui::GetIO().WantCaptureMouse) return;
+  context(w).app->zoom(dy, cursor(w));
+}
+
+void on_key(GLFWwindow* w, int key, int /*scancode*/, int action, int mods) {
+  if (action != GLFW_PRESS) return;
+  if (ImGui::GetIO().WantTextInput) return; // typing in a text field
+  if (key == GLFW_KEY_ESCAPE) {
+    context(w).quit = true;
+    return;
+  }
+  if (mods & (GLFW_MOD_CONTROL | GLFW_MOD_ALT | GLFW_MOD_SUPER)) return;
+  char c = 0;
+  if (key == GLFW_KEY_SPACE)
+    c = ' ';
+  else if (key >= GLFW_KEY_A && key <= GLFW_KEY_Z)
+    c = static_cast<char>('a' + (key - GLFW_KEY_A));
+  if (c) apply_shortcut(*context(w).app, c);
+}
+
+void on_glfw_error(int code, const char* description) {
+  std::fprintf(stderr, "softmanip-viewer: GLFW error %d: %s\n", code, description);
+}
+
+bool write_text_file(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) return false;
+    out << text;
+    out.close();
+    if (!out) return false;
+  }
+  return std::rename(tmp.c_str(), path.c_str()) == 0;
+}
+
+Geometry query_geometry(GLFWwindow* window) {
+  int ww = 0, wh = 0, fw = 0, fh = 0;
+  float xs = 1.0f, ys = 1.0f;
+  glfwGetWindowSize(window, &ww, &wh);
+  glfwGetFramebufferSize(window, &fw, &fh);
+  glfwGetWindowContentScale(window, &xs, &ys);
+  Geometry g;
+  g.window_size = {static_cast<double>(ww), static_cast<double>(wh)};
+  g.framebuffer_size = {static_cast<double>(fw), static_cast<double>(fh)};
+  g.content_scale = {static_cast<double>(xs), static_cast<double>(ys)};
+  return g;
+}
+
+/// One frame of a benchmark run, seconds per phase.
+struct FrameSample {
+  double frame = 0.0;  ///< start of this frame to start of the next
+  double solver = 0.0; ///< AppState::update (statics / dynamics / IK)
+  double ui = 0.0;     ///< building the ImGui frame (panel, overlays) on the CPU
+  double draw = 0.0;   ///< mesh vertex upload + GL draw calls (mesh and ImGui)
+  double swap = 0.0;   ///< glfwSwapBuffers (a software rasterizer finishes the frame here)
+  int newton = 0;      ///< Newton iterations
+};
+
+void print_benchmark(const AppState& app, const std::string& gl, const Geometry& g, std::vector<FrameSample> samples) {
+  samples.pop_back(); // the last frame's length is not known
+  const size_t warmup = samples.size() >= 20 ? 5 : 0;
+  samples.erase(samples.begin(), samples.begin() + static_cast<long>(warmup));
+  auto stats = [&](double FrameSample::*field) {
+    std::vector<double> v;
+    for (const FrameSample& f : samples) v.push_back(1e3 * f.*field);
+    return timing_stats(std::move(v));
+  };
+  const TimingStats fs = stats(&FrameSample::frame), ss = stats(&FrameSample::solver);
+  const TimingStats us = stats(&FrameSample::ui), ds = stats(&FrameSample::draw), ws = stats(&FrameSample::swap);
+  double it_sum = 0;
+  int it_max = 0;
+  for (const FrameSample& f : samples) {
+    it_sum += f.newton;
+    it_max = std::max(it_max, f.newton);
+  }
+  const Model& m = app.model();
+  const char* what = app.mode() == Mode::manipulate ? "manipulate (IK, scripted target motion)"
+                     : app.dynamics()               ? "simulate (implicit Euler, scripted handle motion)"
+                                                    : "simulate (live statics, scripted handle motion)";
+  std::printf("softmanip-viewer benchmark: %s\n", app.scene_name().c_str());
+  std::printf("  mesh: %d triangles, %d nodes; %s\n", static_cast<int>(m.triangles.size()), m.num_nodes, what);
+  std::printf("  window %gx%g, framebuffer %gx%g, content scale %g, vsync off; %s\n", g.window_size.x(),
+              g.window_size.y(), g.framebuffer_size.x(), g.framebuffer_size.y(), g.content_scale.x(), gl.c_str());
+  std::printf("  frames measured: %zu (first %zu excluded as warm-up)\n", samples.size(), warmup);
+  std::printf("  frame time  [ms]: mean %.2f  median %.2f  p95 %.2f  max %.2f\n", fs.mean, fs.median, fs.p95, fs.max);
+  std::printf("  solver time [ms]: mean %.2f  median %.2f  p95 %.2f  max %.2f\n", ss.mean, ss.median, ss.p95, ss.max);
+  std::printf("  solver share of frame time: %.0f%%\n", fs.mean > 0 ? 100.0 * ss.mean / fs.mean : 0.0);
+  std::printf("  other phases, mean [ms]: ui %.2f, upload + draw calls %.2f, swap %.2f, rest %.2f\n", us.mean, ds.mean,
+              ws.mean, fs.mean - ss.mean - us.mean - ds.mean - ws.mean);
+  std::printf("  Newton iterations per frame: mean %.2f, max %d; failed solves: %d\n",
+              samples.empty() ? 0.0 : it_sum / static_cast<double>(samples.size()), it_max, app.status().failures);
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  CLI::App cli{"softmanip-viewer: simulate and manipulate a soft 2D neo-Hookean bar held by rigid handles.\n"
+               "Drag handle centers (translate) and arrow tips (rotate); Space switches to manipulate mode,\n"
+               "where you drag the red targets and the optimizer moves the handles. Escape or closing the\n"
+               "window quits (writing --state-out / --screenshot first)."};
+  cli.add_option("scene", o.scene, "scene file (JSON, docs/scene-format.md) or 'default'")->capture_default_str();
+  cli.add_option("--scene-bar", o.scene_bar,
+                 "instead of a scene file: the default scene on a COLSxROWS bar (e.g. 250x21)");
+  cli.add_option("--width", o.width, "window width in logical pixels (scaled by the content scale)")
+      ->check(CLI::Range(200, 10000))
+      ->capture_default_str();
+  cli.add_option("--height", o.height, "window height in logical pixels")
+      ->check(CLI::Range(150, 10000))
+      ->capture_default_str();
+  cli.add_option("--mode", o.mode, "start mode")
+      ->check(CLI::IsMember({"simulate", "manipulate"}))
+      ->capture_default_str();
+  cli.add_flag("--dynamics", o.dynamics, "start with implicit-Euler dynamics (instead of statics)");
+  cli.add_option("--frames", o.frames, "run N frames, then exit")->check(CLI::NonNegativeNumber);
+  cli.add_flag("--no-vsync", o.no_vsync, "do not wait for the display's refresh");
+  cli.add_option("--benchmark-frames", o.benchmark_frames,
+                 "benchmark: run N frames with vsync off and a scripted drag, print frame-time statistics, exit")
+      ->check(CLI::NonNegativeNumber);
+  cli.add_option("--budget-ms", o.budget_ms, "time budget per frame for IK iterations and dynamics substeps")
+      ->check(CLI::Range(0.1, 10000.0))
+      ->capture_default_str();
+  cli.add_option("--msaa", o.msaa,
+                 "multisample anti-aliasing samples (0: off; default: 4 on a GPU, 0 on a software renderer)")
+      ->check(CLI::Range(0, 16));
+  cli.add_option("--state-out", o.state_out,
+                 "on exit, write the state as JSON (control, positions, targets, mode, "
+                 "handle angles, window coordinates of handles and targets)");
+  cli.add_option("--screenshot", o.screenshot, "on exit, save a PNG of the last frame");
+  cli.add_option("--ready-file", o.ready_file, "after the third frame, write the state JSON here (for GUI tests)");
+  CLI11_PARSE(cli, argc, argv);
+
+  Scene scene;
+  std::string name;
+  try {
+    if (!o.scene_bar.empty()) {
+      scene = parse_bar_scene(o.scene_bar);
+      name = "bar " + o.scene_bar;
+    } else {
+      scene = load_scene(o.scene);
+      name = o.scene;
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "softmanip-viewer: " << e.what() << "\n";
+    return 2;
+  }
+  Mode mode = Mode::simulate;
+  from_string(o.mode, mode);
+  const bool benchmark = o.benchmark_frames > 0;
+
+  glfwSetErrorCallback(on_glfw_error);
+  if (!glfwInit()) {
+    std::cerr << "softmanip-viewer: cannot initialize GLFW (no display? set DISPLAY, or run under Xvfb)\n";
+    return 1;
+  }
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+  glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
+  glfwWindowHint(GLFW_SCALE_TO_MONITOR, GLFW_TRUE); // --width/--height are logical pixels
+  const std::string title = "softmanip-viewer - " + name;
+  auto create = [&](int samples) {
+    glfwWindowHint(GLFW_SAMPLES, samples);
+    GLFWwindow* w = glfwCreateWindow(o.width, o.height, title.c_str(), nullptr, nullptr);
+    if (!w && samples > 0) {
+      glfwWindowHint(GLFW_SAMPLES, 0);
+      w = glfwCreateWindow(o.width, o.height, title.c_str(), nullptr, nullptr);
+    }
+    return w;
+  };
+  GLFWwindow* window = create(o.msaa < 0 ? 4 : o.msaa);
+  if (window && o.msaa < 0) {
+    // Multisampling on a software rasterizer costs more than everything else in a frame.
+    glfwMakeContextCurrent(window);
+    const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+    const std::string r = renderer ? renderer : "";
+    if (r.find("llvmpipe") != std::string::npos || r.find("softpipe") != std::string::npos ||
+        r.find("Software") != std::string::npos) {
+      glfwMakeContextCurrent(nullptr);
+      glfwDestroyWindow(window);
+      window = create(0);
+    }
+  }
+  if (!window) {
+    std::cerr << "softmanip-viewer: cannot create an OpenGL 3.3 core window\n";
+    glfwTerminate();
+    return 1;
+  }
+  glfwMakeContextCurrent(window);
+  glfwSwapInterval(o.no_vsync || benchmark ? 0 : 1);
+  if (epoxy_gl_version() < 33) {
+    std::cerr << "softmanip-viewer: OpenGL 3.3 is required, got " << epoxy_gl_version() / 10.0 << "\n";
+    glfwDestroyWindow(window);
+    glfwTerminate();
+    return 1;
+  }
+
+  int exit_code = 0;
+  {
+    AppState app(std::move(scene), name);
+    app.set_mode(mode);
+    app.set_dynamics(o.dynamics);
+    app.set_frame_budget(1e-3 * o.budget_ms);
+    UiState ui;
+    ui.scene_path = o.scene_bar.empty() ? o.scene : "default";
+    Context ctx{&app};
+    glfwGetCursorPos(window, &ctx.cursor.x(), &ctx.cursor.y());
+    glfwSetWindowUserPointer(window, &ctx);
+    glfwSetMouseButtonCallback(window, on_mouse_button);
+    glfwSetCursorPosCallback(window, on_cursor);
+    glfwSetScrollCallback(window, on_scroll);
+    glfwSetKeyCallback(window, on_key);
+    std::signal(SIGINT, on_quit_signal);
+    std::signal(SIGTERM, on_quit_signal);
+
+    IMGUI_CHECKVERSION();
+    ImGui::CreateContext();
+    ImGui::GetIO().IniFilename = nullptr; // deterministic layout, no imgui.ini next to the user's files
+    ImGui_ImplGlfw_InitForOpenGL(window, true);
+    ImGui_ImplOpenGL3_Init("#version 330 core");
+
+    {
+      GlRenderer renderer;
+      if (const std::string err = renderer.init(); !err.empty()) {
+        std::cerr << "softmanip-viewer: " << err << "\n";
+        exit_code = 1;
+      }
+      float font_scale = 0.0f, font_ratio = 0.0f;
+      bool fonts_uploaded = false;
+      std::vector<FrameSample> samples;
+      double previous = glfwGetTime();
+      Geometry g;
+      for (int frame = 0; exit_code == 0; ++frame) {
+        glfwPollEvents();
+        if (g_quit_signal) glfwSetWindowShouldClose(window, GLFW_TRUE);
+        const bool last = glfwWindowShouldClose(window) || ctx.quit || ui.quit_requested ||
+                          (o.frames > 0 && frame + 1 >= o.frames) || (benchmark && frame + 1 >= o.benchmark_frames);
+        const double now = glfwGetTime();
+        const double dt = frame == 0 ? 1.0 / 60.0 : now - previous;
+        previous = now;
+        if (frame > 0) {
+          samples.back().frame = dt;
+          ui.frame_ms = frame == 1 ? 1e3 * dt : 0.9 * ui.frame_ms + 0.1 * 1e3 * dt;
+        }
+
+        g = query_geometry(window);
+        app.set_geometry(g);
+        const float ratio = static_cast<float>(g.framebuffer_per_window().x());
+        if (static_cast<float>(g.content_scale.x()) != font_scale || ratio != font_ratio) {
+          font_scale = static_cast<float>(g.content_scale.x());
+          font_ratio = ratio;
+          setup_fonts_and_style(font_scale, font_ratio);
+          if (fonts_uploaded) { // the backend uploads the atlas by itself on its first frame only
+            ImGui_ImplOpenGL3_DestroyFontsTexture();
+            ImGui_ImplOpenGL3_CreateFontsTexture();
+          }
+        }
+        ImGui_ImplOpenGL3_NewFrame();
+        ImGui_ImplGlfw_NewFrame();
+        ImGui::NewFrame();
+        fonts_uploaded = true;
+
+        if (benchmark) app.benchmark_drive(frame);
+        app.update(std::min(dt, 0.1));
+        FrameSample sample;
+        sample.solver = app.solver_seconds();
+        sample.newton = app.status().frame_iterations;
+        double t = glfwGetTime();
+        ui.solver_ms = frame == 0 ? 1e3 * app.solver_seconds() : 0.9 * ui.solver_ms + 0.1 * 1e3 * app.solver_seconds();
+
+        draw_ui(app, ui);
+        ImGui::Render();
+        sample.ui = glfwGetTime() - t;
+        t = glfwGetTime();
+        const int fw = static_cast<int>(g.framebuffer_size.x()), fh = static_cast<int>(g.framebuffer_size.y());
+        if (fw > 0 && fh > 0) {
+          glViewport(0, 0, fw, fh);
+          glClearColor(1.0f, 1.0f, 1.0f, 1.0f);
+          glClear(GL_COLOR_BUFFER_BIT);
+          renderer.draw(app, ui.mesh);
+          ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+          sample.draw = glfwGetTime() - t;
+          if (ui.screenshot_requested) {
+            const std::string err = save_framebuffer_png(fw, fh, ui.screenshot_path);
+            ui.message = err.empty() ? "saved " + ui.screenshot_path : err;
+            ui.message_is_error = !err.empty();
+            ui.screenshot_requested = false;
+          }
+          if (last && !o.screenshot.empty()) {
+            if (const std::string err = save_framebuffer_png(fw, fh, o.screenshot); !err.empty()) {
+              std::cerr << "softmanip-viewer: --screenshot: " << err << "\n";
+              exit_code = 1;
+            }
+          }
+        }
+        t = glfwGetTime();
+        glfwSwapBuffers(window);
+        sample.swap = glfwGetTime() - t;
+        samples.push_back(sample);
+        if (frame == 2 && !o.ready_file.empty() && !write_text_file(o.ready_file, app.state_json().dump(2) + "\n"))
+          std::cerr << "softmanip-viewer: cannot write --ready-file " << o.ready_file << "\n";
+        if (last) break;
+      }
+      if (benchmark) {
+        GLint msaa_samples = 0;
+        glGetIntegerv(GL_SAMPLES, &msaa_samples);
+        const char* r = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+        const std::string gl = std::string("GL renderer ") + (r ? r : "?") + ", " + std::to_string(msaa_samples) + "x MSAA";
+        print_benchmark(app, gl, g, std::move(samples));
+      }
+    }
+    if (!o.state_out.empty() && !write_text_file(o.state_out, app.state_json().dump(2) + "\n")) {
+      std::cerr << "softmanip-viewer: cannot write --state-out " << o.state_out << "\n";
+      exit_code = 1;
+    }
+
+    ImGui_ImplOpenGL3_Shutdown();
+    ImGui_ImplGlfw_Shutdown();
+    ImGui::DestroyContext();
+  }
+  glfwDestroyWindow(window);
+  glfwTerminate();
+  return exit_code;
+}

@@ -1,0 +1,525 @@
+// Dear ImGui panel, legend, status line and scene overlays (see ui.hpp).
+
+#include "ui.hpp"
+
+#include "render/colormap.hpp" // the library's viridis table, as in the Cairo renderer
+
+#include <imgui.h>
+#include <imgui_stdlib.h>
+
+#include <algorithm>
+#include <array>
+#include <cfloat>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace softmanip::viewer {
+
+namespace {
+
+using render_detail::Rgb;
+
+// Colors as in src/render/render.cpp.
+constexpr Rgb kWhite{1.0, 1.0, 1.0};
+constexpr Rgb kPin{0.08, 0.08, 0.08};
+constexpr Rgb kHandle{0.84, 0.33, 0.05};
+constexpr Rgb kHandleActive{1.0, 0.55, 0.20};
+constexpr Rgb kFeature{0.10, 0.68, 0.20};
+constexpr Rgb kFeatureOutline{0.02, 0.30, 0.06};
+constexpr Rgb kTarget{0.86, 0.08, 0.10};
+constexpr Rgb kCorrespondence{0.30, 0.30, 0.30};
+constexpr Rgb kText{0.13, 0.13, 0.13};
+constexpr Rgb kInverted{1.0, 0.0, 1.0};
+const ImVec4 kErrorColor{0.80f, 0.05f, 0.05f, 1.0f};
+const ImVec4 kOkColor{0.05f, 0.50f, 0.10f, 1.0f};
+
+ImU32 color(const Rgb& c, double alpha = 1.0) {
+  auto b = [](double v) { return static_cast<int>(std::lround(std::clamp(v, 0.0, 1.0) * 255.0)); };
+  return IM_COL32(b(c.r), b(c.g), b(c.b), b(alpha));
+}
+
+ImVec2 iv(const Vector2d& p) { return {static_cast<float>(p.x()), static_cast<float>(p.y())}; }
+
+/// Dashed line (dash and gap in window units).
+void dashed_line(ImDrawList* dl, const Vector2d& a, const Vector2d& b, ImU32 col, float thickness, double dash,
+                 double gap) {
+  const Vector2d d = b - a;
+  const double len = d.norm();
+  if (!(len > 0.0) || !std::isfinite(len)) return;
+  const Vector2d dir = d / len;
+  for (double s = 0.0; s < len; s += dash + gap)
+    dl->AddLine(iv(a + s * dir), iv(a + std::min(s + dash, len) * dir), col, thickness);
+}
+
+/// An arrow from base to tip (window units), render.cpp's shape: shaft, then a triangular head.
+void arrow(ImDrawList* dl, const Vector2d& base, const Vector2d& tip, ImU32 col, double ui) {
+  const Vector2d d = tip - base;
+  const double len = d.norm();
+  if (!(len > 0.0)) return;
+  const Vector2d dir = d / len, normal(-dir.y(), dir.x());
+  const double head = std::min(16.0 * ui, 0.5 * len);
+  const Vector2d neck = tip - head * dir;
+  dl->AddLine(iv(base), iv(neck), col, static_cast<float>(3.0 * ui));
+  dl->AddTriangleFilled(iv(tip), iv(neck + 0.45 * head * normal), iv(neck - 0.45 * head * normal), col);
+}
+
+std::string format_g(double v, const char* fmt = "%.3g") {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, fmt, v);
+  return buf;
+}
+
+void draw_overlays(const AppState& app, const UiState& ui) {
+  ImDrawList* dl = ImGui::GetBackgroundDrawList();
+  const double s = app.geometry().ui_scale();
+  const Model& m = app.model();
+  const Eigen::VectorXd& x = app.x();
+  auto W = [&](const Vector2d& world) { return app.world_to_window(world); };
+
+  if (ui.draw_pins && !m.pins.empty()) {
+    const Eigen::VectorXd anchors = pin_anchors(m, app.control());
+    for (size_t j = 0; j < m.pins.size(); ++j) {
+      const Vector2d a = W(anchors.segment<2>(2 * j)), n = W(node(x, m.pins[j].node));
+      dl->AddLine(iv(a), iv(n), color(kPin, 0.8), static_cast<float>(1.0 * s));
+    }
+    for (size_t j = 0; j < m.pins.size(); ++j)
+      dl->AddCircleFilled(iv(W(anchors.segment<2>(2 * j))), static_cast<float>(2.6 * s), color(kPin), 12);
+  }
+
+  if (ui.draw_features) {
+    const std::vector<Vector2d> features = app.feature_positions();
+    const auto& targets = app.targets();
+    const size_t F = std::min(features.size(), targets.size());
+    for (size_t f = 0; f < F; ++f)
+      dashed_line(dl, W(features[f]), W(targets[f]), color(kCorrespondence), static_cast<float>(1.2 * s), 5.0 * s,
+                  4.0 * s);
+    for (size_t f = 0; f < targets.size(); ++f) {
+      const bool active = (app.drag().kind == DragKind::move_target && app.drag().index == static_cast<int>(f)) ||
+                          (app.hover().kind == PickKind::target && app.hover().index == static_cast<int>(f));
+      dl->AddCircle(iv(W(targets[f])), static_cast<float>((active ? 9.0 : 7.5) * s), color(kTarget), 32,
+                    static_cast<float>((active ? 3.0 : 2.2) * s));
+    }
+    for (const Vector2d& p : features) {
+      dl->AddCircleFilled(iv(W(p)), static_cast<float>(4.2 * s), color(kFeature), 24);
+      dl->AddCircle(iv(W(p)), static_cast<float>(4.2 * s), color(kFeatureOutline), 24, static_cast<float>(1.0 * s));
+    }
+  }
+
+  for (int h = 0; h < m.num_handles(); ++h) {
+    const Drag& d = app.drag();
+    const Pick& p = app.hover();
+    const bool rotating = (d.kind == DragKind::rotate_handle && d.index == h) ||
+                          (d.kind == DragKind::none && p.kind == PickKind::handle_tip && p.index == h);
+    const bool moving = (d.kind == DragKind::translate_handle && d.index == h) ||
+                        (d.kind == DragKind::none && p.kind == PickKind::handle_center && p.index == h);
+    const Vector2d base = W(app.handle_center(h)), tip = W(app.handle_tip(h));
+    arrow(dl, base, tip, color(rotating ? kHandleActive : kHandle), s);
+    if (rotating) dl->AddCircle(iv(tip), static_cast<float>(kPickRadius * s), color(kHandleActive, 0.8), 32, 1.5f * s);
+    dl->AddCircleFilled(iv(base), static_cast<float>(6.0 * s), color(kWhite), 24);
+    dl->AddCircle(iv(base), static_cast<float>(6.0 * s), color(moving ? kHandleActive : kHandle), 24,
+                  static_cast<float>((moving ? 3.5 : 2.5) * s));
+  }
+}
+
+void draw_legend(const AppState& app, const UiState& ui) {
+  const double s = app.geometry().ui_scale();
+  const Vector2d Wsz = app.geometry().window_size;
+  const float w = static_cast<float>(kLegendWidth * s), h = static_cast<float>(Wsz.y() - kStatusHeight * s);
+  ImGui::SetNextWindowPos({static_cast<float>(Wsz.x()) - w, 0.0f});
+  ImGui::SetNextWindowSize({w, h});
+  const ImGuiWindowFlags flags = ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoInputs |
+                                 ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing |
+                                 ImGuiWindowFlags_NoNav;
+  // A translucent white card: content panned under the legend stays faintly visible.
+  ImGui::PushStyleColor(ImGuiCol_WindowBg, ImVec4(1.0f, 1.0f, 1.0f, 0.85f));
+  ImGui::PushStyleVar(ImGuiStyleVar_WindowBorderSize, 0.0f);
+  ImGui::Begin("##legend", nullptr, flags);
+  ImGui::PopStyleVar();
+  ImGui::PopStyleColor();
+  ImDrawList* dl = ImGui::GetWindowDrawList();
+  const ImVec2 o = ImGui::GetWindowPos();
+  const float font = ImGui::GetFontSize();
+  const float bar_w = static_cast<float>(18.0 * s), x0 = o.x + static_cast<float>(16.0 * s);
+  const float top = o.y + 0.2f * h, bottom = o.y + 0.8f * h;
+  if (ui.mesh.color_by_energy) {
+    dl->AddText({x0, top - 3.2f * font}, color(kText), "energy");
+    dl->AddText({x0, top - 2.1f * font}, color(kText), "density \u03A8");
+    const auto& table = render_detail::kViridis;
+    const int n = static_cast<int>(table.size()) - 1;
+    for (int i = 0; i < n; ++i) {
+      const float y_lo = bottom - (bottom - top) * i / n, y_hi = bottom - (bottom - top) * (i + 1) / n;
+      const ImU32 c_lo = color(table[i]), c_hi = color(table[i + 1]);
+      dl->AddRectFilledMultiColor({x0, y_hi}, {x0 + bar_w, y_lo}, c_hi, c_hi, c_lo, c_lo);
+    }
+    dl->AddRect({x0, top}, {x0 + bar_w, bottom}, color(kText, 0.8), 0.0f, 0, 1.0f);
+    const std::string hi = format_g(app.energy_range_hi());
+    dl->AddText({x0 + bar_w + 5.0f * static_cast<float>(s), top - 0.5f * font}, color(kText), hi.c_str());
+    dl->AddText({x0 + bar_w + 5.0f * static_cast<float>(s), bottom - 0.5f * font}, color(kText), "0");
+    if (app.any_inverted()) {
+      const float y = bottom + 2.2f * font;
+      dl->AddRectFilled({x0, y}, {x0 + bar_w, y + font}, color(kInverted));
+      dl->AddText({x0 + bar_w + 5.0f * static_cast<float>(s), y}, color(kText), "inverted");
+    }
+  }
+  ImGui::End();
+}
+
+void draw_status(const AppState& app, const UiState& ui) {
+  const double s = app.geometry().ui_scale();
+  const Vector2d Wsz = app.geometry().window_size;
+  const float left = static_cast<float>(kPanelWidth * s), h = static_cast<float>(kStatusHeight * s);
+  ImGui::SetNextWindowPos({left, static_cast<float>(Wsz.y()) - h});
+  ImGui::SetNextWindowSize({static_cast<float>(Wsz.x()) - left, h});
+  const ImGuiWindowFlags flags = ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoInputs |
+                                 ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing |
+                                 ImGuiWindowFlags_NoNav;
+  ImGui::Begin("##status", nullptr, flags);
+  const SolveStatus& st = app.status();
+  const char* what = app.mode() == Mode::manipulate ? "manipulate (IK)"
+                     : app.dynamics()               ? (app.slow_motion() ? "dynamics, slow motion" : "dynamics")
+                                                    : "statics";
+  ImGui::Text("frame %.1f ms | solver %.1f ms | Newton %d it | |grad E| %.2e | O %.3e | %s%s%s", ui.frame_ms,
+              ui.solver_ms, st.frame_iterations, st.gradient_norm, app.objective(), what,
+              app.parameters().gravity ? "" : ", no gravity", app.paused() ? " | PAUSED" : "");
+  if (!st.failure.empty()) {
+    ImGui::SameLine();
+    ImGui::TextColored(kErrorColor, "| %s", st.failure.c_str());
+  }
+  ImGui::End();
+}
+
+bool log_slider(const char* label, double& v, double lo, double hi, const char* fmt = "%.4g") {
+  return ImGui::SliderScalar(label, ImGuiDataType_Double, &v, &lo, &hi, fmt, ImGuiSliderFlags_Logarithmic);
+}
+
+template <class E, size_t N> bool enum_combo(const char* label, E& value, const E (&options)[N]) {
+  bool changed = false;
+  if (ImGui::BeginCombo(label, to_string(value))) {
+    for (E o : options) {
+      if (ImGui::Selectable(to_string(o), o == value)) {
+        value = o;
+        changed = true;
+      }
+    }
+    ImGui::EndCombo();
+  }
+  return changed;
+}
+
+void file_row(const char* id, std::string& path, const char* button, float ui, const std::function<void()>& action) {
+  ImGui::PushID(id);
+  const float bw = ImGui::CalcTextSize(button).x + 2.0f * ImGui::GetStyle().FramePadding.x;
+  ImGui::SetNextItemWidth(
+      std::max(40.0f * ui, ImGui::GetContentRegionAvail().x - bw - ImGui::GetStyle().ItemSpacing.x));
+  const bool enter = ImGui::InputText("##path", &path, ImGuiInputTextFlags_EnterReturnsTrue);
+  ImGui::SameLine();
+  if (ImGui::Button(button) || enter) action();
+  ImGui::PopID();
+}
+
+void help_section() {
+  ImGui::TextWrapped("Mouse: left-drag a handle's white center to translate it, the tip of its arrow to "
+                     "rotate it (simulate mode); left-drag a red target ring to move it (both modes; in "
+                     "manipulate mode the optimizer follows live, warm-started). Right or middle drag pans, "
+                     "the wheel zooms around the cursor.");
+  if (ImGui::BeginTable("keys", 2, ImGuiTableFlags_SizingFixedFit | ImGuiTableFlags_RowBg)) {
+    for (const ShortcutHelp& k : kShortcuts) {
+      ImGui::TableNextRow();
+      ImGui::TableNextColumn();
+      ImGui::TextUnformatted(k.key);
+      ImGui::TableNextColumn();
+      ImGui::TextUnformatted(k.action);
+    }
+    ImGui::TableNextRow();
+    ImGui::TableNextColumn();
+    ImGui::TextUnformatted("Esc");
+    ImGui::TableNextColumn();
+    ImGui::TextUnformatted("quit (also closing the window)");
+    ImGui::EndTable();
+  }
+  ImGui::TextWrapped("Space switches between simulating (you hold the handles) and manipulating (you hold "
+                     "the targets, the optimizer moves the handles). Shortcuts are ignored while typing in "
+                     "a text field.");
+}
+
+void draw_panel(AppState& app, UiState& ui) {
+  const float s = static_cast<float>(app.geometry().ui_scale());
+  const Vector2d Wsz = app.geometry().window_size;
+  ImGui::SetNextWindowPos({0.0f, 0.0f});
+  ImGui::SetNextWindowSize({static_cast<float>(kPanelWidth) * s, static_cast<float>(Wsz.y())});
+  ImGui::Begin("softmanip-viewer", nullptr,
+               ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
+                   ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoBringToFrontOnFocus);
+  ImGui::PushItemWidth(0.55f * ImGui::GetWindowWidth());
+  const Model& m = app.model();
+  ImGui::TextWrapped("%s: %d triangles, %d nodes, %d handles, %d features", app.scene_name().c_str(),
+                     static_cast<int>(m.triangles.size()), m.num_nodes, m.num_handles(),
+                     static_cast<int>(app.targets().size()));
+
+  int mode = app.mode() == Mode::simulate ? 0 : 1;
+  if (ImGui::RadioButton("Simulate", &mode, 0)) app.set_mode(Mode::simulate);
+  ImGui::SameLine();
+  if (ImGui::RadioButton("Manipulate", &mode, 1)) app.set_mode(Mode::manipulate);
+  ImGui::SameLine();
+  ImGui::TextDisabled("[Space]");
+  if (ImGui::Button(app.paused() ? "Run [p]" : "Pause [p]")) app.set_paused(!app.paused());
+  ImGui::SameLine();
+  if (ImGui::Button("Step [n]")) app.single_step();
+  ImGui::SameLine();
+  if (ImGui::Button("Reset [r]")) app.reset();
+  ImGui::SameLine();
+  if (ImGui::Button("Fit [f]")) app.fit_view();
+
+  const SolveStatus& st = app.status();
+  if (!st.failure.empty()) {
+    ImGui::PushStyleColor(ImGuiCol_Text, kErrorColor);
+    ImGui::TextWrapped("%s", st.failure.c_str());
+    ImGui::PopStyleColor();
+    ImGui::TextWrapped("(the last good state is shown; %d failed solves so far)", st.failures);
+  }
+  ImGui::Separator();
+
+  if (ImGui::CollapsingHeader("Simulation", ImGuiTreeNodeFlags_DefaultOpen)) {
+    bool dyn = app.dynamics(), slow = app.slow_motion();
+    if (ImGui::Checkbox("dynamics [d]", &dyn)) app.set_dynamics(dyn);
+    ImGui::SameLine();
+    bool grav = app.parameters().gravity;
+    if (ImGui::Checkbox("gravity [g]", &grav)) app.set_gravity(grav);
+    ImGui::SameLine();
+    if (ImGui::Checkbox("slow [s]", &slow)) app.set_slow_motion(slow);
+    Parameters p = app.parameters();
+    bool changed = false;
+    changed |= log_slider("mu (shear)", p.material.mu, 1.0, 1e6);
+    changed |= log_slider("kappa (bulk)", p.material.kappa, 1.0, 1e6);
+    changed |= log_slider("pin stiffness", p.pin_stiffness, 1e1, 1e9);
+    changed |= log_slider("time step h", p.timestep, 1e-4, 0.1);
+    if (changed) app.set_parameters(p);
+    NewtonSettings& ns = app.newton_settings();
+    ImGui::SliderInt("Newton max it", &ns.max_iterations, 1, 200);
+    log_slider("Newton tol (rel)", ns.tolerance, 1e-13, 1e-3, "%.1e");
+    ImGui::Text("last solve: %d it, |grad E| = %.3e", st.iterations, st.gradient_norm);
+    if (!st.message.empty()) ImGui::TextDisabled("%s", st.message.c_str());
+  }
+
+  if (ImGui::CollapsingHeader("Manipulation", ImGuiTreeNodeFlags_DefaultOpen)) {
+    IkSettings s_ik = app.ik_settings();
+    bool changed = false;
+    static constexpr IkMethod kMethods[] = {IkMethod::gauss_newton, IkMethod::gradient_descent, IkMethod::lbfgs};
+    static constexpr GradientPath kPaths[] = {GradientPath::fd_objective,  GradientPath::fd_pieces,
+                                              GradientPath::analytic_dOdx, GradientPath::solve_dxdu,
+                                              GradientPath::analytic,      GradientPath::adjoint};
+    static constexpr RegularizerKind kKinds[] = {RegularizerKind::rigidity, RegularizerKind::elastic};
+    changed |= enum_combo("optimizer", s_ik.method, kMethods);
+    changed |= enum_combo("gradient path", s_ik.gradient, kPaths);
+    static double last_weight = kDefaultRegularizerWeight;
+    bool reg_on = s_ik.regularizer.weight > 0.0;
+    if (ImGui::Checkbox("regularizer", &reg_on)) {
+      if (!reg_on) last_weight = s_ik.regularizer.weight;
+      s_ik.regularizer.weight = reg_on ? last_weight : 0.0;
+      changed = true;
+    }
+    if (reg_on) {
+      ImGui::SameLine();
+      changed |= ImGui::Checkbox("continuation", &s_ik.regularizer.continuation);
+      changed |= enum_combo("kind", s_ik.regularizer.kind, kKinds);
+      changed |= log_slider("weight", s_ik.regularizer.weight, 1e-8, 1e3);
+    }
+    changed |= ImGui::SliderInt("max iterations", &s_ik.max_iterations, 1, 2000);
+    if (changed) app.set_ik_settings(s_ik);
+    double budget_ms = 1e3 * app.frame_budget();
+    static constexpr double kBudgetMin = 1.0, kBudgetMax = 100.0;
+    if (ImGui::SliderScalar("budget [ms/frame]", ImGuiDataType_Double, &budget_ms, &kBudgetMin, &kBudgetMax, "%.0f"))
+      app.set_frame_budget(1e-3 * budget_ms);
+
+    const IkStatus& ik = app.ik_status();
+    if (app.mode() == Mode::manipulate) {
+      const auto& log = app.objective_log();
+      std::vector<float> values;
+      values.reserve(log.size());
+      for (double O : log)
+        values.push_back(static_cast<float>(std::log10(std::max(O, 1e-300))));
+      const std::string overlay =
+          log.empty() ? std::string("log10 O (no iterations yet)") : "log10 O, now " + format_g(log.back(), "%.3e");
+      ImGui::PlotLines("##objective", values.data(), static_cast<int>(values.size()), 0, overlay.c_str(), FLT_MAX,
+                       FLT_MAX, ImVec2(ImGui::GetContentRegionAvail().x, 110.0f * s));
+      ImGui::Text("iterations %d (restarts %d, snap-throughs %d)", ik.iterations, ik.restarts, ik.snaps);
+      if (!ik.message.empty()) {
+        if (ik.error) ImGui::PushStyleColor(ImGuiCol_Text, kErrorColor);
+        ImGui::TextWrapped("%s", ik.message.c_str());
+        if (ik.error) ImGui::PopStyleColor();
+      }
+    } else {
+      ImGui::TextDisabled("Space: manipulate (drag the targets)");
+    }
+  }
+
+  if (ImGui::CollapsingHeader("View")) {
+    ImGui::Checkbox("energy colors", &ui.mesh.color_by_energy);
+    ImGui::SameLine();
+    ImGui::Checkbox("edges", &ui.mesh.edges);
+    if (ImGui::IsItemHovered()) ImGui::SetTooltip("hidden while edges are shorter than 4 pixels on screen: zoom in");
+    ImGui::Checkbox("pins", &ui.draw_pins);
+    ImGui::SameLine();
+    ImGui::Checkbox("features and targets", &ui.draw_features);
+    if (ImGui::Button("Fit to view [f]")) app.fit_view();
+    ImGui::SameLine();
+    ImGui::TextDisabled("%.4g px / unit", app.window_pixels_per_unit());
+  }
+
+  if (ImGui::CollapsingHeader("Derivative checks")) {
+    if (ImGui::Button("Check energy gradient / Hessian")) app.start_energy_check();
+    if (app.energy_check_running()) {
+      ImGui::SameLine();
+      ImGui::TextDisabled("running...");
+    }
+    if (const auto& r = app.energy_check()) {
+      if (!r->error.empty()) {
+        ImGui::TextColored(kErrorColor, "%s", r->error.c_str());
+      } else {
+        ImGui::TextDisabled("%s (%.2f s), central differences", r->where.c_str(), r->seconds);
+        if (ImGui::BeginTable("energy_checks", 6, ImGuiTableFlags_Borders | ImGuiTableFlags_SizingStretchProp)) {
+          for (const char* h : {"term", "grad abs", "grad rel", "hess abs", "hess rel", ""})
+            ImGui::TableSetupColumn(h);
+          ImGui::TableHeadersRow();
+          for (const DerivativeCheck& c : r->checks) {
+            ImGui::TableNextRow();
+            ImGui::TableNextColumn();
+            ImGui::TextUnformatted(c.term.c_str());
+            for (double v : {c.gradient_abs_error, c.gradient_rel_error, c.hessian_abs_error, c.hessian_rel_error}) {
+              ImGui::TableNextColumn();
+              ImGui::Text("%.1e", v);
+            }
+            ImGui::TableNextColumn();
+            ImGui::TextColored(c.passed ? kOkColor : kErrorColor, c.passed ? "pass" : "FAIL");
+          }
+          ImGui::EndTable();
+        }
+      }
+    }
+    if (ImGui::Button("Check dO/du, every path")) app.start_gradient_check();
+    if (app.gradient_check_running()) {
+      ImGui::SameLine();
+      ImGui::TextDisabled("running...");
+    }
+    if (const auto& r = app.gradient_check()) {
+      if (!r->error.empty()) {
+        ImGui::TextColored(kErrorColor, "%s", r->error.c_str());
+      } else {
+        ImGui::TextDisabled("O = %.3e (%.2f s); errors relative to fd-objective", r->objective, r->seconds);
+        if (ImGui::BeginTable("gradient_checks", 4, ImGuiTableFlags_Borders | ImGuiTableFlags_SizingStretchProp)) {
+          for (const char* h : {"path", "rel error", "abs error", "ms"})
+            ImGui::TableSetupColumn(h);
+          ImGui::TableHeadersRow();
+          for (const GradientPathCheck& c : r->paths) {
+            ImGui::TableNextRow();
+            ImGui::TableNextColumn();
+            ImGui::TextUnformatted(to_string(c.path));
+            if (!c.error.empty()) {
+              ImGui::TableNextColumn();
+              ImGui::TextColored(kErrorColor, "failed");
+              if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", c.error.c_str());
+              ImGui::TableNextColumn();
+              ImGui::TableNextColumn();
+              continue;
+            }
+            ImGui::TableNextColumn();
+            if (c.path == GradientPath::fd_objective)
+              ImGui::TextDisabled("reference");
+            else
+              ImGui::Text("%.1e", c.rel_error);
+            ImGui::TableNextColumn();
+            ImGui::Text("%.1e", c.abs_error);
+            ImGui::TableNextColumn();
+            ImGui::Text("%.1f", 1e3 * c.seconds);
+          }
+          ImGui::EndTable();
+        }
+      }
+    }
+  }
+
+  if (ImGui::CollapsingHeader("Files", ImGuiTreeNodeFlags_DefaultOpen)) {
+    ImGui::TextDisabled("scene file (or \"default\")");
+    file_row("load", ui.scene_path, "Load", s, [&] {
+      try {
+        app.load(load_scene(ui.scene_path), ui.scene_path);
+        ui.message = "loaded " + ui.scene_path;
+        ui.message_is_error = false;
+      } catch (const std::exception& e) {
+        ui.message = e.what();
+        ui.message_is_error = true;
+      }
+    });
+    ImGui::TextDisabled("save the current state as a scene");
+    file_row("save", ui.save_path, "Save scene", s, [&] {
+      const std::string err = app.save_scene(ui.save_path);
+      ui.message = err.empty() ? "saved " + ui.save_path : err;
+      ui.message_is_error = !err.empty();
+    });
+    ImGui::TextDisabled("screenshot (PNG)");
+    file_row("shot", ui.screenshot_path, "Save screenshot", s, [&] { ui.screenshot_requested = true; });
+    if (!ui.message.empty()) {
+      ImGui::PushStyleColor(ImGuiCol_Text, ui.message_is_error ? kErrorColor : kOkColor);
+      ImGui::TextWrapped("%s", ui.message.c_str());
+      ImGui::PopStyleColor();
+    }
+  }
+
+  if (ImGui::CollapsingHeader("Help: mouse and keys", ImGuiTreeNodeFlags_DefaultOpen)) help_section();
+  ImGui::PopItemWidth();
+  ImGui::End();
+}
+
+} // namespace
+
+void setup_fonts_and_style(float content_scale, float framebuffer_per_window) {
+  ImGuiIO& io = ImGui::GetIO();
+  const float cs = content_scale > 0.0f ? content_scale : 1.0f;
+  const float ratio = framebuffer_per_window > 0.0f ? framebuffer_per_window : 1.0f;
+  io.Fonts->Clear();
+  // Latin plus the Greek letters and symbols the panel uses.
+  static ImVector<ImWchar> ranges;
+  if (ranges.empty()) {
+    ImFontGlyphRangesBuilder builder;
+    builder.AddRanges(io.Fonts->GetGlyphRangesDefault());
+    builder.AddText("\u03A8\u03BC\u03BA\u03B8\u0394\u2207\u2016\u00D7\u2212\u00B2\u00B7\u2026\u2192\u21C4");
+    builder.BuildRanges(&ranges);
+  }
+  ImFontConfig config;
+  config.OversampleH = 2;
+  ImFont* font = nullptr;
+  for (const char* path : {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/TTF/DejaVuSans.ttf",
+                           "/usr/share/fonts/dejavu/DejaVuSans.ttf"}) {
+    std::error_code ec;
+    if (std::filesystem::exists(path, ec)) {
+      font = io.Fonts->AddFontFromFileTTF(path, 15.0f * cs, &config, ranges.Data);
+      if (font) break;
+    }
+  }
+  if (!font) {
+    ImFontConfig fallback;
+    fallback.SizePixels = 13.0f * cs;
+    io.Fonts->AddFontDefault(&fallback);
+  }
+  // Glyphs are rasterized in framebuffer pixels; ImGui lays out in window units.
+  io.FontGlobalScale = 1.0f / ratio;
+  ImGuiStyle style;
+  ImGui::StyleColorsLight(&style);
+  style.WindowRounding = 0.0f;
+  style.FrameRounding = 3.0f;
+  style.ScaleAllSizes(cs / ratio);
+  ImGui::GetStyle() = style;
+}
+
+void draw_ui(AppState& app, UiState& ui) {
+  draw_overlays(app, ui);
+  draw_legend(app, ui);
+  draw_status(app, ui);
+  draw_panel(app, ui);
+}
+
+} // namespace softmanip::viewer

@@ -1,0 +1,491 @@
+// The viewer's state and logic without a window (apps/viewer/app_state.hpp): picking at 1× and
+// 2× content scale, drags that translate / rotate handles and move targets by the expected
+// amounts, fit-to-view, zoom around the cursor, a failing solve that keeps the last good state,
+// IK following a dragged target, dynamics stepping, shortcuts, scene save, derivative checks.
+
+#include "app_state.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <numbers>
+#include <string>
+
+using namespace softmanip;
+using namespace softmanip::viewer;
+
+namespace {
+
+/// An X11-like geometry (window = framebuffer) at `scale` × a 1280 × 760 logical window.
+Geometry x11_geometry(double scale) {
+  Geometry g;
+  g.window_size = {1280.0 * scale, 760.0 * scale};
+  g.framebuffer_size = g.window_size;
+  g.content_scale = {scale, scale};
+  return g;
+}
+
+/// A Retina-like geometry: window in points, framebuffer in pixels (2×).
+Geometry retina_geometry() {
+  Geometry g;
+  g.window_size = {1280.0, 760.0};
+  g.framebuffer_size = {2560.0, 1520.0};
+  g.content_scale = {2.0, 2.0};
+  return g;
+}
+
+struct App {
+  explicit App(const Geometry& g, Scene scene = default_scene()) : app(std::move(scene), "test") {
+    app.set_geometry(g);
+  }
+  AppState app;
+};
+
+/// Drags with the left button from `from` to `to` (window coordinates) in `steps` moves.
+void drag(AppState& app, const Vector2d& from, const Vector2d& to, int steps = 8) {
+  app.mouse_down(MouseButton::left, from);
+  for (int k = 1; k <= steps; ++k)
+    app.mouse_move(from + (to - from) * (static_cast<double>(k) / steps));
+  app.mouse_up(MouseButton::left, to);
+}
+
+/// Converges statics (or IK) with a generous budget.
+void settle(AppState& app, int frames = 30) {
+  app.set_frame_budget(1.0);
+  for (int k = 0; k < frames; ++k)
+    app.update(1.0 / 60.0);
+}
+
+class Scales : public ::testing::TestWithParam<int> {
+protected:
+  Geometry geometry() const {
+    return GetParam() == 0 ? x11_geometry(1.0) : GetParam() == 1 ? x11_geometry(2.0) : retina_geometry();
+  }
+};
+
+INSTANTIATE_TEST_SUITE_P(Geometries, Scales, ::testing::Values(0, 1, 2), [](const auto& info) {
+  return std::string(info.param == 0 ? "X11_1x" : info.param == 1 ? "X11_2x" : "Retina_2x");
+});
+
+} // namespace
+
+TEST_P(Scales, WindowFramebufferWorldRoundTrip) {
+  App a(geometry());
+  const Vector2d w(500.25, 321.5);
+  EXPECT_LT((a.app.world_to_window(a.app.window_to_world(w)) - w).norm(), 1e-9);
+  const Vector2d ratio = a.app.geometry().framebuffer_per_window();
+  EXPECT_LT((a.app.window_to_framebuffer(w) - w.cwiseProduct(ratio)).norm(), 1e-12);
+  // The UI scale: window units per logical pixel.
+  EXPECT_DOUBLE_EQ(a.app.geometry().ui_scale(), a.app.geometry().content_scale.x() / ratio.x());
+}
+
+TEST_P(Scales, PicksHandleCentersAndArrowTips) {
+  App a(geometry());
+  AppState& app = a.app;
+  const double px =
+      app.geometry().pixel_scale() / app.geometry().framebuffer_per_window().x(); // window units per logical px
+  for (int h = 0; h < app.model().num_handles(); ++h) {
+    const Vector2d c = app.world_to_window(app.handle_center(h)), t = app.world_to_window(app.handle_tip(h));
+    Pick p = app.pick(c + Vector2d(4.0, -3.0) * px);
+    EXPECT_EQ(p.kind, PickKind::handle_center);
+    EXPECT_EQ(p.index, h);
+    p = app.pick(t + Vector2d(-5.0, 6.0) * px);
+    EXPECT_EQ(p.kind, PickKind::handle_tip);
+    EXPECT_EQ(p.index, h);
+    // Outside the pick radius (12 logical pixels) nothing is picked.
+    EXPECT_EQ(app.pick(c + Vector2d(kPickRadius + 3.0, 0.0) * px).kind, PickKind::none);
+    EXPECT_EQ(app.pick(t + Vector2d(0.0, -(kPickRadius + 3.0)) * px).kind, PickKind::none);
+  }
+  // The tip is L = 0.15 × the rest extent above the center (render.hpp's convention).
+  EXPECT_DOUBLE_EQ(app.arrow_length(), 0.15);
+  EXPECT_LT((app.handle_tip(1) - Vector2d(1.0, 0.65)).norm(), 1e-12);
+  // Targets are picked in both modes, handles only in simulate mode.
+  const Vector2d target = app.world_to_window(app.targets()[0]);
+  EXPECT_EQ(app.pick(target).kind, PickKind::target);
+  app.set_mode(Mode::manipulate);
+  EXPECT_EQ(app.pick(app.world_to_window(app.handle_center(1))).kind, PickKind::none);
+  EXPECT_EQ(app.pick(target).kind, PickKind::target);
+}
+
+TEST_P(Scales, DraggingTheCenterTranslatesTheHandle) {
+  App a(geometry());
+  AppState& app = a.app;
+  const Vector2d c = app.world_to_window(app.handle_center(1));
+  const Vector2d grab = c + Vector2d(2.0, -1.0); // off center: the grab offset is kept
+  const Vector2d delta(-70.0, -90.0);            // window units, y down
+  drag(app, grab, grab + delta);
+  const double ppu = app.window_pixels_per_unit();
+  const Vector2d expected(delta.x() / ppu, -delta.y() / ppu);
+  EXPECT_LT((app.control().segment<2>(2) - expected).norm(), 1e-12);
+  EXPECT_LT(app.control().segment<2>(0).norm(), 1e-15); // the other handle did not move
+  EXPECT_DOUBLE_EQ(app.handle_angle(1), 0.0);
+  // The solve follows: the right end nodes moved with the handle.
+  settle(app, 3);
+  ASSERT_TRUE(app.status().ok) << app.status().failure;
+  for (int n : app.scene().handles[1].nodes)
+    EXPECT_LT((node(app.x(), n) - node(app.model().rest, n) - expected).norm(), 1e-3);
+}
+
+TEST_P(Scales, DraggingTheTipRotatesTheHandle) {
+  App a(geometry());
+  AppState& app = a.app;
+  const Vector2d c = app.world_to_window(app.handle_center(1)), t = app.world_to_window(app.handle_tip(1));
+  const double r = (t - c).norm();
+  // Along an arc of −50° (clockwise on screen means negative θ, since window y points down).
+  const double phi0 = std::atan2(-(t.y() - c.y()), t.x() - c.x());
+  const double turn = -50.0 * std::numbers::pi / 180.0;
+  app.mouse_down(MouseButton::left, t);
+  for (int k = 1; k <= 10; ++k) {
+    const double phi = phi0 + turn * k / 10.0;
+    app.mouse_move(c + r * Vector2d(std::cos(phi), -std::sin(phi)));
+  }
+  app.mouse_up(MouseButton::left, c + r * Vector2d(std::cos(phi0 + turn), -std::sin(phi0 + turn)));
+  EXPECT_NEAR(app.handle_angle(1), turn, 1e-9);
+  EXPECT_LT(app.control().segment<2>(2).norm(), 1e-15); // rotation only
+}
+
+TEST(ViewerLogic, RotationAccumulatesPastHalfATurn) {
+  App a(x11_geometry(1.0));
+  AppState& app = a.app;
+  const Vector2d c = app.world_to_window(app.handle_center(0)), t = app.world_to_window(app.handle_tip(0));
+  const double r = (t - c).norm();
+  app.mouse_down(MouseButton::left, t);
+  const double total = 1.5 * std::numbers::pi; // through ±π without a jump
+  for (int k = 1; k <= 30; ++k) {
+    const double phi = std::numbers::pi / 2 + total * k / 30.0;
+    app.mouse_move(c + r * Vector2d(std::cos(phi), -std::sin(phi)));
+  }
+  app.mouse_up(MouseButton::left,
+               c + r * Vector2d(std::cos(std::numbers::pi / 2 + total), -std::sin(std::numbers::pi / 2 + total)));
+  EXPECT_NEAR(app.handle_angle(0), total, 1e-9);
+}
+
+TEST_P(Scales, FitToViewFramesTheContent) {
+  App a(geometry());
+  AppState& app = a.app;
+  app.zoom(5.0, {700.0, 300.0});
+  app.pan({-123.0, 45.0});
+  app.fit_view();
+  const Rect r = app.scene_rect_window();
+  // Everything drawn is inside the scene rectangle...
+  std::vector<Vector2d> points;
+  for (int i = 0; i < app.model().num_nodes; ++i)
+    points.push_back(node(app.x(), i));
+  for (int h = 0; h < app.model().num_handles(); ++h) {
+    points.push_back(app.handle_center(h));
+    points.push_back(app.handle_tip(h));
+  }
+  for (const Vector2d& p : app.targets())
+    points.push_back(p);
+  Vector2d lo = Vector2d::Constant(1e300), hi = -lo;
+  for (const Vector2d& p : points) {
+    const Vector2d w = app.world_to_window(p);
+    EXPECT_GE(w.x(), r.lo.x() - 1e-9);
+    EXPECT_LE(w.x(), r.hi.x() + 1e-9);
+    EXPECT_GE(w.y(), r.lo.y() - 1e-9);
+    EXPECT_LE(w.y(), r.hi.y() + 1e-9);
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  // ...and fills it along the limiting axis, with the 8% margin on each side.
+  const double extent = (hi - lo).maxCoeff();
+  const Vector2d size = (hi - lo).array() + 2.0 * kViewMargin * extent;
+  const double ppu = app.window_pixels_per_unit();
+  const double fill_x = size.x() * ppu / (r.hi.x() - r.lo.x()), fill_y = size.y() * ppu / (r.hi.y() - r.lo.y());
+  EXPECT_NEAR(std::max(fill_x, fill_y), 1.0, 1e-9);
+  // Centered.
+  const Vector2d mid = app.world_to_window(0.5 * (lo + hi));
+  EXPECT_LT((mid - 0.5 * (r.lo + r.hi)).norm(), 1e-6);
+  // The scene rectangle leaves the panel, legend and status line out, in UI-scaled units.
+  EXPECT_NEAR(r.lo.x(), kPanelWidth * app.geometry().ui_scale(), 1e-12);
+}
+
+TEST_P(Scales, ZoomKeepsThePointUnderTheCursor) {
+  App a(geometry());
+  AppState& app = a.app;
+  const Vector2d cursor(800.0, 250.0);
+  const Vector2d w = app.window_to_world(cursor);
+  const double s0 = app.view().scale;
+  app.zoom(3.0, cursor);
+  EXPECT_NEAR(app.view().scale, s0 * std::pow(1.15, 3.0), 1e-9 * s0);
+  EXPECT_LT((app.window_to_world(cursor) - w).norm(), 1e-12);
+  // Pan by a window offset moves the content by exactly that offset.
+  const Vector2d p = app.world_to_window(Vector2d(0.3, 0.5));
+  app.pan({10.0, -20.0});
+  EXPECT_LT((app.world_to_window(Vector2d(0.3, 0.5)) - p - Vector2d(10.0, -20.0)).norm(), 1e-9);
+  // Right-drag pans too.
+  const Vector2d q = app.world_to_window(Vector2d(0.3, 0.5));
+  app.mouse_down(MouseButton::right, {600.0, 400.0});
+  app.mouse_move({650.0, 380.0});
+  app.mouse_up(MouseButton::right, {650.0, 380.0});
+  EXPECT_LT((app.world_to_window(Vector2d(0.3, 0.5)) - q - Vector2d(50.0, -20.0)).norm(), 1e-9);
+}
+
+TEST_P(Scales, DraggingATargetUpdatesTheIkTargetsAndTheOptimizerFollows) {
+  App a(geometry());
+  AppState& app = a.app;
+  app.set_mode(Mode::manipulate);
+  settle(app, 2);
+  const Vector2d t0 = app.targets()[0];
+  const Vector2d from = app.world_to_window(t0);
+  const double ppu = app.window_pixels_per_unit();
+  const Vector2d delta(0.0, -40.0 * app.geometry().ui_scale());
+  drag(app, from, from + delta);
+  EXPECT_LT((app.targets()[0] - t0 - Vector2d(0.0, -delta.y() / ppu)).norm(), 1e-12);
+  EXPECT_LT((app.goal().targets[0] - app.targets()[0]).norm(), 0.0 + 1e-15);
+  settle(app, 40);
+  ASSERT_FALSE(app.ik_status().error) << app.ik_status().message;
+  const std::vector<Vector2d> f = app.feature_positions();
+  for (size_t k = 0; k < f.size(); ++k)
+    EXPECT_LT((f[k] - app.targets()[k]).norm(), 1e-3) << "feature " << k;
+  EXPECT_GE(app.ik_status().restarts, 1);
+  EXPECT_FALSE(app.objective_log().empty());
+  // The handles moved: the optimizer drives the control.
+  EXPECT_GT(app.control().norm(), 1e-4);
+}
+
+TEST(ViewerLogic, MovingATargetMidOptimizationWarmStartsFromTheCurrentState) {
+  App a(x11_geometry(1.0));
+  AppState& app = a.app;
+  app.set_mode(Mode::manipulate);
+  app.set_target(0, app.targets()[0] + Vector2d(0.0, 0.08));
+  app.set_frame_budget(1e-9); // one iteration per frame
+  app.update(1.0 / 60.0);
+  app.update(1.0 / 60.0);
+  const Eigen::VectorXd u_mid = app.control();
+  const int restarts = app.ik_status().restarts;
+  app.set_target(1, app.targets()[1] + Vector2d(0.0, -0.02));
+  app.update(1.0 / 60.0); // restart: ik_start at the current u and x, then one iteration
+  EXPECT_EQ(app.ik_status().restarts, restarts + 1);
+  EXPECT_EQ(app.ik_status().iterations, 1);
+  // The restart began where the last iterate was (its first logged O is at u_mid, not at u = 0).
+  EXPECT_GT(u_mid.norm(), 0.0);
+}
+
+TEST(ViewerLogic, AFailingSolveKeepsTheLastGoodState) {
+  App a(x11_geometry(1.0));
+  AppState& app = a.app;
+  settle(app, 2);
+  ASSERT_TRUE(app.status().ok);
+  const Eigen::VectorXd good = app.x();
+  const std::uint64_t version = app.x_version();
+  // One Newton iteration cannot reach a big rotation: the solve fails.
+  app.approach_on_failure = false;
+  app.newton_settings().max_iterations = 1;
+  Eigen::VectorXd u = app.control();
+  u.segment<2>(2) = Vector2d(-0.3, 0.2);
+  u[5] = 1.5;
+  app.set_control(u);
+  app.update(1.0 / 60.0);
+  EXPECT_FALSE(app.status().ok);
+  EXPECT_NE(app.status().failure.find("statics failed"), std::string::npos) << app.status().failure;
+  EXPECT_EQ(app.x(), good);            // the last good state is still what is drawn
+  EXPECT_EQ(app.x_version(), version); // and nothing was re-uploaded
+  EXPECT_EQ(app.control(), u);         // the handle stays where the user put it
+  EXPECT_EQ(app.status().failures, 1);
+  app.update(1.0 / 60.0); // keeps running, keeps failing, never throws
+  EXPECT_EQ(app.x(), good);
+  EXPECT_TRUE(app.state_json()["solve"]["failure"].get<std::string>().size() > 0);
+
+  // Part of the way: with approach_on_failure, a smaller step converges and is shown.
+  app.approach_on_failure = true;
+  app.newton_settings().max_iterations = 3;
+  for (int k = 0; k < 20 && !app.status().ok; ++k)
+    app.update(1.0 / 60.0);
+  EXPECT_TRUE(app.x().allFinite());
+
+  // With the solver's limit back, the requested control is reached.
+  app.newton_settings().max_iterations = 100;
+  settle(app, 3);
+  EXPECT_TRUE(app.status().ok) << app.status().failure;
+  EXPECT_TRUE(app.status().failure.empty());
+  EXPECT_EQ(app.solved_control(), u);
+  EXPECT_NE(app.x(), good);
+}
+
+TEST(ViewerLogic, ContinuousTargetDragNeverLeavesTheOptimizerStuck) {
+  // A target dragged round a circle with one IK iteration per frame (deterministic): the plain
+  // objective walks the bar onto stability limits, where a warm restart finds a saddle; the app
+  // lets it snap to a stable equilibrium instead of failing on every later frame.
+  App a(x11_geometry(1.0));
+  AppState& app = a.app;
+  app.set_mode(Mode::manipulate);
+  app.set_frame_budget(1e-9);
+  for (int frame = 0; frame < 300; ++frame) {
+    app.benchmark_drive(frame);
+    app.update(1.0 / 60.0);
+    ASSERT_FALSE(app.ik_status().error) << "frame " << frame << ": " << app.ik_status().message;
+  }
+  EXPECT_EQ(app.status().failures, 0);
+  EXPECT_EQ(app.ik_status().restarts, 300);
+  EXPECT_TRUE(app.x().allFinite());
+  std::printf("unstable restarts that snapped: %d\n", app.ik_status().snaps);
+}
+
+TEST(ViewerLogic, AnIkThatCannotStartReportsAndKeepsTheState) {
+  App a(x11_geometry(1.0));
+  AppState& app = a.app;
+  settle(app, 2);
+  const Eigen::VectorXd good = app.x();
+  IkSettings s = app.ik_settings();
+  s.method = IkMethod::gauss_newton;
+  s.regularizer.kind = RegularizerKind::elastic; // not least squares: ik_start refuses
+  s.regularizer.weight = 1.0;
+  app.set_ik_settings(s);
+  app.set_mode(Mode::manipulate);
+  app.update(1.0 / 60.0);
+  EXPECT_TRUE(app.ik_status().error);
+  EXPECT_NE(app.ik_status().message.find("IK could not start"), std::string::npos);
+  EXPECT_EQ(app.x(), good);
+  // Choosing a method that works restarts the optimization.
+  s.method = IkMethod::lbfgs;
+  app.set_ik_settings(s);
+  app.update(1.0 / 60.0);
+  EXPECT_FALSE(app.ik_status().error) << app.ik_status().message;
+  EXPECT_TRUE(app.ik_status().running);
+}
+
+TEST(ViewerLogic, DynamicsStepsPauseAndSingleStep) {
+  App a(x11_geometry(1.0));
+  AppState& app = a.app;
+  app.set_dynamics(true);
+  const double h = app.parameters().timestep;
+  app.update(h); // exactly one implicit-Euler step
+  ASSERT_TRUE(app.status().ok) << app.status().failure;
+  EXPECT_GT(app.velocity().norm(), 0.0); // gravity pulls
+  const Eigen::VectorXd x1 = app.x();
+  app.set_paused(true);
+  app.update(h);
+  EXPECT_EQ(app.x(), x1);
+  app.single_step();
+  app.update(0.0);
+  EXPECT_NE(app.x(), x1);
+  // Slow motion: a fifth of the time, so one frame of h takes no step, five frames take one.
+  app.set_paused(false);
+  app.set_slow_motion(true);
+  const Eigen::VectorXd x2 = app.x();
+  app.update(h);
+  EXPECT_EQ(app.x(), x2);
+  for (int k = 0; k < 4; ++k)
+    app.update(h);
+  EXPECT_NE(app.x(), x2);
+}
+
+TEST(ViewerLogic, ShortcutsAndParameters) {
+  App a(x11_geometry(1.0));
+  AppState& app = a.app;
+  settle(app, 2);
+  EXPECT_TRUE(apply_shortcut(app, ' '));
+  EXPECT_EQ(app.mode(), Mode::manipulate);
+  EXPECT_TRUE(apply_shortcut(app, ' '));
+  EXPECT_EQ(app.mode(), Mode::simulate);
+  EXPECT_TRUE(apply_shortcut(app, 'd'));
+  EXPECT_TRUE(app.dynamics());
+  EXPECT_TRUE(apply_shortcut(app, 's'));
+  EXPECT_TRUE(app.slow_motion());
+  EXPECT_TRUE(apply_shortcut(app, 'p'));
+  EXPECT_TRUE(app.paused());
+  EXPECT_FALSE(apply_shortcut(app, 'z'));
+  // Gravity off rebuilds the model and keeps x.
+  const Eigen::VectorXd x = app.x();
+  EXPECT_GT(app.model().external_force.norm(), 0.0);
+  EXPECT_TRUE(apply_shortcut(app, 'g'));
+  EXPECT_FALSE(app.parameters().gravity);
+  EXPECT_EQ(app.model().external_force.norm(), 0.0);
+  EXPECT_EQ(app.x(), x);
+  // A material change takes effect at once (new model, same x).
+  Parameters p = app.parameters();
+  p.material.mu *= 2.0;
+  p.pin_stiffness = 1e5;
+  app.set_parameters(p);
+  EXPECT_DOUBLE_EQ(app.model().material.mu, 2048.0);
+  EXPECT_DOUBLE_EQ(app.model().pin_stiffness, 1e5);
+  EXPECT_EQ(app.x(), x);
+  // Invalid values are ignored.
+  p.material.kappa = -1.0;
+  app.set_parameters(p);
+  EXPECT_DOUBLE_EQ(app.model().material.kappa, 1024.0);
+  // Reset: rest positions, the scene's control and targets.
+  Eigen::VectorXd u = app.control();
+  u[5] = 0.3;
+  app.set_control(u);
+  app.set_target(0, {0.1, 0.9});
+  EXPECT_TRUE(apply_shortcut(app, 'r'));
+  EXPECT_EQ(app.x(), app.model().rest);
+  EXPECT_EQ(app.control(), app.scene().control);
+  EXPECT_EQ(app.targets()[0], app.scene().targets[0]);
+}
+
+TEST(ViewerLogic, StateJsonAndSceneSave) {
+  App a(x11_geometry(2.0));
+  AppState& app = a.app;
+  settle(app, 2);
+  Eigen::VectorXd u = app.control();
+  u.segment<2>(2) = Vector2d(-0.05, 0.1);
+  u[5] = 0.25;
+  app.set_control(u);
+  app.set_target(1, {0.7, 0.6});
+  settle(app, 3);
+  const auto j = app.state_json();
+  EXPECT_EQ(j["mode"], "simulate");
+  EXPECT_EQ(j["content_scale"][0].get<double>(), 2.0);
+  EXPECT_DOUBLE_EQ(j["handle_angles"][1].get<double>(), 0.25);
+  EXPECT_DOUBLE_EQ(j["handles"][1]["translation"][0].get<double>(), -0.05);
+  const Vector2d cw = app.world_to_window(app.handle_center(1)), tw = app.world_to_window(app.handle_tip(1));
+  EXPECT_DOUBLE_EQ(j["handles"][1]["center_window"][0].get<double>(), cw.x());
+  EXPECT_DOUBLE_EQ(j["handles"][1]["tip_window"][1].get<double>(), tw.y());
+  EXPECT_EQ(j["positions"].size(), 90u);
+  EXPECT_DOUBLE_EQ(j["targets"][1][0].get<double>(), 0.7);
+  EXPECT_EQ(j["handles"][1]["nodes"].size(), 3u);
+
+  const std::string path = (std::filesystem::temp_directory_path() / "softmanip-viewer-test-scene.json").string();
+  ASSERT_EQ(app.save_scene(path), "");
+  const Scene back = load_scene(path);
+  std::remove(path.c_str());
+  EXPECT_LT((back.control - u).norm(), 1e-15);
+  EXPECT_EQ(back.targets[1], Vector2d(0.7, 0.6));
+  EXPECT_EQ(back.mesh.num_triangles(), app.scene().mesh.num_triangles());
+  EXPECT_NE(app.save_scene("/nonexistent-dir/x.json"), "");
+}
+
+TEST(ViewerLogic, DerivativeChecksRunInTheBackground) {
+  App a(x11_geometry(1.0));
+  AppState& app = a.app;
+  // Away from the optimum (targets moved in simulate mode, no optimizer): dO/du is not ~0.
+  app.set_target(0, app.targets()[0] + Vector2d(0.0, 0.05));
+  Eigen::VectorXd u = app.control();
+  u[5] = 0.2;
+  app.set_control(u);
+  settle(app, 2);
+  app.start_energy_check();
+  app.start_gradient_check();
+  app.wait_for_checks();
+  ASSERT_TRUE(app.energy_check().has_value());
+  EXPECT_EQ(app.energy_check()->error, "");
+  ASSERT_FALSE(app.energy_check()->checks.empty());
+  EXPECT_EQ(app.energy_check()->checks.back().term, "total");
+  for (const DerivativeCheck& c : app.energy_check()->checks)
+    EXPECT_TRUE(c.passed) << c.term;
+  ASSERT_TRUE(app.gradient_check().has_value());
+  EXPECT_EQ(app.gradient_check()->error, "");
+  ASSERT_EQ(app.gradient_check()->paths.size(), 6u);
+  for (const GradientPathCheck& c : app.gradient_check()->paths) {
+    EXPECT_EQ(c.error, "") << to_string(c.path);
+    EXPECT_LT(c.rel_error, 1e-4) << to_string(c.path);
+  }
+}
+
+TEST(ViewerLogic, BarScene) {
+  const Scene s = parse_bar_scene("250x21");
+  EXPECT_EQ(s.mesh.num_triangles(), 2 * 249 * 20);
+  EXPECT_EQ(s.num_handles(), 2);
+  EXPECT_THROW(parse_bar_scene("250"), InputError);
+  EXPECT_THROW(parse_bar_scene("1x5"), InputError);
+  const TimingStats t = timing_stats({4.0, 1.0, 3.0, 2.0});
+  EXPECT_DOUBLE_EQ(t.mean, 2.5);
+  EXPECT_DOUBLE_EQ(t.median, 2.5);
+  EXPECT_DOUBLE_EQ(t.max, 4.0);
+  EXPECT_DOUBLE_EQ(t.p95, 4.0);
+}
