@@ -23,17 +23,9 @@ namespace {
 
 using render_detail::Rgb;
 
-// Colors as in src/render/render.cpp.
-constexpr Rgb kWhite{1.0, 1.0, 1.0};
-constexpr Rgb kPin{0.08, 0.08, 0.08};
-constexpr Rgb kHandle{0.84, 0.33, 0.05};
+// The pictures' palette (src/render/colormap.hpp), plus the viewer's own highlight.
+using namespace render_detail;
 constexpr Rgb kHandleActive{1.0, 0.55, 0.20};
-constexpr Rgb kFeature{0.10, 0.68, 0.20};
-constexpr Rgb kFeatureOutline{0.02, 0.30, 0.06};
-constexpr Rgb kTarget{0.86, 0.08, 0.10};
-constexpr Rgb kCorrespondence{0.30, 0.30, 0.30};
-constexpr Rgb kText{0.13, 0.13, 0.13};
-constexpr Rgb kInverted{1.0, 0.0, 1.0};
 const ImVec4 kErrorColor{0.80f, 0.05f, 0.05f, 1.0f};
 const ImVec4 kOkColor{0.05f, 0.50f, 0.10f, 1.0f};
 

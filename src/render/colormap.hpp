@@ -14,6 +14,18 @@ struct Rgb {
   double r = 0.0, g = 0.0, b = 0.0; ///< components in [0, 1]
 };
 
+/// The scene palette shared by the pictures (render.cpp) and the viewer, so both show the same
+/// colors for the same things.
+inline constexpr Rgb kWhite{1.0, 1.0, 1.0};
+inline constexpr Rgb kText{0.13, 0.13, 0.13};
+inline constexpr Rgb kInverted{1.0, 0.0, 1.0};       ///< magenta: outside any colormap, impossible to miss
+inline constexpr Rgb kPin{0.08, 0.08, 0.08};
+inline constexpr Rgb kHandle{0.84, 0.33, 0.05};      ///< vermillion: apart from viridis, features and targets
+inline constexpr Rgb kFeature{0.10, 0.68, 0.20};
+inline constexpr Rgb kFeatureOutline{0.02, 0.30, 0.06};
+inline constexpr Rgb kTarget{0.86, 0.08, 0.10};
+inline constexpr Rgb kCorrespondence{0.30, 0.30, 0.30};
+
 /// Viridis (matplotlib's default map by van der Walt & Smith) sampled at 11 evenly spaced points.
 /// Its lightness rises monotonically, so the picture reads correctly in grayscale and for
 /// color-blind viewers; piecewise-linear interpolation between these samples is visually

@@ -34,6 +34,16 @@ namespace softmanip {
 namespace {
 
 using render_detail::Rgb;
+// The scene palette shared with the viewer (colormap.hpp).
+using render_detail::kCorrespondence;
+using render_detail::kFeature;
+using render_detail::kFeatureOutline;
+using render_detail::kHandle;
+using render_detail::kInverted;
+using render_detail::kPin;
+using render_detail::kTarget;
+using render_detail::kText;
+using render_detail::kWhite;
 using Eigen::Vector2d;
 
 // ───────────────────────────── output: format, atomic write ─────────────────────────────
@@ -174,19 +184,10 @@ void check_size(int width, int height) {
 
 void set_color(cairo_t* cr, const Rgb& c, double alpha = 1.0) { cairo_set_source_rgba(cr, c.r, c.g, c.b, alpha); }
 
-constexpr Rgb kWhite{1.0, 1.0, 1.0};
-constexpr Rgb kText{0.13, 0.13, 0.13};
 /// Triangle edges: a mid-dark gray, drawn semi-transparent, is the one shade that still reads on
 /// both ends of viridis (near-black purple and light yellow).
 constexpr Rgb kEdge{0.45, 0.45, 0.45};
 constexpr Rgb kPlainFill{0.70, 0.78, 0.88};   ///< triangles when not colored by energy
-constexpr Rgb kInverted{1.0, 0.0, 1.0};       ///< magenta: outside any colormap, impossible to miss
-constexpr Rgb kPin{0.08, 0.08, 0.08};
-constexpr Rgb kHandle{0.84, 0.33, 0.05};      ///< vermillion: apart from viridis, features and targets
-constexpr Rgb kFeature{0.10, 0.68, 0.20};
-constexpr Rgb kFeatureOutline{0.02, 0.30, 0.06};
-constexpr Rgb kTarget{0.86, 0.08, 0.10};
-constexpr Rgb kCorrespondence{0.30, 0.30, 0.30};
 constexpr Rgb kAxis{0.20, 0.20, 0.20};
 constexpr Rgb kGrid{0.88, 0.88, 0.88};
 constexpr Rgb kMinorGrid{0.94, 0.94, 0.94};
