@@ -69,4 +69,12 @@ Eigen::MatrixXd solve_AX_equals_B(const Eigen::SparseMatrix<double>& A_lower, co
 void set_cholmod_serial_openmp(bool serial);
 bool cholmod_serial_openmp();
 
+/// Threads of the BLAS under CHOLMOD's supernodal factorization. Default 1, applied when the first
+/// SparseCholesky is made (or the environment variable SOFTMANIP_BLAS_THREADS; 0 leaves the BLAS's
+/// own choice): on the 2-core development machine a second BLAS thread made every factorization
+/// 5–15% slower (docs/performance.md). Process-wide; only OpenBLAS has the call — returns false
+/// (and changes nothing) with another BLAS or threads ≤ 0.
+bool set_blas_threads(int threads);
+int blas_threads();
+
 } // namespace softmanip

@@ -1,6 +1,7 @@
-// SparseCholesky over CHOLMOD. The matrix is passed as a view of Eigen's CSC arrays (no copy); the
-// symbolic analysis (fill-reducing ordering, elimination tree, supernodes) is kept while the
-// pattern stays the same, so each Newton iteration pays only the numeric factorization. Solves go
+// SparseCholesky over CHOLMOD. The symbolic analysis (fill-reducing ordering, elimination tree,
+// supernodes) is kept while the pattern stays the same, so each Newton iteration pays only the
+// numeric factorization. CHOLMOD factorizes the permuted matrix P A Pᵀ, kept between calls and
+// filled through a value map, so a factorization allocates no matrix (Impl::permuted). Solves go
 // through cholmod_solve2 with workspace kept between calls, so a solve allocates nothing.
 // Mode::eigen_ldlt puts Eigen's SimplicialLDLT behind the same interface (the benchmark baseline).
 
@@ -10,12 +11,15 @@
 #include <cholmod.h>
 #include <dlfcn.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <mutex>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 // ---- CHOLMOD's OpenMP regions, run serially --------------------------------------------------
@@ -70,36 +74,73 @@ extern "C" void GOMP_parallel(void (*fn)(void*), void* data, unsigned num_thread
   next(fn, data, num_threads, flags);
 }
 
-namespace softmanip {
-
-void set_cholmod_serial_openmp(bool serial) { g_serial_openmp.store(serial); }
-bool cholmod_serial_openmp() { return g_serial_openmp.load(); }
+// ---- BLAS threads -----------------------------------------------------------------------------
+//
+// OpenBLAS (Debian's libblas.so.3 is OpenBLAS's pthread build here) starts one thread per core for
+// every large enough call. CHOLMOD's supernodal factorization makes thousands of small and medium
+// DGEMM/DSYRK/DTRSM/DPOTRF calls, and on this 2-core virtual machine waking the second thread costs
+// more than it gains: measured, one factorization with 1 vs 2 BLAS threads (minimum of 6–20,
+// interleaved) 3.6 vs 3.9 ms at 10k triangles, 7.3 vs 8.4 ms at 17k, 61 vs 69 ms at 100k, 151 vs
+// 165 ms at 200k. So softmanip sets the BLAS to one thread (once, when the first SparseCholesky is
+// made) unless told otherwise: set_blas_threads, or SOFTMANIP_BLAS_THREADS (0 = leave the BLAS
+// alone). Only OpenBLAS has the call; with another BLAS this does nothing.
 
 namespace {
 
-/// A cholmod_dense view of a column-major block (no copy).
-cholmod_dense dense_view(const double* data, Eigen::Index rows, Eigen::Index cols) {
-  cholmod_dense b{};
-  b.nrow = rows;
-  b.ncol = cols;
-  b.nzmax = rows * cols;
-  b.d = rows;
-  b.x = const_cast<double*>(data);
-  b.xtype = CHOLMOD_REAL;
-  b.dtype = CHOLMOD_DOUBLE;
-  return b;
+int blas_threads_from_environment() {
+  const char* v = std::getenv("SOFTMANIP_BLAS_THREADS");
+  return v ? std::max(0, std::atoi(v)) : 1;
+}
+std::atomic<int> g_blas_threads{blas_threads_from_environment()};
+
+using SetThreads = void (*)(int);
+SetThreads openblas_set_threads() {
+  static const SetThreads f = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  return f;
+}
+
+void apply_blas_threads_once() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    const int n = g_blas_threads.load();
+    if (n > 0 && openblas_set_threads()) openblas_set_threads()(n);
+  });
 }
 
 } // namespace
+
+namespace softmanip {
+
+bool set_blas_threads(int threads) {
+  g_blas_threads.store(std::max(0, threads));
+  if (threads <= 0 || !openblas_set_threads()) return false;
+  openblas_set_threads()(threads);
+  return true;
+}
+int blas_threads() { return g_blas_threads.load(); }
+
+void set_cholmod_serial_openmp(bool serial) { g_serial_openmp.store(serial); }
+bool cholmod_serial_openmp() { return g_serial_openmp.load(); }
 
 struct SparseCholesky::Impl {
   Mode mode;
   cholmod_common common;
   cholmod_factor* factor = nullptr;
-  // cholmod_solve2 workspace: solution X and internal Y, E, reused while the sizes stay the same.
-  // One set per right-hand-side count class (1 or many), so alternating calls do not reallocate.
+  // The permuted matrix B = P A Pᵀ that CHOLMOD factorizes with its natural ordering: the lower
+  // triangle for the supernodal method, the upper one for the simplicial (the layouts those
+  // methods read directly). Given A, CHOLMOD would otherwise build B by two transposes per
+  // factorization — fresh allocations whose page faults cost as much as the arithmetic on this
+  // virtual machine (measured: 8 ms → 13–23 ms per factorization at 17k triangles). Here B's
+  // pattern is built once per analysis and each factorization scatters A's values through
+  // `scatter` (A's k-th stored value goes to B's value scatter[k]).
+  cholmod_sparse* permuted = nullptr;
+  std::vector<int> perm;    // B = P A Pᵀ: row i of B is row perm[i] of A
+  std::vector<int> scatter; // value index in A → value index in B
+  // cholmod_solve2 workspace: solution X and internal Y, E, reused while the sizes stay the same;
+  // `rhs` holds P b. One set per right-hand-side count class (1 or many), so alternating calls do
+  // not reallocate.
   struct Workspace {
-    cholmod_dense *X = nullptr, *Y = nullptr, *E = nullptr;
+    cholmod_dense *X = nullptr, *Y = nullptr, *E = nullptr, *rhs = nullptr;
   };
   mutable Workspace single, multi;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt; // Mode::eigen_ldlt
@@ -114,26 +155,23 @@ struct SparseCholesky::Impl {
     cholmod_start(&common);
     common.print = 0;
     common.error_handler = nullptr;
-    common.supernodal = mode == Mode::supernodal ? CHOLMOD_SUPERNODAL
-                        : mode == Mode::simplicial ? CHOLMOD_SIMPLICIAL
-                                                   : CHOLMOD_AUTO;
     // Keep an LLᵀ factor so that a non-positive pivot is always reported as CHOLMOD_NOT_POSDEF.
     common.final_ll = 1;
-    // AMD alone: on these meshes METIS gives no smaller factor (measured: +3% nnz(L) on the bars)
-    // but makes the analysis 5–10× slower, and the default tries both.
-    common.nmethods = 1;
-    common.method[0].ordering = CHOLMOD_AMD;
-    common.postorder = 1;
   }
   ~Impl() {
     CholmodScope scope;
-    for (Workspace* w : {&single, &multi}) {
-      cholmod_free_dense(&w->X, &common);
-      cholmod_free_dense(&w->Y, &common);
-      cholmod_free_dense(&w->E, &common);
-    }
+    for (Workspace* w : {&single, &multi}) free_workspace(*w);
+    if (permuted) cholmod_free_sparse(&permuted, &common);
     if (factor) cholmod_free_factor(&factor, &common);
     cholmod_finish(&common);
+  }
+
+  void free_workspace(Workspace& w) const {
+    auto& c = const_cast<cholmod_common&>(common);
+    cholmod_free_dense(&w.X, &c);
+    cholmod_free_dense(&w.Y, &c);
+    cholmod_free_dense(&w.E, &c);
+    cholmod_free_dense(&w.rhs, &c);
   }
 
   static cholmod_sparse view(const Eigen::SparseMatrix<double>& A) {
@@ -168,13 +206,82 @@ struct SparseCholesky::Impl {
     ++analyses;
   }
 
+  /// Two analyses: the first picks the fill-reducing permutation P (AMD, postordered) and the
+  /// method; the second analyzes B = P A Pᵀ in its natural order, which is what factorize uses.
   void analyze_cholmod(const Eigen::SparseMatrix<double>& A) {
-    cholmod_sparse s = view(A);
+    for (Workspace* w : {&single, &multi}) free_workspace(*w);
+    if (permuted) cholmod_free_sparse(&permuted, &common);
     if (factor) cholmod_free_factor(&factor, &common);
-    factor = cholmod_analyze(&s, &common);
+    // AMD alone: on these meshes METIS gives no smaller factor (measured: +3% nnz(L) on the bars)
+    // but makes the analysis 5–10× slower, and the default tries both.
+    common.nmethods = 1;
+    common.method[0].ordering = CHOLMOD_AMD;
+    common.postorder = 1;
+    common.supernodal = mode == Mode::supernodal   ? CHOLMOD_SUPERNODAL
+                        : mode == Mode::simplicial ? CHOLMOD_SIMPLICIAL
+                                                   : CHOLMOD_AUTO;
+    cholmod_sparse s = view(A);
+    cholmod_factor* first = cholmod_analyze(&s, &common);
+    if (!first) throw std::runtime_error("CHOLMOD analysis failed (status " + std::to_string(common.status) + ")");
+    const bool super = first->is_super;
+    const int n = static_cast<int>(A.cols());
+    perm.assign(static_cast<const int*>(first->Perm), static_cast<const int*>(first->Perm) + n);
+    cholmod_free_factor(&first, &common);
+    build_permuted(A, super);
+
+    common.method[0].ordering = CHOLMOD_NATURAL;
+    common.postorder = 0; // P is already postordered
+    common.supernodal = super ? CHOLMOD_SUPERNODAL : CHOLMOD_SIMPLICIAL;
+    factor = cholmod_analyze(permuted, &common);
     if (!factor) throw std::runtime_error("CHOLMOD analysis failed (status " + std::to_string(common.status) + ")");
     lnz = common.lnz;
     flops = common.fl;
+  }
+
+  /// The pattern of B = P A Pᵀ (lower triangle if `lower`, else upper) and the value scatter map.
+  void build_permuted(const Eigen::SparseMatrix<double>& A, bool lower) {
+    const int n = static_cast<int>(A.cols());
+    const int nz = static_cast<int>(A.nonZeros());
+    std::vector<int> inverse(n);
+    for (int i = 0; i < n; ++i) inverse[perm[i]] = i;
+    const int* Ap = A.outerIndexPtr();
+    const int* Ai = A.innerIndexPtr();
+    // B's entry for A's (i, j), i ≥ j: row/column (inverse[i], inverse[j]), stored in the kept half.
+    auto target = [&](int i, int j, int& row, int& col) {
+      const int a = inverse[i], b = inverse[j];
+      row = lower ? std::max(a, b) : std::min(a, b);
+      col = lower ? std::min(a, b) : std::max(a, b);
+    };
+    permuted = cholmod_allocate_sparse(n, n, nz, /*sorted=*/1, /*packed=*/1, lower ? -1 : 1, CHOLMOD_REAL, &common);
+    if (!permuted) throw std::runtime_error("CHOLMOD could not allocate the permuted matrix");
+    int* Bp = static_cast<int*>(permuted->p);
+    int* Bi = static_cast<int*>(permuted->i);
+    std::fill(Bp, Bp + n + 1, 0);
+    for (int j = 0; j < n; ++j)
+      for (int k = Ap[j]; k < Ap[j + 1]; ++k) {
+        int row, col;
+        target(Ai[k], j, row, col);
+        ++Bp[col + 1];
+      }
+    for (int j = 0; j < n; ++j) Bp[j + 1] += Bp[j];
+    // Fill columns in order of increasing row: visiting B's rows in increasing order means
+    // visiting A's entries by increasing inverse row, which a counting pass over rows gives.
+    std::vector<int> next(Bp, Bp + n);
+    std::vector<std::pair<int, int>> entries(nz); // (B row, A value index), bucketed by B column
+    for (int j = 0; j < n; ++j)
+      for (int k = Ap[j]; k < Ap[j + 1]; ++k) {
+        int row, col;
+        target(Ai[k], j, row, col);
+        entries[next[col]++] = {row, k};
+      }
+    scatter.assign(nz, 0);
+    for (int c = 0; c < n; ++c) {
+      std::sort(entries.begin() + Bp[c], entries.begin() + Bp[c + 1]);
+      for (int q = Bp[c]; q < Bp[c + 1]; ++q) {
+        Bi[q] = entries[q].first;
+        scatter[entries[q].second] = q;
+      }
+    }
   }
 
   void analyze_ldlt(const Eigen::SparseMatrix<double>& A) {
@@ -208,9 +315,12 @@ struct SparseCholesky::Impl {
   }
 
   bool factorize_cholmod(const Eigen::SparseMatrix<double>& A, double beta) {
-    cholmod_sparse s = view(A);
-    double b[2] = {beta, 0.0};
-    const int status_ok = cholmod_factorize_p(&s, b, nullptr, 0, factor, &common);
+    const double* a = A.valuePtr();
+    double* b = static_cast<double*>(permuted->x);
+    const int nz = static_cast<int>(scatter.size());
+    for (int k = 0; k < nz; ++k) b[scatter[k]] = a[k];
+    double shift_pair[2] = {beta, 0.0};
+    const int status_ok = cholmod_factorize_p(permuted, shift_pair, nullptr, 0, factor, &common);
     return status_ok && common.status == CHOLMOD_OK && factor->minor == factor->n;
   }
 
@@ -220,7 +330,8 @@ struct SparseCholesky::Impl {
       throw std::invalid_argument("SparseCholesky::solve: size mismatch");
   }
 
-  /// X = A⁻¹ B for a column-major block of `cols` columns, written to `out` (may alias `in`).
+  /// X = A⁻¹ B for a column-major block of `cols` columns, written to `out` (may alias `in`):
+  /// X = Pᵀ B⁻¹ P B with B = P A Pᵀ the matrix CHOLMOD factorized.
   void solve_block(const double* in, double* out, Eigen::Index rows, Eigen::Index cols) const {
     check_solvable(rows);
     if (mode == Mode::eigen_ldlt) {
@@ -230,16 +341,25 @@ struct SparseCholesky::Impl {
       return;
     }
     CholmodScope scope;
-    cholmod_dense b = dense_view(in, rows, cols);
     Workspace& w = cols == 1 ? single : multi;
     auto& c = const_cast<cholmod_common&>(common);
-    if (!cholmod_solve2(CHOLMOD_A, factor, &b, nullptr, &w.X, nullptr, &w.Y, &w.E, &c))
+    if (!w.rhs || w.rhs->nrow != static_cast<size_t>(rows) || w.rhs->ncol != static_cast<size_t>(cols)) {
+      cholmod_free_dense(&w.rhs, &c);
+      w.rhs = cholmod_allocate_dense(rows, cols, rows, CHOLMOD_REAL, &c);
+      if (!w.rhs) throw std::runtime_error("CHOLMOD could not allocate a right-hand side");
+    }
+    double* pb = static_cast<double*>(w.rhs->x);
+    for (Eigen::Index k = 0; k < cols; ++k)
+      for (Eigen::Index i = 0; i < rows; ++i) pb[k * rows + i] = in[k * rows + perm[i]];
+    if (!cholmod_solve2(CHOLMOD_A, factor, w.rhs, nullptr, &w.X, nullptr, &w.Y, &w.E, &c))
       throw std::runtime_error("CHOLMOD solve failed (status " + std::to_string(common.status) + ")");
-    std::memcpy(out, w.X->x, sizeof(double) * rows * cols);
+    const double* px = static_cast<const double*>(w.X->x);
+    for (Eigen::Index k = 0; k < cols; ++k)
+      for (Eigen::Index i = 0; i < rows; ++i) out[k * rows + perm[i]] = px[k * rows + i];
   }
 };
 
-SparseCholesky::SparseCholesky(Mode mode) : impl_(std::make_unique<Impl>(mode)) {}
+SparseCholesky::SparseCholesky(Mode mode) : impl_(std::make_unique<Impl>(mode)) { apply_blas_threads_once(); }
 SparseCholesky::~SparseCholesky() = default;
 SparseCholesky::SparseCholesky(SparseCholesky&&) noexcept = default;
 SparseCholesky& SparseCholesky::operator=(SparseCholesky&&) noexcept = default;

@@ -1,0 +1,147 @@
+// SparseCholesky against dense Eigen solves, in every mode: CHOLMOD gets the permuted matrix P A Pᵀ
+// filled through a value map, so these check that map (lower layout for supernodal, upper for
+// simplicial), the permutation of right-hand sides and solutions, refactorization with new values
+// on the same pattern, re-analysis on a new pattern, shifts, and indefinite matrices.
+
+#include "softmanip/energy.hpp"
+#include "softmanip/linear_solver.hpp"
+#include "softmanip/model.hpp"
+#include "softmanip/scene.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <random>
+
+using namespace softmanip;
+
+namespace {
+
+/// The Hessian (lower CSC) of a bar's energy at a randomly perturbed state: SPD thanks to the pins
+/// and small perturbations, with the bar's real sparsity pattern.
+Eigen::SparseMatrix<double> bar_hessian(int columns, int rows, unsigned seed) {
+  BarSpec bar;
+  bar.columns = columns;
+  bar.rows = rows;
+  const Scene scene = bar_scene(bar);
+  const Model model = build_model(scene);
+  const HessianLayout layout = make_hessian_layout(model);
+  const Energy energy(model, layout, pin_anchors(model, scene.control));
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> noise(-1e-4, 1e-4); // ≪ the cells: H stays SPD
+  Eigen::VectorXd x = model.rest;
+  for (Eigen::Index i = 0; i < x.size(); ++i) x[i] += noise(rng);
+  Eigen::SparseMatrix<double> H = layout.matrix;
+  energy.hessian(x, H, false);
+  EXPECT_EQ(Eigen::MatrixXd(H).selfadjointView<Eigen::Lower>().llt().info(), Eigen::Success) << "test matrix not SPD";
+  return H;
+}
+
+Eigen::MatrixXd dense_symmetric(const Eigen::SparseMatrix<double>& lower) {
+  Eigen::MatrixXd L = Eigen::MatrixXd(lower);
+  Eigen::MatrixXd A = L + L.transpose();
+  A.diagonal() = L.diagonal();
+  return A;
+}
+
+struct ModeCase {
+  SparseCholesky::Mode mode;
+  int columns, rows; // the supernodal case needs a problem large enough to form supernodes
+};
+
+class SolverModes : public ::testing::TestWithParam<ModeCase> {};
+
+} // namespace
+
+TEST_P(SolverModes, SolvesMatchDenseAndRefactorizationKeepsTheAnalysis) {
+  const ModeCase c = GetParam();
+  Eigen::SparseMatrix<double> H = bar_hessian(c.columns, c.rows, 1);
+  const Eigen::MatrixXd A = dense_symmetric(H);
+  SparseCholesky chol(c.mode);
+  ASSERT_TRUE(chol.factorize(H));
+  if (c.mode == SparseCholesky::Mode::supernodal) EXPECT_TRUE(chol.supernodal());
+  if (c.mode == SparseCholesky::Mode::simplicial) EXPECT_FALSE(chol.supernodal());
+
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal;
+  Eigen::VectorXd b(A.rows());
+  for (Eigen::Index i = 0; i < b.size(); ++i) b[i] = normal(rng);
+  const Eigen::VectorXd x_ref = A.ldlt().solve(b);
+  const double scale = x_ref.norm();
+  EXPECT_LT((chol.solve(b) - x_ref).norm(), 1e-9 * scale);
+  Eigen::VectorXd x = b; // aliasing form, as the Newton loop uses it
+  chol.solve(x, x);
+  EXPECT_LT((x - x_ref).norm(), 1e-9 * scale);
+
+  Eigen::MatrixXd B(A.rows(), 3);
+  for (Eigen::Index i = 0; i < B.size(); ++i) B.data()[i] = normal(rng);
+  const Eigen::MatrixXd X = chol.solve(B);
+  EXPECT_LT((A * X - B).norm(), 1e-9 * A.norm() * X.norm());
+
+  // New values on the same pattern: no new analysis, and the solve sees the new matrix.
+  Eigen::SparseMatrix<double> H2 = bar_hessian(c.columns, c.rows, 2);
+  ASSERT_TRUE(chol.factorize(H2, 0.5));
+  Eigen::MatrixXd A2 = dense_symmetric(H2);
+  A2.diagonal().array() += 0.5;
+  EXPECT_LT((A2 * chol.solve(b) - b).norm(), 1e-9 * A2.norm() * x_ref.norm());
+  EXPECT_EQ(chol.symbolic_analyses(), 1);
+  EXPECT_EQ(chol.numeric_factorizations(), 2);
+  EXPECT_GT(chol.factor_nonzeros(), 0.0);
+  EXPECT_GT(chol.factorization_flops(), 0.0);
+
+  // A different pattern is analyzed afresh.
+  Eigen::SparseMatrix<double> H3 = bar_hessian(c.columns + 1, c.rows, 3);
+  ASSERT_TRUE(chol.factorize(H3));
+  EXPECT_EQ(chol.symbolic_analyses(), 2);
+  const Eigen::MatrixXd A3 = dense_symmetric(H3);
+  Eigen::VectorXd b3 = Eigen::VectorXd::Ones(A3.rows());
+  EXPECT_LT((A3 * chol.solve(b3) - b3).norm(), 1e-9 * A3.norm() * chol.solve(b3).norm());
+  EXPECT_THROW(chol.solve(b), std::invalid_argument); // the old size no longer fits
+}
+
+TEST_P(SolverModes, IndefiniteMatrixIsReportedAndAShiftRepairsIt) {
+  const ModeCase c = GetParam();
+  Eigen::SparseMatrix<double> H = bar_hessian(c.columns, c.rows, 4);
+  // Make one diagonal entry hugely negative: H is indefinite, H + βI for a large β is not.
+  double max_diag = 0.0;
+  for (int k = 0; k < H.cols(); ++k) max_diag = std::max(max_diag, H.coeff(k, k));
+  H.coeffRef(H.cols() / 2, H.cols() / 2) = -max_diag;
+  SparseCholesky chol(c.mode);
+  EXPECT_FALSE(chol.factorize(H));
+  EXPECT_FALSE(chol.factorized());
+  const Eigen::VectorXd ones = Eigen::VectorXd::Ones(H.rows());
+  EXPECT_THROW(chol.solve(ones), std::logic_error);
+  ASSERT_TRUE(chol.factorize(H, 3.0 * max_diag));
+  Eigen::MatrixXd A = dense_symmetric(H);
+  A.diagonal().array() += 3.0 * max_diag;
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(A.rows(), -1.0, 1.0);
+  EXPECT_LT((A * chol.solve(b) - b).norm(), 1e-10 * A.norm() * chol.solve(b).norm());
+  EXPECT_DOUBLE_EQ(chol.shift(), 3.0 * max_diag);
+}
+
+INSTANTIATE_TEST_SUITE_P(AllModes, SolverModes,
+                         ::testing::Values(ModeCase{SparseCholesky::Mode::automatic, 30, 4},
+                                           ModeCase{SparseCholesky::Mode::simplicial, 30, 4},
+                                           ModeCase{SparseCholesky::Mode::supernodal, 60, 12},
+                                           ModeCase{SparseCholesky::Mode::eigen_ldlt, 30, 4}),
+                         [](const auto& info) {
+                           switch (info.param.mode) {
+                           case SparseCholesky::Mode::automatic: return std::string("automatic");
+                           case SparseCholesky::Mode::simplicial: return std::string("simplicial");
+                           case SparseCholesky::Mode::supernodal: return std::string("supernodal");
+                           case SparseCholesky::Mode::eigen_ldlt: return std::string("eigen_ldlt");
+                           }
+                           return std::string("unknown");
+                         });
+
+TEST(SparseCholesky, BlasThreadsSettingIsKept) {
+  const int before = blas_threads();
+  // Debian's libblas.so.3 is OpenBLAS on the machines this runs on; with another BLAS the call
+  // reports that it could not apply the setting.
+  const bool applied = set_blas_threads(1);
+  EXPECT_EQ(blas_threads(), 1);
+  EXPECT_FALSE(set_blas_threads(0));
+  EXPECT_EQ(blas_threads(), 0);
+  set_blas_threads(before);
+  (void)applied;
+}
