@@ -84,10 +84,14 @@ void symmetric_lower_times(const Eigen::SparseMatrix<double>& A, const Eigen::Ve
 }
 
 /// Cost model of one reuse decision, in seconds of a nominal machine, from counts only (so that
-/// the iterates never depend on timing). Fitted on the development machine (docs/performance.md):
-/// a supernodal factorization costs ≈ flops / 12 GFlop/s (BLAS-3) plus ≈ 2 µs per supernode, a
-/// simplicial one flops / 2.5 GFlop/s; a CG iteration is memory bound: the two triangular solves
-/// stream L twice (16 bytes per nonzero), the product streams H (12 bytes per nonzero), at ≈ 7 GB/s.
+/// the iterates never depend on timing). Fitted on the development machine (Kernel benchmarks,
+/// docs/performance.md): a supernodal factorization costs ≈ flops / 16 GFlop/s (BLAS-3, one
+/// thread) plus ≈ 2 µs per supernode, a simplicial one flops / 2.5 GFlop/s; a CG iteration is
+/// memory bound: the two triangular solves stream L twice (16 bytes per nonzero) at ≈ 13 GB/s
+/// while that fits in the last-level cache (≤ 32 MB) and ≈ 7 GB/s beyond, the product streams H (12 bytes per
+/// nonzero) and the vector updates ≈ 80 bytes per row at ≈ 7 GB/s. Measured at 17k triangles:
+/// factorization 7.2 ms (model 6.9), CG iteration 1.35 ms (model 1.45); at 200k 154 ms (195) and
+/// 42 ms (40).
 struct ReuseBudget {
   int max_iterations = 0; ///< CG iterations allowed per Newton iteration; 0: do not try
 };
@@ -96,9 +100,11 @@ ReuseBudget reuse_budget(const SparseCholesky& solver, const Eigen::SparseMatrix
   if (reuse == FactorReuse::never) return {};
   if (reuse == FactorReuse::always) return {25};
   const double factor_seconds = solver.supernodal()
-                                    ? solver.factorization_flops() / 12e9 + 2e-6 * solver.supernodes()
+                                    ? solver.factorization_flops() / 16e9 + 2e-6 * solver.supernodes()
                                     : solver.factorization_flops() / 2.5e9;
-  const double iteration_seconds = (16.0 * solver.factor_nonzeros() + 12.0 * H.nonZeros() + 80.0 * H.rows()) / 7e9;
+  const double factor_bytes = 16.0 * solver.factor_nonzeros();
+  const double iteration_seconds = factor_bytes / (factor_bytes <= 32e6 ? 13e9 : 7e9) +
+                                   (12.0 * H.nonZeros() + 80.0 * H.rows()) / 7e9;
   // Spend at most one factorization's worth on an attempt; CG gives up early when its observed
   // rate says it will not make it (preconditioned_cg), so a failed attempt usually costs less.
   // Fewer than 2 iterations never pay.
