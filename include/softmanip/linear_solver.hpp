@@ -35,6 +35,11 @@ public:
   /// nothing is allocated (the solver keeps its workspace), which is what the Newton loop uses.
   void solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const;
 
+  /// A copy holding the same analysis and factorization (so a second workspace on the same pattern
+  /// skips the symbolic analysis); its analysis and factorization counters start at 0. In
+  /// Mode::eigen_ldlt the copy is empty and analyzes on first use.
+  SparseCholesky clone() const;
+
   /// Forgets the numeric factorization but keeps the symbolic analysis (benchmarks of cold
   /// solves; Newton then cannot reuse it).
   void invalidate();

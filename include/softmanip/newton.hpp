@@ -98,6 +98,9 @@ NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCho
 /// Reusable storage for repeated statics solves on one model (pattern, factorization).
 struct StaticsWorkspace {
   explicit StaticsWorkspace(const Model& model);
+  /// A copy with the same layout and a clone of the solver (no new layout or analysis).
+  StaticsWorkspace(const StaticsWorkspace& other);
+  StaticsWorkspace& operator=(const StaticsWorkspace&) = delete;
   HessianLayout layout;
   Eigen::SparseMatrix<double> hessian;
   SparseCholesky solver;

@@ -91,6 +91,12 @@ void iterate_gauss_newton(const Model& model, const IkTargets& goal, const IkSet
     Eigen::MatrixXd Ad = A;
     for (Eigen::Index i = 0; i < A.rows(); ++i) Ad(i, i) += st.damping * std::max(A(i, i), diag_floor);
     const Eigen::VectorXd du = -Ad.ldlt().solve(b);
+    // The decrease the Gauss–Newton model ½‖r + J du‖² promises. When even that is below the
+    // stationarity threshold, no trial can show a decrease above round-off: the stage is
+    // stationary, and trying would only grow the damping solve after solve (measured on the 10k
+    // bar: 17 statics solves in one frame before this test).
+    const double predicted = -(b.dot(du) + 0.5 * du.dot(A * du));
+    if (!(predicted > stationary_decrease(s, st) * O0)) break;
     Trial t = try_controls(model, goal, s, st, st.eq.u + du, newton, it);
     if (t.objective < O0) {
       accept(st, std::move(t), it);
@@ -189,9 +195,10 @@ IkState ik_start(const Model& model, const IkTargets& goal, const IkSettings& s,
     throw std::invalid_argument("IK: the elastic regularizer is not least squares; use lbfgs or gradient-descent");
   IkState st;
   st.workspace = std::make_unique<StaticsWorkspace>(model);
-  st.spare = std::make_unique<StaticsWorkspace>(model);
   st.eq = solve_equilibrium(model, u0, x0, *st.workspace, newton);
   if (!st.eq.ok) throw std::runtime_error("IK: initial " + st.eq.message);
+  // Trials share the layout and symbolic analysis (and start from the same factorization).
+  st.spare = std::make_unique<StaticsWorkspace>(*st.workspace);
   st.weight = s.regularizer.weight;
   st.objective = objective_value(model, goal, s.regularizer, st.weight, st.eq.x);
   IkIteration first;

@@ -381,6 +381,27 @@ bool SparseCholesky::factorize(const Eigen::SparseMatrix<double>& A, double shif
   return m.ok;
 }
 
+SparseCholesky SparseCholesky::clone() const {
+  const Impl& m = *impl_;
+  SparseCholesky copy(m.mode);
+  if (m.mode == Mode::eigen_ldlt || !m.factor) return copy; // Eigen's solver cannot be copied: re-analyzed on use
+  Impl& c = *copy.impl_;
+  CholmodScope scope;
+  c.common.supernodal = m.common.supernodal;
+  c.factor = cholmod_copy_factor(m.factor, &c.common);
+  c.permuted = cholmod_copy_sparse(m.permuted, &c.common);
+  if (!c.factor || !c.permuted) throw std::runtime_error("CHOLMOD could not copy a factorization");
+  c.perm = m.perm;
+  c.scatter = m.scatter;
+  c.outer = m.outer;
+  c.inner = m.inner;
+  c.ok = m.ok;
+  c.shift = m.shift;
+  c.lnz = m.lnz;
+  c.flops = m.flops;
+  return copy;
+}
+
 void SparseCholesky::invalidate() { impl_->ok = false; }
 bool SparseCholesky::factorized() const { return impl_->ok; }
 double SparseCholesky::shift() const { return impl_->shift; }

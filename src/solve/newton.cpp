@@ -358,6 +358,8 @@ NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCho
 }
 
 StaticsWorkspace::StaticsWorkspace(const Model& model) : layout(make_hessian_layout(model)), hessian(layout.matrix) {}
+StaticsWorkspace::StaticsWorkspace(const StaticsWorkspace& other)
+    : layout(other.layout), hessian(other.hessian), solver(other.solver.clone()) {}
 
 NewtonReport solve_statics(const Model& model, const Eigen::VectorXd& u, Eigen::VectorXd& x,
                            StaticsWorkspace& ws, const NewtonSettings& settings) {
