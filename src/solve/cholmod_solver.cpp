@@ -143,6 +143,19 @@ struct SparseCholesky::Impl {
     cholmod_dense *X = nullptr, *Y = nullptr, *E = nullptr, *rhs = nullptr;
   };
   mutable Workspace single, multi;
+  // Factors CHOLMOD's analysis makes simplicial (small, sparse) are computed here instead, by the
+  // up-looking LLᵀ of Davis, "Direct Methods for Sparse Linear Systems" §4.8, with the pattern of
+  // L — every row's reach in the elimination tree — found once per analysis. CHOLMOD's own
+  // simplicial path runs the same algorithm but pays ~10 µs of per-call set-up, as much as the
+  // arithmetic on the default scene (measured: 12 µs → 2 µs per factorization, 180 dofs).
+  struct Simplicial {
+    std::vector<int> Lp, Li;          // L in CSC, the diagonal first in each column
+    std::vector<double> Lx;
+    std::vector<int> row_start, rows; // row k of L (off-diagonal columns, topological order)
+    mutable std::vector<int> next;    // fill position per column during a factorization
+    mutable std::vector<double> work; // dense scratch column (all zero between calls)
+  } simplicial;
+  bool own_simplicial = false;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt; // Mode::eigen_ldlt
   bool ldlt_analyzed = false;
   std::vector<int> outer, inner; // pattern of the last analysis
@@ -191,7 +204,9 @@ struct SparseCholesky::Impl {
     return s;
   }
 
-  bool analyzed() const { return mode == Mode::eigen_ldlt ? ldlt_analyzed : factor != nullptr; }
+  bool analyzed() const {
+    return mode == Mode::eigen_ldlt ? ldlt_analyzed : (factor != nullptr || own_simplicial);
+  }
 
   bool same_pattern(const Eigen::SparseMatrix<double>& A) const {
     const size_t n = A.cols() + 1, nz = A.nonZeros();
@@ -212,6 +227,7 @@ struct SparseCholesky::Impl {
     for (Workspace* w : {&single, &multi}) free_workspace(*w);
     if (permuted) cholmod_free_sparse(&permuted, &common);
     if (factor) cholmod_free_factor(&factor, &common);
+    own_simplicial = false;
     // AMD alone: on these meshes METIS gives no smaller factor (measured: +3% nnz(L) on the bars)
     // but makes the analysis 5–10× slower, and the default tries both.
     common.nmethods = 1;
@@ -228,6 +244,11 @@ struct SparseCholesky::Impl {
     perm.assign(static_cast<const int*>(first->Perm), static_cast<const int*>(first->Perm) + n);
     cholmod_free_factor(&first, &common);
     build_permuted(A, super);
+    own_simplicial = !super;
+    if (own_simplicial) {
+      analyze_simplicial();
+      return;
+    }
 
     common.method[0].ordering = CHOLMOD_NATURAL;
     common.postorder = 0; // P is already postordered
@@ -314,11 +335,122 @@ struct SparseCholesky::Impl {
     return true;
   }
 
+  /// Symbolic LLᵀ of B (upper CSC, natural order): elimination tree, then row k's pattern as the
+  /// reach of B(0..k−1, k) in the tree (cs_etree, cs_ereach), which also gives L's columns.
+  void analyze_simplicial() {
+    const int n = static_cast<int>(permuted->ncol);
+    const int* Bp = static_cast<const int*>(permuted->p);
+    const int* Bi = static_cast<const int*>(permuted->i);
+    std::vector<int> parent(n, -1), ancestor(n, -1);
+    for (int k = 0; k < n; ++k)
+      for (int p = Bp[k]; p < Bp[k + 1]; ++p)
+        for (int i = Bi[p]; i != -1 && i < k;) { // path compression towards k
+          const int up = ancestor[i];
+          ancestor[i] = k;
+          if (up == -1) parent[i] = k;
+          i = up;
+        }
+    Simplicial& f = simplicial;
+    f.row_start.assign(n + 1, 0);
+    f.rows.clear();
+    std::vector<int> mark(n, -1), stack(n), count(n, 1);
+    for (int k = 0; k < n; ++k) {
+      int top = n;
+      mark[k] = k;
+      for (int p = Bp[k]; p < Bp[k + 1]; ++p) {
+        int len = 0;
+        for (int i = Bi[p]; i < k && mark[i] != k; i = parent[i]) {
+          stack[len++] = i;
+          mark[i] = k;
+        }
+        while (len > 0) stack[--top] = stack[--len];
+      }
+      for (int q = top; q < n; ++q) {
+        f.rows.push_back(stack[q]);
+        ++count[stack[q]];
+      }
+      f.row_start[k + 1] = static_cast<int>(f.rows.size());
+    }
+    f.Lp.assign(n + 1, 0);
+    for (int j = 0; j < n; ++j) f.Lp[j + 1] = f.Lp[j] + count[j];
+    f.Li.resize(f.Lp[n]);
+    f.Lx.assign(f.Lp[n], 0.0);
+    std::vector<int> fill(f.Lp.begin(), f.Lp.end() - 1);
+    for (int k = 0; k < n; ++k) {
+      f.Li[fill[k]++] = k; // the diagonal comes first: row k is the smallest row of column k
+      for (int q = f.row_start[k]; q < f.row_start[k + 1]; ++q) f.Li[fill[f.rows[q]]++] = k;
+    }
+    f.next.resize(n);
+    f.work.assign(n, 0.0);
+    lnz = f.Lp[n];
+    flops = 0.0;
+    for (int j = 0; j < n; ++j) flops += double(count[j]) * count[j];
+  }
+
+  /// Numeric up-looking LLᵀ of B + βI (cs_chol): row k of L by a sparse triangular solve with the
+  /// rows above, over the precomputed pattern. False at a non-positive (or non-finite) pivot.
+  bool factorize_simplicial(double beta) const {
+    const Simplicial& f = simplicial;
+    const int n = static_cast<int>(permuted->ncol);
+    const int* Bp = static_cast<const int*>(permuted->p);
+    const int* Bi = static_cast<const int*>(permuted->i);
+    const double* Bx = static_cast<const double*>(permuted->x);
+    const int* Lp = f.Lp.data();
+    const int* Li = f.Li.data();
+    double* Lx = const_cast<double*>(f.Lx.data());
+    double* x = f.work.data();
+    int* next = f.next.data();
+    bool positive = true;
+    for (int k = 0; k < n; ++k) {
+      for (int p = Bp[k]; p < Bp[k + 1]; ++p) x[Bi[p]] = Bx[p];
+      double d = x[k] + beta;
+      x[k] = 0.0;
+      for (int q = f.row_start[k]; q < f.row_start[k + 1]; ++q) {
+        const int i = f.rows[q];
+        const double lki = x[i] / Lx[Lp[i]];
+        x[i] = 0.0;
+        for (int p = Lp[i] + 1; p < next[i]; ++p) x[Li[p]] -= Lx[p] * lki;
+        d -= lki * lki;
+        Lx[next[i]++] = lki;
+      }
+      if (!(d > 0.0) || !std::isfinite(d)) {
+        positive = false;
+        std::fill(x, x + n, 0.0); // leave the scratch column zero for the next call
+        break;
+      }
+      Lx[Lp[k]] = std::sqrt(d);
+    }
+    return positive;
+  }
+
+  /// In place: y ← (L Lᵀ)⁻¹ y.
+  void solve_simplicial(double* y) const {
+    const Simplicial& f = simplicial;
+    const int n = static_cast<int>(f.Lp.size()) - 1;
+    const int* Lp = f.Lp.data();
+    const int* Li = f.Li.data();
+    const double* Lx = f.Lx.data();
+    for (int j = 0; j < n; ++j) {
+      const double yj = y[j] /= Lx[Lp[j]];
+      for (int p = Lp[j] + 1; p < Lp[j + 1]; ++p) y[Li[p]] -= Lx[p] * yj;
+    }
+    for (int j = n - 1; j >= 0; --j) {
+      double yj = y[j];
+      for (int p = Lp[j] + 1; p < Lp[j + 1]; ++p) yj -= Lx[p] * y[Li[p]];
+      y[j] = yj / Lx[Lp[j]];
+    }
+  }
+
   bool factorize_cholmod(const Eigen::SparseMatrix<double>& A, double beta) {
     const double* a = A.valuePtr();
     double* b = static_cast<double*>(permuted->x);
     const int nz = static_cast<int>(scatter.size());
     for (int k = 0; k < nz; ++k) b[scatter[k]] = a[k];
+    if (own_simplicial) {
+      // next[j] starts below the diagonal of column j: reset for this factorization.
+      for (size_t j = 0; j + 1 < simplicial.Lp.size(); ++j) simplicial.next[j] = simplicial.Lp[j] + 1;
+      return factorize_simplicial(beta);
+    }
     double shift_pair[2] = {beta, 0.0};
     const int status_ok = cholmod_factorize_p(permuted, shift_pair, nullptr, 0, factor, &common);
     return status_ok && common.status == CHOLMOD_OK && factor->minor == factor->n;
@@ -338,6 +470,16 @@ struct SparseCholesky::Impl {
       Eigen::Map<const Eigen::MatrixXd> B(in, rows, cols);
       Eigen::Map<Eigen::MatrixXd> X(out, rows, cols);
       X = ldlt.solve(B);
+      return;
+    }
+    if (own_simplicial) {
+      std::vector<double>& y = simplicial.work; // zero between calls; restored below
+      for (Eigen::Index k = 0; k < cols; ++k) {
+        for (Eigen::Index i = 0; i < rows; ++i) y[i] = in[k * rows + perm[i]];
+        solve_simplicial(y.data());
+        for (Eigen::Index i = 0; i < rows; ++i) out[k * rows + perm[i]] = y[i];
+      }
+      std::fill(y.begin(), y.end(), 0.0);
       return;
     }
     CholmodScope scope;
@@ -384,13 +526,15 @@ bool SparseCholesky::factorize(const Eigen::SparseMatrix<double>& A, double shif
 SparseCholesky SparseCholesky::clone() const {
   const Impl& m = *impl_;
   SparseCholesky copy(m.mode);
-  if (m.mode == Mode::eigen_ldlt || !m.factor) return copy; // Eigen's solver cannot be copied: re-analyzed on use
+  if (m.mode == Mode::eigen_ldlt || !m.analyzed()) return copy; // Eigen's solver cannot be copied: re-analyzed on use
   Impl& c = *copy.impl_;
   CholmodScope scope;
   c.common.supernodal = m.common.supernodal;
-  c.factor = cholmod_copy_factor(m.factor, &c.common);
+  if (m.factor) c.factor = cholmod_copy_factor(m.factor, &c.common);
   c.permuted = cholmod_copy_sparse(m.permuted, &c.common);
-  if (!c.factor || !c.permuted) throw std::runtime_error("CHOLMOD could not copy a factorization");
+  if ((m.factor && !c.factor) || !c.permuted) throw std::runtime_error("CHOLMOD could not copy a factorization");
+  c.simplicial = m.simplicial;
+  c.own_simplicial = m.own_simplicial;
   c.perm = m.perm;
   c.scatter = m.scatter;
   c.outer = m.outer;
