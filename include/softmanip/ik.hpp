@@ -66,16 +66,17 @@ struct Equilibrium {
   Eigen::VectorXd x;
   NewtonReport report;
   bool ok = false;       ///< statics converged and the Hessian factorization at x* is in the workspace
-  /// The factorization is of ∇²E at x* itself; otherwise it is the last Newton iterate's, and
-  /// solves with it are refined against ∇²E(x*) (see solve_with_hessian).
+  /// The workspace's factorization is of ∇²E at x* itself, unshifted (solve_equilibrium makes
+  /// sure of it whenever ok): sensitivities cost one back-substitution per right-hand side.
   bool factor_at_solution = false;
   std::string message;   ///< why not, when !ok
 };
 
-/// Solves statics at u warm-started from `x_start` and makes sure `ws.solver` holds a factorization
-/// of the exact Hessian near x*: the last Newton iteration's when it was exact (no shift, no
-/// projection), otherwise one fresh factorization at x*. When !ok, x = x_start and the message says
-/// whether statics failed or x* is not a strict minimum (Hessian not positive definite).
+/// Solves statics at u warm-started from `x_start` and makes sure `ws.solver` holds the
+/// factorization of the exact Hessian ∇²E(x*): Newton's own when its last factorization was at x*,
+/// otherwise one factorization at x* here (assembly + factorization, once per equilibrium). When
+/// !ok, x = x_start and the message says whether statics failed or x* is not a strict minimum
+/// (Hessian not positive definite).
 Equilibrium solve_equilibrium(const Model& model, const Eigen::VectorXd& u,
                                              const Eigen::VectorXd& x_start, StaticsWorkspace& ws,
                                              const NewtonSettings& newton);
@@ -97,10 +98,8 @@ struct GradientContext {
 /// solve fails.
 Eigen::VectorXd objective_gradient_u(const GradientContext& ctx, GradientPath path);
 
-/// X = H(x*)⁻¹ B with the stored factorization. When that factorization is the last Newton
-/// iterate's, H(x_k) differs from H(x*) by O(‖x* − x_k‖); iterative refinement against H(x*)
-/// (one assembly, then r = B − H X, X += H_k⁻¹ r until ‖r‖ ≤ 1e-13 ‖B‖, at most 3 times) removes
-/// that error without a new factorization.
+/// X = H(x*)⁻¹ B: one back-substitution with the stored factorization of H(x*) (all columns of B
+/// at once). Throws std::logic_error if ctx.eq does not hold that factorization.
 Eigen::MatrixXd solve_with_hessian(const GradientContext& ctx, const Eigen::MatrixXd& B);
 
 /// dx/du = H⁻¹ ∂F/∂u at the equilibrium (3H right-hand sides in one solve).

@@ -42,13 +42,12 @@ Equilibrium solve_equilibrium(const Model& model, const Eigen::VectorXd& u, cons
     eq.message = "statics failed: " + eq.report.message;
     return eq;
   }
-  // The factorization Newton leaves behind: at x* itself (nothing to do), of the last iterate
-  // and exact (solves are refined against H(x*), see solve_with_hessian), or anything else — an
-  // older factor kept for reuse, a shifted one, a projected Hessian — then factor H(x*) once.
-  const bool exact_last = eq.report.factor_state == FactorState::last_iterate && eq.report.last_shift == 0.0 &&
-                          newton.definiteness == Definiteness::adaptive_shift && ws.solver.factorized();
+  // Sensitivities solve with H(x*) itself: one back-substitution per right-hand side (the adjoint:
+  // one in all). Newton leaves the factorization of an earlier iterate (or an older one kept for
+  // reuse, or a shifted one) unless its last factorization happened at x*; then H(x*) is
+  // factorized once here, as part of establishing the equilibrium — never per gradient.
   eq.factor_at_solution = eq.report.factor_state == FactorState::solution && ws.solver.factorized();
-  if (!eq.factor_at_solution && !exact_last) {
+  if (!eq.factor_at_solution) {
     const Energy energy(model, ws.layout, pin_anchors(model, u));
     energy.hessian(x, ws.hessian);
     if (!ws.solver.factorize(ws.hessian)) {
@@ -126,18 +125,9 @@ Eigen::VectorXd dOdx(const GradientContext& c) {
 } // namespace
 
 Eigen::MatrixXd solve_with_hessian(const GradientContext& c, const Eigen::MatrixXd& B) {
-  Eigen::MatrixXd X = c.ws.solver.solve(B);
-  if (c.eq.factor_at_solution) return X;
-  // The Newton workspace's matrix is free once the factorization exists: assemble H(x*) into it.
-  const Energy energy(c.model, c.ws.layout, pin_anchors(c.model, c.eq.u));
-  energy.hessian(c.eq.x, c.ws.hessian);
-  const double target = 1e-13 * B.norm();
-  for (int k = 0; k < 3; ++k) {
-    const Eigen::MatrixXd R = B - c.ws.hessian.selfadjointView<Eigen::Lower>() * X;
-    if (R.norm() <= target) break;
-    X += c.ws.solver.solve(R);
-  }
-  return X;
+  if (!c.eq.ok || !c.eq.factor_at_solution || !c.ws.solver.factorized())
+    throw std::logic_error("solve_with_hessian: the workspace does not hold the factorization of H(x*)");
+  return c.ws.solver.solve(B);
 }
 
 Eigen::MatrixXd equilibrium_jacobian(const GradientContext& c) {

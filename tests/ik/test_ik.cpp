@@ -66,6 +66,38 @@ INSTANTIATE_TEST_SUITE_P(Scenes, GradientPaths,
                                            PathCase{"three-handles", RegularizerKind::rigidity, 1.0, 6},
                                            PathCase{"three-handles", RegularizerKind::elastic, 0.5, 7}));
 
+TEST(Sensitivity, EquilibriumHoldsTheFactorizationAtTheSolutionSoTheAdjointIsOneSolve) {
+  const Scene scene = default_scene();
+  const Model model = build_model(scene);
+  IkTargets goal{scene.features, scene.targets};
+  for (auto& t : goal.targets) t += Eigen::Vector2d(0.05, -0.08);
+  StaticsWorkspace ws(model);
+  const NewtonSettings newton;
+  const Equilibrium eq = solve_equilibrium(model, test::random_control(model.num_handles(), 11), model.rest, ws, newton);
+  ASSERT_TRUE(eq.ok) << eq.message;
+  EXPECT_TRUE(eq.factor_at_solution);
+  // The held factorization is H(x*): solving H λ = b with it leaves a residual at round-off
+  // against a freshly assembled H(x*).
+  const Energy energy(model, ws.layout, pin_anchors(model, eq.u));
+  Eigen::SparseMatrix<double> H = ws.layout.matrix;
+  energy.hessian(eq.x, H);
+  RegularizerSettings reg;
+  const GradientContext ctx{model, goal, reg, 0.0, eq, ws, newton, 1e-6};
+  const Eigen::VectorXd b = objective_gradient_x(model, goal, reg, 0.0, eq.x);
+  const Eigen::MatrixXd lambda = solve_with_hessian(ctx, b);
+  const Eigen::VectorXd r = b - H.selfadjointView<Eigen::Lower>() * lambda.col(0);
+  EXPECT_LT(r.norm(), 1e-10 * b.norm());
+  const int before = ws.solver.numeric_factorizations();
+  (void)objective_gradient_u(ctx, GradientPath::adjoint);
+  (void)equilibrium_jacobian(ctx);
+  EXPECT_EQ(ws.solver.numeric_factorizations(), before); // gradients never factorize
+
+  Equilibrium failed = eq;
+  failed.factor_at_solution = false;
+  const GradientContext bad{model, goal, reg, 0.0, failed, ws, newton, 1e-6};
+  EXPECT_THROW(solve_with_hessian(bad, b), std::logic_error);
+}
+
 TEST(Sensitivity, ForceControlJacobianMatchesFiniteDifferencesAndItsTransposeProduct) {
   const Scene scene = three_handle_scene();
   const Model model = build_model(scene);
