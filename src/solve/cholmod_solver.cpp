@@ -156,6 +156,9 @@ struct SparseCholesky::Impl {
     mutable std::vector<double> work; // dense scratch column (all zero between calls)
   } simplicial;
   bool own_simplicial = false;
+  // One right-hand side with a supernodal factor: solve_supernodal's scratch (the permuted vector,
+  // and a gather buffer as long as the tallest supernode).
+  mutable std::vector<double> rhs_permuted, supernode_rows;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt; // Mode::eigen_ldlt
   bool ldlt_analyzed = false;
   std::vector<int> outer, inner; // pattern of the last analysis
@@ -257,6 +260,13 @@ struct SparseCholesky::Impl {
     if (!factor) throw std::runtime_error("CHOLMOD analysis failed (status " + std::to_string(common.status) + ")");
     lnz = common.lnz;
     flops = common.fl;
+    rhs_permuted.assign(n, 0.0);
+    if (factor->is_super) {
+      const int* pi = static_cast<const int*>(factor->pi);
+      int tallest = 0;
+      for (size_t k = 0; k < factor->nsuper; ++k) tallest = std::max(tallest, pi[k + 1] - pi[k]);
+      supernode_rows.assign(tallest, 0.0);
+    }
   }
 
   /// The pattern of B = P A Pᵀ (lower triangle if `lower`, else upper) and the value scatter map.
@@ -441,6 +451,50 @@ struct SparseCholesky::Impl {
     }
   }
 
+  /// In place y ← (L Lᵀ)⁻¹ y with CHOLMOD's supernodal factor, supernode by supernode: a dense
+  /// triangular solve with the diagonal block and a product with the rows below. For one
+  /// right-hand side CHOLMOD makes two BLAS-2 calls per supernode and pass; the supernodes here are
+  /// small (≈ 10 columns on the bars), and those calls cost more than their arithmetic (measured at
+  /// 17k triangles, 1 762 supernodes: 1.0 → 0.6 ms per solve). Blocks of right-hand sides keep
+  /// CHOLMOD's BLAS-3 solve.
+  void solve_supernodal(double* y) const {
+    const int* super = static_cast<const int*>(factor->super);
+    const int* pi = static_cast<const int*>(factor->pi);
+    const int* px = static_cast<const int*>(factor->px);
+    const int* s_rows = static_cast<const int*>(factor->s);
+    const double* x = static_cast<const double*>(factor->x);
+    double* t = supernode_rows.data();
+    const int nsuper = static_cast<int>(factor->nsuper);
+    for (int k = 0; k < nsuper; ++k) { // forward: L z = y
+      const int k1 = super[k], nscol = super[k + 1] - k1, nsrow = pi[k + 1] - pi[k];
+      const double* Lk = x + px[k]; // column-major, nsrow × nscol
+      const int* rows = s_rows + pi[k];
+      double* yk = y + k1;
+      std::fill(t + nscol, t + nsrow, 0.0);
+      for (int j = 0; j < nscol; ++j) {
+        const double* col = Lk + static_cast<size_t>(j) * nsrow;
+        const double yj = yk[j] /= col[j];
+        for (int i = j + 1; i < nscol; ++i) yk[i] -= col[i] * yj;
+        for (int r = nscol; r < nsrow; ++r) t[r] += col[r] * yj;
+      }
+      for (int r = nscol; r < nsrow; ++r) y[rows[r]] -= t[r];
+    }
+    for (int k = nsuper - 1; k >= 0; --k) { // backward: Lᵀ x = z
+      const int k1 = super[k], nscol = super[k + 1] - k1, nsrow = pi[k + 1] - pi[k];
+      const double* Lk = x + px[k];
+      const int* rows = s_rows + pi[k];
+      double* yk = y + k1;
+      for (int r = nscol; r < nsrow; ++r) t[r] = y[rows[r]];
+      for (int j = nscol - 1; j >= 0; --j) {
+        const double* col = Lk + static_cast<size_t>(j) * nsrow;
+        double yj = yk[j];
+        for (int r = nscol; r < nsrow; ++r) yj -= col[r] * t[r];
+        for (int i = j + 1; i < nscol; ++i) yj -= col[i] * yk[i];
+        yk[j] = yj / col[j];
+      }
+    }
+  }
+
   bool factorize_cholmod(const Eigen::SparseMatrix<double>& A, double beta) {
     const double* a = A.valuePtr();
     double* b = static_cast<double*>(permuted->x);
@@ -480,6 +534,13 @@ struct SparseCholesky::Impl {
         for (Eigen::Index i = 0; i < rows; ++i) out[k * rows + perm[i]] = y[i];
       }
       std::fill(y.begin(), y.end(), 0.0);
+      return;
+    }
+    if (cols == 1 && factor->is_super) {
+      double* y = rhs_permuted.data();
+      for (Eigen::Index i = 0; i < rows; ++i) y[i] = in[perm[i]];
+      solve_supernodal(y);
+      for (Eigen::Index i = 0; i < rows; ++i) out[perm[i]] = y[i];
       return;
     }
     CholmodScope scope;
@@ -535,6 +596,8 @@ SparseCholesky SparseCholesky::clone() const {
   if ((m.factor && !c.factor) || !c.permuted) throw std::runtime_error("CHOLMOD could not copy a factorization");
   c.simplicial = m.simplicial;
   c.own_simplicial = m.own_simplicial;
+  c.rhs_permuted = m.rhs_permuted;
+  c.supernode_rows = m.supernode_rows;
   c.perm = m.perm;
   c.scatter = m.scatter;
   c.outer = m.outer;
