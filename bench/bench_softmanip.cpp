@@ -279,16 +279,24 @@ void ik_frame(benchmark::State& state, BarSize s) {
   const IkSettings settings = gauss_newton_rigidity();
   IkState st = ik_start(p.model, goal, settings, p.scene.control, p.model.rest);
   int frames = 0;
+  std::vector<double> times; // per frame [ms], for the median and the slowest frame
   for (auto _ : state) {
     if (st.done) { // start over (outside the timing): the frames of a whole solve are measured
       state.PauseTiming();
       st = ik_start(p.model, goal, settings, p.scene.control, p.model.rest);
       state.ResumeTiming();
     }
+    const auto t0 = std::chrono::steady_clock::now();
     ik_iterate(p.model, goal, settings, st);
+    times.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     ++frames;
   }
   state.counters["frames"] = frames;
+  if (!times.empty()) {
+    std::sort(times.begin(), times.end());
+    state.counters["median_ms"] = times[times.size() / 2];
+    state.counters["max_ms"] = times.back();
+  }
   label(state, s);
 }
 

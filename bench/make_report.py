@@ -171,8 +171,13 @@ def main():
     rows = []
     for name, what in [("IK/Frame/lifted/10k", "10k bar"), ("IK/Frame/lifted/course30", "default scene")]:
         if R.get(name) is not None:
-            rows.append([what, ms(R.get(name))])
-    R.table(["live-IK frame (ik_iterate)", "time [ms]"], rows)
+            rows.append([what, ms(R.get(name)), ms(R.get(name, "median_ms")), ms(R.get(name, "max_ms")),
+                         num(R.get(name, "frames"), 0)])
+    R.table(["live-IK frame (ik_iterate)", "mean [ms]", "median [ms]", "slowest [ms]", "frames measured"], rows)
+    R.out("Frames of whole solves from rest, started over when one finishes: the first frames carry the large "
+          "moves (3 Newton iterations), the later ones 1–2. Mean, median and slowest frame of each repetition, "
+          "minimum over the repetitions.")
+    R.out()
     rows = []
     for size in ["course30", "10k", "100k"]:
         n = f"IK/Adjoint/{size}"
