@@ -119,6 +119,10 @@ void statics_from_rest(benchmark::State& state, BarSize s, Solver solver, bool c
   OpenMpMode omp(solver);
   auto ws = std::make_unique<StaticsWorkspace>(p.model);
   ws->solver = make_solver(solver);
+  if (!cold) { // the symbolic analysis, outside the timing (large sizes run a single iteration)
+    Eigen::VectorXd x = p.model.rest;
+    solve_statics(p.model, p.scene.control, x, *ws, settings_for(solver));
+  }
   PhaseCounters phases;
   for (auto _ : state) {
     if (cold) {
@@ -217,6 +221,10 @@ void dynamics_step(benchmark::State& state, BarSize s, Solver solver) {
   StaticsWorkspace ws(p.model);
   ws.solver = make_solver(solver);
   DynamicsState st = rest_state(p.model);
+  // One step outside the timing: the symbolic analysis (large sizes run a single iteration), and
+  // the factorization a running simulation holds from its previous step.
+  step_implicit_euler(p.model, p.scene.control, p.scene.timestep, st, ws, settings_for(solver));
+  st = rest_state(p.model);
   PhaseCounters phases;
   int step = 0;
   for (auto _ : state) {

@@ -119,6 +119,25 @@ TEST_P(SolverModes, IndefiniteMatrixIsReportedAndAShiftRepairsIt) {
   EXPECT_DOUBLE_EQ(chol.shift(), 3.0 * max_diag);
 }
 
+TEST_P(SolverModes, CloneSolvesLikeTheOriginalAndIsIndependentOfIt) {
+  const ModeCase c = GetParam();
+  const Eigen::SparseMatrix<double> H = bar_hessian(c.columns, c.rows, 5);
+  SparseCholesky chol(c.mode);
+  ASSERT_TRUE(chol.factorize(H));
+  SparseCholesky copy = chol.clone();
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(H.rows(), 1.0, 2.0);
+  const Eigen::VectorXd x = chol.solve(b);
+  if (c.mode != SparseCholesky::Mode::eigen_ldlt) { // Eigen's solver is not copyable: the clone starts empty
+    ASSERT_TRUE(copy.factorized());
+    EXPECT_EQ(copy.solve(b), x); // the same factor, bit for bit
+    EXPECT_EQ(copy.symbolic_analyses(), 0);
+  }
+  // Refactorizing the clone with other values leaves the original's factorization alone.
+  ASSERT_TRUE(copy.factorize(H, 1.0));
+  EXPECT_EQ(chol.solve(b), x);
+  EXPECT_NE(copy.solve(b), x);
+}
+
 INSTANTIATE_TEST_SUITE_P(AllModes, SolverModes,
                          ::testing::Values(ModeCase{SparseCholesky::Mode::automatic, 30, 4},
                                            ModeCase{SparseCholesky::Mode::simplicial, 30, 4},
