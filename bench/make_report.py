@@ -187,6 +187,23 @@ def main():
                      num(R.get(n) / R.get(n, "newton_iteration_ms"), 2), "yes" if R.get(n, "factor_at_solution") else "no"])
     R.table(["bar", "adjoint dO/du [ms]", "one Newton iteration [ms]", "ratio", "factorization at x*"], rows)
 
+    R.out("## Against the course code")
+    R.out()
+    R.out("Static solve from rest with gravity. The course code's times (completed course solution, Eigen "
+          "SimplicialLDLT, -O2) were measured on this machine before this project and are given in the "
+          "performance plan; the goal is ≥ 10× less.")
+    R.out()
+    rows = []
+    for size, what, course in [("course30", "default scene (116 triangles)", 0.95), ("course300", "300 × 30 (17k triangles)", 266.0)]:
+        t = R.get(f"Statics/FromRest/{size}")
+        b = R.get(f"Statics/FromRest/{size}/eigen_ldlt")
+        if t is None:
+            continue
+        rows.append([what, ms(course), ms(t), num(R.get(f"Statics/FromRest/{size}", "factorizations"), 0),
+                     num(R.get(f"Statics/FromRest/{size}", "cg_iterations"), 0), ms(b), f"{course / t:.1f}×"])
+    R.table(["scene", "course code [ms]", "softmanip [ms]", "factorizations", "CG it.", "softmanip, Eigen LDLT mode [ms]",
+             "course / softmanip"], rows)
+
     R.out("## Against FEniCSx")
     R.out()
     if a.fenics and os.path.exists(a.fenics):
