@@ -72,11 +72,17 @@ int main(int argc, char** argv) {
     if (k == 0) first = ms;
     if (k > 0 || repeats == 1) best = std::min(best, ms);
   }
+  std::string history; // ‖∇E‖ / s_F before each Newton iteration and at the end
+  for (double g : r.gradient_norms) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%s%.3e", history.empty() ? "" : ", ", g / r.force_scale);
+    history += buf;
+  }
   std::printf("{\"triangles\": %zu, \"dofs\": %d, \"iterations\": %d, \"factorizations\": %d, \"cg_iterations\": %d, "
               "\"first_ms\": %.3f, \"best_ms\": %.3f, \"factorization_ms\": %.3f, \"residual_reduction\": %.3g, "
-              "\"pin_floor_active\": %s}\n",
+              "\"pin_floor_active\": %s, \"tolerance\": %.3e, \"relative_gradient_history\": [%s]}\n",
               model.triangles.size(), model.num_dofs(), r.iterations, r.factorizations, r.linear_iterations, first, best,
               1e3 * r.timings.factorization, r.gradient_norms.back() / r.gradient_norms.front(),
-              floor_active ? "true" : "false");
+              floor_active ? "true" : "false", settings.tolerance, history.c_str());
   return 0;
 }
