@@ -26,18 +26,51 @@ double triangle_energy(const Vector6d& q, const Eigen::Matrix2d& Dm_inv, double 
   return area * psi_neohookean(deformation_gradient(q, Dm_inv), mat);
 }
 
+namespace {
+
+/// The weights w_aj = ∂F(:, j)/∂x_a of the three vertices (F(:, j) = Σ_a w_aj x_a): the 4 × 6 map
+/// B = deformation_gradient_map(D) is W ⊗ I₂ in this form, so products with B need no 4 × 6 matrix.
+struct VertexWeights {
+  double w[3][2];
+  explicit VertexWeights(const Eigen::Matrix2d& D) {
+    for (int j = 0; j < 2; ++j) {
+      w[0][j] = -D(0, j) - D(1, j);
+      w[1][j] = D(0, j);
+      w[2][j] = D(1, j);
+    }
+  }
+};
+
+} // namespace
+
 Vector6d triangle_gradient(const Vector6d& q, const Eigen::Matrix2d& Dm_inv, double area, const Material& mat) {
   const Eigen::Matrix2d P = dpsi_neohookean_dF(deformation_gradient(q, Dm_inv), mat);
-  const Eigen::Map<const Eigen::Vector4d> vecP(P.data());
-  return area * deformation_gradient_map(Dm_inv).transpose() * vecP;
+  // g_a = A Σ_j w_aj P(:, j)  (= A Bᵀ vec P)
+  const VertexWeights W(Dm_inv);
+  Vector6d g;
+  for (int a = 0; a < 3; ++a) g.segment<2>(2 * a) = area * (W.w[a][0] * P.col(0) + W.w[a][1] * P.col(1));
+  return g;
 }
 
 Matrix6d triangle_hessian(const Vector6d& q, const Eigen::Matrix2d& Dm_inv, double area, const Material& mat,
                           bool project) {
   Eigen::Matrix4d d2 = d2psi_neohookean_dF2(deformation_gradient(q, Dm_inv), mat);
   if (project) d2 = project_psd(d2);
-  const Matrix46d B = deformation_gradient_map(Dm_inv);
-  return area * B.transpose() * d2 * B;
+  // H = A Bᵀ (∂²Ψ/∂F²) B with B = W ⊗ I₂: the 2 × 2 block of vertices (a, b) is
+  // A Σ_{j,l} w_aj w_bl D_jl, D_jl the 2 × 2 block of ∂²Ψ/∂F² for columns j, l of F.
+  const VertexWeights W(Dm_inv);
+  Eigen::Matrix2d T[3][2]; // T_al = Σ_j w_aj D_jl
+  for (int a = 0; a < 3; ++a)
+    for (int l = 0; l < 2; ++l)
+      T[a][l] = W.w[a][0] * d2.block<2, 2>(0, 2 * l) + W.w[a][1] * d2.block<2, 2>(2, 2 * l);
+  Matrix6d H;
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b <= a; ++b) {
+      const Eigen::Matrix2d Hab = area * (W.w[b][0] * T[a][0] + W.w[b][1] * T[a][1]);
+      H.block<2, 2>(2 * a, 2 * b) = Hab;
+      H.block<2, 2>(2 * b, 2 * a) = Hab.transpose();
+    }
+  return H;
 }
 
 } // namespace softmanip

@@ -139,6 +139,23 @@ TEST(TriangleKernel, DeformationGradientMapReproducesF) {
   EXPECT_LT((Eigen::Map<const Eigen::Vector4d>(F.data()) - vecF).norm(), 1e-14);
 }
 
+TEST(TriangleKernel, StructuredProductsEqualTheExplicitMap) {
+  // The kernels use B = W ⊗ I₂ without forming B; the definitions are A Bᵀ vec P and A Bᵀ Ψ'' B.
+  Eigen::Matrix2d Dm;
+  Dm << 0.1, 0.03, -0.01, 0.08;
+  const Eigen::Matrix2d Dm_inv = Dm.inverse();
+  const double A = 0.5 * std::abs(Dm.determinant());
+  Vector6d q;
+  q << 0.3, 0.1, 0.45, 0.12, 0.33, 0.2;
+  const Eigen::Matrix2d F = deformation_gradient(q, Dm_inv);
+  const Matrix46d B = deformation_gradient_map(Dm_inv);
+  const Eigen::Matrix2d P = dpsi_neohookean_dF(F, kMat);
+  const Vector6d g_ref = A * B.transpose() * Eigen::Map<const Eigen::Vector4d>(P.data());
+  const Matrix6d H_ref = A * B.transpose() * d2psi_neohookean_dF2(F, kMat) * B;
+  EXPECT_LT((triangle_gradient(q, Dm_inv, A, kMat) - g_ref).norm(), 1e-13 * g_ref.norm());
+  EXPECT_LT((triangle_hessian(q, Dm_inv, A, kMat, false) - H_ref).norm(), 1e-13 * H_ref.norm());
+}
+
 class AssembledTerms : public ::testing::TestWithParam<unsigned> {};
 
 TEST_P(AssembledTerms, EveryTermPassesFiniteDifferenceChecksAtRandomStates) {
