@@ -17,6 +17,7 @@
 #include "bench_common.hpp"
 
 #include "softmanip/dynamics.hpp"
+#include "softmanip/memory.hpp"
 #include "softmanip/ik.hpp"
 #include "softmanip/newton.hpp"
 
@@ -395,4 +396,11 @@ const int registered = register_all();
 
 } // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  softmanip::keep_freed_memory(); // as the applications do (softmanip/memory.hpp)
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -4,6 +4,7 @@
 
 #include "bench_common.hpp"
 
+#include "softmanip/memory.hpp"
 #include "softmanip/newton.hpp"
 
 #include <algorithm>
@@ -16,6 +17,7 @@
 using namespace softmanip;
 
 int main(int argc, char** argv) {
+  keep_freed_memory(); // as the applications do (softmanip/memory.hpp)
   if (argc < 3) {
     std::fprintf(stderr, "usage: %s COLUMNS ROWS [REPEATS] [--mode automatic|eigen_ldlt] [--pin-stiffness K]\n", argv[0]);
     return 2;

@@ -4,6 +4,7 @@ add_library(softmanip
   core/scene.cpp
   core/scene_json.cpp
   core/model.cpp
+  core/memory.cpp
   energy/neo_hookean.cpp
   energy/triangle.cpp
   energy/assembly.cpp

@@ -10,6 +10,7 @@
 #include "cases.hpp"
 #include "plot.hpp"
 
+#include "softmanip/memory.hpp"
 #include "softmanip/energy.hpp"
 #include "softmanip/render.hpp"
 
@@ -662,6 +663,7 @@ std::string fill_template(std::string text, const std::map<std::string, std::str
 } // namespace
 
 int main(int argc, char** argv) {
+  softmanip::keep_freed_memory();
   Options o;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];

@@ -13,6 +13,7 @@
 
 #include "cli.hpp"
 
+#include "softmanip/memory.hpp"
 #include "softmanip/derivative_check.hpp"
 #include "softmanip/ik_settings.hpp"
 
@@ -55,6 +56,7 @@ void print_error(const std::string& what) { std::cerr << "softmanip: error: " <<
 } // namespace
 
 int main(int argc, char** argv) {
+  softmanip::keep_freed_memory(); // repeated solves: no page faults for recurring buffers
   CLI::App app{"softmanip: statics, dynamics, manipulation (inverse kinematics: move the handles so that "
                "feature points reach targets) and derivative and gradient checks of a soft 2D neo-Hookean bar "
                "glued to rigid handles.",

@@ -2,6 +2,7 @@
 // live) and manipulate (drag the targets; the IK optimizer follows live) a soft 2D neo-Hookean bar.
 // GLFW window + OpenGL 3.3 core (libepoxy) + Dear ImGui. The logic lives in app_state.cpp.
 
+#include "softmanip/memory.hpp"
 #include "app_state.hpp"
 #include "gl_renderer.hpp"
 #include "ui.hpp"
@@ -184,6 +185,7 @@ void print_benchmark(const AppState& app, const std::string& gl, const Geometry&
 } // namespace
 
 int main(int argc, char** argv) {
+  softmanip::keep_freed_memory(); // a solve per frame: no page faults for recurring buffers
   Options o;
   CLI::App cli{"softmanip-viewer: simulate and manipulate a soft 2D neo-Hookean bar held by rigid handles.\n"
                "Drag handle centers (translate) and arrow tips (rotate); Space switches to manipulate mode,\n"

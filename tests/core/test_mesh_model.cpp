@@ -132,3 +132,13 @@ TEST(PinAnchors, JacobianMatchesCentralDifferences) {
     EXPECT_LT((J.col(k) - fd).norm(), 1e-8) << "control " << k;
   }
 }
+
+#include "softmanip/memory.hpp"
+
+TEST(Memory, AllocatorSettingIsAcceptedOnGlibc) {
+#if defined(__GLIBC__)
+  EXPECT_TRUE(softmanip::keep_freed_memory()); // mallopt rejects out-of-range thresholds
+#else
+  EXPECT_FALSE(softmanip::keep_freed_memory());
+#endif
+}
