@@ -1,5 +1,7 @@
 #include "softmanip/memory.hpp"
 
+#include <cstdlib> // defines __GLIBC__ on glibc systems
+
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
