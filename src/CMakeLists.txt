@@ -9,6 +9,7 @@ add_library(softmanip
   energy/triangle.cpp
   energy/assembly.cpp
   solve/cholmod_solver.cpp
+  solve/sparse_kernels.cpp
   solve/newton.cpp
   solve/dynamics.cpp
   solve/derivative_check.cpp

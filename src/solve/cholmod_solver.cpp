@@ -7,6 +7,8 @@
 
 #include "softmanip/linear_solver.hpp"
 
+#include "solve/sparse_kernels.hpp"
+
 #include <Eigen/SparseCholesky>
 #include <cholmod.h>
 #include <dlfcn.h>
@@ -143,18 +145,9 @@ struct SparseCholesky::Impl {
     cholmod_dense *X = nullptr, *Y = nullptr, *E = nullptr, *rhs = nullptr;
   };
   mutable Workspace single, multi;
-  // Factors CHOLMOD's analysis makes simplicial (small, sparse) are computed here instead, by the
-  // up-looking LLᵀ of Davis, "Direct Methods for Sparse Linear Systems" §4.8, with the pattern of
-  // L — every row's reach in the elimination tree — found once per analysis. CHOLMOD's own
-  // simplicial path runs the same algorithm but pays ~10 µs of per-call set-up, as much as the
-  // arithmetic on the default scene (measured: 12 µs → 2 µs per factorization, 180 dofs).
-  struct Simplicial {
-    std::vector<int> Lp, Li;          // L in CSC, the diagonal first in each column
-    std::vector<double> Lx;
-    std::vector<int> row_start, rows; // row k of L (off-diagonal columns, topological order)
-    mutable std::vector<int> next;    // fill position per column during a factorization
-    mutable std::vector<double> work; // dense scratch column (all zero between calls)
-  } simplicial;
+  // Factors CHOLMOD's analysis makes simplicial (small, sparse) are computed by our own kernel
+  // (sparse_kernels.hpp): CHOLMOD's per-call set-up cost as much as the arithmetic there.
+  SimplicialCholesky simplicial;
   bool own_simplicial = false;
   // One right-hand side with a supernodal factor: solve_supernodal's scratch (the permuted vector,
   // and a gather buffer as long as the tallest supernode).
@@ -248,8 +241,11 @@ struct SparseCholesky::Impl {
     cholmod_free_factor(&first, &common);
     build_permuted(A, super);
     own_simplicial = !super;
+    rhs_permuted.assign(n, 0.0);
     if (own_simplicial) {
-      analyze_simplicial();
+      simplicial.analyze(n, static_cast<const int*>(permuted->p), static_cast<const int*>(permuted->i));
+      lnz = simplicial.factor_nonzeros();
+      flops = simplicial.flops();
       return;
     }
 
@@ -260,7 +256,6 @@ struct SparseCholesky::Impl {
     if (!factor) throw std::runtime_error("CHOLMOD analysis failed (status " + std::to_string(common.status) + ")");
     lnz = common.lnz;
     flops = common.fl;
-    rhs_permuted.assign(n, 0.0);
     if (factor->is_super) {
       const int* pi = static_cast<const int*>(factor->pi);
       int tallest = 0;
@@ -345,166 +340,14 @@ struct SparseCholesky::Impl {
     return true;
   }
 
-  /// Symbolic LLᵀ of B (upper CSC, natural order): elimination tree, then row k's pattern as the
-  /// reach of B(0..k−1, k) in the tree (cs_etree, cs_ereach), which also gives L's columns.
-  void analyze_simplicial() {
-    const int n = static_cast<int>(permuted->ncol);
-    const int* Bp = static_cast<const int*>(permuted->p);
-    const int* Bi = static_cast<const int*>(permuted->i);
-    std::vector<int> parent(n, -1), ancestor(n, -1);
-    for (int k = 0; k < n; ++k)
-      for (int p = Bp[k]; p < Bp[k + 1]; ++p)
-        for (int i = Bi[p]; i != -1 && i < k;) { // path compression towards k
-          const int up = ancestor[i];
-          ancestor[i] = k;
-          if (up == -1) parent[i] = k;
-          i = up;
-        }
-    Simplicial& f = simplicial;
-    f.row_start.assign(n + 1, 0);
-    f.rows.clear();
-    std::vector<int> mark(n, -1), stack(n), count(n, 1);
-    for (int k = 0; k < n; ++k) {
-      int top = n;
-      mark[k] = k;
-      for (int p = Bp[k]; p < Bp[k + 1]; ++p) {
-        int len = 0;
-        for (int i = Bi[p]; i < k && mark[i] != k; i = parent[i]) {
-          stack[len++] = i;
-          mark[i] = k;
-        }
-        while (len > 0) stack[--top] = stack[--len];
-      }
-      for (int q = top; q < n; ++q) {
-        f.rows.push_back(stack[q]);
-        ++count[stack[q]];
-      }
-      f.row_start[k + 1] = static_cast<int>(f.rows.size());
-    }
-    f.Lp.assign(n + 1, 0);
-    for (int j = 0; j < n; ++j) f.Lp[j + 1] = f.Lp[j] + count[j];
-    f.Li.resize(f.Lp[n]);
-    f.Lx.assign(f.Lp[n], 0.0);
-    std::vector<int> fill(f.Lp.begin(), f.Lp.end() - 1);
-    for (int k = 0; k < n; ++k) {
-      f.Li[fill[k]++] = k; // the diagonal comes first: row k is the smallest row of column k
-      for (int q = f.row_start[k]; q < f.row_start[k + 1]; ++q) f.Li[fill[f.rows[q]]++] = k;
-    }
-    f.next.resize(n);
-    f.work.assign(n, 0.0);
-    lnz = f.Lp[n];
-    flops = 0.0;
-    for (int j = 0; j < n; ++j) flops += double(count[j]) * count[j];
-  }
-
-  /// Numeric up-looking LLᵀ of B + βI (cs_chol): row k of L by a sparse triangular solve with the
-  /// rows above, over the precomputed pattern. False at a non-positive (or non-finite) pivot.
-  bool factorize_simplicial(double beta) const {
-    const Simplicial& f = simplicial;
-    const int n = static_cast<int>(permuted->ncol);
-    const int* Bp = static_cast<const int*>(permuted->p);
-    const int* Bi = static_cast<const int*>(permuted->i);
-    const double* Bx = static_cast<const double*>(permuted->x);
-    const int* Lp = f.Lp.data();
-    const int* Li = f.Li.data();
-    double* Lx = const_cast<double*>(f.Lx.data());
-    double* x = f.work.data();
-    int* next = f.next.data();
-    bool positive = true;
-    for (int k = 0; k < n; ++k) {
-      for (int p = Bp[k]; p < Bp[k + 1]; ++p) x[Bi[p]] = Bx[p];
-      double d = x[k] + beta;
-      x[k] = 0.0;
-      for (int q = f.row_start[k]; q < f.row_start[k + 1]; ++q) {
-        const int i = f.rows[q];
-        const double lki = x[i] / Lx[Lp[i]];
-        x[i] = 0.0;
-        for (int p = Lp[i] + 1; p < next[i]; ++p) x[Li[p]] -= Lx[p] * lki;
-        d -= lki * lki;
-        Lx[next[i]++] = lki;
-      }
-      if (!(d > 0.0) || !std::isfinite(d)) {
-        positive = false;
-        std::fill(x, x + n, 0.0); // leave the scratch column zero for the next call
-        break;
-      }
-      Lx[Lp[k]] = std::sqrt(d);
-    }
-    return positive;
-  }
-
-  /// In place: y ← (L Lᵀ)⁻¹ y.
-  void solve_simplicial(double* y) const {
-    const Simplicial& f = simplicial;
-    const int n = static_cast<int>(f.Lp.size()) - 1;
-    const int* Lp = f.Lp.data();
-    const int* Li = f.Li.data();
-    const double* Lx = f.Lx.data();
-    for (int j = 0; j < n; ++j) {
-      const double yj = y[j] /= Lx[Lp[j]];
-      for (int p = Lp[j] + 1; p < Lp[j + 1]; ++p) y[Li[p]] -= Lx[p] * yj;
-    }
-    for (int j = n - 1; j >= 0; --j) {
-      double yj = y[j];
-      for (int p = Lp[j] + 1; p < Lp[j + 1]; ++p) yj -= Lx[p] * y[Li[p]];
-      y[j] = yj / Lx[Lp[j]];
-    }
-  }
-
-  /// In place y ← (L Lᵀ)⁻¹ y with CHOLMOD's supernodal factor, supernode by supernode: a dense
-  /// triangular solve with the diagonal block and a product with the rows below. For one
-  /// right-hand side CHOLMOD makes two BLAS-2 calls per supernode and pass; the supernodes here are
-  /// small (≈ 10 columns on the bars), and those calls cost more than their arithmetic (measured at
-  /// 17k triangles, 1 762 supernodes: 1.0 → 0.6 ms per solve). Blocks of right-hand sides keep
-  /// CHOLMOD's BLAS-3 solve.
-  void solve_supernodal(double* y) const {
-    const int* super = static_cast<const int*>(factor->super);
-    const int* pi = static_cast<const int*>(factor->pi);
-    const int* px = static_cast<const int*>(factor->px);
-    const int* s_rows = static_cast<const int*>(factor->s);
-    const double* x = static_cast<const double*>(factor->x);
-    double* t = supernode_rows.data();
-    const int nsuper = static_cast<int>(factor->nsuper);
-    for (int k = 0; k < nsuper; ++k) { // forward: L z = y
-      const int k1 = super[k], nscol = super[k + 1] - k1, nsrow = pi[k + 1] - pi[k];
-      const double* Lk = x + px[k]; // column-major, nsrow × nscol
-      const int* rows = s_rows + pi[k];
-      double* yk = y + k1;
-      std::fill(t + nscol, t + nsrow, 0.0);
-      for (int j = 0; j < nscol; ++j) {
-        const double* col = Lk + static_cast<size_t>(j) * nsrow;
-        const double yj = yk[j] /= col[j];
-        for (int i = j + 1; i < nscol; ++i) yk[i] -= col[i] * yj;
-        for (int r = nscol; r < nsrow; ++r) t[r] += col[r] * yj;
-      }
-      for (int r = nscol; r < nsrow; ++r) y[rows[r]] -= t[r];
-    }
-    for (int k = nsuper - 1; k >= 0; --k) { // backward: Lᵀ x = z
-      const int k1 = super[k], nscol = super[k + 1] - k1, nsrow = pi[k + 1] - pi[k];
-      const double* Lk = x + px[k];
-      const int* rows = s_rows + pi[k];
-      double* yk = y + k1;
-      for (int r = nscol; r < nsrow; ++r) t[r] = y[rows[r]];
-      for (int j = nscol - 1; j >= 0; --j) {
-        const double* col = Lk + static_cast<size_t>(j) * nsrow;
-        double yj = yk[j];
-        for (int r = nscol; r < nsrow; ++r) yj -= col[r] * t[r];
-        for (int i = j + 1; i < nscol; ++i) yj -= col[i] * yk[i];
-        yk[j] = yj / col[j];
-      }
-    }
-  }
-
   bool factorize_cholmod(const Eigen::SparseMatrix<double>& A, double beta) {
     const double* a = A.valuePtr();
     double* b = static_cast<double*>(permuted->x);
     const int nz = static_cast<int>(scatter.size());
     for (int k = 0; k < nz; ++k) b[scatter[k]] = a[k];
-    if (own_simplicial) {
-      // next[j] starts below the diagonal of column j: reset for this factorization.
-      for (size_t j = 0; j + 1 < simplicial.Lp.size(); ++j) simplicial.next[j] = simplicial.Lp[j] + 1;
-      return factorize_simplicial(beta);
-    }
+    if (own_simplicial)
+      return simplicial.factorize(static_cast<const int*>(permuted->p), static_cast<const int*>(permuted->i),
+                                  static_cast<const double*>(permuted->x), beta);
     double shift_pair[2] = {beta, 0.0};
     const int status_ok = cholmod_factorize_p(permuted, shift_pair, nullptr, 0, factor, &common);
     return status_ok && common.status == CHOLMOD_OK && factor->minor == factor->n;
@@ -527,19 +370,18 @@ struct SparseCholesky::Impl {
       return;
     }
     if (own_simplicial) {
-      std::vector<double>& y = simplicial.work; // zero between calls; restored below
+      double* y = rhs_permuted.data();
       for (Eigen::Index k = 0; k < cols; ++k) {
         for (Eigen::Index i = 0; i < rows; ++i) y[i] = in[k * rows + perm[i]];
-        solve_simplicial(y.data());
+        simplicial.solve(y);
         for (Eigen::Index i = 0; i < rows; ++i) out[k * rows + perm[i]] = y[i];
       }
-      std::fill(y.begin(), y.end(), 0.0);
       return;
     }
     if (cols == 1 && factor->is_super) {
       double* y = rhs_permuted.data();
       for (Eigen::Index i = 0; i < rows; ++i) y[i] = in[perm[i]];
-      solve_supernodal(y);
+      supernodal_solve(*factor, y, supernode_rows.data());
       for (Eigen::Index i = 0; i < rows; ++i) out[perm[i]] = y[i];
       return;
     }

@@ -1,0 +1,139 @@
+#include "solve/sparse_kernels.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace softmanip {
+
+void SimplicialCholesky::analyze(int n, const int* Bp, const int* Bi) {
+  // Elimination tree (cs_etree), with path compression through `ancestor`.
+  std::vector<int> parent(n, -1), ancestor(n, -1);
+  for (int k = 0; k < n; ++k)
+    for (int p = Bp[k]; p < Bp[k + 1]; ++p)
+      for (int i = Bi[p]; i != -1 && i < k;) {
+        const int up = ancestor[i];
+        ancestor[i] = k;
+        if (up == -1) parent[i] = k;
+        i = up;
+      }
+  // Row k of L is the reach of B(0..k−1, k) in the tree (cs_ereach), in topological order.
+  row_start_.assign(n + 1, 0);
+  rows_.clear();
+  std::vector<int> mark(n, -1), stack(n), count(n, 1);
+  for (int k = 0; k < n; ++k) {
+    int top = n;
+    mark[k] = k;
+    for (int p = Bp[k]; p < Bp[k + 1]; ++p) {
+      int len = 0;
+      for (int i = Bi[p]; i < k && mark[i] != k; i = parent[i]) {
+        stack[len++] = i;
+        mark[i] = k;
+      }
+      while (len > 0) stack[--top] = stack[--len];
+    }
+    for (int q = top; q < n; ++q) {
+      rows_.push_back(stack[q]);
+      ++count[stack[q]];
+    }
+    row_start_[k + 1] = static_cast<int>(rows_.size());
+  }
+  // Columns of L: the diagonal first, then the rows that reach it, in increasing order.
+  Lp_.assign(n + 1, 0);
+  for (int j = 0; j < n; ++j) Lp_[j + 1] = Lp_[j] + count[j];
+  Li_.resize(Lp_[n]);
+  Lx_.assign(Lp_[n], 0.0);
+  std::vector<int> fill(Lp_.begin(), Lp_.end() - 1);
+  for (int k = 0; k < n; ++k) {
+    Li_[fill[k]++] = k;
+    for (int q = row_start_[k]; q < row_start_[k + 1]; ++q) Li_[fill[rows_[q]]++] = k;
+  }
+  next_.resize(n);
+  work_.assign(n, 0.0);
+  flops_ = 0.0;
+  for (int j = 0; j < n; ++j) flops_ += static_cast<double>(count[j]) * count[j];
+}
+
+bool SimplicialCholesky::factorize(const int* Bp, const int* Bi, const double* Bx, double beta) {
+  const int n = static_cast<int>(Lp_.size()) - 1;
+  const int* Lp = Lp_.data();
+  const int* Li = Li_.data();
+  double* Lx = Lx_.data();
+  double* x = work_.data();
+  int* next = next_.data();
+  for (int j = 0; j < n; ++j) next[j] = Lp[j] + 1; // entries below the diagonal fill in from here
+  for (int k = 0; k < n; ++k) {
+    // Row k: solve L(0..k−1, 0..k−1) l = B(0..k−1, k) over the reach, in topological order.
+    for (int p = Bp[k]; p < Bp[k + 1]; ++p) x[Bi[p]] = Bx[p];
+    double d = x[k] + beta;
+    x[k] = 0.0;
+    for (int q = row_start_[k]; q < row_start_[k + 1]; ++q) {
+      const int i = rows_[q];
+      const double lki = x[i] / Lx[Lp[i]];
+      x[i] = 0.0;
+      for (int p = Lp[i] + 1; p < next[i]; ++p) x[Li[p]] -= Lx[p] * lki;
+      d -= lki * lki;
+      Lx[next[i]++] = lki;
+    }
+    if (!(d > 0.0) || !std::isfinite(d)) {
+      std::fill(work_.begin(), work_.end(), 0.0); // leave the scratch column zero for the next call
+      return false;
+    }
+    Lx[Lp[k]] = std::sqrt(d);
+  }
+  return true;
+}
+
+void SimplicialCholesky::solve(double* y) const {
+  const int n = static_cast<int>(Lp_.size()) - 1;
+  const int* Lp = Lp_.data();
+  const int* Li = Li_.data();
+  const double* Lx = Lx_.data();
+  for (int j = 0; j < n; ++j) { // L z = y
+    const double yj = y[j] /= Lx[Lp[j]];
+    for (int p = Lp[j] + 1; p < Lp[j + 1]; ++p) y[Li[p]] -= Lx[p] * yj;
+  }
+  for (int j = n - 1; j >= 0; --j) { // Lᵀ x = z
+    double yj = y[j];
+    for (int p = Lp[j] + 1; p < Lp[j + 1]; ++p) yj -= Lx[p] * y[Li[p]];
+    y[j] = yj / Lx[Lp[j]];
+  }
+}
+
+void supernodal_solve(const cholmod_factor& L, double* y, double* t) {
+  const int* super = static_cast<const int*>(L.super);
+  const int* pi = static_cast<const int*>(L.pi);
+  const int* px = static_cast<const int*>(L.px);
+  const int* s_rows = static_cast<const int*>(L.s);
+  const double* x = static_cast<const double*>(L.x);
+  const int nsuper = static_cast<int>(L.nsuper);
+  for (int k = 0; k < nsuper; ++k) { // forward: L z = y
+    const int k1 = super[k], nscol = super[k + 1] - k1, nsrow = pi[k + 1] - pi[k];
+    const double* Lk = x + px[k]; // column-major, nsrow × nscol
+    const int* rows = s_rows + pi[k];
+    double* yk = y + k1;
+    std::fill(t + nscol, t + nsrow, 0.0);
+    for (int j = 0; j < nscol; ++j) {
+      const double* col = Lk + static_cast<size_t>(j) * nsrow;
+      const double yj = yk[j] /= col[j];
+      for (int i = j + 1; i < nscol; ++i) yk[i] -= col[i] * yj;
+      for (int r = nscol; r < nsrow; ++r) t[r] += col[r] * yj;
+    }
+    for (int r = nscol; r < nsrow; ++r) y[rows[r]] -= t[r];
+  }
+  for (int k = nsuper - 1; k >= 0; --k) { // backward: Lᵀ x = z
+    const int k1 = super[k], nscol = super[k + 1] - k1, nsrow = pi[k + 1] - pi[k];
+    const double* Lk = x + px[k];
+    const int* rows = s_rows + pi[k];
+    double* yk = y + k1;
+    for (int r = nscol; r < nsrow; ++r) t[r] = y[rows[r]];
+    for (int j = nscol - 1; j >= 0; --j) {
+      const double* col = Lk + static_cast<size_t>(j) * nsrow;
+      double yj = yk[j];
+      for (int r = nscol; r < nsrow; ++r) yj -= col[r] * t[r];
+      for (int i = j + 1; i < nscol; ++i) yj -= col[i] * yk[i];
+      yk[j] = yj / col[j];
+    }
+  }
+}
+
+} // namespace softmanip

@@ -1,0 +1,47 @@
+#pragma once
+// Sparse Cholesky kernels of our own, for the cases where CHOLMOD's per-call overhead dominates
+// (docs/model.md §9, docs/performance.md changes 10 and 14): the up-looking simplicial LLᵀ of
+// small factors, and single right-hand-side solves with a CHOLMOD supernodal factor. Both work on
+// matrices already permuted (natural order); SparseCholesky does the permuting.
+
+#include <cholmod.h>
+
+#include <vector>
+
+namespace softmanip {
+
+/// LLᵀ = B + βI for a symmetric positive-definite B given by its upper triangle in CSC (rows
+/// sorted, natural order): the up-looking algorithm of Davis, "Direct Methods for Sparse Linear
+/// Systems" §4.8 (cs_chol), with the pattern of L — the elimination tree and every row's reach in
+/// it — computed once by analyze, so a factorization is the arithmetic alone.
+class SimplicialCholesky {
+public:
+  /// The pattern of L for B's pattern (n columns, column pointers Bp, row indices Bi).
+  void analyze(int n, const int* Bp, const int* Bi);
+  /// Numeric factorization of B + βI (values Bx on the analyzed pattern). False at the first
+  /// non-positive or non-finite pivot; the factor is then unusable.
+  bool factorize(const int* Bp, const int* Bi, const double* Bx, double beta);
+  /// y ← (L Lᵀ)⁻¹ y, in place.
+  void solve(double* y) const;
+
+  double factor_nonzeros() const { return static_cast<double>(Li_.size()); }
+  /// Σ_j c_j² over L's column counts c_j (CHOLMOD's measure of factorization work).
+  double flops() const { return flops_; }
+
+private:
+  std::vector<int> Lp_, Li_;          // L in CSC, the diagonal first in each column
+  std::vector<double> Lx_;
+  std::vector<int> row_start_, rows_; // row k of L: its off-diagonal columns, in topological order
+  std::vector<int> next_;             // fill position per column during a factorization
+  std::vector<double> work_;          // dense scratch column, all zero between calls
+  double flops_ = 0.0;
+};
+
+/// y ← (L Lᵀ)⁻¹ y, in place, with a CHOLMOD supernodal LLᵀ factor in natural order, supernode by
+/// supernode: a dense triangular solve with the diagonal block and a product with the rows below.
+/// For one right-hand side CHOLMOD makes two BLAS-2 calls per supernode and pass; the supernodes of
+/// these meshes are small (≈ 10 columns), and the calls cost more than their arithmetic.
+/// `scratch` holds at least as many doubles as the tallest supernode has rows.
+void supernodal_solve(const cholmod_factor& L, double* y, double* scratch);
+
+} // namespace softmanip
