@@ -25,7 +25,7 @@ echo "bench: running the suite (JSON in $out/bench.json)"
 if [ "${SOFTMANIP_BENCH_FENICS:-1}" != 0 ] && /usr/bin/python3 -c "import dolfinx" 2>/dev/null; then
   echo "bench: FEniCSx comparison"
   /usr/bin/python3 "$root/bench/fenics_compare.py" --driver "$build/bench/softmanip_fenics_driver" \
-    --json "$out/fenics.json"
+    --repeats 7 --json "$out/fenics.json"
 else
   echo "bench: FEniCSx not installed (scripts/install-fenics.sh) or skipped; keeping $out/fenics.json if any"
 fi
