@@ -20,6 +20,7 @@
 #include "softmanip/ik.hpp"
 #include "softmanip/model.hpp"
 #include "softmanip/newton.hpp"
+#include "softmanip/render.hpp"
 #include "softmanip/scene.hpp"
 
 #include <Eigen/Core>
@@ -45,10 +46,7 @@ inline constexpr double kLegendWidth = 120.0; ///< energy color bar on the right
 inline constexpr double kStatusHeight = 30.0; ///< status line at the bottom
 /// Pick radius around handle centers, arrow tips and targets.
 inline constexpr double kPickRadius = 12.0;
-/// Empty space around the fitted content, as a fraction of its larger extent (as render.cpp).
-inline constexpr double kViewMargin = 0.08;
-/// Handle arrow length as a fraction of the rest mesh's larger extent (render.hpp's convention).
-inline constexpr double kArrowLengthFraction = 0.15;
+// kViewMargin and kArrowLengthFraction: softmanip/render.hpp, shared with the Cairo pictures.
 
 struct Geometry {
   Vector2d window_size{1280.0, 720.0};      ///< glfwGetWindowSize

@@ -40,6 +40,9 @@ struct RigidFit {
   Eigen::Vector2d translation;   ///< t* with fit_i = R* X_i + t*
   Eigen::VectorXd deviation;     ///< x − fit, length 2N
   double mean_square = 0.0;      ///< (1/M) Σ m_i ‖deviation_i‖² [length²]
+  Eigen::Vector2d rest_centroid; ///< X̄ = (1/M) Σ m_i X_i
+  double cos_sum = 0.0;          ///< a = Σ m_i X̃_i · x_i (X̃ = X − X̄); θ* = atan2(b, a)
+  double sin_sum = 0.0;          ///< b = Σ m_i X̃_i × x_i
 };
 RigidFit rigid_fit(const Model& model, const Eigen::VectorXd& x);
 

@@ -11,6 +11,12 @@
 
 namespace softmanip {
 
+/// Picture conventions shared by the Cairo renderer and the interactive viewer, so both show a
+/// scene alike: empty space around the fitted content as a fraction of its larger extent (every
+/// side), and the handle arrow's length as a fraction of the rest mesh's larger extent.
+inline constexpr double kViewMargin = 0.08;
+inline constexpr double kArrowLengthFraction = 0.15;
+
 struct RenderOptions {
   int width = 1200;          ///< pixels (PNG) or points (SVG)
   int height = 700;

@@ -45,6 +45,9 @@ RigidFit rigid_fit(const Model& model, const Eigen::VectorXd& x) {
     b += model.mass[i] * (Xt.x() * xi.y() - Xt.y() * xi.x());
   }
   RigidFit fit;
+  fit.rest_centroid = Xbar;
+  fit.cos_sum = a;
+  fit.sin_sum = b;
   fit.angle = std::atan2(b, a);
   const Eigen::Matrix2d R = rotation(fit.angle);
   fit.translation = xbar - R * Xbar;
@@ -113,18 +116,14 @@ void least_squares_system(const Model& model, const IkTargets& goal, const Regul
   const Eigen::Index nu = D.cols();
   const double M = model.mass.sum();
   const RigidFit fit = rigid_fit(model, x);
-  Eigen::Vector2d Xbar = Eigen::Vector2d::Zero();
-  for (int i = 0; i < N; ++i) Xbar += model.mass[i] * node(model.rest, i);
-  Xbar /= M;
+  const Eigen::Vector2d& Xbar = fit.rest_centroid;
   // dθ*/du = (a ∂b − b ∂a)/(a² + b²) with ∂a/∂x_j = m_j X̃_j, ∂b/∂x_j = m_j perp(X̃_j).
-  double a = 0, b = 0;
+  const double a = fit.cos_sum, b = fit.sin_sum;
   Eigen::MatrixXd dxbar = Eigen::MatrixXd::Zero(2, nu);
   Eigen::RowVectorXd da = Eigen::RowVectorXd::Zero(nu), db = Eigen::RowVectorXd::Zero(nu);
   for (int j = 0; j < N; ++j) {
-    const Eigen::Vector2d Xt = node(model.rest, j) - Xbar, xj = node(x, j);
+    const Eigen::Vector2d Xt = node(model.rest, j) - Xbar;
     const Eigen::Vector2d perp(-Xt.y(), Xt.x());
-    a += model.mass[j] * Xt.dot(xj);
-    b += model.mass[j] * perp.dot(xj);
     const auto Dj = D.middleRows<2>(2 * j);
     dxbar += model.mass[j] / M * Dj;
     da += model.mass[j] * Xt.transpose() * Dj;

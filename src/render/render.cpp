@@ -241,10 +241,6 @@ void circle(cairo_t* cr, const Vector2d& p, double radius) {
 
 /// Reference picture size: pixel constants below are for 1200 × 700 and scale with the picture.
 constexpr double kReferenceWidth = 1200.0, kReferenceHeight = 700.0;
-/// Empty space around the fitted content, as a fraction of its larger extent, on every side.
-constexpr double kViewMargin = 0.08;
-/// Handle arrow length as a fraction of the larger extent of the rest mesh (see handle_arrows).
-constexpr double kArrowLengthFraction = 0.15;
 
 /// Pixel sizes scaled with the picture so a 2400 × 1400 render looks like a sharper 1200 × 700.
 struct Style {
