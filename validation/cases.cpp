@@ -460,7 +460,12 @@ std::vector<UniaxialPoint> run_uniaxial(const std::vector<double>& lambdas, cons
   Eigen::VectorXd x = model.rest;
   const Eigen::VectorXd u = zero_control(model);
   std::vector<UniaxialPoint> out;
-  for (double lambda : lambdas) {
+  // From the largest load down, each level warm-started from the one before: at rest the Hessian
+  // is singular in the rotation about the pin (only the stress makes that rotation stiff, by
+  // P₁₁Hλ), so a solve from rest leaves a round-off-dependent rotation that a small load cannot
+  // remove within the tolerance (measured: 8e-6 rad, stretch error 3e-11, at λ − 1 = 1e-6).
+  std::vector<double> order(lambdas.rbegin(), lambdas.rend());
+  for (double lambda : order) {
     UniaxialPoint p;
     p.lambda = lambda;
     p.lambda2 = lateral_stretch(lambda, setup.material);
@@ -470,13 +475,20 @@ std::vector<UniaxialPoint> run_uniaxial(const std::vector<double>& lambdas, cons
     p.converged = r.converged;
     p.iterations = r.iterations;
     const AffineFit fit = fit_affine(model.rest, x);
-    p.lambda_fem = fit.F(0, 0);
-    p.lambda2_fem = fit.F(1, 1);
-    p.shear_fem = std::max(std::abs(fit.F(0, 1)), std::abs(fit.F(1, 0)));
+    // The stretches from the right stretch tensor U of the polar decomposition F = R U,
+    // U = (C + √det C · I)/√(tr C + 2√det C), C = FᵀF, and the rotation R apart.
+    const Eigen::Matrix2d C = fit.F.transpose() * fit.F;
+    const double sdet = std::sqrt(C.determinant());
+    const Eigen::Matrix2d U = (C + sdet * Eigen::Matrix2d::Identity()) / std::sqrt(C.trace() + 2.0 * sdet);
+    p.lambda_fem = U(0, 0);
+    p.lambda2_fem = U(1, 1);
+    p.shear_fem = std::abs(U(0, 1));
+    p.rotation = std::atan2(fit.F(1, 0) - fit.F(0, 1), fit.F(0, 0) + fit.F(1, 1));
     p.inhomogeneity = fit.residual;
     p.pin_reaction = model.pin_stiffness * (node(x, center) - node(model.rest, center)).norm() / (p.traction * 1.0);
     out.push_back(p);
   }
+  std::reverse(out.begin(), out.end()); // in the order asked
   return out;
 }
 

@@ -154,7 +154,8 @@ Scene patch_scene(const PatchSetup& setup);
 struct UniaxialPoint {
   double lambda = 0, lambda2 = 0, traction = 0; ///< closed form: target λ, λ₂(λ), P₁₁(λ)
   double lambda_fem = 0, lambda2_fem = 0;       ///< F₁₁, F₂₂ of the affine fit of the FEM solution
-  double shear_fem = 0;                          ///< max(|F₁₂|, |F₂₁|)
+  double shear_fem = 0;                          ///< |U₁₂|, U the stretch of F = R U
+  double rotation = 0;                           ///< the angle of R in F = R U [rad]
   double inhomogeneity = 0;                      ///< fit residual (body size 1)
   double pin_reaction = 0;                       ///< ‖k (x_pin − anchor)‖ / (P₁₁ · height)
   bool converged = false;

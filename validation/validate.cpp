@@ -192,7 +192,7 @@ void uniaxial_section(Report& R, const fs::path& img) {
   UniaxialSetup setup;
   const std::vector<double> lambdas{1.0 + 1e-6, 1.001, 1.01, 1.05, 1.1, 1.2, 1.35, 1.5, 1.75, 2.0};
   const auto pts = run_uniaxial(lambdas, setup);
-  Table t{{"λ", "λ₂(λ) closed form", "P₁₁/μ closed form", "λ FEM", "λ₂ FEM", "rel. error λ", "rel. error λ₂", "max(|F₁₂|,|F₂₁|)",
+  Table t{{"λ", "λ₂(λ) closed form", "P₁₁/μ closed form", "λ FEM", "λ₂ FEM", "rel. error λ", "rel. error λ₂", "|U₁₂|", "rotation",
            "inhomogeneity", "pin reaction / (P₁₁H)", "Newton its"}};
   double worst = 0, worst_inh = 0, worst_pin = 0;
   bool conv = true;
@@ -202,7 +202,7 @@ void uniaxial_section(Report& R, const fs::path& img) {
     worst_inh = std::max(worst_inh, p.inhomogeneity);
     worst_pin = std::max(worst_pin, p.pin_reaction);
     t.rows.push_back({fmt("%.7g", p.lambda), fix(p.lambda2, 10), fix(p.traction / setup.material.mu, 10), fix(p.lambda_fem, 12),
-                      fix(p.lambda2_fem, 12), sci(p.stretch_error()), sci(p.lateral_error()), sci(p.shear_fem),
+                      fix(p.lambda2_fem, 12), sci(p.stretch_error()), sci(p.lateral_error()), sci(p.shear_fem), sci(p.rotation),
                       sci(p.inhomogeneity), sci(p.pin_reaction), std::to_string(p.iterations)});
   }
   R.set("UNIAXIAL_TABLE", t.md());

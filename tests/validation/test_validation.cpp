@@ -111,7 +111,11 @@ TEST(ValidationUniaxial, FreeBlockFollowsTheClosedFormCurve) {
 
 TEST(ValidationUniaxial, SmallStrainSlopeIsTheTwoDimensionalYoungsModulus) {
   const UniaxialSetup setup;
-  const auto p = run_uniaxial({1.0 + 1e-6}, setup).front();
+  // With a larger level in the list, run_uniaxial solves that first and reaches λ − 1 = 1e-6 from
+  // a stressed state: from rest the rotation about the single pin is a zero-stiffness mode and
+  // the solve would keep a round-off-sized rotation (stretch error ≈ θ²/2 ≈ 3e-11, i.e. 3e-5 of ε).
+  const auto p = run_uniaxial({1.0 + 1e-6, 1.001}, setup).front();
+  ASSERT_EQ(p.lambda, 1.0 + 1e-6);
   ASSERT_TRUE(p.converged);
   const Moduli2D e = small_strain_moduli(setup.material);
   EXPECT_NEAR(p.traction / (p.lambda_fem - 1.0) / e.E, 1.0, 1e-5);
