@@ -58,7 +58,7 @@ struct NewtonSettings {
   FactorReuse factor_reuse = FactorReuse::automatic;
   /// On convergence, make sure the solver holds the unshifted factorization of ∇²E at the returned
   /// x (FactorState::solution), refactorizing if the last one is of another iterate. For callers
-  /// that solve with H(x*) next (sensitivities): one factorization instead of refinement.
+  /// that solve with H(x*) next: solve_equilibrium sets it, so sensitivities are back-substitutions.
   bool factorize_at_solution = false;
 };
 

@@ -37,25 +37,21 @@ Equilibrium solve_equilibrium(const Model& model, const Eigen::VectorXd& u, cons
   eq.u = u;
   eq.x = x_start;
   Eigen::VectorXd x = x_start;
-  eq.report = solve_statics(model, u, x, ws, newton);
+  // Sensitivities solve with H(x*) itself: one back-substitution per right-hand side (the adjoint:
+  // one in all). Newton factorizes H(x*) once at the end unless its last factorization was
+  // already at x* — part of establishing the equilibrium, never of a gradient.
+  NewtonSettings settings = newton;
+  settings.factorize_at_solution = true;
+  eq.report = solve_statics(model, u, x, ws, settings);
   if (!eq.report.converged) {
     eq.message = "statics failed: " + eq.report.message;
     return eq;
   }
-  // Sensitivities solve with H(x*) itself: one back-substitution per right-hand side (the adjoint:
-  // one in all). Newton leaves the factorization of an earlier iterate (or an older one kept for
-  // reuse, or a shifted one) unless its last factorization happened at x*; then H(x*) is
-  // factorized once here, as part of establishing the equilibrium — never per gradient.
-  eq.factor_at_solution = eq.report.factor_state == FactorState::solution && ws.solver.factorized();
-  if (!eq.factor_at_solution) {
-    const Energy energy(model, ws.layout, pin_anchors(model, u));
-    energy.hessian(x, ws.hessian);
-    if (!ws.solver.factorize(ws.hessian)) {
-      eq.message = "the equilibrium is not a strict minimum (Hessian not positive definite)";
-      return eq;
-    }
-    eq.factor_at_solution = true;
+  if (eq.report.factor_state != FactorState::solution || !ws.solver.factorized()) {
+    eq.message = "the equilibrium is not a strict minimum (Hessian not positive definite)";
+    return eq;
   }
+  eq.factor_at_solution = true;
   eq.x = x;
   eq.ok = true;
   return eq;
