@@ -1,8 +1,9 @@
 // SparseCholesky over CHOLMOD. The symbolic analysis (fill-reducing ordering, elimination tree,
 // supernodes) is kept while the pattern stays the same, so each Newton iteration pays only the
 // numeric factorization. CHOLMOD factorizes the permuted matrix P A Pᵀ, kept between calls and
-// filled through a value map, so a factorization allocates no matrix (Impl::permuted). Solves go
-// through cholmod_solve2 with workspace kept between calls, so a solve allocates nothing.
+// filled through a value map, so a factorization allocates no matrix (Impl::permuted). Small
+// factors and single right-hand sides use our own kernels (sparse_kernels.hpp); blocks go through
+// cholmod_solve2 with workspace kept between calls. A solve allocates nothing.
 // Mode::eigen_ldlt puts Eigen's SimplicialLDLT behind the same interface (the benchmark baseline).
 
 #include "softmanip/linear_solver.hpp"
@@ -138,19 +139,18 @@ struct SparseCholesky::Impl {
   cholmod_sparse* permuted = nullptr;
   std::vector<int> perm;    // B = P A Pᵀ: row i of B is row perm[i] of A
   std::vector<int> scatter; // value index in A → value index in B
-  // cholmod_solve2 workspace: solution X and internal Y, E, reused while the sizes stay the same;
-  // `rhs` holds P b. One set per right-hand-side count class (1 or many), so alternating calls do
-  // not reallocate.
+  // cholmod_solve2 workspace for blocks of right-hand sides (single ones use supernodal_solve):
+  // solution X and internal Y, E, reused while the sizes stay the same; `rhs` holds P B.
   struct Workspace {
     cholmod_dense *X = nullptr, *Y = nullptr, *E = nullptr, *rhs = nullptr;
   };
-  mutable Workspace single, multi;
+  mutable Workspace block;
   // Factors CHOLMOD's analysis makes simplicial (small, sparse) are computed by our own kernel
   // (sparse_kernels.hpp): CHOLMOD's per-call set-up cost as much as the arithmetic there.
   SimplicialCholesky simplicial;
   bool own_simplicial = false;
-  // One right-hand side with a supernodal factor: solve_supernodal's scratch (the permuted vector,
-  // and a gather buffer as long as the tallest supernode).
+  // Scratch of the own solves: the permuted right-hand side, and supernodal_solve's gather buffer
+  // (as long as the tallest supernode).
   mutable std::vector<double> rhs_permuted, supernode_rows;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt; // Mode::eigen_ldlt
   bool ldlt_analyzed = false;
@@ -169,7 +169,7 @@ struct SparseCholesky::Impl {
   }
   ~Impl() {
     CholmodScope scope;
-    for (Workspace* w : {&single, &multi}) free_workspace(*w);
+    free_workspace(block);
     if (permuted) cholmod_free_sparse(&permuted, &common);
     if (factor) cholmod_free_factor(&factor, &common);
     cholmod_finish(&common);
@@ -220,7 +220,7 @@ struct SparseCholesky::Impl {
   /// Two analyses: the first picks the fill-reducing permutation P (AMD, postordered) and the
   /// method; the second analyzes B = P A Pᵀ in its natural order, which is what factorize uses.
   void analyze_cholmod(const Eigen::SparseMatrix<double>& A) {
-    for (Workspace* w : {&single, &multi}) free_workspace(*w);
+    free_workspace(block);
     if (permuted) cholmod_free_sparse(&permuted, &common);
     if (factor) cholmod_free_factor(&factor, &common);
     own_simplicial = false;
@@ -251,17 +251,15 @@ struct SparseCholesky::Impl {
 
     common.method[0].ordering = CHOLMOD_NATURAL;
     common.postorder = 0; // P is already postordered
-    common.supernodal = super ? CHOLMOD_SUPERNODAL : CHOLMOD_SIMPLICIAL;
+    common.supernodal = CHOLMOD_SUPERNODAL;
     factor = cholmod_analyze(permuted, &common);
     if (!factor) throw std::runtime_error("CHOLMOD analysis failed (status " + std::to_string(common.status) + ")");
     lnz = common.lnz;
     flops = common.fl;
-    if (factor->is_super) {
-      const int* pi = static_cast<const int*>(factor->pi);
-      int tallest = 0;
-      for (size_t k = 0; k < factor->nsuper; ++k) tallest = std::max(tallest, pi[k + 1] - pi[k]);
-      supernode_rows.assign(tallest, 0.0);
-    }
+    const int* pi = static_cast<const int*>(factor->pi);
+    int tallest = 0;
+    for (size_t k = 0; k < factor->nsuper; ++k) tallest = std::max(tallest, pi[k + 1] - pi[k]);
+    supernode_rows.assign(tallest, 0.0);
   }
 
   /// The pattern of B = P A Pᵀ (lower triangle if `lower`, else upper) and the value scatter map.
@@ -378,7 +376,7 @@ struct SparseCholesky::Impl {
       }
       return;
     }
-    if (cols == 1 && factor->is_super) {
+    if (cols == 1) {
       double* y = rhs_permuted.data();
       for (Eigen::Index i = 0; i < rows; ++i) y[i] = in[perm[i]];
       supernodal_solve(*factor, y, supernode_rows.data());
@@ -386,7 +384,7 @@ struct SparseCholesky::Impl {
       return;
     }
     CholmodScope scope;
-    Workspace& w = cols == 1 ? single : multi;
+    Workspace& w = block;
     auto& c = const_cast<cholmod_common&>(common);
     if (!w.rhs || w.rhs->nrow != static_cast<size_t>(rows) || w.rhs->ncol != static_cast<size_t>(cols)) {
       cholmod_free_dense(&w.rhs, &c);

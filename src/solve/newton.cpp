@@ -88,8 +88,8 @@ void symmetric_lower_times(const Eigen::SparseMatrix<double>& A, const Eigen::Ve
 /// docs/performance.md): a supernodal factorization costs ≈ flops / 16 GFlop/s (BLAS-3, one
 /// thread) plus ≈ 2 µs per supernode, a simplicial one flops / 2.5 GFlop/s; a CG iteration is
 /// memory bound: the two triangular solves stream L twice (16 bytes per nonzero) at ≈ 13 GB/s
-/// while that fits in the last-level cache (≤ 32 MB) and ≈ 7 GB/s beyond, the product streams H (12 bytes per
-/// nonzero) and the vector updates ≈ 80 bytes per row at ≈ 7 GB/s. Measured at 17k triangles:
+/// while that fits in the last-level cache (≤ 32 MB) and ≈ 7 GB/s beyond, the product streams H
+/// (12 bytes per nonzero) and the vector updates ≈ 80 bytes per row at ≈ 7 GB/s. At 17k triangles:
 /// factorization 7.2 ms (model 6.9), CG iteration 1.35 ms (model 1.45); at 200k 154 ms (195) and
 /// 42 ms (40).
 struct ReuseBudget {
