@@ -30,6 +30,16 @@ constexpr int kMaxStepsPerFrame = 4;
 /// Zoom factor per wheel step, and the zoom range relative to the fitted view.
 constexpr double kZoomStep = 1.15;
 
+/// A fixed pseudo-random direction of length-scale 1 per entry (deterministic runs), for pushing a
+/// state off an unstable equilibrium (buckling fold) before re-solving.
+Eigen::VectorXd push_direction(Eigen::Index n) {
+  std::mt19937 rng(20240611u);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  Eigen::VectorXd noise(n);
+  for (Eigen::Index k = 0; k < n; ++k) noise[k] = unit(rng);
+  return noise;
+}
+
 double wrap_angle(double a) {
   constexpr double two_pi = 2.0 * std::numbers::pi;
   a = std::fmod(a + std::numbers::pi, two_pi);
@@ -661,10 +671,7 @@ void AppState::restart_ik() {
 
 bool AppState::snap_to_stable(const Eigen::VectorXd& u, const Eigen::VectorXd& x0, StaticsWorkspace& ws,
                               Equilibrium& eq) {
-  std::mt19937 rng(20240611u);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  Eigen::VectorXd noise(x0.size());
-  for (Eigen::Index k = 0; k < noise.size(); ++k) noise[k] = unit(rng);
+  const Eigen::VectorXd noise = push_direction(x0.size());
   const double size = arrow_length_ / kArrowLengthFraction;
   for (double amplitude : {1e-5, 1e-4, 1e-3}) {
     const Eigen::VectorXd x = x0 + amplitude * size * noise;
@@ -679,11 +686,8 @@ bool AppState::snap_to_stable(const Eigen::VectorXd& u, const Eigen::VectorXd& x
 }
 
 std::unique_ptr<IkState> AppState::start_ik_from_stable_state() {
-  // A fixed pseudo-random direction (deterministic runs), scaled to a small fraction of the size.
-  std::mt19937 rng(20240611u);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  Eigen::VectorXd noise(x_.size());
-  for (Eigen::Index k = 0; k < noise.size(); ++k) noise[k] = unit(rng);
+  // The push direction, scaled to a small fraction of the size.
+  const Eigen::VectorXd noise = push_direction(x_.size());
   const double size = arrow_length_ / kArrowLengthFraction;
   for (double amplitude : {1e-5, 1e-4, 1e-3}) {
     Eigen::VectorXd x = x_ + amplitude * size * noise;
