@@ -74,9 +74,23 @@ def solve_dolfinx(columns, rows, repeats, mu=1024.0, kappa=1024.0, rho=1.0, g=(0
     bc = fem.dirichletbc(zero, ends, V)
     problem = NonlinearProblem(residual, u, bcs=[bc], J=jacobian)
     solver = NewtonSolver(MPI.COMM_WORLD, problem)
+    # The stopping test is absolute: ||F(u)|| <= 1e-8 ||F(0)||. DOLFINx's own relative test divides by
+    # the norm of the first Newton correction, not by the initial residual (NewtonSolver sets
+    # residual0 from dx at iteration 1): with rtol = 1e-8 it stops at 3.3e-6 of the initial residual
+    # on the 1001 x 101 bar after 3 iterations, a looser solve than the one asked for.
+    from dolfinx.fem.petsc import create_vector
+
+    residual_vector = create_vector(problem.L)
+
+    def residual_norm():
+        problem.F(u.vector, residual_vector)
+        return residual_vector.norm()
+
+    u.x.array[:] = 0.0
+    initial = residual_norm()
     solver.convergence_criterion = "residual"
-    solver.rtol = 1e-8
-    solver.atol = 1e-300
+    solver.rtol = 1e-300
+    solver.atol = 1e-8 * initial
     solver.max_it = 50
     ksp = solver.krylov_solver
     opts = PETSc.Options()
@@ -94,7 +108,8 @@ def solve_dolfinx(columns, rows, repeats, mu=1024.0, kappa=1024.0, rho=1.0, g=(0
         if not converged:
             raise RuntimeError("DOLFINx Newton did not converge")
     return {"triangles": len(cells), "dofs": V.dofmap.index_map.size_global * 2, "iterations": int(iterations),
-            "first_ms": 1e3 * times[0], "best_ms": 1e3 * min(times[1:] or times)}
+            "first_ms": 1e3 * times[0], "best_ms": 1e3 * min(times[1:] or times),
+            "residual_reduction": residual_norm() / initial}
 
 
 def solve_softmanip(driver, columns, rows, repeats, extra):
