@@ -35,6 +35,20 @@ public:
   /// nothing is allocated (the solver keeps its workspace), which is what the Newton loop uses.
   void solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) const;
 
+  /// x ≈ (A + shift I)⁻¹ b, for preconditioning (the conjugate gradients of Newton's factorization
+  /// reuse). A supernodal factor with at least single_precision_nonzeros() nonzeros is applied with
+  /// its values rounded to single precision, copied on the first call after each factorization
+  /// (the arithmetic stays double): its solve is memory bound, and the rounding perturbs the
+  /// preconditioned operator only by ≈ ε_single·cond(L) = ε_single·√cond(A). Otherwise exactly
+  /// solve(b, x). x may alias b.
+  void precondition(const Eigen::VectorXd& b, Eigen::VectorXd& x) const;
+  /// Whether precondition uses the single-precision copy for the current analysis.
+  bool single_precision_preconditioner() const;
+  /// The size (nonzeros of L, default 2·10⁶) from which precondition uses single precision.
+  /// Process-wide.
+  static double single_precision_nonzeros();
+  static void set_single_precision_nonzeros(double nonzeros);
+
   /// A copy holding the same analysis and factorization (so a second workspace on the same pattern
   /// skips the symbolic analysis); its analysis and factorization counters start at 0. In
   /// Mode::eigen_ldlt the copy is empty and analyzes on first use.

@@ -152,6 +152,10 @@ struct SparseCholesky::Impl {
   // Scratch of the own solves: the permuted right-hand side, and supernodal_solve's gather buffer
   // (as long as the tallest supernode).
   mutable std::vector<double> rhs_permuted, supernode_rows;
+  // precondition's copy of the supernodal factor's values in single precision, made on first use
+  // after each factorization.
+  mutable std::vector<float> single;
+  mutable bool single_ready = false;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt; // Mode::eigen_ldlt
   bool ldlt_analyzed = false;
   std::vector<int> outer, inner; // pattern of the last analysis
@@ -351,6 +355,26 @@ struct SparseCholesky::Impl {
     return status_ok && common.status == CHOLMOD_OK && factor->minor == factor->n;
   }
 
+  bool uses_single() const {
+    return mode != Mode::eigen_ldlt && !own_simplicial && factor && factor->is_super &&
+           lnz >= SparseCholesky::single_precision_nonzeros();
+  }
+
+  void precondition(const double* in, double* out, Eigen::Index rows) const {
+    if (!uses_single()) return solve_block(in, out, rows, 1);
+    check_solvable(rows);
+    if (!single_ready) {
+      const double* x = static_cast<const double*>(factor->x);
+      single.resize(factor->xsize);
+      for (size_t k = 0; k < factor->xsize; ++k) single[k] = static_cast<float>(x[k]);
+      single_ready = true;
+    }
+    double* y = rhs_permuted.data();
+    for (Eigen::Index i = 0; i < rows; ++i) y[i] = in[perm[i]];
+    supernodal_solve(*factor, single.data(), y, supernode_rows.data());
+    for (Eigen::Index i = 0; i < rows; ++i) out[perm[i]] = y[i];
+  }
+
   void check_solvable(Eigen::Index rows) const {
     if (!ok) throw std::logic_error("SparseCholesky::solve without a successful factorization");
     if (static_cast<size_t>(rows) != outer.size() - 1)
@@ -419,6 +443,7 @@ bool SparseCholesky::factorize(const Eigen::SparseMatrix<double>& A, double shif
     m.remember_pattern(A);
   }
   ++m.factorizations;
+  m.single_ready = false;
   m.ok = m.mode == Mode::eigen_ldlt ? m.factorize_ldlt(A, shift) : m.factorize_cholmod(A, shift);
   m.shift = shift;
   return m.ok;
@@ -450,6 +475,18 @@ SparseCholesky SparseCholesky::clone() const {
 }
 
 void SparseCholesky::invalidate() { impl_->ok = false; }
+void SparseCholesky::precondition(const Eigen::VectorXd& b, Eigen::VectorXd& x) const {
+  if (&x != &b) x.resize(b.size());
+  impl_->precondition(b.data(), x.data(), b.size());
+}
+bool SparseCholesky::single_precision_preconditioner() const { return impl_->uses_single(); }
+namespace {
+// 2·10⁶ nonzeros (16 MB of doubles): below, L stays in the last-level cache, a single-precision
+// solve gains little (10k triangles: 0.38 vs 0.34 ms) and the copy costs half a solve.
+std::atomic<double> g_single_precision_nonzeros{2e6};
+} // namespace
+double SparseCholesky::single_precision_nonzeros() { return g_single_precision_nonzeros.load(); }
+void SparseCholesky::set_single_precision_nonzeros(double nonzeros) { g_single_precision_nonzeros.store(nonzeros); }
 bool SparseCholesky::factorized() const { return impl_->ok; }
 double SparseCholesky::shift() const { return impl_->shift; }
 int SparseCholesky::symbolic_analyses() const { return impl_->analyses; }

@@ -102,7 +102,9 @@ ReuseBudget reuse_budget(const SparseCholesky& solver, const Eigen::SparseMatrix
   const double factor_seconds = solver.supernodal()
                                     ? solver.factorization_flops() / 16e9 + 2e-6 * solver.supernodes()
                                     : solver.factorization_flops() / 2.5e9;
-  const double factor_bytes = 16.0 * solver.factor_nonzeros();
+  // Two passes over L per solve: 8 bytes per nonzero each in double, 4 with the single-precision
+  // preconditioner (SparseCholesky::precondition).
+  const double factor_bytes = (solver.single_precision_preconditioner() ? 8.0 : 16.0) * solver.factor_nonzeros();
   const double iteration_seconds = factor_bytes / (factor_bytes <= 32e6 ? 13e9 : 7e9) +
                                    (12.0 * H.nonZeros() + 80.0 * H.rows()) / 7e9;
   // Spend at most one factorization's worth on an attempt; CG gives up early when its observed
@@ -126,7 +128,7 @@ int preconditioned_cg(const Eigen::SparseMatrix<double>& H, const SparseCholesky
   d.setZero(b.size());
   w.r = b;
   const double r0 = w.r.norm();
-  solver.solve(w.r, w.z);
+  solver.precondition(w.r, w.z);
   w.p = w.z;
   double rz = w.r.dot(w.z);
   for (int k = 1; k <= max_iterations; ++k) {
@@ -142,7 +144,7 @@ int preconditioned_cg(const Eigen::SparseMatrix<double>& H, const SparseCholesky
       const double rate = std::pow(rnorm / r0, 1.0 / k);
       if (!(rate < 1.0) || k + std::log(tolerance / rnorm) / std::log(rate) > max_iterations) return -1;
     }
-    solver.solve(w.r, w.z);
+    solver.precondition(w.r, w.z);
     const double rz_next = w.r.dot(w.z);
     w.p = w.z + (rz_next / rz) * w.p;
     rz = rz_next;

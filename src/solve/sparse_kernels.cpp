@@ -100,20 +100,41 @@ void SimplicialCholesky::solve(double* y) const {
 }
 
 void supernodal_solve(const cholmod_factor& L, double* y, double* t) {
+  supernodal_solve(L, static_cast<const double*>(L.x), y, t);
+}
+
+namespace {
+
+/// Σ a_r b_r in 8 interleaved partial sums, added in a fixed order. One running sum makes the
+/// backward solve latency bound (one dependent add per nonzero of L, ≈ 4 cycles each).
+template <class T>
+double dot(const T* a, const double* b, int n) {
+  double s[8] = {};
+  int r = 0;
+  for (; r + 8 <= n; r += 8)
+    for (int q = 0; q < 8; ++q) s[q] += static_cast<double>(a[r + q]) * b[r + q];
+  double total = ((s[0] + s[4]) + (s[1] + s[5])) + ((s[2] + s[6]) + (s[3] + s[7]));
+  for (; r < n; ++r) total += static_cast<double>(a[r]) * b[r];
+  return total;
+}
+
+} // namespace
+
+template <class T>
+void supernodal_solve(const cholmod_factor& L, const T* x, double* y, double* t) {
   const int* super = static_cast<const int*>(L.super);
   const int* pi = static_cast<const int*>(L.pi);
   const int* px = static_cast<const int*>(L.px);
   const int* s_rows = static_cast<const int*>(L.s);
-  const double* x = static_cast<const double*>(L.x);
   const int nsuper = static_cast<int>(L.nsuper);
   for (int k = 0; k < nsuper; ++k) { // forward: L z = y
     const int k1 = super[k], nscol = super[k + 1] - k1, nsrow = pi[k + 1] - pi[k];
-    const double* Lk = x + px[k]; // column-major, nsrow × nscol
+    const T* Lk = x + px[k]; // column-major, nsrow × nscol
     const int* rows = s_rows + pi[k];
     double* yk = y + k1;
     std::fill(t + nscol, t + nsrow, 0.0);
     for (int j = 0; j < nscol; ++j) {
-      const double* col = Lk + static_cast<size_t>(j) * nsrow;
+      const T* col = Lk + static_cast<size_t>(j) * nsrow;
       const double yj = yk[j] /= col[j];
       for (int i = j + 1; i < nscol; ++i) yk[i] -= col[i] * yj;
       for (int r = nscol; r < nsrow; ++r) t[r] += col[r] * yj;
@@ -122,18 +143,20 @@ void supernodal_solve(const cholmod_factor& L, double* y, double* t) {
   }
   for (int k = nsuper - 1; k >= 0; --k) { // backward: Lᵀ x = z
     const int k1 = super[k], nscol = super[k + 1] - k1, nsrow = pi[k + 1] - pi[k];
-    const double* Lk = x + px[k];
+    const T* Lk = x + px[k];
     const int* rows = s_rows + pi[k];
     double* yk = y + k1;
     for (int r = nscol; r < nsrow; ++r) t[r] = y[rows[r]];
     for (int j = nscol - 1; j >= 0; --j) {
-      const double* col = Lk + static_cast<size_t>(j) * nsrow;
-      double yj = yk[j];
-      for (int r = nscol; r < nsrow; ++r) yj -= col[r] * t[r];
+      const T* col = Lk + static_cast<size_t>(j) * nsrow;
+      double yj = yk[j] - dot(col + nscol, t + nscol, nsrow - nscol);
       for (int i = j + 1; i < nscol; ++i) yj -= col[i] * yk[i];
       yk[j] = yj / col[j];
     }
   }
 }
+
+template void supernodal_solve<double>(const cholmod_factor&, const double*, double*, double*);
+template void supernodal_solve<float>(const cholmod_factor&, const float*, double*, double*);
 
 } // namespace softmanip

@@ -43,5 +43,10 @@ private:
 /// these meshes are small (≈ 10 columns), and the calls cost more than their arithmetic.
 /// `scratch` holds at least as many doubles as the tallest supernode has rows.
 void supernodal_solve(const cholmod_factor& L, double* y, double* scratch);
+/// The same solve with L's values taken from `values` (L.x in CHOLMOD's layout, e.g. rounded to
+/// single precision; the arithmetic stays in double). The solve streams L twice and is memory
+/// bound on large factors, so single-precision values halve its time.
+template <class T>
+void supernodal_solve(const cholmod_factor& L, const T* values, double* y, double* scratch);
 
 } // namespace softmanip

@@ -164,3 +164,43 @@ TEST(SparseCholesky, BlasThreadsSettingIsKept) {
   set_blas_threads(before);
   (void)applied;
 }
+
+TEST(SparseCholesky, SinglePrecisionPreconditionerIsCloseToTheSolveAndFollowsRefactorization) {
+  const double before = SparseCholesky::single_precision_nonzeros();
+  Eigen::SparseMatrix<double> H = bar_hessian(60, 12, 3);
+  const Eigen::MatrixXd A = dense_symmetric(H);
+  SparseCholesky chol(SparseCholesky::Mode::supernodal);
+  ASSERT_TRUE(chol.factorize(H));
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal;
+  Eigen::VectorXd b(H.rows());
+  for (Eigen::Index i = 0; i < b.size(); ++i) b[i] = normal(rng);
+
+  // Below the size threshold precondition is the exact solve, bit for bit.
+  SparseCholesky::set_single_precision_nonzeros(1e300);
+  EXPECT_FALSE(chol.single_precision_preconditioner());
+  Eigen::VectorXd x, y;
+  chol.solve(b, x);
+  chol.precondition(b, y);
+  EXPECT_EQ((x - y).norm(), 0.0);
+
+  // Above it: single-precision values, so close to but not equal to the exact solve; the error is
+  // about ε_single·cond(L) (here cond(A) ≈ 1e9 from the stiff pins, so ≲ 1e-2 relative).
+  SparseCholesky::set_single_precision_nonzeros(0.0);
+  ASSERT_TRUE(chol.single_precision_preconditioner());
+  chol.precondition(b, y);
+  const double relative = (x - y).norm() / x.norm();
+  EXPECT_GT(relative, 0.0);
+  EXPECT_LT(relative, 1e-2);
+  // As a preconditioner: M⁻¹A close to the identity on a random vector.
+  const Eigen::VectorXd Ab = A * b;
+  chol.precondition(Ab, y);
+  EXPECT_LT((y - b).norm() / b.norm(), 1e-2);
+
+  // A new factorization replaces the single-precision copy (the scaled matrix's solve is half).
+  Eigen::SparseMatrix<double> H2 = 2.0 * H;
+  ASSERT_TRUE(chol.factorize(H2));
+  chol.precondition(b, y);
+  EXPECT_LT((2.0 * y - x).norm() / x.norm(), 1e-2);
+  SparseCholesky::set_single_precision_nonzeros(before);
+}
