@@ -1,5 +1,6 @@
 // softmanip's side of bench/fenics_compare.py: the same bar, Newton from rest until the residual is
-// 1e-8 of the initial one, timed. Prints one JSON object.
+// 1e-8 of the initial one, timed. Prints one JSON object. The end columns are fixed as DOLFINx fixes
+// them, by exact pins (Dirichlet conditions); --pin-stiffness K holds them by penalty springs instead.
 //   softmanip_fenics_driver COLUMNS ROWS [REPEATS] [--mode automatic|eigen_ldlt] [--pin-stiffness K]
 
 #include "bench_common.hpp"
@@ -11,6 +12,8 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
+#include <cmath>
 #include <memory>
 #include <string>
 
@@ -33,27 +36,35 @@ int main(int argc, char** argv) {
     else repeats = std::max(1, std::atoi(argv[i]));
   }
   Scene scene = bench::bar_scene(columns, rows);
+  scene.pin_mode = pin_stiffness > 0 ? PinMode::penalty : PinMode::exact;
   if (pin_stiffness > 0) scene.pin_stiffness = pin_stiffness;
   const Model model = build_model(scene);
   NewtonSettings settings;
   if (baseline) settings.factor_reuse = FactorReuse::never;
   bool floor_active = false;
   {
-    // Stop at 1e-8 of the initial residual, as DOLFINx's NewtonSolver(rtol = 1e-8) does — unless
-    // that is below the round-off floor of the stiff pins: a pin's force k (x − p′) carries an
-    // error of k·ε·|x| ≈ 1e6 · 1.1e-16 per pinned dof, ~3e-10 in all, i.e. ~1e-12 of the force
-    // scale s_F, while the initial residual (gravity alone) is only ~3e-5 s_F. Then stop at
-    // 3e-12 s_F, the tightest reliably reachable level (DOLFINx's Dirichlet rows have no such floor).
+    // Stop at 1e-8 of the initial residual, unless that is below the round-off floor of ∇E.
+    // softmanip's state is the absolute position x (|x| ≈ 1 on this bar), so every edge vector
+    // x_b − x_a carries an error ε|x| that a displacement-based code (DOLFINx: |u| ≈ 0.015) does
+    // not have: the elastic forces then scatter by ≈ ε|x|·μ per node, ≈ ε μ |x| √dofs in the norm
+    // (measured at 200k triangles: ‖∇E‖ stalls near 1.1e-10 = 3.4e-8 of the initial 3.2e-3).
+    // Penalty pins add k·ε·|x| per pinned dof (≈ 1e-12 of the force scale s_F at k = 1e6). So the
+    // floor is 4 ε μ |x|_∞ √dofs, plus 3e-12 s_F with penalty pins, and Newton stops at the larger
+    // of it and 1e-8 of the initial residual; the report says which was active.
     StaticsWorkspace ws(model);
     const Energy energy(model, ws.layout, pin_anchors(model, scene.control));
     Eigen::VectorXd g;
     energy.gradient(model.rest, g);
     const double relative = 1e-8 * g.norm() / energy.force_scale();
-    floor_active = relative < 3e-12;
-    settings.tolerance = std::max(relative, 3e-12);
+    double floor = 4.0 * std::numeric_limits<double>::epsilon() * model.material.mu * model.rest.lpNorm<Eigen::Infinity>() *
+                   std::sqrt(static_cast<double>(model.num_dofs())) / energy.force_scale();
+    if (scene.pin_mode == PinMode::penalty) floor += 3e-12;
+    floor_active = relative < floor;
+    settings.tolerance = std::max(relative, floor);
   }
   double first = 0.0, best = 1e300;
   NewtonReport r;
+  NewtonTimings split; // of the best repetition
   for (int k = 0; k < repeats; ++k) {
     // First: everything from scratch (layout, analysis). Later: the analysis kept, no factorization.
     static std::unique_ptr<StaticsWorkspace> ws;
@@ -72,7 +83,10 @@ int main(int argc, char** argv) {
       return 1;
     }
     if (k == 0) first = ms;
-    if (k > 0 || repeats == 1) best = std::min(best, ms);
+    if ((k > 0 || repeats == 1) && ms < best) {
+      best = ms;
+      split = r.timings;
+    }
   }
   std::string history; // ‖∇E‖ / s_F before each Newton iteration and at the end
   for (double g : r.gradient_norms) {
@@ -81,10 +95,12 @@ int main(int argc, char** argv) {
     history += buf;
   }
   std::printf("{\"triangles\": %zu, \"dofs\": %d, \"iterations\": %d, \"factorizations\": %d, \"cg_iterations\": %d, "
-              "\"first_ms\": %.3f, \"best_ms\": %.3f, \"factorization_ms\": %.3f, \"residual_reduction\": %.3g, "
-              "\"pin_floor_active\": %s, \"tolerance\": %.3e, \"relative_gradient_history\": [%s]}\n",
+              "\"first_ms\": %.3f, \"best_ms\": %.3f, \"factorization_ms\": %.3f, "
+              "\"split_ms\": {\"assembly\": %.3f, \"factorization\": %.3f, \"solve\": %.3f, \"line_search\": %.3f}, \"residual_reduction\": %.3g, "
+              "\"pins\": \"%s\", \"round_off_floor_active\": %s, \"tolerance\": %.3e, \"relative_gradient_history\": [%s]}\n",
               model.triangles.size(), model.num_dofs(), r.iterations, r.factorizations, r.linear_iterations, first, best,
-              1e3 * r.timings.factorization, r.gradient_norms.back() / r.gradient_norms.front(),
-              floor_active ? "true" : "false", settings.tolerance, history.c_str());
+              1e3 * split.factorization, 1e3 * (split.gradient + split.hessian), 1e3 * split.factorization,
+              1e3 * split.solve, 1e3 * split.line_search, r.gradient_norms.back() / r.gradient_norms.front(),
+              to_string(scene.pin_mode), floor_active ? "true" : "false", settings.tolerance, history.c_str());
   return 0;
 }

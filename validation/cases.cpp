@@ -391,7 +391,7 @@ PatchResult run_patch(const PatchCase& c, const PatchSetup& setup) {
   std::vector<Eigen::Vector2d> targets;
   for (const Pin& p : model.pins) targets.push_back(exact(p.node));
   Eigen::VectorXd x = model.rest;
-  if (setup.mode == PinMode::exact) {
+  if (setup.mode == BoundaryMode::exact) {
     const PrescribedReport r = solve_prescribed(model, ws, targets, x);
     res.converged = r.converged;
     res.newton_iterations = r.newton_iterations;

@@ -114,7 +114,7 @@ struct PatchCase {
 /// small stretch, large stretch, shear, compression, equibiaxial compression, rotation × stretch.
 std::vector<PatchCase> patch_cases();
 
-enum class PinMode {
+enum class BoundaryMode {
   exact, ///< boundary positions imposed exactly (solve_prescribed)
   plain, ///< plain penalty pins with anchors at F X + c (error ≈ reaction / k)
 };
@@ -141,7 +141,7 @@ struct PatchSetup {
   double jitter = 0.3;
   unsigned long long seed = 2024;
   Eigen::Vector2d translation{0.3, -0.2};
-  PinMode mode = PinMode::exact;
+  BoundaryMode mode = BoundaryMode::exact;
   double pin_stiffness = 1e6;
 };
 PatchResult run_patch(const PatchCase& c, const PatchSetup& setup = {});

@@ -159,7 +159,7 @@ void patch_section(Report& R, const Options& o, const fs::path& img) {
   Table p{{"F", "k / μ", "max boundary error", "predicted max ‖P ñ_i‖/k", "max interior error", "rel. energy error"}};
   for (double k : {1e6, 1e7}) {
     PatchSetup plain;
-    plain.mode = PinMode::plain;
+    plain.mode = BoundaryMode::plain;
     plain.pin_stiffness = k;
     for (const auto& c : patch_cases()) {
       const PatchResult r = run_patch(c, plain);

@@ -25,7 +25,8 @@ struct DerivativeCheckSettings {
   int max_dofs = 400;       ///< check at most this many dofs (a fixed-seed random subset on big meshes)
 };
 
-/// Checks every term selected in `energy.terms()` separately, then their sum ("total").
+/// Checks every term selected in `energy.terms()` separately, then their sum ("total"). With exact
+/// pins only the free dofs are perturbed and the (empty) pin term is left out.
 /// Relative errors divide by max(‖exact‖_∞, 1e-4 · force_scale), so a derivative that vanishes
 /// (the elastic gradient at rest) is judged against the problem's force scale, not against zero.
 std::vector<DerivativeCheck> check_derivatives(const Energy& energy, const Eigen::VectorXd& x,

@@ -4,7 +4,7 @@
 /// derivatives, assembled from per-element kernels (src/energy/).
 ///
 ///   E_FEM     = Σ_t A_t Ψ(F_t),  F_t = Ds(x) Dm⁻¹, Ψ neo-Hookean (docs/model.md); +∞ if any J ≤ 0
-///   E_pins    = Σ_j k/2 ‖x_{n_j} − p′_j‖²
+///   E_pins    = Σ_j k/2 ‖x_{n_j} − p′_j‖²   (penalty pins; with exact pins x_{n_j} = p′_j instead)
 ///   E_ext     = −Σ_i f_i · x_i     (gravity m_i g and nodal loads)
 ///   E_inertia = 1/(2h²) ‖x − x̂‖²_M (implicit Euler, x̂ = x_{k−1} + h v_{k−1})
 
@@ -51,13 +51,25 @@ public:
   Energy(const Model& model, const HessianLayout& layout, Eigen::VectorXd anchors,
          const Inertia* inertia = nullptr, unsigned terms = term_all);
 
-  /// E(x); +∞ when a triangle has J ≤ 0.
+  /// E(x); +∞ when a triangle has J ≤ 0. With exact pins there is no pin term: x is taken to
+  /// satisfy the constraints (place_pinned puts it there).
   double value(const Eigen::VectorXd& x) const;
-  /// ∇E(x) into g (resized). Undefined (not called by the solvers) where value is +∞.
+  /// ∇E(x) into g (resized). Undefined (not called by the solvers) where value is +∞. With exact
+  /// pins the pinned dofs' components are 0: the gradient on the constraint set x_p = p′.
   void gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const;
   /// ∇²E(x) written into the values of H, which must carry the layout's pattern (lower triangle).
-  /// project_psd: project each element's d²Ψ/dF² onto the PSD cone first.
+  /// project_psd: project each element's d²Ψ/dF² onto the PSD cone first. With exact pins the
+  /// pinned dofs are decoupled: their rows and columns are zero but for μ on the diagonal, so a
+  /// Newton step never moves them and the free block is the Hessian restricted to the free dofs.
   void hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>& H, bool project_psd = false) const;
+
+  /// Whether the pins are exact constraints (the model's pin_mode, with the pin term selected).
+  bool exact_pins() const;
+  /// The same energy with the pins as springs of the model's pin_stiffness whatever its pin_mode
+  /// (how Newton approaches exact pins that one jump cannot reach, newton.hpp).
+  Energy with_penalty_pins() const;
+  /// Sets the pinned dofs of x to the anchors (x_p = p′); other dofs unchanged.
+  void place_pinned(Eigen::VectorXd& x) const;
 
   const Model& model() const { return model_; }
   const HessianLayout& layout() const { return layout_; }
@@ -76,6 +88,7 @@ private:
   Eigen::VectorXd anchors_;
   const Inertia* inertia_;
   unsigned terms_;
+  bool penalty_pins_ = false; ///< springs even if the model's pins are exact (with_penalty_pins)
   std::shared_ptr<const AssemblyPlan> plan_; ///< null for small meshes (serial loops)
 };
 

@@ -29,6 +29,7 @@ struct Model {
   Eigen::VectorXd external_force;              ///< gravity m_i g plus loads, length 2N
   Material material;
   double pin_stiffness = 0.0;
+  PinMode pin_mode = PinMode::penalty; ///< exact: pinned nodes sit on their anchors (Dirichlet)
   std::vector<Pin> pins;
   std::vector<Eigen::Vector2d> handle_centers; ///< c_h per handle
   int num_handles() const { return static_cast<int>(handle_centers.size()); }
@@ -55,6 +56,9 @@ struct HessianLayout {
   Eigen::SparseMatrix<double> matrix;              ///< 2N × 2N, lower triangle, pattern only
   std::vector<std::array<int, 21>> triangle_slots; ///< per triangle, value index of local (a ≥ b) pairs
   std::vector<int> diagonal_slots;                 ///< value index of (i, i) for every dof
+  /// With exact pins: the off-diagonal value indices in a pinned dof's row or column (zeroed by
+  /// the assembly, which decouples those dofs). Empty with penalty pins.
+  std::vector<int> pinned_offdiagonal_slots;
 };
 HessianLayout make_hessian_layout(const Model& model);
 

@@ -83,6 +83,7 @@ struct NewtonReport {
   int reused_factorizations = 0; ///< iterations solved by CG preconditioned with an older factorization
   int linear_iterations = 0;    ///< CG iterations over all iterations (0 without reuse)
   FactorState factor_state = FactorState::none;
+  bool penalty_approach = false; ///< exact pins reached via a spring solution (one jump would invert)
   NewtonTimings timings;
   std::vector<double> gradient_norms; ///< ‖∇E‖ before each iteration and at the end
   std::string message;          ///< why it stopped, in words
@@ -90,6 +91,10 @@ struct NewtonReport {
 
 /// Minimizes E from x. On success x holds the minimizer; on failure x is left unchanged and the
 /// report says why (non-finite start, line-search failure, factorization failure, iteration limit).
+/// With exact pins (Energy::exact_pins) the pinned dofs are first put on their anchors; if that
+/// jump would invert triangles, Newton first solves with the pins as springs and jumps from there
+/// (report.penalty_approach; iterations and factorizations count both solves, the timings the
+/// last).
 /// `solver` keeps the last factorization: report.factor_state says of which Hessian. With
 /// FactorReuse::never it is the last iterate's before convergence; with reuse it may be older.
 NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCholesky& solver,

@@ -20,6 +20,15 @@ struct Material {
   double kappa = 1024.0; ///< bulk-like modulus κ [energy / area], > 0
 };
 
+/// How handle nodes are held. penalty: zero-length springs of stiffness pin_stiffness to their
+/// anchors (the course model; the manipulation gradients differentiate through them). exact: the
+/// nodes are placed on their anchors (Dirichlet conditions): the solvers keep those dofs fixed and
+/// the residual has no pin terms, so it has no round-off floor of k·ε·|x| and no ill-conditioning
+/// from a large k. Statics and dynamics only; manipulation needs penalty pins.
+enum class PinMode { penalty, exact };
+const char* to_string(PinMode m);
+bool from_string(const std::string& s, PinMode& m);
+
 /// A rigid handle: pinned nodes whose anchors follow p′_j(u) = c + t + R(θ)(X_j − c).
 struct Handle {
   std::vector<int> nodes;  ///< pinned nodes (indices into the mesh), non-empty
@@ -48,6 +57,7 @@ struct Scene {
   double density = 1.0;                          ///< mass per area ρ, > 0
   Eigen::Vector2d gravity{0.0, -10.0};           ///< gravitational acceleration g [length / time²]
   double pin_stiffness = 1e6;                    ///< k of every handle pin [energy / length²], > 0
+  PinMode pin_mode = PinMode::penalty;           ///< springs (penalty) or Dirichlet conditions (exact)
   std::vector<Handle> handles;                   ///< any number, including zero
   std::vector<Load> loads;
   std::vector<Feature> features;                 ///< IK feature points

@@ -16,6 +16,7 @@ Model build_model(const Scene& scene) {
   m.triangles = mesh.triangles;
   m.material = scene.material;
   m.pin_stiffness = scene.pin_stiffness;
+  m.pin_mode = scene.pin_mode;
   m.mass = Eigen::VectorXd::Zero(m.num_nodes);
   m.Dm_inv.reserve(mesh.triangles.size());
   m.area.reserve(mesh.triangles.size());
@@ -125,6 +126,13 @@ HessianLayout make_hessian_layout(const Model& model) {
         const int ga = dof(model.triangles[e], a), gb = dof(model.triangles[e], b);
         L.triangle_slots[e][k++] = slot(std::max(ga, gb), std::min(ga, gb));
       }
+  }
+  if (model.pin_mode == PinMode::exact) {
+    std::vector<bool> pinned(n, false);
+    for (const Pin& pin : model.pins) pinned[2 * pin.node] = pinned[2 * pin.node + 1] = true;
+    for (int col = 0; col < n; ++col)
+      for (int k = outer[col]; k < outer[col + 1]; ++k)
+        if (inner[k] != col && (pinned[col] || pinned[inner[k]])) L.pinned_offdiagonal_slots.push_back(k);
   }
   return L;
 }

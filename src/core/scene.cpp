@@ -127,6 +127,18 @@ void validate_handles(const Scene& s) {
     }
     require_finite(handle.center, path + "/center");
   }
+  if (s.pin_mode != PinMode::exact) return;
+  // Exact pins put a node on its anchor: a node on two handles would have two places to be.
+  std::vector<int> holder(n, -1);
+  for (size_t h = 0; h < s.handles.size(); ++h)
+    for (size_t k = 0; k < s.handles[h].nodes.size(); ++k) {
+      const int i = s.handles[h].nodes[k];
+      if (holder[i] >= 0)
+        throw InputError(index_path(index_path("/handles", h) + "/nodes", k),
+                         "node " + std::to_string(i) + " is also on handle " + std::to_string(holder[i]) +
+                             "; with pin_mode \"exact\" a node can be held by one handle only");
+      holder[i] = static_cast<int>(h);
+    }
 }
 
 void validate_features(const Scene& s) {

@@ -42,6 +42,11 @@ constexpr std::pair<RegularizerKind, const char*> kRegularizerNames[] = {
     {RegularizerKind::elastic, "elastic"},
 };
 
+constexpr std::pair<PinMode, const char*> kPinModeNames[] = {
+    {PinMode::penalty, "penalty"},
+    {PinMode::exact, "exact"},
+};
+
 template <class Enum, size_t N> const char* name_of(const std::pair<Enum, const char*> (&table)[N], Enum e) {
   for (const auto& [value, name] : table)
     if (value == e) return name;
@@ -67,6 +72,8 @@ template <class Enum, size_t N> std::string name_list(const std::pair<Enum, cons
 } // namespace
 
 const char* to_string(IkMethod m) { return name_of(kMethodNames, m); }
+const char* to_string(PinMode m) { return name_of(kPinModeNames, m); }
+bool from_string(const std::string& s, PinMode& m) { return value_of(kPinModeNames, s, m); }
 const char* to_string(GradientPath p) { return name_of(kGradientNames, p); }
 const char* to_string(RegularizerKind k) { return name_of(kRegularizerNames, k); }
 bool from_string(const std::string& s, IkMethod& m) { return value_of(kMethodNames, s, m); }
@@ -662,7 +669,7 @@ std::vector<Eigen::Vector2d> rest_positions(const std::vector<Feature>& features
 Scene scene_from_json(const json& doc) {
   expect_object(doc, "");
   check_keys(doc, "",
-             {"name", "description", "mesh", "material", "density", "gravity", "pin_stiffness", "handles", "loads",
+             {"name", "description", "mesh", "material", "density", "gravity", "pin_stiffness", "pin_mode", "handles", "loads",
               "features", "targets", "control", "timestep", "ik"});
   for (const char* key : {"name", "description"})
     if (const json* v = member(doc, key)) read_string(*v, child("", key));
@@ -678,6 +685,7 @@ Scene scene_from_json(const json& doc) {
   if (const json* v = member(doc, "density")) s.density = read_positive(*v, "/density");
   if (const json* v = member(doc, "gravity")) s.gravity = read_vec2(*v, "/gravity");
   if (const json* v = member(doc, "pin_stiffness")) s.pin_stiffness = read_positive(*v, "/pin_stiffness");
+  if (const json* v = member(doc, "pin_mode")) s.pin_mode = read_name(*v, "/pin_mode", "pin mode", kPinModeNames);
   if (const json* v = member(doc, "timestep")) s.timestep = read_positive(*v, "/timestep");
 
   // An explicit mesh has no natural "ends": it gets handles and features only if it names them.
@@ -738,6 +746,7 @@ ordered_json scene_json(const Scene& s) {
   doc["density"] = s.density;
   doc["gravity"] = vec2_json(s.gravity);
   doc["pin_stiffness"] = s.pin_stiffness;
+  doc["pin_mode"] = to_string(s.pin_mode);
   doc["handles"] = handles;
   doc["loads"] = loads;
   doc["features"] = features;

@@ -153,7 +153,7 @@ double Energy::value(const Eigen::VectorXd& x) const {
     E = elastic_energy(model_, x);
     if (!std::isfinite(E)) return E;
   }
-  if (terms_ & term_pins)
+  if ((terms_ & term_pins) && !exact_pins())
     for (size_t j = 0; j < model_.pins.size(); ++j)
       E += pin_energy(node(x, model_.pins[j].node), anchors_.segment<2>(2 * j), model_.pin_stiffness);
   if (terms_ & term_external) E -= model_.external_force.dot(x);
@@ -174,7 +174,7 @@ void Energy::gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const {
     else
       add_elastic_gradient(model_, x, 1.0, g);
   }
-  if (terms_ & term_pins)
+  if ((terms_ & term_pins) && !exact_pins())
     for (size_t j = 0; j < model_.pins.size(); ++j) {
       const int i = model_.pins[j].node;
       g.segment<2>(2 * i) += pin_gradient(node(x, i), anchors_.segment<2>(2 * j), model_.pin_stiffness);
@@ -185,6 +185,22 @@ void Energy::gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const {
     for (int i = 0; i < model_.num_nodes; ++i)
       g.segment<2>(2 * i) += model_.mass[i] / h2 * (node(x, i) - node(inertia_->predicted, i));
   }
+  if (exact_pins())
+    for (const Pin& pin : model_.pins) g.segment<2>(2 * pin.node).setZero();
+}
+
+bool Energy::exact_pins() const {
+  return model_.pin_mode == PinMode::exact && (terms_ & term_pins) && !penalty_pins_;
+}
+
+Energy Energy::with_penalty_pins() const {
+  Energy e = *this;
+  e.penalty_pins_ = true;
+  return e;
+}
+
+void Energy::place_pinned(Eigen::VectorXd& x) const {
+  for (size_t j = 0; j < model_.pins.size(); ++j) x.segment<2>(2 * model_.pins[j].node) = anchors_.segment<2>(2 * j);
 }
 
 void Energy::hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>& H, bool project) const {
@@ -206,7 +222,7 @@ void Energy::hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>& H, b
     else
       for (size_t e = 0; e < model_.triangles.size(); ++e) add_element(e);
   }
-  if (terms_ & term_pins)
+  if ((terms_ & term_pins) && !exact_pins())
     for (const Pin& pin : model_.pins) {
       val[layout_.diagonal_slots[2 * pin.node]] += model_.pin_stiffness;
       val[layout_.diagonal_slots[2 * pin.node + 1]] += model_.pin_stiffness;
@@ -217,6 +233,12 @@ void Energy::hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>& H, b
       val[layout_.diagonal_slots[2 * i]] += model_.mass[i] / h2;
       val[layout_.diagonal_slots[2 * i + 1]] += model_.mass[i] / h2;
     }
+  }
+  if (exact_pins()) {
+    // Decoupled pinned dofs: μ on the diagonal keeps H's scale (its entries are O(μ) in 2D).
+    for (int k : layout_.pinned_offdiagonal_slots) val[k] = 0.0;
+    for (const Pin& pin : model_.pins)
+      for (int d = 0; d < 2; ++d) val[layout_.diagonal_slots[2 * pin.node + d]] = model_.material.mu;
   }
 }
 

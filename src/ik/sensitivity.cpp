@@ -7,7 +7,21 @@
 
 namespace softmanip {
 
+namespace {
+
+/// The analytic sensitivities differentiate the pin springs; exact pins (Dirichlet conditions)
+/// would need the lifting −H_fp ∂p′/∂u instead, which is not implemented.
+void require_penalty_pins(const Model& model) {
+  if (model.pin_mode == PinMode::exact)
+    throw InputError("/pin_mode", "analytic IK gradients need penalty pins (pin_mode \"penalty\"); exact pins "
+                                  "are supported by statics and dynamics, and by the finite-difference gradient "
+                                  "fd-objective");
+}
+
+} // namespace
+
 Eigen::MatrixXd force_control_jacobian(const Model& model, const Eigen::VectorXd& u) {
+  require_penalty_pins(model);
   // F = −∇E and ∇_{x_i} E_pin = k (x_i − p′_j(u)), so ∂F_i/∂u = k ∂p′_j/∂u.
   const Eigen::MatrixXd dp = pin_anchors_jacobian(model, u);
   Eigen::MatrixXd G = Eigen::MatrixXd::Zero(model.num_dofs(), model.num_controls());
@@ -18,6 +32,7 @@ Eigen::MatrixXd force_control_jacobian(const Model& model, const Eigen::VectorXd
 
 Eigen::VectorXd force_control_jacobian_transpose_times(const Model& model, const Eigen::VectorXd& u,
                                                        const Eigen::VectorXd& lambda) {
+  require_penalty_pins(model);
   const int H = model.num_handles();
   Eigen::VectorXd out = Eigen::VectorXd::Zero(3 * H);
   for (const Pin& pin : model.pins) {

@@ -60,13 +60,22 @@ DerivativeCheck check_one(const Energy& E, const Eigen::VectorXd& x, const std::
 
 std::vector<DerivativeCheck> check_derivatives(const Energy& energy, const Eigen::VectorXd& x,
                                                const DerivativeCheckSettings& s) {
-  const std::vector<int> dofs = checked_dofs(static_cast<int>(x.size()), s.max_dofs);
+  std::vector<int> dofs = checked_dofs(static_cast<int>(x.size()), s.max_dofs);
+  // Exact pins: E lives on the constraint set x_p = p′, so only free directions are checked (the
+  // pinned dofs' gradient rows are 0 and their Hessian rows decoupled on both sides), and the pin
+  // term, which has no energy then, is not listed.
+  const bool exact = energy.exact_pins();
+  if (exact) {
+    std::vector<bool> pinned(x.size(), false);
+    for (const Pin& pin : energy.model().pins) pinned[2 * pin.node] = pinned[2 * pin.node + 1] = true;
+    std::erase_if(dofs, [&](int i) { return pinned[i]; });
+  }
   // A central difference of E carries a round-off error of about ε_mach·Σ|terms|/ε, which at rest
   // (where ∇E_FEM vanishes) is ~1e-8 of the force scale; below this floor errors count as absolute.
   const double floor = std::max(1e-4 * energy.force_scale(), 1e-300);
   std::vector<DerivativeCheck> out;
   for (EnergyTerm t : {term_elastic, term_pins, term_external, term_inertia})
-    if (energy.terms() & t) out.push_back(check_one(energy.restricted(t), x, dofs, floor, s, term_name(t)));
+    if ((energy.terms() & t) && !(exact && t == term_pins)) out.push_back(check_one(energy.restricted(t), x, dofs, floor, s, term_name(t)));
   out.push_back(check_one(energy, x, dofs, floor, s, "total"));
   return out;
 }

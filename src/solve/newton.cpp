@@ -280,10 +280,8 @@ FactorState factor_state(const SparseCholesky& solver, const NewtonState& st, co
   return FactorState::older;
 }
 
-} // namespace
-
-NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCholesky& solver,
-                             Eigen::SparseMatrix<double>& H, const NewtonSettings& s) {
+NewtonReport minimize_from(const Energy& energy, Eigen::VectorXd& x, SparseCholesky& solver,
+                           Eigen::SparseMatrix<double>& H, const NewtonSettings& s) {
   NewtonReport r;
   Timer total(r.timings.total);
   r.force_scale = energy.force_scale();
@@ -356,6 +354,41 @@ NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCho
   m << "converged in " << r.iterations << " iterations";
   r.message = m.str();
   x = st.x;
+  return r;
+}
+
+} // namespace
+
+NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCholesky& solver,
+                             Eigen::SparseMatrix<double>& H, const NewtonSettings& s) {
+  if (!energy.exact_pins()) return minimize_from(energy, x, solver, H, s);
+  // Exact pins: Newton runs on the constraint set, so the pinned dofs first jump to their anchors.
+  // When that inverts triangles (a large handle move), the pins are first approached as springs:
+  // the penalty solution is within reaction / k of the anchors, and the jump from there is tiny.
+  Eigen::VectorXd y = x;
+  energy.place_pinned(y);
+  NewtonReport approach;
+  if (x.allFinite() && !std::isfinite(energy.value(y))) {
+    y = x;
+    approach = minimize_from(energy.with_penalty_pins(), y, solver, H, s);
+    if (!approach.converged) {
+      approach.message = "approaching the exact pins by springs: " + approach.message;
+      return approach;
+    }
+    energy.place_pinned(y);
+    if (!std::isfinite(energy.value(y))) {
+      approach.converged = false;
+      approach.message = "the exact pins invert triangles even from the spring solution";
+      return approach;
+    }
+  }
+  NewtonReport r = minimize_from(energy, y, solver, H, s);
+  r.iterations += approach.iterations;
+  r.factorizations += approach.factorizations;
+  r.reused_factorizations += approach.reused_factorizations;
+  r.linear_iterations += approach.linear_iterations;
+  r.penalty_approach = approach.iterations > 0;
+  if (r.converged) x = y;
   return r;
 }
 

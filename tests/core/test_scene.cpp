@@ -2,6 +2,7 @@
 // each at its JSON pointer), the example scenes in scenes/, and the JSON round trip.
 
 #include "softmanip/ik_settings.hpp"
+#include "softmanip/model.hpp"
 #include "softmanip/scene.hpp"
 
 #include <gtest/gtest.h>
@@ -31,6 +32,7 @@ void expect_same_scene(const Scene& a, const Scene& b) {
   EXPECT_EQ(a.density, b.density);
   EXPECT_EQ(a.gravity, b.gravity);
   EXPECT_EQ(a.pin_stiffness, b.pin_stiffness);
+  EXPECT_EQ(a.pin_mode, b.pin_mode);
   ASSERT_EQ(a.handles.size(), b.handles.size());
   for (size_t h = 0; h < a.handles.size(); ++h) {
     EXPECT_EQ(a.handles[h].nodes, b.handles[h].nodes) << "handle " << h;
@@ -445,6 +447,21 @@ TEST(RoundTrip, NonDefaultSettingsAndControl) {
   s.ik.fd_step = 1e-5;
   s.gravity = Eigen::Vector2d(0.1, 1.0 / 3.0);
   expect_same_scene(parse_scene(scene_to_json(s)), s);
+}
+
+TEST(ParseScene, PinMode) {
+  EXPECT_EQ(parse_scene("{}").pin_mode, PinMode::penalty);
+  Scene s = parse_scene(R"({"pin_mode": "exact"})");
+  EXPECT_EQ(s.pin_mode, PinMode::exact);
+  expect_same_scene(parse_scene(scene_to_json(s)), s);
+  EXPECT_EQ(build_model(s).pin_mode, PinMode::exact);
+  expect_error(R"({"pin_mode": "hard"})", "/pin_mode", {"unknown pin mode 'hard'", "penalty, exact"});
+  expect_error(R"({"pin_mode": 1})", "/pin_mode", {"expected a string"});
+  // Exact pins: a node on two handles has two places to be. Penalty pins just add the springs.
+  const std::string shared = R"("handles": [{"nodes": [0, 1]}, {"nodes": [1, 2]}])";
+  EXPECT_NO_THROW(parse_scene("{" + shared + "}"));
+  expect_error(R"({"pin_mode": "exact", )" + shared + "}", "/handles/1/nodes/0",
+               {"node 1 is also on handle 0", "one handle only"});
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -83,7 +83,7 @@ INSTANTIATE_TEST_SUITE_P(AllDeformations, ValidationPatch, ::testing::Range(0, 6
 
 TEST(ValidationPatchPins, PlainPinsMissTheBoundaryByReactionOverStiffness) {
   PatchSetup s;
-  s.mode = PinMode::plain;
+  s.mode = BoundaryMode::plain;
   const PatchCase c = patch_cases()[1]; // large stretch
   s.pin_stiffness = 1e6;
   const PatchResult a = run_patch(c, s);

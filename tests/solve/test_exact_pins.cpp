@@ -1,0 +1,195 @@
+// Exact pins (PinMode::exact): handle nodes placed on their anchors as Dirichlet conditions.
+// Statics and dynamics keep them there exactly, the free dofs balance to a residual without the
+// penalty's round-off floor, large handle moves are reached through a spring solution, the
+// derivatives are checked on the constraint set, and the analytic IK gradients refuse them with a clear error.
+
+#include "softmanip/derivative_check.hpp"
+#include "softmanip/dynamics.hpp"
+#include "softmanip/ik.hpp"
+#include "softmanip/newton.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace softmanip;
+
+namespace {
+
+Scene bar(int columns, int rows, PinMode mode) {
+  BarSpec spec;
+  spec.columns = columns;
+  spec.rows = rows;
+  Scene s = bar_scene(spec);
+  s.pin_mode = mode;
+  return s;
+}
+
+/// Largest |x_p − p′| over the pinned dofs.
+double pin_gap(const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& anchors) {
+  double gap = 0.0;
+  for (size_t j = 0; j < model.pins.size(); ++j)
+    gap = std::max(gap, (node(x, model.pins[j].node) - anchors.segment<2>(2 * j)).lpNorm<Eigen::Infinity>());
+  return gap;
+}
+
+} // namespace
+
+TEST(ExactPins, StaticsHoldsTheAnchorsExactlyAndAgreesWithStiffSprings) {
+  Scene scene = bar(30, 4, PinMode::exact);
+  scene.control << 0.0, 0.0, -0.05, 0.02, 0.0, 0.2; // right handle moved and turned
+  const Model model = build_model(scene);
+  StaticsWorkspace ws(model);
+  Eigen::VectorXd x = model.rest;
+  NewtonSettings settings;
+  settings.tolerance = 1e-12;
+  const NewtonReport r = solve_statics(model, scene.control, x, ws, settings);
+  ASSERT_TRUE(r.converged) << r.message;
+  const Eigen::VectorXd anchors = pin_anchors(model, scene.control);
+  EXPECT_EQ(pin_gap(model, x, anchors), 0.0);
+  // The free dofs balance: the full gradient without the pin springs vanishes off the pins.
+  const Energy energy(model, ws.layout, anchors);
+  Eigen::VectorXd g;
+  energy.gradient(x, g);
+  EXPECT_LE(g.norm(), 1e-12 * energy.force_scale());
+  const Energy elastic_and_gravity = energy.restricted(term_elastic | term_external);
+  Eigen::VectorXd g_full;
+  elastic_and_gravity.gradient(x, g_full);
+  double reaction = 0.0;
+  for (const Pin& pin : model.pins) {
+    reaction = std::max(reaction, node(g_full, pin.node).norm());
+    node(g_full, pin.node).setZero();
+  }
+  EXPECT_LE(g_full.norm(), 1e-12 * energy.force_scale());
+  EXPECT_GT(reaction, 0.0); // the pins do carry load
+
+  // Penalty pins of growing stiffness approach the exact solution as O(reaction / k).
+  double previous = 1e300;
+  for (double k : {1e5, 1e6, 1e7}) {
+    Scene penalty = scene;
+    penalty.pin_mode = PinMode::penalty;
+    penalty.pin_stiffness = k;
+    const Model pm = build_model(penalty);
+    StaticsWorkspace pws(pm);
+    Eigen::VectorXd xp = pm.rest;
+    ASSERT_TRUE(solve_statics(pm, penalty.control, xp, pws).converged);
+    const double difference = (xp - x).lpNorm<Eigen::Infinity>();
+    EXPECT_LT(difference, 20.0 * reaction / k) << "k = " << k;
+    EXPECT_LT(difference, 0.2 * previous) << "k = " << k; // ≈ 10× closer per decade
+    previous = difference;
+  }
+}
+
+TEST(ExactPins, ResidualReachesFarBelowThePenaltyFloor) {
+  // With k = 1e6 springs ‖∇E‖ cannot go below ≈ k·ε·|x| per pinned dof; exact pins have no such floor.
+  const Scene scene = bar(120, 12, PinMode::exact);
+  const Model model = build_model(scene);
+  StaticsWorkspace ws(model);
+  Eigen::VectorXd x = model.rest;
+  NewtonSettings tight;
+  tight.tolerance = 1e-13;
+  const NewtonReport exact = solve_statics(model, scene.control, x, ws, tight);
+  ASSERT_TRUE(exact.converged) << exact.message << " " << exact.gradient_norm / exact.force_scale;
+  EXPECT_LE(exact.gradient_norm, 1e-13 * exact.force_scale);
+
+  Scene penalty = scene;
+  penalty.pin_mode = PinMode::penalty;
+  const Model pm = build_model(penalty);
+  StaticsWorkspace pws(pm);
+  Eigen::VectorXd xp = pm.rest;
+  tight.max_iterations = 30;
+  const NewtonReport floor = solve_statics(pm, penalty.control, xp, pws, tight);
+  EXPECT_FALSE(floor.converged) << "penalty pins reached " << floor.gradient_norm / floor.force_scale;
+}
+
+TEST(ExactPins, LargeHandleMoveIsReachedThroughSprings) {
+  Scene scene = bar(30, 4, PinMode::exact);
+  scene.control << 0.0, 0.0, 0.0, 0.0, 0.0, 2.5; // right end turned by 2.5 rad in one go
+  const Model model = build_model(scene);
+  StaticsWorkspace ws(model);
+  Eigen::VectorXd x = model.rest;
+  // Jumping the pins to their anchors would invert triangles next to the handle.
+  {
+    const Energy energy(model, ws.layout, pin_anchors(model, scene.control));
+    Eigen::VectorXd jumped = x;
+    energy.place_pinned(jumped);
+    ASSERT_FALSE(std::isfinite(energy.value(jumped)));
+  }
+  const NewtonReport r = solve_statics(model, scene.control, x, ws);
+  ASSERT_TRUE(r.converged) << r.message;
+  EXPECT_TRUE(r.penalty_approach);
+  EXPECT_EQ(pin_gap(model, x, pin_anchors(model, scene.control)), 0.0);
+  EXPECT_TRUE(std::isfinite(elastic_energy(model, x)));
+}
+
+TEST(ExactPins, FailedPlacementIsReportedAndLeavesTheStateUnchanged) {
+  Scene scene = bar(30, 4, PinMode::exact);
+  scene.control << 0.0, 0.0, -1.2, 0.0, 0.0, 0.0; // right end pushed past the left one: no valid body
+  const Model model = build_model(scene);
+  StaticsWorkspace ws(model);
+  Eigen::VectorXd x = model.rest;
+  NewtonSettings settings;
+  settings.max_iterations = 40;
+  const NewtonReport r = solve_statics(model, scene.control, x, ws, settings);
+  EXPECT_FALSE(r.converged);
+  EXPECT_FALSE(r.message.empty());
+  EXPECT_EQ((x - model.rest).norm(), 0.0);
+}
+
+TEST(ExactPins, DerivativesCheckOnTheConstraintSet) {
+  Scene scene = bar(12, 3, PinMode::exact);
+  scene.control << 0.0, 0.0, -0.02, 0.01, 0.0, 0.1;
+  const Model model = build_model(scene);
+  const HessianLayout layout = make_hessian_layout(model);
+  const Energy energy(model, layout, pin_anchors(model, scene.control));
+  Eigen::VectorXd x = model.rest;
+  for (Eigen::Index i = 0; i < x.size(); ++i) x[i] += 1e-3 * std::sin(7.0 * i);
+  energy.place_pinned(x);
+  const auto checks = check_derivatives(energy, x);
+  for (const auto& c : checks) {
+    EXPECT_NE(c.term, "pins");
+    EXPECT_TRUE(c.passed) << c.term << ": gradient " << c.gradient_rel_error << ", Hessian " << c.hessian_rel_error;
+  }
+  // Pinned rows: zero gradient, decoupled Hessian with μ on the diagonal.
+  Eigen::VectorXd g;
+  energy.gradient(x, g);
+  Eigen::SparseMatrix<double> H = layout.matrix;
+  energy.hessian(x, H);
+  const Eigen::MatrixXd dense = Eigen::MatrixXd(H).selfadjointView<Eigen::Lower>();
+  for (const Pin& pin : model.pins)
+    for (int d = 0; d < 2; ++d) {
+      const int i = 2 * pin.node + d;
+      EXPECT_EQ(g[i], 0.0);
+      EXPECT_EQ(dense(i, i), model.material.mu);
+      EXPECT_EQ(dense.row(i).cwiseAbs().sum(), model.material.mu);
+    }
+}
+
+TEST(ExactPins, DynamicsCarriesThePinsWithTheHandles) {
+  Scene scene = bar(30, 4, PinMode::exact);
+  const Model model = build_model(scene);
+  StaticsWorkspace ws(model);
+  DynamicsState state = rest_state(model);
+  Eigen::VectorXd u = scene.control;
+  for (int k = 1; k <= 5; ++k) {
+    u[1] = 0.01 * k; // the left handle rises
+    const NewtonReport r = step_implicit_euler(model, u, scene.timestep, state, ws);
+    ASSERT_TRUE(r.converged) << r.message;
+    EXPECT_EQ(pin_gap(model, state.x, pin_anchors(model, u)), 0.0);
+  }
+  // The pinned nodes move with the handle: v = Δp′ / h = (0, 1) on the left handle's nodes.
+  for (const Pin& pin : model.pins)
+    EXPECT_NEAR((node(state.v, pin.node) - Eigen::Vector2d(0.0, pin.handle == 0 ? 1.0 : 0.0)).norm(), 0.0, 1e-9);
+}
+
+TEST(ExactPins, AnalyticIkGradientsRefuseThemClearly) {
+  const Scene scene = bar(30, 3, PinMode::exact);
+  const Model model = build_model(scene);
+  try {
+    (void)force_control_jacobian(model, scene.control);
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.path, "/pin_mode");
+    EXPECT_NE(std::string(e.what()).find("penalty"), std::string::npos);
+  }
+}
