@@ -10,6 +10,7 @@ add_library(softmanip
   energy/assembly.cpp
   solve/cholmod_solver.cpp
   solve/sparse_kernels.cpp
+  solve/ordering.cpp
   solve/newton.cpp
   solve/dynamics.cpp
   solve/derivative_check.cpp

@@ -68,6 +68,9 @@ public:
   double factor_nonzeros() const;
   double factorization_flops() const;
   bool supernodal() const;          ///< the current analysis chose the supernodal method
+  /// The current analysis kept the bisection ordering, so single right-hand-side solves run the
+  /// two halves of the elimination tree on two threads (bitwise the same result on one).
+  bool split_solve() const;
   int supernodes() const;           ///< supernodes of the current analysis (0 if simplicial)
   Mode mode() const;
 

@@ -8,6 +8,7 @@
 
 #include "softmanip/linear_solver.hpp"
 
+#include "solve/ordering.hpp"
 #include "solve/sparse_kernels.hpp"
 
 #include <Eigen/SparseCholesky>
@@ -114,6 +115,12 @@ void apply_blas_threads_once() {
 
 namespace softmanip {
 
+namespace {
+/// Matrices from this many columns get the bisection ordering tried (ordering.hpp). Below, the
+/// factors are small and often simplicial, and AMD's analysis is cheaper.
+constexpr int kBisectionDofs = 8000;
+} // namespace
+
 bool set_blas_threads(int threads) {
   g_blas_threads.store(std::max(0, threads));
   if (threads <= 0 || !openblas_set_threads()) return false;
@@ -156,6 +163,11 @@ struct SparseCholesky::Impl {
   // after each factorization.
   mutable std::vector<float> single;
   mutable bool single_ready = false;
+  // When the ordering is a bisection (ordering.hpp), the single right-hand-side solves run the two
+  // halves of the elimination tree on two threads.
+  SplitSolve split;
+  bool use_split = false;
+  mutable SplitScratch split_scratch;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt; // Mode::eigen_ldlt
   bool ldlt_analyzed = false;
   std::vector<int> outer, inner; // pattern of the last analysis
@@ -228,19 +240,32 @@ struct SparseCholesky::Impl {
     if (permuted) cholmod_free_sparse(&permuted, &common);
     if (factor) cholmod_free_factor(&factor, &common);
     own_simplicial = false;
-    // AMD alone: on these meshes METIS gives no smaller factor (measured: +3% nnz(L) on the bars)
-    // but makes the analysis 5–10× slower, and the default tries both.
-    common.nmethods = 1;
-    common.method[0].ordering = CHOLMOD_AMD;
+    use_split = false;
+    split = SplitSolve{};
+    const int n = static_cast<int>(A.cols());
+    cholmod_sparse s = view(A);
+    // Large matrices: a bisection by level sets, the halves then the separator ordered by CAMD,
+    // against plain AMD; CHOLMOD keeps the one with the smaller factor (on the bars the bisection,
+    // and its two subtrees make the solves parallel). Not METIS: on these meshes it gives no
+    // smaller factor (measured: +3% nnz(L) on the bars) and makes the analysis 5–10× slower.
+    std::vector<int> part, bisection_perm;
+    if (n >= kBisectionDofs) part = level_set_bisection(n, A.outerIndexPtr(), A.innerIndexPtr());
+    if (!part.empty()) {
+      std::vector<int> members = part;
+      bisection_perm.resize(n);
+      if (!cholmod_camd(&s, nullptr, 0, members.data(), bisection_perm.data(), &common)) part.clear();
+    }
+    common.nmethods = part.empty() ? 1 : 2;
+    common.method[0].ordering = part.empty() ? CHOLMOD_AMD : CHOLMOD_GIVEN;
+    common.method[1].ordering = CHOLMOD_AMD;
     common.postorder = 1;
     common.supernodal = mode == Mode::supernodal   ? CHOLMOD_SUPERNODAL
                         : mode == Mode::simplicial ? CHOLMOD_SIMPLICIAL
                                                    : CHOLMOD_AUTO;
-    cholmod_sparse s = view(A);
-    cholmod_factor* first = cholmod_analyze(&s, &common);
+    cholmod_factor* first = cholmod_analyze_p(&s, part.empty() ? nullptr : bisection_perm.data(), nullptr, 0, &common);
     if (!first) throw std::runtime_error("CHOLMOD analysis failed (status " + std::to_string(common.status) + ")");
+    const bool bisected = !part.empty() && common.selected == 0;
     const bool super = first->is_super;
-    const int n = static_cast<int>(A.cols());
     perm.assign(static_cast<const int*>(first->Perm), static_cast<const int*>(first->Perm) + n);
     cholmod_free_factor(&first, &common);
     build_permuted(A, super);
@@ -264,6 +289,22 @@ struct SparseCholesky::Impl {
     int tallest = 0;
     for (size_t k = 0; k < factor->nsuper; ++k) tallest = std::max(tallest, pi[k + 1] - pi[k]);
     supernode_rows.assign(tallest, 0.0);
+    if (bisected) {
+      std::vector<int> column_part(n);
+      for (int i = 0; i < n; ++i) column_part[i] = part[perm[i]];
+      split = make_split_solve(*factor, column_part);
+      use_split = split.usable();
+      if (use_split) split_scratch.resize(split, n);
+    }
+  }
+
+  /// The supernodal solve of one permuted right-hand side, split in halves when the ordering allows.
+  template <class T>
+  void supernodal_solve_one(const T* values, double* y) const {
+    if (use_split)
+      supernodal_solve(*factor, values, split, y, split_scratch);
+    else
+      supernodal_solve(*factor, values, y, supernode_rows.data());
   }
 
   /// The pattern of B = P A Pᵀ (lower triangle if `lower`, else upper) and the value scatter map.
@@ -371,7 +412,7 @@ struct SparseCholesky::Impl {
     }
     double* y = rhs_permuted.data();
     for (Eigen::Index i = 0; i < rows; ++i) y[i] = in[perm[i]];
-    supernodal_solve(*factor, single.data(), y, supernode_rows.data());
+    supernodal_solve_one(single.data(), y);
     for (Eigen::Index i = 0; i < rows; ++i) out[perm[i]] = y[i];
   }
 
@@ -403,7 +444,7 @@ struct SparseCholesky::Impl {
     if (cols == 1) {
       double* y = rhs_permuted.data();
       for (Eigen::Index i = 0; i < rows; ++i) y[i] = in[perm[i]];
-      supernodal_solve(*factor, y, supernode_rows.data());
+      supernodal_solve_one(static_cast<const double*>(factor->x), y);
       for (Eigen::Index i = 0; i < rows; ++i) out[perm[i]] = y[i];
       return;
     }
@@ -463,6 +504,9 @@ SparseCholesky SparseCholesky::clone() const {
   c.own_simplicial = m.own_simplicial;
   c.rhs_permuted = m.rhs_permuted;
   c.supernode_rows = m.supernode_rows;
+  c.split = m.split;
+  c.use_split = m.use_split;
+  c.split_scratch = m.split_scratch;
   c.perm = m.perm;
   c.scatter = m.scatter;
   c.outer = m.outer;
@@ -496,6 +540,7 @@ double SparseCholesky::factorization_flops() const { return impl_->flops; }
 bool SparseCholesky::supernodal() const {
   return impl_->mode != Mode::eigen_ldlt && impl_->factor && impl_->factor->is_super;
 }
+bool SparseCholesky::split_solve() const { return supernodal() && impl_->use_split; }
 int SparseCholesky::supernodes() const { return supernodal() ? static_cast<int>(impl_->factor->nsuper) : 0; }
 SparseCholesky::Mode SparseCholesky::mode() const { return impl_->mode; }
 

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <tbb/parallel_invoke.h>
+
 namespace softmanip {
 
 void SimplicialCholesky::analyze(int n, const int* Bp, const int* Bi) {
@@ -118,19 +120,26 @@ double dot(const T* a, const double* b, int n) {
   return total;
 }
 
-} // namespace
 
+/// The factor's arrays, typed.
 template <class T>
-void supernodal_solve(const cholmod_factor& L, const T* x, double* y, double* t) {
-  const int* super = static_cast<const int*>(L.super);
-  const int* pi = static_cast<const int*>(L.pi);
-  const int* px = static_cast<const int*>(L.px);
-  const int* s_rows = static_cast<const int*>(L.s);
-  const int nsuper = static_cast<int>(L.nsuper);
-  for (int k = 0; k < nsuper; ++k) { // forward: L z = y
+struct Supernodes {
+  const int* super;
+  const int* pi;
+  const int* px;
+  const int* rows;
+  const T* x;
+  Supernodes(const cholmod_factor& L, const T* values)
+      : super(static_cast<const int*>(L.super)), pi(static_cast<const int*>(L.pi)),
+        px(static_cast<const int*>(L.px)), rows(static_cast<const int*>(L.s)), x(values) {}
+
+  /// Forward step of supernode k: solves its diagonal block in y and returns in t[nscol, nsrow)
+  /// the updates of the rows below, which `apply(row, value)` subtracts.
+  template <class Apply>
+  void forward(int k, double* y, double* t, const Apply& apply) const {
     const int k1 = super[k], nscol = super[k + 1] - k1, nsrow = pi[k + 1] - pi[k];
     const T* Lk = x + px[k]; // column-major, nsrow × nscol
-    const int* rows = s_rows + pi[k];
+    const int* r_k = rows + pi[k];
     double* yk = y + k1;
     std::fill(t + nscol, t + nsrow, 0.0);
     for (int j = 0; j < nscol; ++j) {
@@ -139,14 +148,16 @@ void supernodal_solve(const cholmod_factor& L, const T* x, double* y, double* t)
       for (int i = j + 1; i < nscol; ++i) yk[i] -= col[i] * yj;
       for (int r = nscol; r < nsrow; ++r) t[r] += col[r] * yj;
     }
-    for (int r = nscol; r < nsrow; ++r) y[rows[r]] -= t[r];
+    for (int r = nscol; r < nsrow; ++r) apply(r_k[r], t[r]);
   }
-  for (int k = nsuper - 1; k >= 0; --k) { // backward: Lᵀ x = z
+
+  /// Backward step of supernode k (its ancestors' entries of y already final).
+  void backward(int k, double* y, double* t) const {
     const int k1 = super[k], nscol = super[k + 1] - k1, nsrow = pi[k + 1] - pi[k];
     const T* Lk = x + px[k];
-    const int* rows = s_rows + pi[k];
+    const int* r_k = rows + pi[k];
     double* yk = y + k1;
-    for (int r = nscol; r < nsrow; ++r) t[r] = y[rows[r]];
+    for (int r = nscol; r < nsrow; ++r) t[r] = y[r_k[r]];
     for (int j = nscol - 1; j >= 0; --j) {
       const T* col = Lk + static_cast<size_t>(j) * nsrow;
       double yj = yk[j] - dot(col + nscol, t + nscol, nsrow - nscol);
@@ -154,9 +165,84 @@ void supernodal_solve(const cholmod_factor& L, const T* x, double* y, double* t)
       yk[j] = yj / col[j];
     }
   }
+};
+
+} // namespace
+
+template <class T>
+void supernodal_solve(const cholmod_factor& L, const T* values, double* y, double* t) {
+  const Supernodes<T> S(L, values);
+  const int nsuper = static_cast<int>(L.nsuper);
+  const auto subtract = [y](int row, double v) { y[row] -= v; };
+  for (int k = 0; k < nsuper; ++k) S.forward(k, y, t, subtract); // L z = y
+  for (int k = nsuper - 1; k >= 0; --k) S.backward(k, y, t);     // Lᵀ x = z
+}
+
+SplitSolve make_split_solve(const cholmod_factor& L, const std::vector<int>& column_part) {
+  SplitSolve split;
+  const int* super = static_cast<const int*>(L.super);
+  const int* pi = static_cast<const int*>(L.pi);
+  split.column_part.assign(L.n, 2);
+  for (int k = 0; k < static_cast<int>(L.nsuper); ++k) {
+    const int first = column_part[super[k]];
+    bool uniform = first != 2;
+    for (int j = super[k]; j < super[k + 1] && uniform; ++j) uniform = column_part[j] == first;
+    const int part = uniform ? first : 2;
+    (part == 2 ? split.top : split.half[part]).push_back(k);
+    for (int j = super[k]; j < super[k + 1]; ++j) {
+      split.column_part[j] = static_cast<unsigned char>(part);
+      if (part == 2) split.top_columns.push_back(j);
+    }
+    split.tallest = std::max(split.tallest, pi[k + 1] - pi[k]);
+  }
+  return split;
+}
+
+void SplitScratch::resize(const SplitSolve& split, int n) {
+  for (int h = 0; h < 2; ++h) {
+    rows[h].assign(split.tallest, 0.0);
+    top[h].assign(n, 0.0);
+  }
+}
+
+template <class T>
+void supernodal_solve(const cholmod_factor& L, const T* values, const SplitSolve& split, double* y,
+                      SplitScratch& scratch) {
+  const Supernodes<T> S(L, values);
+  const unsigned char* part = split.column_part.data();
+  // Forward: the halves in parallel, each sending its updates of top entries to its accumulator;
+  // then the accumulators into y (half 0 first), then the top.
+  auto forward_half = [&](int h) {
+    double* acc = scratch.top[h].data();
+    const auto route = [&](int row, double v) {
+      if (part[row] == h)
+        y[row] -= v;
+      else
+        acc[row] -= v;
+    };
+    for (int k : split.half[h]) S.forward(k, y, scratch.rows[h].data(), route);
+  };
+  tbb::parallel_invoke([&] { forward_half(0); }, [&] { forward_half(1); });
+  for (int h = 0; h < 2; ++h) {
+    double* acc = scratch.top[h].data();
+    for (int j : split.top_columns) {
+      y[j] += acc[j];
+      acc[j] = 0.0;
+    }
+  }
+  const auto subtract = [y](int row, double v) { y[row] -= v; };
+  for (int k : split.top) S.forward(k, y, scratch.rows[0].data(), subtract);
+  // Backward: the top first (the halves' ancestors), then the halves in parallel.
+  for (auto it = split.top.rbegin(); it != split.top.rend(); ++it) S.backward(*it, y, scratch.rows[0].data());
+  auto backward_half = [&](int h) {
+    for (auto it = split.half[h].rbegin(); it != split.half[h].rend(); ++it) S.backward(*it, y, scratch.rows[h].data());
+  };
+  tbb::parallel_invoke([&] { backward_half(0); }, [&] { backward_half(1); });
 }
 
 template void supernodal_solve<double>(const cholmod_factor&, const double*, double*, double*);
 template void supernodal_solve<float>(const cholmod_factor&, const float*, double*, double*);
+template void supernodal_solve<double>(const cholmod_factor&, const double*, const SplitSolve&, double*, SplitScratch&);
+template void supernodal_solve<float>(const cholmod_factor&, const float*, const SplitSolve&, double*, SplitScratch&);
 
 } // namespace softmanip

@@ -49,4 +49,33 @@ void supernodal_solve(const cholmod_factor& L, double* y, double* scratch);
 template <class T>
 void supernodal_solve(const cholmod_factor& L, const T* values, double* y, double* scratch);
 
+/// A factor whose elimination tree splits below the top into two independent subtrees (the halves
+/// of a bisection, ordering.hpp): which supernodes belong to each half and which to the top. The
+/// halves' forward and backward solves touch disjoint entries of y except the top's, so they run on
+/// two threads; each half adds its updates of top entries into its own accumulator, and the two
+/// are applied in a fixed order, so the result does not depend on the number of threads.
+struct SplitSolve {
+  std::vector<int> half[2];                // supernodes of each half, increasing
+  std::vector<int> top;                    // the other supernodes, increasing
+  std::vector<int> top_columns;            // their columns
+  std::vector<unsigned char> column_part;  // per column: 0 or 1 (its supernode's half) or 2 (top)
+  int tallest = 0;                         // rows of the tallest supernode
+  bool usable() const { return !half[0].empty() && !half[1].empty(); }
+};
+/// The split of L given the part of every column (0, 1: halves, 2: separator). A supernode whose
+/// columns are not all in one half belongs to the top.
+SplitSolve make_split_solve(const cholmod_factor& L, const std::vector<int>& column_part);
+
+/// Scratch of the split solve: per half a gather buffer and an accumulator for top entries (all
+/// zero between calls).
+struct SplitScratch {
+  std::vector<double> rows[2], top[2];
+  void resize(const SplitSolve& split, int n);
+};
+
+/// y ← (L Lᵀ)⁻¹ y as supernodal_solve, with the halves on two threads (TBB).
+template <class T>
+void supernodal_solve(const cholmod_factor& L, const T* values, const SplitSolve& split, double* y,
+                      SplitScratch& scratch);
+
 } // namespace softmanip

@@ -10,7 +10,12 @@
 
 #include <gtest/gtest.h>
 
+#include "solve/ordering.hpp"
+
 #include <Eigen/Dense>
+#include <tbb/global_control.h>
+
+#include <cstring>
 #include <random>
 
 using namespace softmanip;
@@ -19,7 +24,7 @@ namespace {
 
 /// The Hessian (lower CSC) of a bar's energy at a randomly perturbed state: SPD thanks to the pins
 /// and small perturbations, with the bar's real sparsity pattern.
-Eigen::SparseMatrix<double> bar_hessian(int columns, int rows, unsigned seed) {
+Eigen::SparseMatrix<double> bar_hessian(int columns, int rows, unsigned seed, bool check_dense = true) {
   BarSpec bar;
   bar.columns = columns;
   bar.rows = rows;
@@ -33,7 +38,8 @@ Eigen::SparseMatrix<double> bar_hessian(int columns, int rows, unsigned seed) {
   for (Eigen::Index i = 0; i < x.size(); ++i) x[i] += noise(rng);
   Eigen::SparseMatrix<double> H = layout.matrix;
   energy.hessian(x, H, false);
-  EXPECT_EQ(Eigen::MatrixXd(H).selfadjointView<Eigen::Lower>().llt().info(), Eigen::Success) << "test matrix not SPD";
+  if (check_dense) // (too slow beyond a few thousand dofs)
+    EXPECT_EQ(Eigen::MatrixXd(H).selfadjointView<Eigen::Lower>().llt().info(), Eigen::Success) << "test matrix not SPD";
   return H;
 }
 
@@ -203,4 +209,61 @@ TEST(SparseCholesky, SinglePrecisionPreconditionerIsCloseToTheSolveAndFollowsRef
   chol.precondition(b, y);
   EXPECT_LT((2.0 * y - x).norm() / x.norm(), 1e-2);
   SparseCholesky::set_single_precision_nonzeros(before);
+}
+
+TEST(SparseCholesky, BisectionOrderingSplitsTheSolveDeterministically) {
+  // The 10k bar (10 166 dofs): large enough for the bisection ordering (ordering.hpp) to be kept.
+  Eigen::SparseMatrix<double> H = bar_hessian(221, 23, 5, false);
+  ASSERT_GE(H.rows(), 8000);
+  SparseCholesky chol(SparseCholesky::Mode::supernodal);
+  ASSERT_TRUE(chol.factorize(H));
+  ASSERT_TRUE(chol.split_solve());
+  SparseCholesky reference(SparseCholesky::Mode::eigen_ldlt); // an independent factorization
+  ASSERT_TRUE(reference.factorize(H));
+  std::mt19937 rng(11);
+  std::normal_distribution<double> normal;
+  Eigen::VectorXd b(H.rows());
+  for (Eigen::Index i = 0; i < b.size(); ++i) b[i] = normal(rng);
+  Eigen::VectorXd x, x_ref, x_one;
+  chol.solve(b, x);
+  reference.solve(b, x_ref);
+  EXPECT_LT((x - x_ref).norm() / x_ref.norm(), 1e-9);
+  // The block solve (CHOLMOD's own, not split) agrees too.
+  const Eigen::MatrixXd X = chol.solve(Eigen::MatrixXd(b));
+  EXPECT_LT((X.col(0) - x).norm() / x.norm(), 1e-12);
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    chol.solve(b, x_one);
+  }
+  ASSERT_EQ(x_one.size(), x.size());
+  EXPECT_EQ(std::memcmp(x_one.data(), x.data(), sizeof(double) * x.size()), 0);
+}
+
+TEST(LevelSetBisection, CutsABarAcrossAndRefusesDisconnectedGraphs) {
+  const Eigen::SparseMatrix<double> H = bar_hessian(41, 5, 2);
+  const int n = static_cast<int>(H.rows());
+  const std::vector<int> part = level_set_bisection(n, H.outerIndexPtr(), H.innerIndexPtr());
+  ASSERT_EQ(static_cast<int>(part.size()), n);
+  int count[3] = {0, 0, 0};
+  for (int p : part) ++count[p];
+  EXPECT_GT(count[0], n / 3);
+  EXPECT_GT(count[1], n / 3);
+  EXPECT_LE(count[2], 4 * 5); // about one column of nodes, 2 dofs each
+  // A separator: no entry couples the two halves.
+  for (int j = 0; j < n; ++j)
+    for (int k = H.outerIndexPtr()[j]; k < H.outerIndexPtr()[j + 1]; ++k) {
+      const int i = H.innerIndexPtr()[k];
+      EXPECT_FALSE((part[i] == 0 && part[j] == 1) || (part[i] == 1 && part[j] == 0)) << i << ", " << j;
+    }
+  // Two copies of the matrix side by side: disconnected, no cut.
+  Eigen::SparseMatrix<double> two(2 * n, 2 * n);
+  std::vector<Eigen::Triplet<double>> t;
+  for (int j = 0; j < n; ++j)
+    for (int k = H.outerIndexPtr()[j]; k < H.outerIndexPtr()[j + 1]; ++k) {
+      t.emplace_back(H.innerIndexPtr()[k], j, 1.0);
+      t.emplace_back(n + H.innerIndexPtr()[k], n + j, 1.0);
+    }
+  two.setFromTriplets(t.begin(), t.end());
+  two.makeCompressed();
+  EXPECT_TRUE(level_set_bisection(2 * n, two.outerIndexPtr(), two.innerIndexPtr()).empty());
 }
