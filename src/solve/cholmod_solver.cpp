@@ -119,6 +119,8 @@ namespace {
 /// Matrices from this many columns get the bisection ordering tried (ordering.hpp). Below, the
 /// factors are small and often simplicial, and AMD's analysis is cheaper.
 constexpr int kBisectionDofs = 8000;
+/// Blocks of up to this many right-hand sides are solved column by column when the solve is split.
+constexpr int kSplitColumns = 16;
 } // namespace
 
 bool set_blas_threads(int threads) {
@@ -441,11 +443,15 @@ struct SparseCholesky::Impl {
       }
       return;
     }
-    if (cols == 1) {
+    // One right-hand side, or a few when the solve is split: column by column with our kernel
+    // (10k triangles, 6 columns: 1.07 ms split vs 1.60 ms for CHOLMOD's BLAS-3 block solve).
+    if (cols == 1 || (use_split && cols <= kSplitColumns)) {
       double* y = rhs_permuted.data();
-      for (Eigen::Index i = 0; i < rows; ++i) y[i] = in[perm[i]];
-      supernodal_solve_one(static_cast<const double*>(factor->x), y);
-      for (Eigen::Index i = 0; i < rows; ++i) out[perm[i]] = y[i];
+      for (Eigen::Index k = 0; k < cols; ++k) {
+        for (Eigen::Index i = 0; i < rows; ++i) y[i] = in[k * rows + perm[i]];
+        supernodal_solve_one(static_cast<const double*>(factor->x), y);
+        for (Eigen::Index i = 0; i < rows; ++i) out[k * rows + perm[i]] = y[i];
+      }
       return;
     }
     CholmodScope scope;

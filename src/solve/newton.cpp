@@ -105,8 +105,9 @@ ReuseBudget reuse_budget(const SparseCholesky& solver, const Eigen::SparseMatrix
   // Two passes over L per solve: 8 bytes per nonzero each in double, 4 with the single-precision
   // preconditioner (SparseCholesky::precondition).
   const double factor_bytes = (solver.single_precision_preconditioner() ? 8.0 : 16.0) * solver.factor_nonzeros();
-  const double iteration_seconds = factor_bytes / (factor_bytes <= 32e6 ? 13e9 : 7e9) +
-                                   (12.0 * H.nonZeros() + 80.0 * H.rows()) / 7e9;
+  // A split solve (two subtrees on two threads, SparseCholesky::split_solve) streams ≈ 1.8× faster.
+  const double bandwidth = (factor_bytes <= 32e6 ? 13e9 : 7e9) * (solver.split_solve() ? 1.8 : 1.0);
+  const double iteration_seconds = factor_bytes / bandwidth + (12.0 * H.nonZeros() + 80.0 * H.rows()) / 7e9;
   // Spend at most one factorization's worth on an attempt; CG gives up early when its observed
   // rate says it will not make it (preconditioned_cg), so a failed attempt usually costs less.
   // Fewer than 2 iterations never pay.
