@@ -212,12 +212,24 @@ def main():
         rows = []
         for r in fx:
             d, s = r["fenicsx"], r["softmanip"]
+            split = s.get("split_ms")
+            split_text = (f"{ms(split['assembly'])} / {ms(split['factorization'])} / {ms(split['solve'])}"
+                          if split else "–")
+            reduction = lambda v: f"{v:.1e}" if v is not None else "–"
             rows.append([f"{r['columns']}×{r['rows']}", str(d["triangles"]), str(d["iterations"]),
-                         f"{ms(d['first_ms'])} / {ms(d['best_ms'])}", r["mode"], str(s["iterations"]),
-                         str(s["factorizations"]), f"{ms(s['first_ms'])} / {ms(s['best_ms'])}",
-                         f"{r['ratio']:.1f}×"])
-        R.table(["bar", "triangles", "FEniCSx Newton it.", "FEniCSx first / best [ms]", "softmanip solver",
-                 "Newton it.", "factor.", "softmanip first / best [ms]", "FEniCSx / softmanip (best)"], rows)
+                         reduction(d.get("residual_reduction")), f"{ms(d['first_ms'])} / {ms(d['best_ms'])}",
+                         r["mode"], s.get("pins", "penalty"), str(s["iterations"]), str(s["factorizations"]),
+                         str(s["cg_iterations"]), reduction(s.get("residual_reduction")),
+                         f"{ms(s['first_ms'])} / {ms(s['best_ms'])}", split_text, f"{r['ratio']:.1f}×"])
+        R.table(["bar", "triangles", "FEniCSx Newton it.", "FEniCSx ‖r‖/‖r₀‖", "FEniCSx first / best [ms]",
+                 "softmanip solver", "ends", "Newton it.", "factor.", "CG it.", "softmanip ‖r‖/‖r₀‖",
+                 "softmanip first / best [ms]", "best: assembly / factor. / solve [ms]",
+                 "FEniCSx / softmanip (best)"], rows)
+        R.out("Both stop at 1e-8 of the initial residual, softmanip at its round-off floor where that is higher "
+              "(`bench/fenics_driver.cpp`): its state is the absolute position, so ‖∇E‖ cannot go below "
+              "≈ ε·μ·|x|·√dofs, 3.4e-8 of the initial residual at 200k triangles. *first* includes the symbolic "
+              "analyses (and softmanip's Hessian layout), *best* is the minimum over the repeated solves from rest.")
+        R.out()
     else:
         R.out("Not measured in this run (FEniCSx not installed: `scripts/install-fenics.sh`).")
         R.out()
