@@ -5,10 +5,10 @@ with softmanip (bench/fenics_driver.cpp).
 Both solve the default scene's bar at other resolutions: a 1 x 0.1 bar, the same structured mesh
 (node (r, c) at index c*rows + r, each cell cut along the diagonal from (r, c) to (r+1, c+1)),
 Psi(F) = mu/2 (|F|^2 - 2) - mu ln J + kappa/2 (ln J)^2 with mu = kappa = 1024, density 1 and gravity
-(0, -10), Newton from rest until the residual is 1e-8 of the initial one. The ends differ in kind:
-DOLFINx fixes both end columns (Dirichlet), softmanip holds them with stiff zero-length springs
-(pins, k = 1e6 by default; --pin-stiffness changes it). P1 gravity loads equal softmanip's lumped
-ones (the integral of a hat function over a triangle is A/3).
+(0, -10), both end columns fixed (DOLFINx: Dirichlet conditions; softmanip: exact pins, or
+springs of stiffness K with --pin-stiffness K), Newton from rest until the residual is 1e-8 of the
+initial one (softmanip: or its round-off floor, if higher; see bench/fenics_driver.cpp). P1 gravity
+loads equal softmanip's lumped ones (the integral of a hat function over a triangle is A/3).
 
 Times are wall clock of the Newton solve alone: DOLFINx's NewtonSolver.solve (assembly, MUMPS
 factorization and solve every iteration; form compilation excluded) and softmanip's

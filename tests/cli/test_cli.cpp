@@ -710,3 +710,30 @@ TEST_F(Cli, CommandLineErrorsAreBadInput) {
 }
 
 } // namespace
+
+// ---------------------------------------------------------------------------------------------
+// exact pins
+
+TEST_F(Cli, ExactPinsSolveStaticsAndAnalyticIkRefusesThem) {
+  write("exact.json", R"({"pin_mode": "exact", "control": [0, 0, -0.05, 0.02, 0, 0.3]})");
+  Outcome r = run("statics exact.json --output result.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  const json j = read_json("result.json");
+  EXPECT_EQ(j.at("converged"), true);
+  EXPECT_EQ(j.at("scene").at("pin_mode"), "exact");
+  // The left handle (nodes 0–2, not moved) holds its nodes exactly at rest.
+  for (int i = 0; i < 3; ++i)
+    EXPECT_EQ(j.at("positions").at(i), j.at("scene").at("mesh").at("vertices").at(i)) << "node " << i;
+
+  r = run("ik exact.json --output ik.json");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("/pin_mode"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("penalty"), std::string::npos) << r.err;
+  EXPECT_FALSE(exists("ik.json"));
+
+  // The finite-difference gradient needs no spring derivatives.
+  r = run(std::string("ik exact.json --targets ") + reachable_targets +
+          " --method lbfgs --gradient fd-objective --output ik.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_EQ(read_json("ik.json").at("reachable"), true);
+}
