@@ -117,6 +117,7 @@ std::vector<PatchCase> patch_cases();
 enum class BoundaryMode {
   exact, ///< boundary positions imposed exactly (solve_prescribed)
   plain, ///< plain penalty pins with anchors at F X + c (error ≈ reaction / k)
+  pins,  ///< the library's exact pins (pin_mode "exact"), anchors at F X + c: one solve
 };
 
 struct PatchResult {

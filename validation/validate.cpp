@@ -169,6 +169,24 @@ void patch_section(Report& R, const Options& o, const fs::path& img) {
   }
   R.set("PATCH_PLAIN_TABLE", p.md());
 
+  // The library's exact pins (pin_mode "exact"): the same boundary values as Dirichlet conditions.
+  Table e{{"F", "converged", "Newton its", "max interior error", "/ max displacement", "max boundary error",
+           "rel. energy error"}};
+  PatchSetup pins;
+  pins.mode = BoundaryMode::pins;
+  double worst_pins = 0;
+  bool pins_converged = true;
+  for (const auto& c : patch_cases()) {
+    const PatchResult r = run_patch(c, pins);
+    pins_converged = pins_converged && r.converged;
+    worst_pins = std::max({worst_pins, r.relative_interior_error(), r.boundary_error});
+    e.rows.push_back({r.name, yes(r.converged), std::to_string(r.newton_iterations), sci(r.interior_error),
+                      sci(r.relative_interior_error()), sci(r.boundary_error), sci(r.energy_relative_error())});
+  }
+  R.set("PATCH_PINS_TABLE", e.md());
+  R.check("Patch tests with exact pins (pin_mode \"exact\")", "x_i = F X_i + c",
+          "max interior error / max displacement " + sci(worst_pins), "1e-8", pins_converged && worst_pins <= 1e-8);
+
   // Picture of the irregular mesh, deformed by the rotation × stretch case.
   const Scene scene = patch_scene(exact);
   const Model model = build_model(scene);
@@ -181,7 +199,7 @@ void patch_section(Report& R, const Options& o, const fs::path& img) {
   ro.title = "patch test mesh at rest (pins on every boundary node)";
   ro.color_by_energy = false;
   render_scene(scene, model, model.rest, Eigen::VectorXd::Zero(model.num_controls()), (img / "patch_mesh.png").string(), ro);
-  R.timings.push_back({"1. patch tests (6 exact + 12 plain-pin runs, 2 pictures)", since(t0)});
+  R.timings.push_back({"1. patch tests (6 exact + 12 plain-pin + 6 exact-pin runs, 2 pictures)", since(t0)});
   (void)o;
 }
 

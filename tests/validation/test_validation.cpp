@@ -95,6 +95,18 @@ TEST(ValidationPatchPins, PlainPinsMissTheBoundaryByReactionOverStiffness) {
   EXPECT_NEAR(a.interior_error / b.interior_error, 10.0, 0.5); // ∝ 1/k
 }
 
+TEST(ValidationPatchPins, ExactPinsReproduceTheHomogeneousDeformation) {
+  PatchSetup s;
+  s.mode = BoundaryMode::pins;
+  for (const PatchCase& c : patch_cases()) {
+    const PatchResult r = run_patch(c, s);
+    ASSERT_TRUE(r.converged) << c.name;
+    EXPECT_LE(r.boundary_error, 1e-15) << c.name; // the anchor c + (t − c) is t to round-off
+    EXPECT_LE(r.relative_interior_error(), 1e-12) << c.name;
+    EXPECT_LE(r.energy_relative_error(), 1e-10) << c.name;
+  }
+}
+
 // ───────────────────────────── 2. uniaxial tension ─────────────────────────────
 
 TEST(ValidationUniaxial, FreeBlockFollowsTheClosedFormCurve) {
