@@ -376,6 +376,11 @@ int run_check_gradient(const CheckGradientOptions& o) {
   // std::runtime_error when one of those solves fails.
   std::vector<PathCheck> checks;
   for (GradientPath p : all_paths) {
+    if (!gradient_path_supported(model, p)) {
+      std::cerr << "softmanip: note: gradient path " << to_string(p)
+                << " differentiates the pin springs and is skipped with exact pins\n";
+      continue;
+    }
     const auto start = Clock::now();
     PathCheck c{p, {}};
     try {

@@ -57,11 +57,18 @@ Eigen::VectorXd objective_gradient_x(const Model& model, const IkTargets& goal, 
 
 // ---- sensitivities ---------------------------------------------------------------------------
 
-/// ∂F/∂u = k S ∂p′/∂u (F = −∇E; only pinned nodes' rows are non-zero), dense 2N × 3H.
-Eigen::MatrixXd force_control_jacobian(const Model& model, const Eigen::VectorXd& u);
-/// (∂F/∂u)ᵀ λ in O(pins) work.
+/// G = ∂F/∂u, dense 2N × 3H, such that dx*/du = K⁻¹ G with K the Hessian factorized at x*.
+/// Penalty pins: G = k S ∂p′/∂u (F = −∇E; only pinned nodes' rows are non-zero); x is unused.
+/// Exact pins (x = x* required): the lifting −H_fp(x*) ∂p′/∂u on the free rows, from the elements
+/// that touch pinned nodes, and μ ∂p′/∂u on the pinned rows — K holds μ I there, so K⁻¹ G is
+/// ∂p′/∂u on the pinned dofs and −H_ff⁻¹ H_fp ∂p′/∂u on the free ones.
+Eigen::MatrixXd force_control_jacobian(const Model& model, const Eigen::VectorXd& u, const Eigen::VectorXd& x = {});
+/// Gᵀ λ in O(pins) work (exact pins: O(elements touching pins)).
 Eigen::VectorXd force_control_jacobian_transpose_times(const Model& model, const Eigen::VectorXd& u,
-                                                       const Eigen::VectorXd& lambda);
+                                                       const Eigen::VectorXd& lambda, const Eigen::VectorXd& x = {});
+/// Whether objective_gradient_u can follow `path` for this model: with exact pins solve-dxdu
+/// cannot (it differentiates the pin forces in u, which exact pins do not have).
+bool gradient_path_supported(const Model& model, GradientPath path);
 
 /// An equilibrium x*(u) together with the factorization of the Hessian used for sensitivities.
 struct Equilibrium {

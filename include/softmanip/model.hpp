@@ -31,6 +31,8 @@ struct Model {
   double pin_stiffness = 0.0;
   PinMode pin_mode = PinMode::penalty; ///< exact: pinned nodes sit on their anchors (Dirichlet)
   std::vector<Pin> pins;
+  std::vector<int> node_pin;                   ///< per node: index of its (first) pin, −1 if none
+  std::vector<int> pin_triangles;              ///< triangles with at least one pinned node
   std::vector<Eigen::Vector2d> handle_centers; ///< c_h per handle
   int num_handles() const { return static_cast<int>(handle_centers.size()); }
   int num_controls() const { return 3 * num_handles(); }

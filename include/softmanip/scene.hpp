@@ -24,7 +24,8 @@ struct Material {
 /// anchors (the course model; the manipulation gradients differentiate through them). exact: the
 /// nodes are placed on their anchors (Dirichlet conditions): the solvers keep those dofs fixed and
 /// the residual has no pin terms, so it has no round-off floor of k·ε·|x| and no ill-conditioning
-/// from a large k. Statics and dynamics only; manipulation needs penalty pins.
+/// from a large k. Every solver and IK gradient path supports them but solve-dxdu (which
+/// differentiates the springs' forces in u).
 enum class PinMode { penalty, exact };
 const char* to_string(PinMode m);
 bool from_string(const std::string& s, PinMode& m);

@@ -38,6 +38,14 @@ Model build_model(const Scene& scene) {
     m.handle_centers.push_back(handle.center);
     for (int n : handle.nodes) m.pins.push_back({n, h, node(m.rest, n) - handle.center});
   }
+  m.node_pin.assign(m.num_nodes, -1);
+  for (size_t j = m.pins.size(); j-- > 0;) m.node_pin[m.pins[j].node] = static_cast<int>(j);
+  for (size_t e = 0; e < m.triangles.size(); ++e)
+    for (int a = 0; a < 3; ++a)
+      if (m.node_pin[m.triangles[e][a]] >= 0) {
+        m.pin_triangles.push_back(static_cast<int>(e));
+        break;
+      }
   return m;
 }
 

@@ -3,47 +3,91 @@
 
 #include "softmanip/ik.hpp"
 
+#include "energy/triangle.hpp"
+
 #include <stdexcept>
 
 namespace softmanip {
 
 namespace {
 
-/// The analytic sensitivities differentiate the pin springs; exact pins (Dirichlet conditions)
-/// would need the lifting −H_fp ∂p′/∂u instead, which is not implemented.
-void require_penalty_pins(const Model& model) {
-  if (model.pin_mode == PinMode::exact)
-    throw InputError("/pin_mode", "analytic IK gradients need penalty pins (pin_mode \"penalty\"); exact pins "
-                                  "are supported by statics and dynamics, and by the finite-difference gradient "
-                                  "fd-objective");
+void require_equilibrium(const Model& model, const Eigen::VectorXd& x) {
+  if (x.size() != model.num_dofs())
+    throw std::invalid_argument("force_control_jacobian: exact pins need the equilibrium x* (length 2N)");
+}
+
+/// The 6 × 6 Hessian of triangle e at x (exact, unprojected: what K holds at a strict minimum).
+Matrix6d element_hessian(const Model& model, const Eigen::VectorXd& x, int e) {
+  const auto& t = model.triangles[e];
+  Vector6d q;
+  for (int a = 0; a < 3; ++a) q.segment<2>(2 * a) = node(x, t[a]);
+  return triangle_hessian(q, model.Dm_inv[e], model.area[e], model.material, false);
 }
 
 } // namespace
 
-Eigen::MatrixXd force_control_jacobian(const Model& model, const Eigen::VectorXd& u) {
-  require_penalty_pins(model);
-  // F = −∇E and ∇_{x_i} E_pin = k (x_i − p′_j(u)), so ∂F_i/∂u = k ∂p′_j/∂u.
+Eigen::MatrixXd force_control_jacobian(const Model& model, const Eigen::VectorXd& u, const Eigen::VectorXd& x) {
   const Eigen::MatrixXd dp = pin_anchors_jacobian(model, u);
   Eigen::MatrixXd G = Eigen::MatrixXd::Zero(model.num_dofs(), model.num_controls());
+  if (model.pin_mode == PinMode::penalty) {
+    // F = −∇E and ∇_{x_i} E_pin = k (x_i − p′_j(u)), so ∂F_i/∂u = k ∂p′_j/∂u.
+    for (size_t j = 0; j < model.pins.size(); ++j)
+      G.middleRows<2>(2 * model.pins[j].node) += model.pin_stiffness * dp.middleRows<2>(2 * j);
+    return G;
+  }
+  require_equilibrium(model, x);
   for (size_t j = 0; j < model.pins.size(); ++j)
-    G.middleRows<2>(2 * model.pins[j].node) += model.pin_stiffness * dp.middleRows<2>(2 * j);
+    G.middleRows<2>(2 * model.pins[j].node) = model.material.mu * dp.middleRows<2>(2 * j);
+  for (int e : model.pin_triangles) {
+    const auto& t = model.triangles[e];
+    const Matrix6d He = element_hessian(model, x, e);
+    for (int b = 0; b < 3; ++b) {
+      const int pin = model.node_pin[t[b]];
+      if (pin < 0) continue;
+      for (int a = 0; a < 3; ++a) {
+        if (model.node_pin[t[a]] >= 0) continue; // pinned rows keep μ ∂p′/∂u
+        G.middleRows<2>(2 * t[a]) -= He.block<2, 2>(2 * a, 2 * b) * dp.middleRows<2>(2 * pin);
+      }
+    }
+  }
   return G;
 }
 
 Eigen::VectorXd force_control_jacobian_transpose_times(const Model& model, const Eigen::VectorXd& u,
-                                                       const Eigen::VectorXd& lambda) {
-  require_penalty_pins(model);
+                                                       const Eigen::VectorXd& lambda, const Eigen::VectorXd& x) {
   const int H = model.num_handles();
   Eigen::VectorXd out = Eigen::VectorXd::Zero(3 * H);
-  for (const Pin& pin : model.pins) {
-    const Eigen::Vector2d l = model.pin_stiffness * node(lambda, pin.node);
+  // Adds lᵀ ∂p′/∂u of one pin for a 2-vector l: l on the translation, l·R′(θ)(X − c) on the angle.
+  auto add = [&](const Pin& pin, const Eigen::Vector2d& l) {
     const double th = u[2 * H + pin.handle];
     const Eigen::Vector2d dR_offset(-std::sin(th) * pin.offset.x() - std::cos(th) * pin.offset.y(),
                                     std::cos(th) * pin.offset.x() - std::sin(th) * pin.offset.y());
     out.segment<2>(2 * pin.handle) += l;
     out[2 * H + pin.handle] += l.dot(dR_offset);
+  };
+  if (model.pin_mode == PinMode::penalty) {
+    for (const Pin& pin : model.pins) add(pin, model.pin_stiffness * node(lambda, pin.node));
+    return out;
+  }
+  require_equilibrium(model, x);
+  for (const Pin& pin : model.pins) add(pin, model.material.mu * node(lambda, pin.node));
+  for (int e : model.pin_triangles) {
+    const auto& t = model.triangles[e];
+    const Matrix6d He = element_hessian(model, x, e);
+    for (int b = 0; b < 3; ++b) {
+      const int pin = model.node_pin[t[b]];
+      if (pin < 0) continue;
+      Eigen::Vector2d l = Eigen::Vector2d::Zero(); // −(H_fp)ᵀ λ_f at this pinned node
+      for (int a = 0; a < 3; ++a)
+        if (model.node_pin[t[a]] < 0) l -= He.block<2, 2>(2 * a, 2 * b).transpose() * node(lambda, t[a]);
+      add(model.pins[pin], l);
+    }
   }
   return out;
+}
+
+bool gradient_path_supported(const Model& model, GradientPath path) {
+  return !(model.pin_mode == PinMode::exact && path == GradientPath::solve_dxdu);
 }
 
 Equilibrium solve_equilibrium(const Model& model, const Eigen::VectorXd& u, const Eigen::VectorXd& x_start,
@@ -142,7 +186,7 @@ Eigen::MatrixXd solve_with_hessian(const GradientContext& c, const Eigen::Matrix
 }
 
 Eigen::MatrixXd equilibrium_jacobian(const GradientContext& c) {
-  return solve_with_hessian(c, force_control_jacobian(c.model, c.eq.u));
+  return solve_with_hessian(c, force_control_jacobian(c.model, c.eq.u, c.eq.x));
 }
 
 Eigen::VectorXd objective_gradient_u(const GradientContext& c, GradientPath path) {
@@ -163,11 +207,15 @@ Eigen::VectorXd objective_gradient_u(const GradientContext& c, GradientPath path
   }
   case GradientPath::fd_pieces: return fd_dxdu(c).transpose() * fd_dOdx(c);
   case GradientPath::analytic_dOdx: return fd_dxdu(c).transpose() * dOdx(c);
-  case GradientPath::solve_dxdu: return solve_with_hessian(c, fd_dFdu(c)).transpose() * dOdx(c);
+  case GradientPath::solve_dxdu:
+    if (!gradient_path_supported(c.model, path))
+      throw InputError("/pin_mode", "the gradient path solve-dxdu differentiates the pin springs' forces in u; with "
+                                    "exact pins use analytic, adjoint or a finite-difference path");
+    return solve_with_hessian(c, fd_dFdu(c)).transpose() * dOdx(c);
   case GradientPath::analytic: return equilibrium_jacobian(c).transpose() * dOdx(c);
   case GradientPath::adjoint: {
     const Eigen::VectorXd lambda = solve_with_hessian(c, dOdx(c));
-    return force_control_jacobian_transpose_times(c.model, c.eq.u, lambda);
+    return force_control_jacobian_transpose_times(c.model, c.eq.u, lambda, c.eq.x);
   }
   }
   throw std::logic_error("unknown gradient path");

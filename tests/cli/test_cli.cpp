@@ -714,7 +714,7 @@ TEST_F(Cli, CommandLineErrorsAreBadInput) {
 // ---------------------------------------------------------------------------------------------
 // exact pins
 
-TEST_F(Cli, ExactPinsSolveStaticsAndAnalyticIkRefusesThem) {
+TEST_F(Cli, ExactPinsInStaticsIkAndGradientChecks) {
   write("exact.json", R"({"pin_mode": "exact", "control": [0, 0, -0.05, 0.02, 0, 0.3]})");
   Outcome r = run("statics exact.json --output result.json");
   ASSERT_EQ(r.status, 0) << describe(r);
@@ -725,13 +725,20 @@ TEST_F(Cli, ExactPinsSolveStaticsAndAnalyticIkRefusesThem) {
   for (int i = 0; i < 3; ++i)
     EXPECT_EQ(j.at("positions").at(i), j.at("scene").at("mesh").at("vertices").at(i)) << "node " << i;
 
-  r = run("ik exact.json --output ik.json");
+  // Gauss–Newton with the adjoint (the defaults) through the exact pins.
+  r = run(std::string("ik exact.json --targets ") + reachable_targets + " --output ik.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_EQ(read_json("ik.json").at("reachable"), true);
+  // check-gradient leaves out the one path that differentiates the springs, and says so.
+  r = run(std::string("check-gradient exact.json --targets ") + reachable_targets);
+  EXPECT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(r.err.find("solve-dxdu"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("adjoint"), std::string::npos) << r.out;
+  // Asking for that path is bad input, named as such.
+  r = run(std::string("ik exact.json --targets ") + reachable_targets + " --method lbfgs --gradient solve-dxdu");
   EXPECT_EQ(r.status, 2) << describe(r);
   EXPECT_NE(r.err.find("/pin_mode"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("penalty"), std::string::npos) << r.err;
-  EXPECT_FALSE(exists("ik.json"));
 
-  // The finite-difference gradient needs no spring derivatives.
   r = run(std::string("ik exact.json --targets ") + reachable_targets +
           " --method lbfgs --gradient fd-objective --output ik.json");
   ASSERT_EQ(r.status, 0) << describe(r);

@@ -182,14 +182,69 @@ TEST(ExactPins, DynamicsCarriesThePinsWithTheHandles) {
     EXPECT_NEAR((node(state.v, pin.node) - Eigen::Vector2d(0.0, pin.handle == 0 ? 1.0 : 0.0)).norm(), 0.0, 1e-9);
 }
 
-TEST(ExactPins, AnalyticIkGradientsRefuseThemClearly) {
-  const Scene scene = bar(30, 3, PinMode::exact);
+TEST(ExactPins, IkGradientPathsAgreeWithFiniteDifferences) {
+  Scene scene = bar(30, 4, PinMode::exact);
+  scene.control << 0.01, 0.0, -0.04, 0.02, 0.15, 0.3; // both handles moved and turned
   const Model model = build_model(scene);
-  try {
-    (void)force_control_jacobian(model, scene.control);
-    FAIL() << "expected an InputError";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.path, "/pin_mode");
-    EXPECT_NE(std::string(e.what()).find("penalty"), std::string::npos);
+  IkTargets goal;
+  goal.features = scene.features;
+  goal.targets = {Eigen::Vector2d(0.25, 0.55), Eigen::Vector2d(0.75, 0.45)};
+  RegularizerSettings reg;
+  reg.kind = RegularizerKind::rigidity;
+  StaticsWorkspace ws(model);
+  const NewtonSettings newton;
+  const Equilibrium eq = solve_equilibrium(model, scene.control, model.rest, ws, newton);
+  ASSERT_TRUE(eq.ok) << eq.message;
+  for (double weight : {0.0, 1.0}) {
+    const GradientContext ctx{model, goal, reg, weight, eq, ws, newton};
+    const Eigen::VectorXd fd = objective_gradient_u(ctx, GradientPath::fd_objective);
+    ASSERT_GT(fd.norm(), 1e-3);
+    for (GradientPath p : {GradientPath::fd_pieces, GradientPath::analytic_dOdx, GradientPath::analytic,
+                           GradientPath::adjoint}) {
+      ASSERT_TRUE(gradient_path_supported(model, p));
+      EXPECT_LT((objective_gradient_u(ctx, p) - fd).norm(), 1e-6 * fd.norm()) << to_string(p) << " w = " << weight;
+    }
+    // solve-dxdu differentiates the springs' forces in u, which exact pins do not have.
+    EXPECT_FALSE(gradient_path_supported(model, GradientPath::solve_dxdu));
+    try {
+      (void)objective_gradient_u(ctx, GradientPath::solve_dxdu);
+      ADD_FAILURE() << "expected an InputError";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.path, "/pin_mode");
+    }
   }
+  // dx*/du on the pinned dofs is ∂p′/∂u itself; elsewhere it matches central differences of x*(u).
+  const GradientContext ctx{model, goal, reg, 0.0, eq, ws, newton};
+  const Eigen::MatrixXd J = equilibrium_jacobian(ctx);
+  const Eigen::MatrixXd dp = pin_anchors_jacobian(model, scene.control);
+  for (size_t j = 0; j < model.pins.size(); ++j)
+    EXPECT_LT((J.middleRows<2>(2 * model.pins[j].node) - dp.middleRows<2>(2 * j)).norm(), 1e-12);
+  StaticsWorkspace scratch(model);
+  NewtonSettings tight;
+  tight.tolerance = 1e-13;
+  for (int k = 0; k < model.num_controls(); ++k) {
+    const double h = 1e-6;
+    Eigen::VectorXd up = scene.control, um = scene.control;
+    up[k] += h;
+    um[k] -= h;
+    Eigen::VectorXd xp = eq.x, xm = eq.x;
+    ASSERT_TRUE(solve_statics(model, up, xp, scratch, tight).converged);
+    ASSERT_TRUE(solve_statics(model, um, xm, scratch, tight).converged);
+    const Eigen::VectorXd column = (xp - xm) / (2 * h);
+    EXPECT_LT((J.col(k) - column).norm(), 1e-6 * std::max(column.norm(), 1.0)) << "control " << k;
+  }
+}
+
+TEST(ExactPins, GaussNewtonReachesTargets) {
+  const Scene scene = bar(30, 4, PinMode::exact);
+  const Model model = build_model(scene);
+  IkTargets goal;
+  goal.features = scene.features;
+  goal.targets = {Eigen::Vector2d(0.2, 0.55), Eigen::Vector2d(0.8, 0.5)};
+  IkSettings s;
+  s.method = IkMethod::gauss_newton;
+  s.gradient = GradientPath::adjoint;
+  const IkResult r = solve_ik(model, goal, s, scene.control, model.rest);
+  EXPECT_TRUE(r.reachable) << r.message;
+  EXPECT_LT(r.max_feature_error, 1e-6);
 }
