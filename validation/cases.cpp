@@ -397,22 +397,15 @@ PatchResult run_patch(const PatchCase& c, const PatchSetup& setup) {
     res.newton_iterations = r.newton_iterations;
     res.solves = r.solves;
     res.u = r.control;
-  } else if (setup.mode == BoundaryMode::pins) {
-    Scene exact_scene = scene;
-    exact_scene.pin_mode = PinMode::exact;
-    const Model exact_model = build_model(exact_scene);
-    StaticsWorkspace exact_ws(exact_model);
-    Eigen::VectorXd u = zero_control(exact_model);
-    for (int k = 0; k < exact_model.num_handles(); ++k) u.segment<2>(2 * k) = targets[k] - exact_model.handle_centers[k];
-    const NewtonReport r = solve_statics(exact_model, u, x, exact_ws, validation_newton_settings());
-    res.converged = r.converged;
-    res.newton_iterations = r.iterations;
-    res.solves = 1;
-    res.u = u;
   } else {
-    Eigen::VectorXd u = zero_control(model);
-    for (int k = 0; k < model.num_handles(); ++k) u.segment<2>(2 * k) = targets[k] - model.handle_centers[k];
-    const NewtonReport r = solve_statics(model, u, x, ws, validation_newton_settings());
+    // Anchors at the exact boundary values: springs (plain) or the library's exact pins.
+    Scene solved_scene = scene;
+    if (setup.mode == BoundaryMode::pins) solved_scene.pin_mode = PinMode::exact;
+    const Model solved = build_model(solved_scene);
+    StaticsWorkspace solved_ws(solved);
+    Eigen::VectorXd u = zero_control(solved);
+    for (int k = 0; k < solved.num_handles(); ++k) u.segment<2>(2 * k) = targets[k] - solved.handle_centers[k];
+    const NewtonReport r = solve_statics(solved, u, x, solved_ws, validation_newton_settings());
     res.converged = r.converged;
     res.newton_iterations = r.iterations;
     res.solves = 1;

@@ -24,6 +24,22 @@ Matrix6d element_hessian(const Model& model, const Eigen::VectorXd& x, int e) {
   return triangle_hessian(q, model.Dm_inv[e], model.area[e], model.material, false);
 }
 
+/// Calls f(free node, pin index, 2 × 2 block of H(x)) for every coupling of a free node to a pinned
+/// one, from the elements that touch pinned nodes (exact pins: the H_fp of the lifting).
+template <class F>
+void for_each_pin_coupling(const Model& model, const Eigen::VectorXd& x, const F& f) {
+  for (int e : model.pin_triangles) {
+    const auto& t = model.triangles[e];
+    const Matrix6d He = element_hessian(model, x, e);
+    for (int b = 0; b < 3; ++b) {
+      const int pin = model.node_pin[t[b]];
+      if (pin < 0) continue;
+      for (int a = 0; a < 3; ++a)
+        if (model.node_pin[t[a]] < 0) f(t[a], pin, He.block<2, 2>(2 * a, 2 * b));
+    }
+  }
+}
+
 } // namespace
 
 Eigen::MatrixXd force_control_jacobian(const Model& model, const Eigen::VectorXd& u, const Eigen::VectorXd& x) {
@@ -38,18 +54,10 @@ Eigen::MatrixXd force_control_jacobian(const Model& model, const Eigen::VectorXd
   require_equilibrium(model, x);
   for (size_t j = 0; j < model.pins.size(); ++j)
     G.middleRows<2>(2 * model.pins[j].node) = model.material.mu * dp.middleRows<2>(2 * j);
-  for (int e : model.pin_triangles) {
-    const auto& t = model.triangles[e];
-    const Matrix6d He = element_hessian(model, x, e);
-    for (int b = 0; b < 3; ++b) {
-      const int pin = model.node_pin[t[b]];
-      if (pin < 0) continue;
-      for (int a = 0; a < 3; ++a) {
-        if (model.node_pin[t[a]] >= 0) continue; // pinned rows keep μ ∂p′/∂u
-        G.middleRows<2>(2 * t[a]) -= He.block<2, 2>(2 * a, 2 * b) * dp.middleRows<2>(2 * pin);
-      }
-    }
-  }
+  // The pinned rows keep μ ∂p′/∂u; the free rows get −H_fp ∂p′/∂u.
+  for_each_pin_coupling(model, x, [&](int a, int pin, const Eigen::Matrix2d& block) {
+    G.middleRows<2>(2 * a) -= block * dp.middleRows<2>(2 * pin);
+  });
   return G;
 }
 
@@ -71,18 +79,10 @@ Eigen::VectorXd force_control_jacobian_transpose_times(const Model& model, const
   }
   require_equilibrium(model, x);
   for (const Pin& pin : model.pins) add(pin, model.material.mu * node(lambda, pin.node));
-  for (int e : model.pin_triangles) {
-    const auto& t = model.triangles[e];
-    const Matrix6d He = element_hessian(model, x, e);
-    for (int b = 0; b < 3; ++b) {
-      const int pin = model.node_pin[t[b]];
-      if (pin < 0) continue;
-      Eigen::Vector2d l = Eigen::Vector2d::Zero(); // −(H_fp)ᵀ λ_f at this pinned node
-      for (int a = 0; a < 3; ++a)
-        if (model.node_pin[t[a]] < 0) l -= He.block<2, 2>(2 * a, 2 * b).transpose() * node(lambda, t[a]);
-      add(model.pins[pin], l);
-    }
-  }
+  // −(H_fp ∂p′/∂u)ᵀ λ_f, block by block.
+  for_each_pin_coupling(model, x, [&](int a, int pin, const Eigen::Matrix2d& block) {
+    add(model.pins[pin], -block.transpose() * node(lambda, a));
+  });
   return out;
 }
 
