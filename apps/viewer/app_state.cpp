@@ -102,6 +102,7 @@ void AppState::load(Scene scene, std::string name) {
   scene_name_ = std::move(name);
   params_.material = scene_.material;
   params_.pin_stiffness = scene_.pin_stiffness;
+  params_.exact_pins = scene_.pin_mode == PinMode::exact;
   params_.gravity = scene_.gravity.squaredNorm() > 0.0;
   params_.timestep = scene_.timestep;
   scene_gravity_ = params_.gravity ? scene_.gravity : Vector2d(0.0, -10.0);
@@ -126,6 +127,7 @@ void AppState::rebuild_model(bool topology_changed) {
   Scene s = scene_;
   s.material = params_.material;
   s.pin_stiffness = params_.pin_stiffness;
+  s.pin_mode = params_.exact_pins ? PinMode::exact : PinMode::penalty;
   s.gravity = gravity_vector();
   s.timestep = params_.timestep;
   model_ = std::make_unique<Model>(build_model(s));
@@ -160,6 +162,7 @@ Scene AppState::current_scene() const {
   Scene s = scene_;
   s.material = params_.material;
   s.pin_stiffness = params_.pin_stiffness;
+  s.pin_mode = params_.exact_pins ? PinMode::exact : PinMode::penalty;
   s.gravity = gravity_vector();
   s.timestep = params_.timestep;
   s.control = u_;
@@ -396,10 +399,23 @@ void AppState::set_parameters(const Parameters& p) {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (!positive(p.material.mu) || !positive(p.material.kappa) || !positive(p.pin_stiffness) || !positive(p.timestep))
     return;
+  const bool pins = p.exact_pins != params_.exact_pins;
+  if (pins && p.exact_pins) { // a node on two handles cannot sit on two anchors
+    Scene s = current_scene();
+    s.pin_mode = PinMode::exact;
+    try {
+      validate_scene(s);
+    } catch (const InputError& e) {
+      parameter_notice_ = std::string("exact pins refused: ") + e.what();
+      return;
+    }
+  }
+  parameter_notice_.clear();
   const bool physics = p.material.mu != params_.material.mu || p.material.kappa != params_.material.kappa ||
                        p.pin_stiffness != params_.pin_stiffness || p.gravity != params_.gravity;
   params_ = p;
-  if (physics) rebuild_model(false);
+  // The Hessian layout depends on the pin mode (exact pins decouple their rows): a new workspace.
+  if (physics || pins) rebuild_model(pins);
 }
 
 void AppState::set_gravity(bool on) {

@@ -106,6 +106,7 @@ struct Drag {
 struct Parameters {
   Material material;
   double pin_stiffness = 1e6;
+  bool exact_pins = false; ///< pin_mode "exact": handle nodes held on their anchors, no springs
   bool gravity = true;
   double timestep = 0.01;
   bool operator==(const Parameters&) const = default;
@@ -258,6 +259,8 @@ public:
   /// ½ Σ ‖s_f − t_f‖² (+ the regularizer when enabled) at x.
   double objective() const;
   const SolveStatus& status() const { return status_; }
+  /// Why the last set_parameters was refused ("" when it was applied).
+  const std::string& parameter_notice() const { return parameter_notice_; }
   const IkStatus& ik_status() const { return ik_status_; }
   /// O after every IK iteration since the last reset or mode change (warm restarts included),
   /// at most kMaxObjectiveLog values.
@@ -339,6 +342,7 @@ private:
   IkStatus ik_status_;
   std::vector<double> objective_log_;
   SolveStatus status_;
+  std::string parameter_notice_;
   double solver_seconds_ = 0.0;
   int frames_ = 0;
 

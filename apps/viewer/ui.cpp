@@ -287,9 +287,14 @@ void draw_panel(AppState& app, UiState& ui) {
     bool changed = false;
     changed |= log_slider("mu (shear)", p.material.mu, 1.0, 1e6);
     changed |= log_slider("kappa (bulk)", p.material.kappa, 1.0, 1e6);
+    ImGui::BeginDisabled(p.exact_pins); // springs only
     changed |= log_slider("pin stiffness", p.pin_stiffness, 1e1, 1e9);
+    ImGui::EndDisabled();
+    changed |= ImGui::Checkbox("exact pins (on the anchors, no springs)", &p.exact_pins);
     changed |= log_slider("time step h", p.timestep, 1e-4, 0.1);
     if (changed) app.set_parameters(p);
+    if (!app.parameter_notice().empty())
+      ImGui::TextColored(ImVec4(1.0f, 0.45f, 0.35f, 1.0f), "%s", app.parameter_notice().c_str());
     NewtonSettings& ns = app.newton_settings();
     ImGui::SliderInt("Newton max it", &ns.max_iterations, 1, 200);
     log_slider("Newton tol (rel)", ns.tolerance, 1e-13, 1e-3, "%.1e");

@@ -489,3 +489,36 @@ TEST(ViewerLogic, BarScene) {
   EXPECT_DOUBLE_EQ(t.max, 4.0);
   EXPECT_DOUBLE_EQ(t.p95, 4.0);
 }
+
+TEST(ViewerLogic, ExactPinsCheckbox) {
+  App a(x11_geometry(1.0));
+  AppState& app = a.app;
+  settle(app, 2);
+  Parameters p = app.parameters();
+  p.exact_pins = true;
+  app.set_parameters(p);
+  EXPECT_TRUE(app.parameter_notice().empty()) << app.parameter_notice();
+  EXPECT_EQ(app.model().pin_mode, PinMode::exact);
+  EXPECT_EQ(app.current_scene().pin_mode, PinMode::exact);
+  Eigen::VectorXd u = app.control();
+  u[5] = 0.3; // turn the right handle
+  app.set_control(u);
+  settle(app, 5);
+  ASSERT_TRUE(app.status().ok) << app.status().message;
+  const Eigen::VectorXd anchors = pin_anchors(app.model(), app.control());
+  for (size_t j = 0; j < app.model().pins.size(); ++j)
+    EXPECT_EQ(node(app.x(), app.model().pins[j].node), Eigen::Vector2d(anchors.segment<2>(2 * j))) << "pin " << j;
+
+  // A node on two handles has no single place to be: the switch is refused and says why.
+  Scene shared = default_scene();
+  shared.handles[1].nodes.push_back(shared.handles[0].nodes[0]);
+  app.load(shared, "shared");
+  settle(app, 2);
+  p = app.parameters();
+  EXPECT_FALSE(p.exact_pins);
+  p.exact_pins = true;
+  app.set_parameters(p);
+  EXPECT_FALSE(app.parameters().exact_pins);
+  EXPECT_EQ(app.model().pin_mode, PinMode::penalty);
+  EXPECT_NE(app.parameter_notice().find("one handle only"), std::string::npos) << app.parameter_notice();
+}
