@@ -123,14 +123,18 @@ Eigen::VectorXd AppState::gravity_vector() const {
   return params_.gravity ? Eigen::VectorXd(scene_gravity_) : Eigen::VectorXd(Eigen::VectorXd::Zero(2));
 }
 
-void AppState::rebuild_model(bool topology_changed) {
+Scene AppState::physics_scene() const {
   Scene s = scene_;
   s.material = params_.material;
   s.pin_stiffness = params_.pin_stiffness;
   s.pin_mode = params_.exact_pins ? PinMode::exact : PinMode::penalty;
   s.gravity = gravity_vector();
   s.timestep = params_.timestep;
-  model_ = std::make_unique<Model>(build_model(s));
+  return s;
+}
+
+void AppState::rebuild_model(bool topology_changed) {
+  model_ = std::make_unique<Model>(build_model(physics_scene()));
   // The Hessian pattern depends on the topology (triangles, pinned nodes) only.
   if (topology_changed || !ws_) ws_ = std::make_unique<StaticsWorkspace>(*model_);
   ik_.reset();
@@ -159,12 +163,7 @@ void AppState::reset_state() {
 void AppState::reset() { reset_state(); }
 
 Scene AppState::current_scene() const {
-  Scene s = scene_;
-  s.material = params_.material;
-  s.pin_stiffness = params_.pin_stiffness;
-  s.pin_mode = params_.exact_pins ? PinMode::exact : PinMode::penalty;
-  s.gravity = gravity_vector();
-  s.timestep = params_.timestep;
+  Scene s = physics_scene();
   s.control = u_;
   s.targets = targets_;
   s.ik = ik_settings_;

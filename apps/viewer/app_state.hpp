@@ -318,6 +318,8 @@ private:
   bool snap_to_stable(const Eigen::VectorXd& u, const Eigen::VectorXd& x0, StaticsWorkspace& ws, Equilibrium& eq);
   void log_objective(double O);
   Eigen::VectorXd gravity_vector() const;
+  /// The loaded scene with the panel's physics parameters (what the model is built from).
+  Scene physics_scene() const;
 
   Scene scene_; // as loaded (its material etc. are the parameters' start values)
   std::string scene_name_;

@@ -136,11 +136,10 @@ HessianLayout make_hessian_layout(const Model& model) {
       }
   }
   if (model.pin_mode == PinMode::exact) {
-    std::vector<bool> pinned(n, false);
-    for (const Pin& pin : model.pins) pinned[2 * pin.node] = pinned[2 * pin.node + 1] = true;
+    auto pinned = [&](int dof) { return model.node_pin[dof / 2] >= 0; };
     for (int col = 0; col < n; ++col)
       for (int k = outer[col]; k < outer[col + 1]; ++k)
-        if (inner[k] != col && (pinned[col] || pinned[inner[k]])) L.pinned_offdiagonal_slots.push_back(k);
+        if (inner[k] != col && (pinned(col) || pinned(inner[k]))) L.pinned_offdiagonal_slots.push_back(k);
   }
   return L;
 }

@@ -296,17 +296,22 @@ struct SparseCholesky::Impl {
       for (int i = 0; i < n; ++i) column_part[i] = part[perm[i]];
       split = make_split_solve(*factor, column_part);
       use_split = split.usable();
-      if (use_split) split_scratch.resize(split, n);
+      if (use_split) split_scratch.resize(n, tallest);
     }
   }
 
-  /// The supernodal solve of one permuted right-hand side, split in halves when the ordering allows.
+  /// out = A⁻¹ in for one right-hand side with the supernodal factor's values `values` (L.x or its
+  /// single-precision copy): permuted, solved — split in halves when the ordering allows — and
+  /// permuted back. out may alias in.
   template <class T>
-  void supernodal_solve_one(const T* values, double* y) const {
+  void supernodal_solve_one(const T* values, const double* in, double* out, Eigen::Index rows) const {
+    double* y = rhs_permuted.data();
+    for (Eigen::Index i = 0; i < rows; ++i) y[i] = in[perm[i]];
     if (use_split)
       supernodal_solve(*factor, values, split, y, split_scratch);
     else
       supernodal_solve(*factor, values, y, supernode_rows.data());
+    for (Eigen::Index i = 0; i < rows; ++i) out[perm[i]] = y[i];
   }
 
   /// The pattern of B = P A Pᵀ (lower triangle if `lower`, else upper) and the value scatter map.
@@ -412,10 +417,7 @@ struct SparseCholesky::Impl {
       for (size_t k = 0; k < factor->xsize; ++k) single[k] = static_cast<float>(x[k]);
       single_ready = true;
     }
-    double* y = rhs_permuted.data();
-    for (Eigen::Index i = 0; i < rows; ++i) y[i] = in[perm[i]];
-    supernodal_solve_one(single.data(), y);
-    for (Eigen::Index i = 0; i < rows; ++i) out[perm[i]] = y[i];
+    supernodal_solve_one(single.data(), in, out, rows);
   }
 
   void check_solvable(Eigen::Index rows) const {
@@ -446,12 +448,8 @@ struct SparseCholesky::Impl {
     // One right-hand side, or a few when the solve is split: column by column with our kernel
     // (10k triangles, 6 columns: 1.07 ms split vs 1.60 ms for CHOLMOD's BLAS-3 block solve).
     if (cols == 1 || (use_split && cols <= kSplitColumns)) {
-      double* y = rhs_permuted.data();
-      for (Eigen::Index k = 0; k < cols; ++k) {
-        for (Eigen::Index i = 0; i < rows; ++i) y[i] = in[k * rows + perm[i]];
-        supernodal_solve_one(static_cast<const double*>(factor->x), y);
-        for (Eigen::Index i = 0; i < rows; ++i) out[k * rows + perm[i]] = y[i];
-      }
+      for (Eigen::Index k = 0; k < cols; ++k)
+        supernodal_solve_one(static_cast<const double*>(factor->x), in + k * rows, out + k * rows, rows);
       return;
     }
     CholmodScope scope;

@@ -65,11 +65,7 @@ std::vector<DerivativeCheck> check_derivatives(const Energy& energy, const Eigen
   // pinned dofs' gradient rows are 0 and their Hessian rows decoupled on both sides), and the pin
   // term, which has no energy then, is not listed.
   const bool exact = energy.exact_pins();
-  if (exact) {
-    std::vector<bool> pinned(x.size(), false);
-    for (const Pin& pin : energy.model().pins) pinned[2 * pin.node] = pinned[2 * pin.node + 1] = true;
-    std::erase_if(dofs, [&](int i) { return pinned[i]; });
-  }
+  if (exact) std::erase_if(dofs, [&](int i) { return energy.model().node_pin[i / 2] >= 0; });
   // A central difference of E carries a round-off error of about ε_mach·Σ|terms|/ε, which at rest
   // (where ∇E_FEM vanishes) is ~1e-8 of the force scale; below this floor errors count as absolute.
   const double floor = std::max(1e-4 * energy.force_scale(), 1e-300);

@@ -369,7 +369,8 @@ NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCho
   Eigen::VectorXd y = x;
   energy.place_pinned(y);
   NewtonReport approach;
-  if (x.allFinite() && !std::isfinite(energy.value(y))) {
+  const bool approached = x.allFinite() && !std::isfinite(energy.value(y));
+  if (approached) {
     y = x;
     approach = minimize_from(energy.with_penalty_pins(), y, solver, H, s);
     if (!approach.converged) {
@@ -388,7 +389,7 @@ NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCho
   r.factorizations += approach.factorizations;
   r.reused_factorizations += approach.reused_factorizations;
   r.linear_iterations += approach.linear_iterations;
-  r.penalty_approach = approach.iterations > 0;
+  r.penalty_approach = approached;
   if (r.converged) x = y;
   return r;
 }

@@ -101,10 +101,6 @@ void SimplicialCholesky::solve(double* y) const {
   }
 }
 
-void supernodal_solve(const cholmod_factor& L, double* y, double* t) {
-  supernodal_solve(L, static_cast<const double*>(L.x), y, t);
-}
-
 namespace {
 
 /// Σ a_r b_r in 8 interleaved partial sums, added in a fixed order. One running sum makes the
@@ -119,7 +115,6 @@ double dot(const T* a, const double* b, int n) {
   for (; r < n; ++r) total += static_cast<double>(a[r]) * b[r];
   return total;
 }
-
 
 /// The factor's arrays, typed.
 template <class T>
@@ -181,7 +176,6 @@ void supernodal_solve(const cholmod_factor& L, const T* values, double* y, doubl
 SplitSolve make_split_solve(const cholmod_factor& L, const std::vector<int>& column_part) {
   SplitSolve split;
   const int* super = static_cast<const int*>(L.super);
-  const int* pi = static_cast<const int*>(L.pi);
   split.column_part.assign(L.n, 2);
   for (int k = 0; k < static_cast<int>(L.nsuper); ++k) {
     const int first = column_part[super[k]];
@@ -193,14 +187,13 @@ SplitSolve make_split_solve(const cholmod_factor& L, const std::vector<int>& col
       split.column_part[j] = static_cast<unsigned char>(part);
       if (part == 2) split.top_columns.push_back(j);
     }
-    split.tallest = std::max(split.tallest, pi[k + 1] - pi[k]);
   }
   return split;
 }
 
-void SplitScratch::resize(const SplitSolve& split, int n) {
+void SplitScratch::resize(int n, int tallest) {
   for (int h = 0; h < 2; ++h) {
-    rows[h].assign(split.tallest, 0.0);
+    rows[h].assign(tallest, 0.0);
     top[h].assign(n, 0.0);
   }
 }

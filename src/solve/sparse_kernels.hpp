@@ -41,11 +41,10 @@ private:
 /// supernode: a dense triangular solve with the diagonal block and a product with the rows below.
 /// For one right-hand side CHOLMOD makes two BLAS-2 calls per supernode and pass; the supernodes of
 /// these meshes are small (≈ 10 columns), and the calls cost more than their arithmetic.
-/// `scratch` holds at least as many doubles as the tallest supernode has rows.
-void supernodal_solve(const cholmod_factor& L, double* y, double* scratch);
-/// The same solve with L's values taken from `values` (L.x in CHOLMOD's layout, e.g. rounded to
-/// single precision; the arithmetic stays in double). The solve streams L twice and is memory
-/// bound on large factors, so single-precision values halve its time.
+/// L's values are taken from `values`: L.x, or a copy of it in CHOLMOD's layout rounded to single
+/// precision (the arithmetic stays in double; the solve streams L twice and is memory bound on
+/// large factors, so single-precision values halve its time). `scratch` holds at least as many
+/// doubles as the tallest supernode has rows.
 template <class T>
 void supernodal_solve(const cholmod_factor& L, const T* values, double* y, double* scratch);
 
@@ -59,18 +58,17 @@ struct SplitSolve {
   std::vector<int> top;                    // the other supernodes, increasing
   std::vector<int> top_columns;            // their columns
   std::vector<unsigned char> column_part;  // per column: 0 or 1 (its supernode's half) or 2 (top)
-  int tallest = 0;                         // rows of the tallest supernode
   bool usable() const { return !half[0].empty() && !half[1].empty(); }
 };
 /// The split of L given the part of every column (0, 1: halves, 2: separator). A supernode whose
 /// columns are not all in one half belongs to the top.
 SplitSolve make_split_solve(const cholmod_factor& L, const std::vector<int>& column_part);
 
-/// Scratch of the split solve: per half a gather buffer and an accumulator for top entries (all
-/// zero between calls).
+/// Scratch of the split solve: per half a gather buffer (`tallest`: rows of the tallest supernode)
+/// and an accumulator for top entries (n; all zero between calls).
 struct SplitScratch {
   std::vector<double> rows[2], top[2];
-  void resize(const SplitSolve& split, int n);
+  void resize(int n, int tallest);
 };
 
 /// y ← (L Lᵀ)⁻¹ y as supernodal_solve, with the halves on two threads (TBB).
