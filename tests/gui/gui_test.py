@@ -134,11 +134,16 @@ class Viewer:
     def quit(self):
         """Escape, then the state the viewer wrote on exit."""
         self.display.xdotool("key", "Escape")
+        return self.finish("on Escape")
+
+    def finish(self, why):
+        """Waits for the viewer to exit (`why`: what should make it), checks its status and returns
+        the state it wrote on exit."""
         try:
             self.proc.wait(timeout=TIMEOUT)
         except subprocess.TimeoutExpired:
             self.proc.kill()
-            raise Failure("the viewer did not exit on Escape")
+            raise Failure(f"the viewer did not exit {why}")
         self.log.close()
         check(self.proc.returncode == 0, f"the viewer exited with status {self.proc.returncode}")
         with open(self.state_path) as f:
@@ -261,15 +266,7 @@ def run_screenshot(args):
                 os.remove(path)
             v = Viewer(d, args.viewer, args.work_dir,
                        ["--width", 1240, "--height", 760, "--mode", mode, "--frames", 12, "--screenshot", path])
-            try:
-                v.proc.wait(timeout=TIMEOUT)
-            except subprocess.TimeoutExpired:
-                v.proc.kill()
-                raise Failure("the viewer did not exit after --frames")
-            v.log.close()
-            check(v.proc.returncode == 0, f"the viewer exited with status {v.proc.returncode}")
-            with open(v.state_path) as f:
-                shots[mode] = (path, json.load(f))
+            shots[mode] = (path, v.finish("after --frames"))
     for mode, (path, state) in shots.items():
         check(os.path.exists(path), f"no screenshot at {path}")
         ratio = state["framebuffer_size"][0] / state["window_size"][0]
