@@ -320,7 +320,7 @@ void adjoint_gradient(benchmark::State& state, BarSize s) {
   const GradientContext ctx{p.model, goal, settings.regularizer, settings.regularizer.weight, eq, ws, newton};
   for (auto _ : state) benchmark::DoNotOptimize(objective_gradient_u(ctx, GradientPath::adjoint));
   // One Newton iteration for scale: Hessian assembly + factorization + solve.
-  const Energy energy(p.model, ws.layout, pin_anchors(p.model, p.scene.control));
+  const Energy energy(p.model, ws.layout, p.scene.control);
   StaticsWorkspace scratch(p.model);
   Eigen::VectorXd g;
   energy.gradient(eq.x, g);

@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
     // floor is 4 ε μ |x|_∞ √dofs, plus 3e-12 s_F with penalty pins, and Newton stops at the larger
     // of it and 1e-8 of the initial residual; the report says which was active.
     StaticsWorkspace ws(model);
-    const Energy energy(model, ws.layout, pin_anchors(model, scene.control));
+    const Energy energy(model, ws.layout, scene.control);
     Eigen::VectorXd g;
     energy.gradient(model.rest, g);
     const double relative = 1e-8 * g.norm() / energy.force_scale();

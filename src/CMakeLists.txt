@@ -8,6 +8,11 @@ add_library(softmanip
   energy/neo_hookean.cpp
   energy/triangle.cpp
   energy/assembly.cpp
+  actuators/controls.cpp
+  actuators/handles.cpp
+  actuators/cable.cpp
+  actuators/cavity.cpp
+  actuators/registry.cpp
   solve/cholmod_solver.cpp
   solve/sparse_kernels.cpp
   solve/ordering.cpp

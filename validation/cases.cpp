@@ -709,7 +709,7 @@ FreeBodyRun run_free_body(double h, double duration) {
     node(state.v, i) = V + run.omega * Eigen::Vector2d(-r.y(), r.x());
   }
   const Eigen::VectorXd u(0);
-  const Energy energy(model, ws.layout, pin_anchors(model, u), nullptr, term_elastic);
+  const Energy energy(model, ws.layout, u, nullptr, term_elastic);
   auto total_energy = [&](const DynamicsState& st) { return energy.value(st.x) + kinetic_energy(model, st.v); };
   auto L_cm = [&](const DynamicsState& st) {
     return angular_momentum(model, st.x, st.v, center_of_mass(model, st.x), linear_momentum(model, st.v) / model.mass.sum());
@@ -796,7 +796,7 @@ PendulumRun run_pendulum(double h, const PendulumSpec& spec) {
   const Model model = build_model(s);
   StaticsWorkspace ws(model);
   const Eigen::VectorXd u = zero_control(model);
-  const Energy potential(model, ws.layout, pin_anchors(model, u), nullptr, term_elastic | term_pins | term_external);
+  const Energy potential(model, ws.layout, u, nullptr, term_elastic | term_pins | term_external);
   DynamicsState state = rest_state(model);
   auto mechanical = [&](const DynamicsState& st) { return potential.value(st.x) + kinetic_energy(model, st.v); };
   const double E_ref = model.mass.sum() * spec.gravity * 0.5 * spec.length;

@@ -293,7 +293,7 @@ int run_check_derivatives(const CheckDerivativesOptions& o) {
 
   const Model model = build_model(scene);
   const HessianLayout layout = make_hessian_layout(model);
-  const Energy energy(model, layout, pin_anchors(model, u), nullptr, term_elastic | term_pins | term_external);
+  const Energy energy(model, layout, u, nullptr, term_elastic | term_pins | term_external);
   DerivativeCheckSettings settings;
   settings.step = o.step;
   settings.tolerance = o.tolerance;

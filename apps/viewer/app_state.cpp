@@ -812,7 +812,7 @@ void AppState::start_energy_check() {
           const HessianLayout layout = make_hessian_layout(m);
           const Inertia inertia{x + h * v, h};
           const unsigned terms = term_elastic | term_pins | term_external | (with_inertia ? term_inertia : 0u);
-          const Energy energy(m, layout, pin_anchors(m, u), with_inertia ? &inertia : nullptr, terms);
+          const Energy energy(m, layout, u, with_inertia ? &inertia : nullptr, terms);
           r.checks = check_derivatives(energy, x);
           r.where = with_inertia ? "current state, with the inertia of the next step" : "current state";
         } catch (const std::exception& e) {

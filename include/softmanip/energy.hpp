@@ -1,11 +1,12 @@
 #pragma once
 /// @file energy.hpp
-/// The total potential E(x; u) = E_FEM(x) + E_pins(x; u) + E_ext(x) [+ E_inertia(x)] and its
-/// derivatives, assembled from per-element kernels (src/energy/).
+/// The total potential E(x; u) = E_FEM(x) + E_pins(x; u) + E_ext(x) + E_act(x; u) [+ E_inertia(x)]
+/// and its derivatives, assembled from per-element kernels (src/energy/, src/actuators/).
 ///
 ///   E_FEM     = Σ_t A_t Ψ(F_t),  F_t = Ds(x) Dm⁻¹, Ψ neo-Hookean (docs/model.md); +∞ if any J ≤ 0
 ///   E_pins    = Σ_j k/2 ‖x_{n_j} − p′_j‖²   (penalty pins; with exact pins x_{n_j} = p′_j instead)
 ///   E_ext     = −Σ_i f_i · x_i     (gravity m_i g and nodal loads)
+///   E_act     = Σ_a E_a(x; u_a)    (cables T·L(x), cavities −p·s·A(x); actuator.hpp)
 ///   E_inertia = 1/(2h²) ‖x − x̂‖²_M (implicit Euler, x̂ = x_{k−1} + h v_{k−1})
 
 #include "softmanip/model.hpp"
@@ -23,7 +24,8 @@ enum EnergyTerm : unsigned {
   term_pins = 1u << 1,
   term_external = 1u << 2,
   term_inertia = 1u << 3,
-  term_all = 0xFu,
+  term_actuators = 1u << 4,
+  term_all = 0x1Fu,
 };
 const char* term_name(EnergyTerm t);
 
@@ -43,12 +45,13 @@ struct AssemblyPlan;
 /// element per color touching it) and energies are summed in fixed chunks in a fixed order.
 constexpr int kParallelAssemblyTriangles = 1024;
 
-/// E(x) for fixed anchors (and optional inertia). Holds references: the model, layout and inertia
-/// must outlive it. const member functions may run concurrently.
+/// E(x; u) for fixed controls u (and optional inertia). Holds references: the model, layout and
+/// inertia must outlive it. const member functions may run concurrently.
 class Energy {
 public:
-  /// anchors: p′ stacked per pin (pin_anchors(model, u)).
-  Energy(const Model& model, const HessianLayout& layout, Eigen::VectorXd anchors,
+  /// u: the controls (length model.num_controls()); the pins follow pin_anchors(model, u) and
+  /// the actuators read their slices of u.
+  Energy(const Model& model, const HessianLayout& layout, const Eigen::VectorXd& u,
          const Inertia* inertia = nullptr, unsigned terms = term_all);
 
   /// E(x); +∞ when a triangle has J ≤ 0. With exact pins there is no pin term: x is taken to
@@ -74,17 +77,20 @@ public:
   const Model& model() const { return model_; }
   const HessianLayout& layout() const { return layout_; }
   const Eigen::VectorXd& anchors() const { return anchors_; }
+  const Eigen::VectorXd& control() const { return u_; }
   unsigned terms() const { return terms_; }
   const Inertia* inertia() const { return inertia_; }
   /// The same energy restricted to the terms in `terms` (for per-term checks).
-  Energy restricted(unsigned terms) const { return Energy(model_, layout_, anchors_, inertia_, terms); }
+  Energy restricted(unsigned terms) const;
   /// Characteristic force for relative convergence tests: ‖f_ext‖₂ + μ·sqrt(total rest area)
-  /// (μ·length is the force an O(1) strain exerts across the body).
+  /// (μ·length is the force an O(1) strain exerts across the body) + ‖∇E_act(X; u)‖₂ (the
+  /// actuators' forces on the rest shape).
   double force_scale() const;
 
 private:
   const Model& model_;
   const HessianLayout& layout_;
+  Eigen::VectorXd u_;
   Eigen::VectorXd anchors_;
   const Inertia* inertia_;
   unsigned terms_;

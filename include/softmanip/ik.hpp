@@ -57,8 +57,11 @@ Eigen::VectorXd objective_gradient_x(const Model& model, const IkTargets& goal, 
 
 // ---- sensitivities ---------------------------------------------------------------------------
 
-/// G = ∂F/∂u, dense 2N × 3H, such that dx*/du = K⁻¹ G with K the Hessian factorized at x*.
-/// Penalty pins: G = k S ∂p′/∂u (F = −∇E; only pinned nodes' rows are non-zero); x is unused.
+/// G = ∂F/∂u, dense 2N × m, such that dx*/du = K⁻¹ G with K the Hessian factorized at x*.
+/// Penalty pins: G = k S ∂p′/∂u (F = −∇E; only pinned nodes' rows are non-zero) for the handles'
+/// controls; x is unused unless the model has energy actuators.
+/// Energy actuators (cables, cavities): their columns are −∂(∇E_a)/∂u_a at x (x = x* required),
+/// on the free rows only with exact pins.
 /// Exact pins (x = x* required): the lifting −H_fp(x*) ∂p′/∂u on the free rows, from the elements
 /// that touch pinned nodes, and μ ∂p′/∂u on the pinned rows — K holds μ I there, so K⁻¹ G is
 /// ∂p′/∂u on the pinned dofs and −H_ff⁻¹ H_fp ∂p′/∂u on the free ones.
@@ -112,7 +115,7 @@ Eigen::VectorXd objective_gradient_u(const GradientContext& ctx, GradientPath pa
 /// at once). Throws std::logic_error if ctx.eq does not hold that factorization.
 Eigen::MatrixXd solve_with_hessian(const GradientContext& ctx, const Eigen::MatrixXd& B);
 
-/// dx/du = H⁻¹ ∂F/∂u at the equilibrium (3H right-hand sides in one solve).
+/// dx/du = H⁻¹ ∂F/∂u at the equilibrium (m right-hand sides in one solve).
 Eigen::MatrixXd equilibrium_jacobian(const GradientContext& ctx);
 
 // ---- optimizers ------------------------------------------------------------------------------
@@ -137,6 +140,7 @@ struct IkState {
   std::vector<IkIteration> history;
   // L-BFGS memory: pairs (s_k, y_k) and the last gradient.
   std::vector<Eigen::VectorXd> lbfgs_s, lbfgs_y;
+  std::vector<bool> lbfgs_active; ///< the active set the L-BFGS memory was built on
   Eigen::VectorXd gradient;
   bool done = false;             ///< a stopping criterion was met
   bool stalled = false;          ///< stopped at a stationary point without reaching the tolerance
@@ -146,8 +150,9 @@ struct IkState {
   std::unique_ptr<StaticsWorkspace> workspace, spare;
 };
 
-/// Starts an optimization at controls u0 from configuration x0. Throws std::invalid_argument for
-/// inconsistent settings and std::runtime_error if the initial statics solve fails.
+/// Starts an optimization at controls u0 (within the model's control bounds) from configuration
+/// x0. Throws std::invalid_argument for inconsistent settings or u0 outside its bounds, and
+/// std::runtime_error if the initial statics solve fails. Every optimizer keeps u in the bounds.
 IkState ik_start(const Model& model, const IkTargets& goal, const IkSettings& settings, const Eigen::VectorXd& u0,
                  const Eigen::VectorXd& x0, const NewtonSettings& newton = {});
 
@@ -155,6 +160,13 @@ IkState ik_start(const Model& model, const IkTargets& goal, const IkSettings& se
 /// finishes a stage). Never leaves the state inconsistent: a statics failure rejects the trial.
 void ik_iterate(const Model& model, const IkTargets& goal, const IkSettings& settings, IkState& state,
                 const NewtonSettings& newton = {});
+
+/// A control that ended on one of its bounds.
+struct ActiveBound {
+  int control = 0;   ///< index into u (ControlLayout::specs for its name)
+  int side = 0;      ///< −1 lower, +1 upper
+  double value = 0;  ///< the bound
+};
 
 struct IkResult {
   Eigen::VectorXd u, x;
@@ -164,6 +176,7 @@ struct IkResult {
   bool reachable = false;        ///< objective < tolerance
   int iterations = 0;
   std::vector<IkIteration> history;
+  std::vector<ActiveBound> active_bounds; ///< controls on a bound at the end
   std::string message;
 };
 

@@ -3,11 +3,14 @@
 /// The Model is the precomputed, solver-ready form of a Scene: per-triangle rest data (Dm⁻¹, area),
 /// lumped masses, the constant external force, and one pin per handle node. Built once per scene.
 
+#include "softmanip/actuator.hpp"
+#include "softmanip/controls.hpp"
 #include "softmanip/scene.hpp"
 
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 #include <array>
+#include <memory>
 #include <vector>
 
 namespace softmanip {
@@ -34,8 +37,10 @@ struct Model {
   std::vector<int> node_pin;                   ///< per node: index of its (first) pin, −1 if none
   std::vector<int> pin_triangles;              ///< triangles with at least one pinned node
   std::vector<Eigen::Vector2d> handle_centers; ///< c_h per handle
+  std::vector<std::shared_ptr<const Actuator>> actuators; ///< energy actuators (cables, cavities)
+  ControlLayout controls;                      ///< who owns which entry of u, and its bounds
   int num_handles() const { return static_cast<int>(handle_centers.size()); }
-  int num_controls() const { return 3 * num_handles(); }
+  int num_controls() const { return controls.size(); }
   int num_dofs() const { return 2 * num_nodes; }
 };
 
@@ -45,11 +50,12 @@ Model build_model(const Scene& scene);
 /// Rotation matrix R(θ), counter-clockwise for θ > 0.
 Eigen::Matrix2d rotation(double theta);
 
-/// Pin anchors p′_j(u) = c + t + R(θ)(X_j − c) stacked per pin (length 2P).
-/// u = [t_1, …, t_H, θ_1, …, θ_H] (length 3H).
+/// Pin anchors stacked per pin (length 2P): p′_j(u) = c + t + R(θ)(X_j − c) on a movable handle
+/// (t, θ read from u through model.controls), p′_j = X_j on a fixed one.
 Eigen::VectorXd pin_anchors(const Model& model, const Eigen::VectorXd& u);
 
-/// ∂p′/∂u, a 2P × 3H matrix: identity blocks for the translations, R′(θ)(X_j − c) for the angles.
+/// ∂p′/∂u, a 2P × m matrix: identity blocks for the translations, R′(θ)(X_j − c) for the angles,
+/// zero for fixed handles and for the controls of other actuators.
 Eigen::MatrixXd pin_anchors_jacobian(const Model& model, const Eigen::VectorXd& u);
 
 /// The sparsity layout of the Hessian (lower triangle in CSC) and where each element writes in it.
@@ -58,6 +64,9 @@ struct HessianLayout {
   Eigen::SparseMatrix<double> matrix;              ///< 2N × 2N, lower triangle, pattern only
   std::vector<std::array<int, 21>> triangle_slots; ///< per triangle, value index of local (a ≥ b) pairs
   std::vector<int> diagonal_slots;                 ///< value index of (i, i) for every dof
+  /// Per actuator, per element: value index of each (a, b) of its 2s × 2s Hessian, row-major;
+  /// −1 where the pair lies in the upper triangle (its transpose is added instead).
+  std::vector<std::vector<std::vector<int>>> actuator_slots;
   /// With exact pins: the off-diagonal value indices in a pinned dof's row or column (zeroed by
   /// the assembly, which decouples those dofs). Empty with penalty pins.
   std::vector<int> pinned_offdiagonal_slots;

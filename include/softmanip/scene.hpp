@@ -8,6 +8,7 @@
 #include "softmanip/mesh.hpp"
 
 #include <Eigen/Core>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -30,10 +31,20 @@ enum class PinMode { penalty, exact };
 const char* to_string(PinMode m);
 bool from_string(const std::string& s, PinMode& m);
 
-/// A rigid handle: pinned nodes whose anchors follow p′_j(u) = c + t + R(θ)(X_j − c).
+/// A closed interval [lower, upper] for one control; either end may be infinite.
+struct Range {
+  double lower = -std::numeric_limits<double>::infinity();
+  double upper = std::numeric_limits<double>::infinity();
+};
+
+/// A rigid handle: pinned nodes whose anchors follow p′_j(u) = c + t + R(θ)(X_j − c). A fixed
+/// handle holds its nodes at their rest positions (p′_j = X_j) and owns no controls.
 struct Handle {
   std::vector<int> nodes;  ///< pinned nodes (indices into the mesh), non-empty
   Eigen::Vector2d center;  ///< rotation center c in rest space (default: centroid of the nodes' rest positions)
+  bool fixed = false;      ///< true: a clamp with no controls
+  Range x_range, y_range;  ///< bounds of t_x, t_y [length] (default unbounded)
+  Range angle_range;       ///< bounds of θ [radians] (default unbounded)
 };
 
 /// A constant external force on one node; its energy is −f·x_i.
@@ -52,6 +63,23 @@ struct Feature {
   }
 };
 
+/// A cable: a polyline of body points, optionally leaving the body towards a point fixed in the
+/// world. Its tension T ≥ 0 is a control; the energy E_c = T · L(x) with
+/// L = |p₁ − pull| (when there is a pull point) + Σ_k |p_{k+1} − p_k| (docs/model.md).
+struct Cable {
+  std::vector<Feature> points;             ///< ≥ 2 points carried by the body (nodes or barycentric)
+  bool has_pull = false;                   ///< whether `pull` is used
+  Eigen::Vector2d pull = Eigen::Vector2d::Zero(); ///< world point where the cable leaves the body
+  Range tension_range{0.0, std::numeric_limits<double>::infinity()}; ///< [force]; lower ≥ 0
+};
+
+/// A pressure cavity: a closed loop of nodes (in order). Its pressure p is a control; the energy
+/// E_p = −p · s · A(x), with A the shoelace area of the loop and s = sign A(X), so p > 0 inflates.
+struct Cavity {
+  std::vector<int> nodes;                  ///< ≥ 3 distinct nodes, in order along the loop
+  Range pressure_range;                    ///< [force / length] (default unbounded)
+};
+
 struct Scene {
   Mesh mesh;
   Material material;
@@ -60,15 +88,20 @@ struct Scene {
   double pin_stiffness = 1e6;                    ///< k of every handle pin [energy / length²], > 0
   PinMode pin_mode = PinMode::penalty;           ///< springs (penalty) or Dirichlet conditions (exact)
   std::vector<Handle> handles;                   ///< any number, including zero
+  std::vector<Cable> cables;                     ///< cable actuators (tension controls)
+  std::vector<Cavity> cavities;                  ///< pressure cavities (pressure controls)
   std::vector<Load> loads;
   std::vector<Feature> features;                 ///< IK feature points
   std::vector<Eigen::Vector2d> targets;          ///< one target per feature
-  Eigen::VectorXd control;                       ///< initial u = [t_1 … t_H, θ_1 … θ_H], length 3H
+  /// Initial controls u = [t of each movable handle (2 each), θ of each movable handle, cable
+  /// tensions, cavity pressures] (controls.hpp); with only movable handles u = [t_1 … t_H, θ_1 … θ_H].
+  Eigen::VectorXd control;
   double timestep = 0.01;                        ///< implicit-Euler step h [time], > 0
   IkSettings ik;                                 ///< manipulation settings (the scene's "ik" object)
 
   int num_handles() const { return static_cast<int>(handles.size()); }
-  int num_controls() const { return 3 * num_handles(); }
+  /// Length of u: 3 per movable handle, 1 per cable and 1 per cavity.
+  int num_controls() const;
 };
 
 /// The course setup: a 1 × 0.1 bar of 30 × 3 nodes, μ = κ = 1024, ρ = 1, g = (0, −10), k = 1e6,
@@ -103,7 +136,8 @@ Scene load_scene(const std::string& path_or_default);
 std::string scene_to_json(const Scene& scene);
 
 /// Checks the invariants parse_scene guarantees (indices in range, rest triangles counter-clockwise
-/// and non-degenerate, positive parameters, control length 3H, one target per feature);
+/// and non-degenerate, positive parameters, actuators well formed, control length and within its
+/// bounds, one target per feature);
 /// throws InputError otherwise. Use it on scenes built in code.
 void validate_scene(const Scene& scene);
 

@@ -38,6 +38,8 @@ Model build_model(const Scene& scene) {
     m.handle_centers.push_back(handle.center);
     for (int n : handle.nodes) m.pins.push_back({n, h, node(m.rest, n) - handle.center});
   }
+  m.actuators = make_actuators(scene);
+  m.controls = make_control_layout(scene);
   m.node_pin.assign(m.num_nodes, -1);
   for (size_t j = m.pins.size(); j-- > 0;) m.node_pin[m.pins[j].node] = static_cast<int>(j);
   for (size_t e = 0; e < m.triangles.size(); ++e)
@@ -47,41 +49,6 @@ Model build_model(const Scene& scene) {
         break;
       }
   return m;
-}
-
-Eigen::Matrix2d rotation(double theta) {
-  const double c = std::cos(theta), s = std::sin(theta);
-  Eigen::Matrix2d R;
-  R << c, -s, s, c;
-  return R;
-}
-
-Eigen::VectorXd pin_anchors(const Model& model, const Eigen::VectorXd& u) {
-  const int H = model.num_handles();
-  assert(u.size() == 3 * H);
-  std::vector<Eigen::Matrix2d> R(H);
-  for (int h = 0; h < H; ++h) R[h] = rotation(u[2 * H + h]);
-  Eigen::VectorXd p(2 * model.pins.size());
-  for (size_t j = 0; j < model.pins.size(); ++j) {
-    const Pin& pin = model.pins[j];
-    p.segment<2>(2 * j) = model.handle_centers[pin.handle] + u.segment<2>(2 * pin.handle) + R[pin.handle] * pin.offset;
-  }
-  return p;
-}
-
-Eigen::MatrixXd pin_anchors_jacobian(const Model& model, const Eigen::VectorXd& u) {
-  const int H = model.num_handles();
-  assert(u.size() == 3 * H);
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(2 * model.pins.size(), 3 * H);
-  for (size_t j = 0; j < model.pins.size(); ++j) {
-    const Pin& pin = model.pins[j];
-    const double th = u[2 * H + pin.handle];
-    Eigen::Matrix2d dR; // dR/dθ = [[−s, −c], [c, −s]]
-    dR << -std::sin(th), -std::cos(th), std::cos(th), -std::sin(th);
-    J.block<2, 2>(2 * j, 2 * pin.handle).setIdentity();
-    J.block<2, 1>(2 * j, 2 * H + pin.handle) = dR * pin.offset;
-  }
-  return J;
 }
 
 HessianLayout make_hessian_layout(const Model& model) {
@@ -96,6 +63,11 @@ HessianLayout make_hessian_layout(const Model& model) {
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b)
         if (t[a] < t[b]) upper[t[a]].push_back(t[b]);
+  for (const auto& actuator : model.actuators) // an actuator element couples all nodes of its stencil
+    for (int e = 0; e < actuator->num_elements(); ++e)
+      for (int p : actuator->element_nodes(e))
+        for (int q : actuator->element_nodes(e))
+          if (p < q) upper[p].push_back(q);
   std::vector<int> outer(n + 1, 0), inner;
   inner.reserve(8 * static_cast<size_t>(n));
   for (int p = 0; p < model.num_nodes; ++p) {
@@ -134,6 +106,22 @@ HessianLayout make_hessian_layout(const Model& model) {
         const int ga = dof(model.triangles[e], a), gb = dof(model.triangles[e], b);
         L.triangle_slots[e][k++] = slot(std::max(ga, gb), std::min(ga, gb));
       }
+  }
+  L.actuator_slots.resize(model.actuators.size());
+  for (size_t a = 0; a < model.actuators.size(); ++a) {
+    const Actuator& act = *model.actuators[a];
+    L.actuator_slots[a].resize(act.num_elements());
+    for (int e = 0; e < act.num_elements(); ++e) {
+      const std::vector<int>& nodes = act.element_nodes(e);
+      const int s = 2 * static_cast<int>(nodes.size());
+      std::vector<int>& slots = L.actuator_slots[a][e];
+      slots.assign(static_cast<size_t>(s) * s, -1);
+      for (int i = 0; i < s; ++i)
+        for (int j = 0; j < s; ++j) {
+          const int gi = 2 * nodes[i / 2] + i % 2, gj = 2 * nodes[j / 2] + j % 2;
+          if (gi >= gj) slots[static_cast<size_t>(i) * s + j] = slot(gi, gj);
+        }
+    }
   }
   if (model.pin_mode == PinMode::exact) {
     auto pinned = [&](int dof) { return model.node_pin[dof / 2] >= 0; };

@@ -1,9 +1,11 @@
 // The built-in default scene and the invariants every Scene must satisfy before a Model is built.
 
+#include "softmanip/controls.hpp"
 #include "softmanip/scene.hpp"
 
 #include <charconv>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -45,6 +47,16 @@ std::vector<Handle> default_bar_handles(const BarSpec& bar, const Mesh& mesh) {
 namespace {
 
 std::string index_path(const std::string& base, size_t i) { return base + "/" + std::to_string(i); }
+
+std::string format_number(double v);
+
+void validate_range(const Range& r, const std::string& path) {
+  if (std::isnan(r.lower) || std::isnan(r.upper) || r.lower == std::numeric_limits<double>::infinity() ||
+      r.upper == -std::numeric_limits<double>::infinity())
+    throw InputError(path, "bounds must be numbers (or null for no bound)");
+  if (r.lower > r.upper)
+    throw InputError(path, "lower bound " + format_number(r.lower) + " exceeds upper bound " + format_number(r.upper));
+}
 
 /// Shortest text that reads back to v ("0.1", not "0.10000000000000001").
 std::string format_number(double v) {
@@ -126,6 +138,22 @@ void validate_handles(const Scene& s) {
       seen[i] = true;
     }
     require_finite(handle.center, path + "/center");
+    validate_range(handle.x_range, path + "/x_range");
+    validate_range(handle.y_range, path + "/y_range");
+    validate_range(handle.angle_range, path + "/angle_range");
+  }
+  // A clamp and a moving handle on one node pull it two ways (the moving handle could never move it).
+  std::vector<int> fixed_holder(n, -1);
+  for (size_t h = 0; h < s.handles.size(); ++h)
+    if (s.handles[h].fixed)
+      for (int i : s.handles[h].nodes) fixed_holder[i] = static_cast<int>(h);
+  for (size_t h = 0; h < s.handles.size(); ++h) {
+    if (s.handles[h].fixed) continue;
+    for (size_t k = 0; k < s.handles[h].nodes.size(); ++k)
+      if (const int i = s.handles[h].nodes[k]; fixed_holder[i] >= 0)
+        throw InputError(index_path(index_path("/handles", h) + "/nodes", k),
+                         "node " + std::to_string(i) + " is also on fixed handle " + std::to_string(fixed_holder[i]) +
+                             "; a node cannot be both clamped and moved");
   }
   if (s.pin_mode != PinMode::exact) return;
   // Exact pins put a node on its anchor: a node on two handles would have two places to be.
@@ -141,6 +169,62 @@ void validate_handles(const Scene& s) {
     }
 }
 
+void validate_cables(const Scene& s) {
+  const int n = s.mesh.num_nodes();
+  for (size_t c = 0; c < s.cables.size(); ++c) {
+    const Cable& cable = s.cables[c];
+    const std::string path = index_path("/cables", c);
+    if (cable.points.size() < 2)
+      throw InputError(path + "/points",
+                       "a cable needs at least 2 points, got " + std::to_string(cable.points.size()));
+    for (size_t k = 0; k < cable.points.size(); ++k) {
+      for (int a = 0; a < 3; ++a) require_node(cable.points[k].nodes[a], n, index_path(path + "/points", k) + "/nodes");
+      require_finite(cable.points[k].weights, index_path(path + "/points", k) + "/weights");
+    }
+    require_finite(cable.pull, path + "/pull");
+    validate_range(cable.tension_range, path + "/tension_range");
+    if (cable.tension_range.lower < 0)
+      throw InputError(path + "/tension_range", "lower bound " + format_number(cable.tension_range.lower) +
+                                                    " is negative: a cable can pull but not push");
+    // A segment of zero rest length has no direction: its force would be undefined.
+    const double scale = std::sqrt(bbox_diagonal_squared(s.mesh));
+    auto check_segment = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b, const std::string& where) {
+      if ((b - a).norm() <= 1e-12 * scale) throw InputError(where, "cable segment has zero rest length");
+    };
+    if (cable.has_pull) check_segment(cable.pull, cable.points[0].position(s.mesh.rest), path + "/pull");
+    for (size_t k = 0; k + 1 < cable.points.size(); ++k)
+      check_segment(cable.points[k].position(s.mesh.rest), cable.points[k + 1].position(s.mesh.rest),
+                    index_path(path + "/points", k + 1));
+  }
+}
+
+void validate_cavities(const Scene& s) {
+  const int n = s.mesh.num_nodes();
+  for (size_t c = 0; c < s.cavities.size(); ++c) {
+    const Cavity& cavity = s.cavities[c];
+    const std::string path = index_path("/cavities", c);
+    if (cavity.nodes.size() < 3)
+      throw InputError(path + "/nodes",
+                       "a cavity loop needs at least 3 nodes, got " + std::to_string(cavity.nodes.size()));
+    std::vector<bool> seen(n, false);
+    for (size_t k = 0; k < cavity.nodes.size(); ++k) {
+      const int i = cavity.nodes[k];
+      require_node(i, n, index_path(path + "/nodes", k));
+      if (seen[i]) throw InputError(index_path(path + "/nodes", k), "node " + std::to_string(i) + " is listed twice");
+      seen[i] = true;
+    }
+    double area = 0.0;
+    for (size_t k = 0; k < cavity.nodes.size(); ++k) {
+      const Eigen::Vector2d a = node(s.mesh.rest, cavity.nodes[k]);
+      const Eigen::Vector2d b = node(s.mesh.rest, cavity.nodes[(k + 1) % cavity.nodes.size()]);
+      area += 0.5 * (a.x() * b.y() - a.y() * b.x());
+    }
+    if (std::abs(area) <= 1e-14 * bbox_diagonal_squared(s.mesh))
+      throw InputError(path + "/nodes", "the cavity loop has zero rest area (" + format_number(area) + ")");
+    validate_range(cavity.pressure_range, path + "/pressure_range");
+  }
+}
+
 void validate_features(const Scene& s) {
   const int n = s.mesh.num_nodes();
   for (size_t f = 0; f < s.features.size(); ++f) {
@@ -154,6 +238,19 @@ void validate_features(const Scene& s) {
                                      std::to_string(s.targets.size()));
   for (size_t t = 0; t < s.targets.size(); ++t)
     require_finite(s.targets[t], index_path("/targets", t));
+}
+
+/// "3 per movable handle: 2 handles; 1 per cable: 1 cable" for messages about the length of u.
+std::string control_counts(const Scene& s) {
+  int movable = 0;
+  for (const Handle& h : s.handles) movable += h.fixed ? 0 : 1;
+  const int fixed = s.num_handles() - movable;
+  std::string text = "3 per handle, " + std::to_string(movable) + " handle" + (movable == 1 ? "" : "s");
+  if (fixed > 0) text += " (and " + std::to_string(fixed) + " fixed, with none)";
+  if (!s.cables.empty()) text += ", 1 per cable, " + std::to_string(s.cables.size()) + (s.cables.size() == 1 ? " cable" : " cables");
+  if (!s.cavities.empty())
+    text += ", 1 per cavity, " + std::to_string(s.cavities.size()) + (s.cavities.size() == 1 ? " cavity" : " cavities");
+  return text;
 }
 
 void validate_ik(const IkSettings& ik) {
@@ -209,13 +306,21 @@ void validate_scene(const Scene& s) {
     require_node(s.loads[l].node, s.mesh.num_nodes(), index_path("/loads", l) + "/node");
     require_finite(s.loads[l].force, index_path("/loads", l) + "/force");
   }
+  validate_cables(s);
+  validate_cavities(s);
   validate_features(s);
   if (s.control.size() != s.num_controls())
-    throw InputError("/control", "expected " + std::to_string(s.num_controls()) + " numbers (3 per handle, " +
-                                     std::to_string(s.num_handles()) + " handles), got " +
-                                     std::to_string(s.control.size()));
-  for (Eigen::Index k = 0; k < s.control.size(); ++k)
+    throw InputError("/control", "expected " + std::to_string(s.num_controls()) + " numbers (" +
+                                     control_counts(s) + "), got " + std::to_string(s.control.size()));
+  const ControlLayout layout = make_control_layout(s);
+  for (Eigen::Index k = 0; k < s.control.size(); ++k) {
     require_finite(s.control.segment(k, 1), index_path("/control", k));
+    const ControlSpec& spec = layout.specs[k];
+    if (s.control[k] < spec.range.lower || s.control[k] > spec.range.upper)
+      throw InputError(index_path("/control", k), spec.name + " = " + format_number(s.control[k]) +
+                                                      " lies outside its range [" + format_number(spec.range.lower) +
+                                                      ", " + format_number(spec.range.upper) + "]");
+  }
   validate_ik(s.ik);
 }
 

@@ -3,6 +3,7 @@
 // Every reader below takes the JSON value and its JSON pointer, and throws InputError(pointer, …)
 // on the first problem, so that a user sees exactly which entry of which list is wrong.
 
+#include "softmanip/controls.hpp"
 #include "softmanip/ik_settings.hpp"
 #include "softmanip/scene.hpp"
 
@@ -362,6 +363,8 @@ Material read_material(const json& j, const std::string& path) {
 // ---------------------------------------------------------------------------------------------
 // "handles", "loads"
 
+bool read_bool(const json& j, const std::string& path);
+
 std::vector<int> read_node_list(const json& j, const std::string& path, int num_nodes) {
   expect_array(j, path);
   std::vector<int> nodes;
@@ -385,9 +388,20 @@ std::vector<int> read_box(const json& j, const std::string& path, const Mesh& me
   return nodes;
 }
 
+/// A range [lo, hi] of one control; null stands for an infinite end ([0, null] is [0, ∞)).
+Range read_range(const json& j, const std::string& path) {
+  expect_array_of(j, path, 2, "[lo, hi] (an array of 2 numbers or null)");
+  Range r;
+  if (!j[0].is_null()) r.lower = read_number(j[0], child(path, 0));
+  if (!j[1].is_null()) r.upper = read_number(j[1], child(path, 1));
+  if (r.lower > r.upper)
+    throw InputError(path, "lower bound " + number_text(r.lower) + " exceeds upper bound " + number_text(r.upper));
+  return r;
+}
+
 Handle read_handle(const json& j, const std::string& path, const Mesh& mesh) {
   expect_object(j, path);
-  check_keys(j, path, {"nodes", "box", "center"});
+  check_keys(j, path, {"nodes", "box", "center", "fixed", "x_range", "y_range", "angle_range"});
   if (j.contains("nodes") == j.contains("box")) throw InputError(path, "give exactly one of 'nodes' or 'box'");
   Handle h;
   if (j.contains("nodes")) {
@@ -404,6 +418,13 @@ Handle read_handle(const json& j, const std::string& path, const Mesh& mesh) {
       h.center += node(mesh.rest, i);
     h.center /= static_cast<double>(h.nodes.size());
   }
+  if (const json* v = member(j, "fixed")) h.fixed = read_bool(*v, child(path, "fixed"));
+  if (const json* v = member(j, "x_range")) h.x_range = read_range(*v, child(path, "x_range"));
+  if (const json* v = member(j, "y_range")) h.y_range = read_range(*v, child(path, "y_range"));
+  if (const json* v = member(j, "angle_range")) h.angle_range = read_range(*v, child(path, "angle_range"));
+  if (h.fixed)
+    for (const char* key : {"x_range", "y_range", "angle_range"})
+      if (j.contains(key)) throw InputError(child(path, key), "a fixed handle has no controls to bound");
   return h;
 }
 
@@ -498,6 +519,42 @@ std::vector<Feature> read_features(const json& j, const std::string& path, const
   for (size_t k = 0; k < j.size(); ++k)
     features.push_back(read_feature(j[k], child(path, k), mesh));
   return features;
+}
+
+// ---------------------------------------------------------------------------------------------
+// "cables", "cavities"
+
+Cable read_cable(const json& j, const std::string& path, const Mesh& mesh) {
+  expect_object(j, path);
+  check_keys(j, path, {"points", "pull", "tension_range"});
+  Cable c;
+  const std::string ppath = child(path, "points");
+  const json& points = required_member(j, path, "points");
+  expect_array(points, ppath);
+  for (size_t k = 0; k < points.size(); ++k) c.points.push_back(read_feature(points[k], child(ppath, k), mesh));
+  if (const json* v = member(j, "pull")) {
+    c.has_pull = true;
+    c.pull = read_vec2(*v, child(path, "pull"));
+  }
+  if (const json* v = member(j, "tension_range")) c.tension_range = read_range(*v, child(path, "tension_range"));
+  return c;
+}
+
+Cavity read_cavity(const json& j, const std::string& path, const Mesh& mesh) {
+  expect_object(j, path);
+  check_keys(j, path, {"nodes", "pressure_range"});
+  Cavity c;
+  c.nodes = read_node_list(required_member(j, path, "nodes"), child(path, "nodes"), mesh.num_nodes());
+  if (const json* v = member(j, "pressure_range")) c.pressure_range = read_range(*v, child(path, "pressure_range"));
+  return c;
+}
+
+template <class T, class Read>
+std::vector<T> read_list(const json& j, const std::string& path, const Mesh& mesh, const Read& read) {
+  expect_array(j, path);
+  std::vector<T> out;
+  for (size_t k = 0; k < j.size(); ++k) out.push_back(read(j[k], child(path, k), mesh));
+  return out;
 }
 
 Eigen::VectorXd read_control(const json& j, const std::string& path) {
@@ -669,8 +726,8 @@ std::vector<Eigen::Vector2d> rest_positions(const std::vector<Feature>& features
 Scene scene_from_json(const json& doc) {
   expect_object(doc, "");
   check_keys(doc, "",
-             {"name", "description", "mesh", "material", "density", "gravity", "pin_stiffness", "pin_mode", "handles", "loads",
-              "features", "targets", "control", "timestep", "ik"});
+             {"name", "description", "mesh", "material", "density", "gravity", "pin_stiffness", "pin_mode", "handles",
+              "cables", "cavities", "loads", "features", "targets", "control", "timestep", "ik"});
   for (const char* key : {"name", "description"})
     if (const json* v = member(doc, key)) read_string(*v, child("", key));
 
@@ -693,6 +750,8 @@ Scene scene_from_json(const json& doc) {
   s.handles = handles      ? read_handles(*handles, "/handles", s.mesh)
               : source.bar ? detail::default_bar_handles(*source.bar, s.mesh)
                            : std::vector<Handle>{};
+  if (const json* v = member(doc, "cables")) s.cables = read_list<Cable>(*v, "/cables", s.mesh, read_cable);
+  if (const json* v = member(doc, "cavities")) s.cavities = read_list<Cavity>(*v, "/cavities", s.mesh, read_cavity);
   const json* loads = member(doc, "loads");
   s.loads = loads ? read_loads(*loads, "/loads", s.mesh) : std::vector<Load>{};
   const json* features = member(doc, "features");
@@ -702,7 +761,9 @@ Scene scene_from_json(const json& doc) {
   const json* targets = member(doc, "targets");
   s.targets = targets ? read_vec2_list(*targets, "/targets") : rest_positions(s.features, s.mesh);
   const json* control = member(doc, "control");
-  s.control = control ? read_control(*control, "/control") : Eigen::VectorXd::Zero(s.num_controls());
+  // Without "control": u = 0 moved into the bounds (a cable whose tension must be ≥ 1 starts at 1).
+  s.control = control ? read_control(*control, "/control")
+                      : make_control_layout(s).project(Eigen::VectorXd::Zero(s.num_controls()));
   if (const json* v = member(doc, "ik")) s.ik = read_ik(*v, "/ik");
 
   validate_scene(s);
@@ -727,9 +788,35 @@ ordered_json scene_json(const Scene& s) {
   for (const auto& t : s.mesh.triangles)
     mesh["triangles"].push_back(t);
 
+  auto range_json = [](const Range& r) {
+    ordered_json j = ordered_json::array();
+    for (double v : {r.lower, r.upper}) j.push_back(std::isfinite(v) ? ordered_json(v) : ordered_json(nullptr));
+    return j;
+  };
+  auto bounded = [](const Range& r) { return std::isfinite(r.lower) || std::isfinite(r.upper); };
   ordered_json handles = ordered_json::array();
-  for (const Handle& h : s.handles)
-    handles.push_back({{"nodes", h.nodes}, {"center", vec2_json(h.center)}});
+  for (const Handle& h : s.handles) {
+    ordered_json hj = {{"nodes", h.nodes}, {"center", vec2_json(h.center)}};
+    if (h.fixed) hj["fixed"] = true;
+    if (bounded(h.x_range)) hj["x_range"] = range_json(h.x_range);
+    if (bounded(h.y_range)) hj["y_range"] = range_json(h.y_range);
+    if (bounded(h.angle_range)) hj["angle_range"] = range_json(h.angle_range);
+    handles.push_back(hj);
+  }
+  auto point_json = [](const Feature& f) {
+    return ordered_json{{"nodes", f.nodes}, {"weights", {f.weights[0], f.weights[1], f.weights[2]}}};
+  };
+  ordered_json cables = ordered_json::array();
+  for (const Cable& c : s.cables) {
+    ordered_json cj;
+    cj["points"] = ordered_json::array();
+    for (const Feature& f : c.points) cj["points"].push_back(point_json(f));
+    if (c.has_pull) cj["pull"] = vec2_json(c.pull);
+    cj["tension_range"] = range_json(c.tension_range);
+    cables.push_back(cj);
+  }
+  ordered_json cavities = ordered_json::array();
+  for (const Cavity& c : s.cavities) cavities.push_back({{"nodes", c.nodes}, {"pressure_range", range_json(c.pressure_range)}});
   ordered_json loads = ordered_json::array();
   for (const Load& l : s.loads)
     loads.push_back({{"node", l.node}, {"force", vec2_json(l.force)}});
@@ -748,6 +835,8 @@ ordered_json scene_json(const Scene& s) {
   doc["pin_stiffness"] = s.pin_stiffness;
   doc["pin_mode"] = to_string(s.pin_mode);
   doc["handles"] = handles;
+  if (!s.cables.empty()) doc["cables"] = cables;
+  if (!s.cavities.empty()) doc["cavities"] = cavities;
   doc["loads"] = loads;
   doc["features"] = features;
   doc["targets"] = targets;

@@ -7,10 +7,12 @@
 
 #include "softmanip/energy.hpp"
 
+#include "energy/actuator_terms.hpp"
 #include "energy/neo_hookean.hpp"
 #include "energy/pins.hpp"
 #include "energy/triangle.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -30,6 +32,7 @@ const char* term_name(EnergyTerm t) {
   case term_pins: return "pins";
   case term_external: return "external";
   case term_inertia: return "inertia";
+  case term_actuators: return "actuators";
   default: return "total";
   }
 }
@@ -88,6 +91,14 @@ void for_each_element_by_color(const AssemblyPlan& plan, const F& f) {
                       });
 }
 
+/// Replaces a symmetric matrix by its projection onto the PSD cone (an actuator element's Hessian
+/// under Definiteness::project_elements).
+void project_psd_in_place(Eigen::MatrixXd& A) {
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(A);
+  if (eig.eigenvalues().minCoeff() >= 0.0) return;
+  A = eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).asDiagonal() * eig.eigenvectors().transpose();
+}
+
 void add_triangle_gradient(const Model& model, const Eigen::VectorXd& x, double scale, size_t e, Eigen::VectorXd& g) {
   const auto& t = model.triangles[e];
   const Vector6d ge = triangle_gradient(gather(x, t), model.Dm_inv[e], model.area[e], model.material);
@@ -138,12 +149,22 @@ void add_elastic_gradient(const Model& model, const Eigen::VectorXd& x, double s
   for (size_t e = 0; e < model.triangles.size(); ++e) add_triangle_gradient(model, x, scale, e, g);
 }
 
-Energy::Energy(const Model& model, const HessianLayout& layout, Eigen::VectorXd anchors, const Inertia* inertia,
+Energy::Energy(const Model& model, const HessianLayout& layout, const Eigen::VectorXd& u, const Inertia* inertia,
                unsigned terms)
-    : model_(model), layout_(layout), anchors_(std::move(anchors)), inertia_(inertia), terms_(terms),
+    : model_(model), layout_(layout), u_(u), anchors_(pin_anchors(model, u)), inertia_(inertia), terms_(terms),
       plan_(make_plan(model)) {
-  assert(anchors_.size() == 2 * static_cast<Eigen::Index>(model.pins.size()));
+  assert(u.size() == model.num_controls());
   if (!inertia_) terms_ &= ~unsigned(term_inertia);
+  if (model.actuators.empty()) terms_ &= ~unsigned(term_actuators);
+}
+
+Energy Energy::restricted(unsigned terms) const {
+  Energy e = *this;
+  e.terms_ = terms;
+  e.penalty_pins_ = false;
+  if (!inertia_) e.terms_ &= ~unsigned(term_inertia);
+  if (model_.actuators.empty()) e.terms_ &= ~unsigned(term_actuators);
+  return e;
 }
 
 double Energy::value(const Eigen::VectorXd& x) const {
@@ -157,6 +178,9 @@ double Energy::value(const Eigen::VectorXd& x) const {
     for (size_t j = 0; j < model_.pins.size(); ++j)
       E += pin_energy(node(x, model_.pins[j].node), anchors_.segment<2>(2 * j), model_.pin_stiffness);
   if (terms_ & term_external) E -= model_.external_force.dot(x);
+  if (terms_ & term_actuators)
+    for_each_actuator_element(model_, x, u_, false, false, false,
+                              [&](size_t, int, const std::vector<int>&, const ElementEval& ev) { E += ev.value; });
   if (terms_ & term_inertia) {
     const double h2 = inertia_->timestep * inertia_->timestep;
     E += chunked_sum(model_.num_nodes, [&](size_t i) {
@@ -180,6 +204,12 @@ void Energy::gradient(const Eigen::VectorXd& x, Eigen::VectorXd& g) const {
       g.segment<2>(2 * i) += pin_gradient(node(x, i), anchors_.segment<2>(2 * j), model_.pin_stiffness);
     }
   if (terms_ & term_external) g -= model_.external_force;
+  if (terms_ & term_actuators)
+    for_each_actuator_element(model_, x, u_, true, false, false,
+                              [&](size_t, int, const std::vector<int>& nodes, const ElementEval& ev) {
+                                for (size_t i = 0; i < nodes.size(); ++i)
+                                  g.segment<2>(2 * nodes[i]) += ev.gradient.segment<2>(2 * i);
+                              });
   if (terms_ & term_inertia) {
     const double h2 = inertia_->timestep * inertia_->timestep;
     for (int i = 0; i < model_.num_nodes; ++i)
@@ -227,6 +257,16 @@ void Energy::hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>& H, b
       val[layout_.diagonal_slots[2 * pin.node]] += model_.pin_stiffness;
       val[layout_.diagonal_slots[2 * pin.node + 1]] += model_.pin_stiffness;
     }
+  if (terms_ & term_actuators)
+    for_each_actuator_element(model_, x, u_, false, true, false,
+                              [&](size_t a, int e, const std::vector<int>&, ElementEval& ev) {
+                                if (project) project_psd_in_place(ev.hessian);
+                                const std::vector<int>& slots = layout_.actuator_slots[a][e];
+                                const Eigen::Index s = ev.hessian.rows();
+                                for (Eigen::Index i = 0; i < s; ++i)
+                                  for (Eigen::Index j = 0; j < s; ++j)
+                                    if (const int k = slots[i * s + j]; k >= 0) val[k] += ev.hessian(i, j);
+                              });
   if (terms_ & term_inertia) {
     const double h2 = inertia_->timestep * inertia_->timestep;
     for (int i = 0; i < model_.num_nodes; ++i) {
@@ -244,7 +284,17 @@ void Energy::hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>& H, b
 
 double Energy::force_scale() const {
   const double total_area = std::accumulate(model_.area.begin(), model_.area.end(), 0.0);
-  return model_.external_force.norm() + model_.material.mu * std::sqrt(total_area);
+  double scale = model_.external_force.norm() + model_.material.mu * std::sqrt(total_area);
+  if (!model_.actuators.empty()) {
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(model_.num_dofs());
+    for_each_actuator_element(model_, model_.rest, u_, true, false, false,
+                              [&](size_t, int, const std::vector<int>& nodes, const ElementEval& ev) {
+                                for (size_t i = 0; i < nodes.size(); ++i)
+                                  g.segment<2>(2 * nodes[i]) += ev.gradient.segment<2>(2 * i);
+                              });
+    scale += g.norm();
+  }
+  return scale;
 }
 
 Eigen::VectorXd energy_densities(const Model& model, const Eigen::VectorXd& x) {

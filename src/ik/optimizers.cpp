@@ -1,12 +1,18 @@
 // Optimizers over the controls u: Gauss–Newton / Levenberg–Marquardt, gradient descent with the
 // course's backtracking, and L-BFGS; continuation on the regularizer weight. Every trial point is
 // a statics solve warm-started from the current equilibrium; a failed solve rejects the trial.
+//
+// Bounds (ControlLayout::lower/upper) are honoured by all three with an active set: a control at
+// a bound whose descent direction points outside is held there, the step is taken in the other
+// controls, and every trial point is projected onto the box. Without bounds the arithmetic is
+// exactly the unbounded method's.
 
 #include "softmanip/ik.hpp"
 
 #include "ik/least_squares.hpp"
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -47,6 +53,45 @@ void finish_stage(const Model& model, const IkTargets& goal, const IkSettings& s
 /// steers (its minimizer is not the answer), tight in the last stage.
 double stationary_decrease(const IkSettings& s, const IkState& st) {
   return final_stage(s, st) ? 1e-10 : 1e-5;
+}
+
+/// Controls held at a bound this iteration: at the lower bound with the gradient pushing down
+/// (g_i > 0, descent −g_i < 0), or at the upper bound with g_i < 0.
+std::vector<bool> active_set(const ControlLayout& box, const Eigen::VectorXd& u, const Eigen::VectorXd& g) {
+  std::vector<bool> active(u.size(), false);
+  for (Eigen::Index i = 0; i < u.size(); ++i)
+    active[i] = (u[i] <= box.lower[i] && g[i] > 0) || (u[i] >= box.upper[i] && g[i] < 0);
+  return active;
+}
+
+bool any(const std::vector<bool>& v) { return std::find(v.begin(), v.end(), true) != v.end(); }
+
+/// Zeroes the entries of v in the active set.
+Eigen::VectorXd free_part(const Eigen::VectorXd& v, const std::vector<bool>& active) {
+  Eigen::VectorXd out = v;
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    if (active[i]) out[i] = 0.0;
+  return out;
+}
+
+/// Solves (A_ff) du_f = −b_f on the free controls, du = 0 on the active ones.
+Eigen::VectorXd solve_free(const Eigen::MatrixXd& A, const Eigen::VectorXd& b, const std::vector<bool>& active) {
+  if (!any(active)) return -A.ldlt().solve(b);
+  std::vector<Eigen::Index> free;
+  for (Eigen::Index i = 0; i < b.size(); ++i)
+    if (!active[i]) free.push_back(i);
+  Eigen::VectorXd du = Eigen::VectorXd::Zero(b.size());
+  if (free.empty()) return du;
+  const Eigen::Index n = static_cast<Eigen::Index>(free.size());
+  Eigen::MatrixXd Af(n, n);
+  Eigen::VectorXd bf(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    bf[i] = b[free[i]];
+    for (Eigen::Index j = 0; j < n; ++j) Af(i, j) = A(free[i], free[j]);
+  }
+  const Eigen::VectorXd df = -Af.ldlt().solve(bf);
+  for (Eigen::Index i = 0; i < n; ++i) du[free[i]] = df[i];
+  return du;
 }
 
 struct Trial {
@@ -97,10 +142,13 @@ void iterate_gauss_newton(const Model& model, const IkTargets& goal, const IkSet
   const Eigen::VectorXd b = J.transpose() * r;
   const double diag_floor = 1e-12 * std::max(A.diagonal().maxCoeff(), 1e-300);
   const double O0 = st.objective;
+  const ControlLayout& box = model.controls;
+  const std::vector<bool> active = active_set(box, st.eq.u, b);
   while (st.damping <= kMaxDamping) {
     Eigen::MatrixXd Ad = A;
     for (Eigen::Index i = 0; i < A.rows(); ++i) Ad(i, i) += st.damping * std::max(A(i, i), diag_floor);
-    const Eigen::VectorXd du = -Ad.ldlt().solve(b);
+    // The step within the box: the free controls' step, projected (du = P(u + du) − u).
+    const Eigen::VectorXd du = box.project(st.eq.u + solve_free(Ad, b, active)) - st.eq.u;
     // The decrease the Gauss–Newton model ½‖r + J du‖² promises. When even that is below the
     // stationarity threshold, no trial can show a decrease above round-off: the stage is
     // stationary, and trying would only grow the damping solve after solve (measured on the 10k
@@ -129,10 +177,16 @@ void iterate_gauss_newton(const Model& model, const IkTargets& goal, const IkSet
 
 void iterate_gradient_descent(const Model& model, const IkTargets& goal, const IkSettings& s, IkState& st,
                               const NewtonSettings& newton, IkIteration& it) {
-  const Eigen::VectorXd g = gradient_at(model, goal, s, st, newton);
+  const ControlLayout& box = model.controls;
+  const Eigen::VectorXd g0 = gradient_at(model, goal, s, st, newton);
+  const Eigen::VectorXd g = free_part(g0, active_set(box, st.eq.u, g0));
+  if (g.squaredNorm() == 0.0) {
+    finish_stage(model, goal, s, st, true, "stationary: every descent direction leaves the control bounds");
+    return;
+  }
   double alpha = 1.0;
   for (int k = 0; k <= 15; ++k, alpha *= 0.5) {
-    Trial t = try_controls(model, goal, s, st, st.eq.u - alpha * g, newton, it);
+    Trial t = try_controls(model, goal, s, st, box.project(st.eq.u - alpha * g), newton, it);
     if (t.objective < st.objective) {
       const double O0 = st.objective;
       accept(st, std::move(t), it);
@@ -165,23 +219,38 @@ Eigen::VectorXd lbfgs_direction(const IkState& st, const Eigen::VectorXd& g) {
 void iterate_lbfgs(const Model& model, const IkTargets& goal, const IkSettings& s, IkState& st,
                    const NewtonSettings& newton, IkIteration& it) {
   if (st.gradient.size() == 0) st.gradient = gradient_at(model, goal, s, st, newton);
-  const Eigen::VectorXd g = st.gradient;
-  Eigen::VectorXd d = lbfgs_direction(st, g);
-  if (!(g.dot(d) < 0)) {
+  const ControlLayout& box = model.controls;
+  const std::vector<bool> active = active_set(box, st.eq.u, st.gradient);
+  // With bounds, the quasi-Newton model lives on the free controls: its memory is restarted
+  // whenever the active set changes (projected L-BFGS).
+  if (active != st.lbfgs_active) {
     st.lbfgs_s.clear();
     st.lbfgs_y.clear();
-    d = -g;
+    st.lbfgs_active = active;
   }
-  const double slope = g.dot(d);
+  const Eigen::VectorXd g = st.gradient;
+  const Eigen::VectorXd gf = free_part(g, active);
+  if (gf.squaredNorm() == 0.0) {
+    finish_stage(model, goal, s, st, true, "stationary: every descent direction leaves the control bounds");
+    return;
+  }
+  Eigen::VectorXd d = free_part(lbfgs_direction(st, gf), active);
+  if (!(gf.dot(d) < 0)) {
+    st.lbfgs_s.clear();
+    st.lbfgs_y.clear();
+    d = -gf;
+  }
   double alpha = 1.0;
   for (int k = 0; k <= 20; ++k, alpha *= 0.5) {
-    Trial t = try_controls(model, goal, s, st, st.eq.u + alpha * d, newton, it);
-    if (t.objective <= st.objective + 1e-4 * alpha * slope) {
+    const Eigen::VectorXd u_trial = box.project(st.eq.u + alpha * d);
+    Trial t = try_controls(model, goal, s, st, u_trial, newton, it);
+    // Armijo along the projected path: the decrease g·(P(u + αd) − u) predicts.
+    if (t.objective <= st.objective + 1e-4 * g.dot(u_trial - st.eq.u)) {
       const double O0 = st.objective;
       const Eigen::VectorXd u0 = st.eq.u;
       accept(st, std::move(t), it);
       st.gradient = gradient_at(model, goal, s, st, newton);
-      const Eigen::VectorXd sk = st.eq.u - u0, yk = st.gradient - g;
+      const Eigen::VectorXd sk = st.eq.u - u0, yk = free_part(st.gradient - g, active);
       if (sk.dot(yk) > 1e-12 * sk.norm() * yk.norm()) {
         st.lbfgs_s.push_back(sk);
         st.lbfgs_y.push_back(yk);
@@ -205,6 +274,10 @@ IkState ik_start(const Model& model, const IkTargets& goal, const IkSettings& s,
   if (goal.features.size() != goal.targets.size())
     throw std::invalid_argument("IK: one target per feature is required");
   if (u0.size() != model.num_controls()) throw std::invalid_argument("IK: control vector has the wrong length");
+  for (Eigen::Index k = 0; k < u0.size(); ++k)
+    if (!(u0[k] >= model.controls.lower[k] && u0[k] <= model.controls.upper[k]))
+      throw std::invalid_argument("IK: the start control " + control_name(model.controls, static_cast<int>(k)) +
+                                  " lies outside its bounds");
   if (s.method == IkMethod::gauss_newton && s.regularizer.weight > 0 && s.regularizer.kind == RegularizerKind::elastic)
     throw std::invalid_argument("IK: the elastic regularizer is not least squares; use lbfgs or gradient-descent");
   IkState st;
@@ -224,7 +297,7 @@ IkState ik_start(const Model& model, const IkTargets& goal, const IkSettings& s,
   st.history.push_back(first);
   if (goal.features.empty() || model.num_controls() == 0) {
     st.done = true;
-    st.message = goal.features.empty() ? "no features: nothing to reach" : "no handles: nothing to control";
+    st.message = goal.features.empty() ? "no features: nothing to reach" : "no controls: nothing to move";
   }
   return st;
 }
@@ -272,6 +345,10 @@ IkResult solve_ik(const Model& model, const IkTargets& goal, const IkSettings& s
   res.reachable = res.objective < s.tolerance;
   res.converged = st.done;
   res.iterations = iterations;
+  const std::vector<int> side = model.controls.at_bound(res.u);
+  for (int k = 0; k < static_cast<int>(side.size()); ++k)
+    if (side[k] != 0)
+      res.active_bounds.push_back({k, side[k], side[k] < 0 ? model.controls.lower[k] : model.controls.upper[k]});
   res.history = std::move(st.history);
   if (st.done) {
     res.message = st.message;

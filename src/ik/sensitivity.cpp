@@ -1,8 +1,10 @@
-// Gradients through the static equilibrium: ∂F/∂u of the pins on rotating handles, dx/du by
-// sparse solves, the adjoint, and every finite-difference path of the course for checking them.
+// Gradients through the static equilibrium: ∂F/∂u of the pins on rotating handles and of the
+// energy actuators (cables, cavities), dx/du by sparse solves, the adjoint, and every
+// finite-difference path of the course for checking them.
 
 #include "softmanip/ik.hpp"
 
+#include "energy/actuator_terms.hpp"
 #include "energy/triangle.hpp"
 
 #include <stdexcept>
@@ -13,7 +15,8 @@ namespace {
 
 void require_equilibrium(const Model& model, const Eigen::VectorXd& x) {
   if (x.size() != model.num_dofs())
-    throw std::invalid_argument("force_control_jacobian: exact pins need the equilibrium x* (length 2N)");
+    throw std::invalid_argument("force_control_jacobian: exact pins and energy actuators need the equilibrium x* "
+                                "(length 2N)");
 }
 
 /// The 6 × 6 Hessian of triangle e at x (exact, unprojected: what K holds at a strict minimum).
@@ -25,9 +28,10 @@ Matrix6d element_hessian(const Model& model, const Eigen::VectorXd& x, int e) {
 }
 
 /// Calls f(free node, pin index, 2 × 2 block of H(x)) for every coupling of a free node to a pinned
-/// one, from the elements that touch pinned nodes (exact pins: the H_fp of the lifting).
+/// one, from the elements that touch pinned nodes (exact pins: the H_fp of the lifting): the
+/// triangles and the energy actuators' elements.
 template <class F>
-void for_each_pin_coupling(const Model& model, const Eigen::VectorXd& x, const F& f) {
+void for_each_pin_coupling(const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& u, const F& f) {
   for (int e : model.pin_triangles) {
     const auto& t = model.triangles[e];
     const Matrix6d He = element_hessian(model, x, e);
@@ -38,15 +42,42 @@ void for_each_pin_coupling(const Model& model, const Eigen::VectorXd& x, const F
         if (model.node_pin[t[a]] < 0) f(t[a], pin, He.block<2, 2>(2 * a, 2 * b));
     }
   }
+  for_each_actuator_element(model, x, u, false, true, false,
+                            [&](size_t, int, const std::vector<int>& nodes, const ElementEval& ev) {
+                              for (size_t b = 0; b < nodes.size(); ++b) {
+                                const int pin = model.node_pin[nodes[b]];
+                                if (pin < 0) continue;
+                                for (size_t a = 0; a < nodes.size(); ++a)
+                                  if (model.node_pin[nodes[a]] < 0)
+                                    f(nodes[a], pin, ev.hessian.block<2, 2>(2 * a, 2 * b));
+                              }
+                            });
 }
+
+/// Whether dof rows of node i carry actuator forces in G (with exact pins a pinned node's rows
+/// are μ ∂p′/∂u only: it sits on its anchor whatever the other controls do).
+bool free_node(const Model& model, int i) { return model.pin_mode == PinMode::penalty || model.node_pin[i] < 0; }
 
 } // namespace
 
 Eigen::MatrixXd force_control_jacobian(const Model& model, const Eigen::VectorXd& u, const Eigen::VectorXd& x) {
   const Eigen::MatrixXd dp = pin_anchors_jacobian(model, u);
   Eigen::MatrixXd G = Eigen::MatrixXd::Zero(model.num_dofs(), model.num_controls());
+  if (!model.actuators.empty()) {
+    // F = −∇E, so an actuator's columns are −∂(∇E_a)/∂u_a, element by element.
+    require_equilibrium(model, x);
+    for_each_actuator_element(model, x, u, false, false, true,
+                              [&](size_t a, int, const std::vector<int>& nodes, const ElementEval& ev) {
+                                const std::vector<int>& index = model.controls.actuators[a];
+                                for (size_t i = 0; i < nodes.size(); ++i) {
+                                  if (!free_node(model, nodes[i])) continue;
+                                  for (size_t k = 0; k < index.size(); ++k)
+                                    G.block<2, 1>(2 * nodes[i], index[k]) -= ev.control_jacobian.block<2, 1>(2 * i, k);
+                                }
+                              });
+  }
   if (model.pin_mode == PinMode::penalty) {
-    // F = −∇E and ∇_{x_i} E_pin = k (x_i − p′_j(u)), so ∂F_i/∂u = k ∂p′_j/∂u.
+    // ∇_{x_i} E_pin = k (x_i − p′_j(u)), so ∂F_i/∂u = k ∂p′_j/∂u.
     for (size_t j = 0; j < model.pins.size(); ++j)
       G.middleRows<2>(2 * model.pins[j].node) += model.pin_stiffness * dp.middleRows<2>(2 * j);
     return G;
@@ -55,7 +86,7 @@ Eigen::MatrixXd force_control_jacobian(const Model& model, const Eigen::VectorXd
   for (size_t j = 0; j < model.pins.size(); ++j)
     G.middleRows<2>(2 * model.pins[j].node) = model.material.mu * dp.middleRows<2>(2 * j);
   // The pinned rows keep μ ∂p′/∂u; the free rows get −H_fp ∂p′/∂u.
-  for_each_pin_coupling(model, x, [&](int a, int pin, const Eigen::Matrix2d& block) {
+  for_each_pin_coupling(model, x, u, [&](int a, int pin, const Eigen::Matrix2d& block) {
     G.middleRows<2>(2 * a) -= block * dp.middleRows<2>(2 * pin);
   });
   return G;
@@ -63,16 +94,29 @@ Eigen::MatrixXd force_control_jacobian(const Model& model, const Eigen::VectorXd
 
 Eigen::VectorXd force_control_jacobian_transpose_times(const Model& model, const Eigen::VectorXd& u,
                                                        const Eigen::VectorXd& lambda, const Eigen::VectorXd& x) {
-  const int H = model.num_handles();
-  Eigen::VectorXd out = Eigen::VectorXd::Zero(3 * H);
+  Eigen::VectorXd out = Eigen::VectorXd::Zero(model.num_controls());
   // Adds lᵀ ∂p′/∂u of one pin for a 2-vector l: l on the translation, l·R′(θ)(X − c) on the angle.
   auto add = [&](const Pin& pin, const Eigen::Vector2d& l) {
-    const double th = u[2 * H + pin.handle];
+    const auto& slots = model.controls.handles[pin.handle];
+    if (!slots.movable()) return;
+    const double th = u[slots.angle];
     const Eigen::Vector2d dR_offset(-std::sin(th) * pin.offset.x() - std::cos(th) * pin.offset.y(),
                                     std::cos(th) * pin.offset.x() - std::sin(th) * pin.offset.y());
-    out.segment<2>(2 * pin.handle) += l;
-    out[2 * H + pin.handle] += l.dot(dR_offset);
+    out.segment<2>(slots.translation) += l;
+    out[slots.angle] += l.dot(dR_offset);
   };
+  if (!model.actuators.empty()) {
+    require_equilibrium(model, x);
+    for_each_actuator_element(model, x, u, false, false, true,
+                              [&](size_t a, int, const std::vector<int>& nodes, const ElementEval& ev) {
+                                const std::vector<int>& index = model.controls.actuators[a];
+                                for (size_t i = 0; i < nodes.size(); ++i) {
+                                  if (!free_node(model, nodes[i])) continue;
+                                  for (size_t k = 0; k < index.size(); ++k)
+                                    out[index[k]] -= ev.control_jacobian.block<2, 1>(2 * i, k).dot(node(lambda, nodes[i]));
+                                }
+                              });
+  }
   if (model.pin_mode == PinMode::penalty) {
     for (const Pin& pin : model.pins) add(pin, model.pin_stiffness * node(lambda, pin.node));
     return out;
@@ -80,7 +124,7 @@ Eigen::VectorXd force_control_jacobian_transpose_times(const Model& model, const
   require_equilibrium(model, x);
   for (const Pin& pin : model.pins) add(pin, model.material.mu * node(lambda, pin.node));
   // −(H_fp ∂p′/∂u)ᵀ λ_f, block by block.
-  for_each_pin_coupling(model, x, [&](int a, int pin, const Eigen::Matrix2d& block) {
+  for_each_pin_coupling(model, x, u, [&](int a, int pin, const Eigen::Matrix2d& block) {
     add(model.pins[pin], -block.transpose() * node(lambda, a));
   });
   return out;
@@ -166,8 +210,8 @@ Eigen::MatrixXd fd_dFdu(const GradientContext& c) {
     Eigen::VectorXd up = c.eq.u, um = c.eq.u;
     up[k] += c.fd_step;
     um[k] -= c.fd_step;
-    Energy(c.model, c.ws.layout, pin_anchors(c.model, up)).gradient(c.eq.x, gp);
-    Energy(c.model, c.ws.layout, pin_anchors(c.model, um)).gradient(c.eq.x, gm);
+    Energy(c.model, c.ws.layout, up).gradient(c.eq.x, gp);
+    Energy(c.model, c.ws.layout, um).gradient(c.eq.x, gm);
     G.col(k) = -(gp - gm) / (2 * c.fd_step);
   }
   return G;

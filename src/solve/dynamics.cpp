@@ -11,7 +11,7 @@ DynamicsState rest_state(const Model& model) {
 NewtonReport step_implicit_euler(const Model& model, const Eigen::VectorXd& u, double h, DynamicsState& state,
                                  StaticsWorkspace& ws, const NewtonSettings& settings) {
   const Inertia inertia{state.x + h * state.v, h};
-  const Energy energy(model, ws.layout, pin_anchors(model, u), &inertia);
+  const Energy energy(model, ws.layout, u, &inertia);
   // Warm start at the inertial prediction x̂ unless it inverts a triangle.
   Eigen::VectorXd x = inertia.predicted;
   if (!std::isfinite(energy.value(x))) x = state.x;

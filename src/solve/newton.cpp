@@ -400,7 +400,7 @@ StaticsWorkspace::StaticsWorkspace(const StaticsWorkspace& other)
 
 NewtonReport solve_statics(const Model& model, const Eigen::VectorXd& u, Eigen::VectorXd& x,
                            StaticsWorkspace& ws, const NewtonSettings& settings) {
-  const Energy energy(model, ws.layout, pin_anchors(model, u));
+  const Energy energy(model, ws.layout, u);
   return minimize_newton(energy, x, ws.solver, ws.hessian, settings);
 }
 

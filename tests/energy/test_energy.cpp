@@ -165,7 +165,7 @@ TEST_P(AssembledTerms, EveryTermPassesFiniteDifferenceChecksAtRandomStates) {
   const unsigned seed = GetParam();
   const Eigen::VectorXd u = test::random_control(model.num_handles(), seed);
   const Inertia inertia{test::perturbed(model.rest, 0.01, seed + 100), 0.01};
-  const Energy energy(model, layout, pin_anchors(model, u), &inertia);
+  const Energy energy(model, layout, u, &inertia);
   const Eigen::VectorXd x = test::perturbed(model.rest, 0.005, seed);
   ASSERT_TRUE(std::isfinite(energy.value(x)));
   const auto checks = check_derivatives(energy, x);
@@ -184,7 +184,7 @@ TEST(DerivativeCheck, HasTeethWhenTheDifferenceIsInaccurate) {
   const Scene scene = default_scene();
   const Model model = build_model(scene);
   const HessianLayout layout = make_hessian_layout(model);
-  const Energy elastic(model, layout, pin_anchors(model, scene.control), nullptr, term_elastic);
+  const Energy elastic(model, layout, scene.control, nullptr, term_elastic);
   const Eigen::VectorXd x = test::perturbed(model.rest, 0.005);
   DerivativeCheckSettings coarse;
   coarse.step = 2e-3;
@@ -199,7 +199,7 @@ TEST(Energy, ZeroElasticEnergyAndForceAtRestAndUnderRigidMotion) {
   const Scene scene = default_scene();
   const Model model = build_model(scene);
   const HessianLayout layout = make_hessian_layout(model);
-  const Energy elastic(model, layout, pin_anchors(model, scene.control), nullptr, term_elastic);
+  const Energy elastic(model, layout, scene.control, nullptr, term_elastic);
   Eigen::VectorXd g;
   EXPECT_NEAR(elastic.value(model.rest), 0.0, 1e-10);
   elastic.gradient(model.rest, g);
@@ -218,7 +218,7 @@ TEST(Energy, InvariantUnderRigidMotionOfADeformedState) {
   const Scene scene = default_scene();
   const Model model = build_model(scene);
   const HessianLayout layout = make_hessian_layout(model);
-  const Energy elastic(model, layout, pin_anchors(model, scene.control), nullptr, term_elastic);
+  const Energy elastic(model, layout, scene.control, nullptr, term_elastic);
   const Eigen::VectorXd x = test::perturbed(model.rest, 0.004);
   const Eigen::Matrix2d R = rotation(-2.1);
   const Eigen::Vector2d t(1.5, 0.7);
@@ -236,7 +236,7 @@ TEST(Energy, InvertedTriangleGivesInfiniteTotalEnergy) {
   const Scene scene = default_scene();
   const Model model = build_model(scene);
   const HessianLayout layout = make_hessian_layout(model);
-  const Energy energy(model, layout, pin_anchors(model, scene.control));
+  const Energy energy(model, layout, scene.control);
   Eigen::VectorXd x = model.rest;
   const auto& t = model.triangles[10];
   node(x, t[0]) = 0.5 * (node(x, t[1]) + node(x, t[2])) + 0.01 * (node(x, t[1]) - node(x, t[2])).unitOrthogonal();
@@ -253,9 +253,9 @@ TEST(Energy, PinAndExternalTermsHaveClosedForms) {
   const HessianLayout layout = make_hessian_layout(model);
   Eigen::VectorXd u = scene.control;
   u[0] = 0.1; // shift the left handle by 0.1 in x: each of its 3 pins stretches by 0.1 at rest
-  const Energy pins(model, layout, pin_anchors(model, u), nullptr, term_pins);
+  const Energy pins(model, layout, u, nullptr, term_pins);
   EXPECT_NEAR(pins.value(model.rest), 3 * 0.5 * scene.pin_stiffness * 0.01, 1e-6);
-  const Energy ext(model, layout, pin_anchors(model, u), nullptr, term_external);
+  const Energy ext(model, layout, u, nullptr, term_external);
   // −Σ m_i g·x_i with total mass 0.1 (area 0.1, ρ = 1): for a uniform lift by d the energy rises by m g d.
   Eigen::VectorXd lifted = model.rest;
   for (int i = 0; i < model.num_nodes; ++i) lifted[2 * i + 1] += 0.25;

@@ -78,7 +78,7 @@ TEST(Sensitivity, EquilibriumHoldsTheFactorizationAtTheSolutionSoTheAdjointIsOne
   EXPECT_TRUE(eq.factor_at_solution);
   // The held factorization is H(x*): solving H λ = b with it leaves a residual at round-off
   // against a freshly assembled H(x*).
-  const Energy energy(model, ws.layout, pin_anchors(model, eq.u));
+  const Energy energy(model, ws.layout, eq.u);
   Eigen::SparseMatrix<double> H = ws.layout.matrix;
   energy.hessian(eq.x, H);
   RegularizerSettings reg;
@@ -111,8 +111,8 @@ TEST(Sensitivity, ForceControlJacobianMatchesFiniteDifferencesAndItsTransposePro
     Eigen::VectorXd up = u, um = u;
     up[k] += eps;
     um[k] -= eps;
-    Energy(model, layout, pin_anchors(model, up)).gradient(x, gp);
-    Energy(model, layout, pin_anchors(model, um)).gradient(x, gm);
+    Energy(model, layout, up).gradient(x, gp);
+    Energy(model, layout, um).gradient(x, gm);
     const Eigen::VectorXd fd = -(gp - gm) / (2 * eps);
     EXPECT_LT((G.col(k) - fd).norm(), 1e-6 * G.norm()) << "control " << k;
   }

@@ -110,7 +110,7 @@ TEST(ExactPins, LargeHandleMoveIsReachedThroughSprings) {
   Eigen::VectorXd x = model.rest;
   // Jumping the pins to their anchors would invert triangles next to the handle.
   {
-    const Energy energy(model, ws.layout, pin_anchors(model, scene.control));
+    const Energy energy(model, ws.layout, scene.control);
     Eigen::VectorXd jumped = x;
     energy.place_pinned(jumped);
     ASSERT_FALSE(std::isfinite(energy.value(jumped)));
@@ -141,7 +141,7 @@ TEST(ExactPins, DerivativesCheckOnTheConstraintSet) {
   scene.control << 0.0, 0.0, -0.02, 0.01, 0.0, 0.1;
   const Model model = build_model(scene);
   const HessianLayout layout = make_hessian_layout(model);
-  const Energy energy(model, layout, pin_anchors(model, scene.control));
+  const Energy energy(model, layout, scene.control);
   Eigen::VectorXd x = model.rest;
   for (Eigen::Index i = 0; i < x.size(); ++i) x[i] += 1e-3 * std::sin(7.0 * i);
   energy.place_pinned(x);

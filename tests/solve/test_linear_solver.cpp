@@ -31,7 +31,7 @@ Eigen::SparseMatrix<double> bar_hessian(int columns, int rows, unsigned seed, bo
   const Scene scene = bar_scene(bar);
   const Model model = build_model(scene);
   const HessianLayout layout = make_hessian_layout(model);
-  const Energy energy(model, layout, pin_anchors(model, scene.control));
+  const Energy energy(model, layout, scene.control);
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> noise(-1e-4, 1e-4); // ≪ the cells: H stays SPD
   Eigen::VectorXd x = model.rest;

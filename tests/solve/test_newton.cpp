@@ -21,7 +21,7 @@ TEST(Newton, DefaultSceneWithGravityConvergesQuadratically) {
   EXPECT_GE(r.iterations, 2);
   EXPECT_LE(r.iterations, 15);
   // The residual is below tolerance, recomputed independently of the solver.
-  const Energy energy(model, ws.layout, pin_anchors(model, scene.control));
+  const Energy energy(model, ws.layout, scene.control);
   Eigen::VectorXd g;
   energy.gradient(x, g);
   EXPECT_LE(g.norm(), NewtonSettings{}.tolerance * energy.force_scale());

@@ -40,7 +40,7 @@ Results compute(const Model& model, const Eigen::VectorXd& u, int threads) {
   Results out;
   arena.execute([&] {
     StaticsWorkspace ws(model);
-    const Energy energy(model, ws.layout, pin_anchors(model, u));
+    const Energy energy(model, ws.layout, u);
     // A deformed, non-symmetric state: rest plus a smooth bend and shear.
     Eigen::VectorXd x = model.rest;
     for (int i = 0; i < model.num_nodes; ++i) {
@@ -53,7 +53,7 @@ Results compute(const Model& model, const Eigen::VectorXd& u, int threads) {
     energy.hessian(x, ws.hessian);
     out.hessian_values = Eigen::Map<const Eigen::VectorXd>(ws.hessian.valuePtr(), ws.hessian.nonZeros());
     const Inertia inertia{model.rest, 0.01};
-    const Energy with_inertia(model, ws.layout, pin_anchors(model, u), &inertia);
+    const Energy with_inertia(model, ws.layout, u, &inertia);
     out.inertia_value = with_inertia.value(x);
     with_inertia.gradient(x, out.inertia_gradient);
 
@@ -108,7 +108,7 @@ TEST(ParallelAssembly, ColoredHessianIsTheDerivativeOfTheColoredGradient) {
   const Scene scene = bar(120, 12);
   const Model model = build_model(scene);
   StaticsWorkspace ws(model);
-  const Energy energy(model, ws.layout, pin_anchors(model, scene.control));
+  const Energy energy(model, ws.layout, scene.control);
   Eigen::VectorXd x = model.rest, v(model.num_dofs()), gp, gm;
   for (Eigen::Index i = 0; i < v.size(); ++i) v[i] = std::sin(0.37 * i);
   energy.hessian(x, ws.hessian);
@@ -156,7 +156,7 @@ TEST(FactorReuse, FactorizeAtSolutionLeavesTheExactHessianOfTheResult) {
   ASSERT_TRUE(r.converged) << r.message;
   EXPECT_EQ(r.factor_state, FactorState::solution);
   // One back-substitution with it solves H(x*) y = b to round-off.
-  const Energy energy(model, ws.layout, pin_anchors(model, scene.control));
+  const Energy energy(model, ws.layout, scene.control);
   Eigen::SparseMatrix<double> H = ws.layout.matrix;
   energy.hessian(x, H);
   const Eigen::VectorXd b = Eigen::VectorXd::Ones(model.num_dofs());
@@ -180,13 +180,13 @@ TEST(FactorReuse, AStaleFactorThatDoesNotConvergeFallsBackToAFreshFactorization)
   Eigen::VectorXd x_plain = model.rest, x = model.rest;
   const NewtonReport a = solve_statics(model, u, x_plain, plain, never);
   ASSERT_TRUE(a.converged) << a.message;
-  const Energy rest_energy(model, ws.layout, pin_anchors(model, scene.control));
+  const Energy rest_energy(model, ws.layout, scene.control);
   rest_energy.hessian(model.rest, ws.hessian);
   ASSERT_TRUE(ws.solver.factorize(ws.hessian));
   const NewtonReport r = solve_statics(model, u, x, ws, always);
   ASSERT_TRUE(r.converged) << r.message;
   EXPECT_GT(r.factorizations, 0) << "the stale factorization cannot carry the whole solve";
-  const Energy energy(model, ws.layout, pin_anchors(model, u));
+  const Energy energy(model, ws.layout, u);
   Eigen::VectorXd g;
   energy.gradient(x, g);
   EXPECT_LE(g.norm(), always.tolerance * energy.force_scale());

@@ -1,0 +1,61 @@
+#pragma once
+/// @file controls.hpp
+/// The control vector u and who owns which entry. Every actuator declares its controls (with a
+/// name, a group and bounds); the layout orders them by group, then by actuator, then in the
+/// actuator's own order:
+///
+///   u = [t of each movable handle (2 each), θ of each movable handle, cable tensions, cavity pressures]
+///
+/// Scenes with only movable handles keep the course's u = [t_1 … t_H, θ_1 … θ_H]. Code outside
+/// an actuator reads u through the layout (ControlLayout::handles, ::actuators), never by index
+/// arithmetic of its own.
+
+#include "softmanip/scene.hpp"
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+namespace softmanip {
+
+/// Groups fix the order of u across actuators (lower groups first).
+enum class ControlGroup : int { translation = 0, angle = 1, tension = 2, pressure = 3 };
+
+/// One control an actuator owns.
+struct ControlSpec {
+  ControlGroup group = ControlGroup::translation;
+  std::string name;      ///< e.g. "handle 0 x", "cable 1 tension"
+  std::string unit;      ///< "length", "rad", "force", "force/length"
+  Range range;           ///< bounds honoured by every optimizer
+};
+
+/// Where the controls of each actuator sit in u, and their bounds.
+struct ControlLayout {
+  /// Index of a movable handle's t_x (t_y follows) and θ in u; −1 for a fixed handle.
+  struct HandleSlots {
+    int translation = -1;
+    int angle = -1;
+    bool movable() const { return translation >= 0; }
+  };
+  std::vector<HandleSlots> handles;  ///< per scene handle
+  /// Per energy actuator (Model::actuators, in that order): the u index of each of its controls.
+  std::vector<std::vector<int>> actuators;
+  std::vector<ControlSpec> specs;    ///< per entry of u
+  Eigen::VectorXd lower, upper;      ///< bounds per entry of u (±∞ when unbounded)
+
+  int size() const { return static_cast<int>(specs.size()); }
+  bool bounded() const;              ///< any finite bound
+  /// The nearest point of the box [lower, upper] (componentwise clamp).
+  Eigen::VectorXd project(const Eigen::VectorXd& u) const;
+  /// Entries of u at (within `tol` of) a bound: −1 lower, +1 upper, 0 free.
+  std::vector<int> at_bound(const Eigen::VectorXd& u, double tol = 0.0) const;
+};
+
+/// The controls of a scene's handles, cables and cavities. Handles: t_x, t_y (group translation)
+/// and θ (group angle) unless fixed; a cable: its tension; a cavity: its pressure.
+ControlLayout make_control_layout(const Scene& scene);
+
+/// The human name of entry k of u ("handle 1 angle", "cable 0 tension").
+std::string control_name(const ControlLayout& layout, int k);
+
+} // namespace softmanip
