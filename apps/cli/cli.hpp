@@ -14,6 +14,7 @@
 /// solving, and every output is staged in a temporary file and renamed into place only at the end.
 
 #include "softmanip/model.hpp"
+#include "softmanip/controls.hpp"
 #include "softmanip/scene.hpp"
 
 #include <Eigen/Core>
@@ -74,6 +75,10 @@ Eigen::VectorXd parse_number_list(const std::string& option, const std::string& 
 /// The controls u: `text` parsed as a list of exactly 3H numbers, or the scene's control when
 /// `text` is empty (option not given). Throws InputError("--control", …).
 Eigen::VectorXd parse_control(const std::string& text, bool given, const Scene& scene);
+/// What u holds, for messages about its length: "3 per handle", or the names of its entries.
+std::string control_length_text(const Scene& scene);
+/// Throws InputError(where, …) naming the first entry of u outside its range.
+void check_control_bounds(const std::string& where, const Eigen::VectorXd& u, const Scene& scene);
 
 /// Kinds of output file, by accepted extension.
 enum class OutputKind {

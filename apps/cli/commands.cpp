@@ -293,7 +293,7 @@ int run_check_derivatives(const CheckDerivativesOptions& o) {
 
   const Model model = build_model(scene);
   const HessianLayout layout = make_hessian_layout(model);
-  const Energy energy(model, layout, u, nullptr, term_elastic | term_pins | term_external);
+  const Energy energy(model, layout, u, nullptr, term_elastic | term_pins | term_external | term_actuators);
   DerivativeCheckSettings settings;
   settings.step = o.step;
   settings.tolerance = o.tolerance;
@@ -326,7 +326,7 @@ int run_check_derivatives(const CheckDerivativesOptions& o) {
     table << "\nstate: " << s.name << " (" << s.description << ")\n"
           << "  " << std::left << std::setw(10) << "term" << std::right << std::setw(12) << "grad abs"
           << std::setw(12) << "grad rel" << std::setw(12) << "hess abs" << std::setw(12) << "hess rel"
-          << "  result\n";
+          << std::setw(12) << "d/du rel" << "  result\n";
     for (const DerivativeCheck& c : checks) {
       const bool finite = std::isfinite(c.gradient_abs_error) && std::isfinite(c.gradient_rel_error) &&
                           std::isfinite(c.hessian_abs_error) && std::isfinite(c.hessian_rel_error);
@@ -335,12 +335,16 @@ int run_check_derivatives(const CheckDerivativesOptions& o) {
       table << "  " << std::left << std::setw(10) << c.term << std::right << std::setw(12)
             << format_sci(c.gradient_abs_error) << std::setw(12) << format_sci(c.gradient_rel_error)
             << std::setw(12) << format_sci(c.hessian_abs_error) << std::setw(12)
-            << format_sci(c.hessian_rel_error) << "  " << (passed ? "pass" : "FAIL") << "\n";
+            << format_sci(c.hessian_rel_error) << std::setw(12)
+            << (c.control_checked ? format_sci(c.control_rel_error) : std::string("-")) << "  "
+            << (passed ? "pass" : "FAIL") << "\n";
       jchecks.push_back({{"term", c.term},
                          {"gradient_abs_error", finite_or_null(c.gradient_abs_error)},
                          {"gradient_rel_error", finite_or_null(c.gradient_rel_error)},
                          {"hessian_abs_error", finite_or_null(c.hessian_abs_error)},
                          {"hessian_rel_error", finite_or_null(c.hessian_rel_error)},
+                         {"control_abs_error", c.control_checked ? finite_or_null(c.control_abs_error) : nullptr},
+                         {"control_rel_error", c.control_checked ? finite_or_null(c.control_rel_error) : nullptr},
                          {"passed", passed}});
     }
     all_passed = all_passed && state_passed;

@@ -105,9 +105,39 @@ std::string describe_regularizer(const RegularizerSettings& reg) {
   return s;
 }
 
-/// The handles' angles θ_h (the last H controls) in degrees.
-Eigen::VectorXd handle_angles_degrees(const Eigen::VectorXd& u, int num_handles) {
-  return u.tail(num_handles) * (180.0 / std::numbers::pi);
+/// The movable handles' angles θ_h in degrees.
+Eigen::VectorXd handle_angles_degrees(const Eigen::VectorXd& u, const Model& model) {
+  std::vector<double> angles;
+  for (const auto& slots : model.controls.handles)
+    if (slots.movable()) angles.push_back(u[slots.angle] * (180.0 / std::numbers::pi));
+  return Eigen::Map<const Eigen::VectorXd>(angles.data(), static_cast<Eigen::Index>(angles.size()));
+}
+
+/// "cable 0 tension 2.5, cavity 0 pressure 40" for the energy actuators' controls ("" without).
+std::string actuator_controls_text(const Eigen::VectorXd& u, const Model& model) {
+  std::string text;
+  for (const auto& index : model.controls.actuators)
+    for (int k : index) text += (text.empty() ? "" : ", ") + model.controls.specs[k].name + " " + format_number(u[k]);
+  return text;
+}
+
+/// "cable 0 tension at its upper bound 5, …" or "none".
+std::string active_bounds_text(const std::vector<ActiveBound>& bounds, const Model& model) {
+  std::string text;
+  for (const ActiveBound& b : bounds)
+    text += (text.empty() ? "" : ", ") + model.controls.specs[b.control].name + " at its " +
+            (b.side < 0 ? "lower" : "upper") + " bound " + format_number(b.value);
+  return text.empty() ? "none" : text;
+}
+
+ordered_json active_bounds_json(const std::vector<ActiveBound>& bounds, const Model& model) {
+  ordered_json a = ordered_json::array();
+  for (const ActiveBound& b : bounds)
+    a.push_back({{"control", b.control},
+                 {"name", model.controls.specs[b.control].name},
+                 {"bound", b.side < 0 ? "lower" : "upper"},
+                 {"value", b.value}});
+  return a;
 }
 
 /// The library's exception text without its "IK: " prefix; the CLI names the command itself.
@@ -274,6 +304,7 @@ int run_ik(const IkOptions& o) {
     j["iterations"] = result.iterations;
     j["converged"] = result.converged;
     j["reachable"] = result.reachable;
+    j["active_bounds"] = active_bounds_json(result.active_bounds, model);
     j["message"] = result.message;
     j["history"] = std::move(history);
     j["history_detail"] = history_detail(result.history);
@@ -315,8 +346,9 @@ int run_ik(const IkOptions& o) {
             << "\n"
             << "time:              " << std::fixed << std::setprecision(2) << ms << " ms\n"
             << std::defaultfloat << "final control:     " << format_vector(result.u) << "\n"
-            << "handle angles:     " << format_vector(handle_angles_degrees(result.u, model.num_handles()))
-            << " degrees\n"
+            << "handle angles:     " << format_vector(handle_angles_degrees(result.u, model)) << " degrees\n"
+            << (model.actuators.empty() ? "" : "actuators:         " + actuator_controls_text(result.u, model) + "\n")
+            << "active bounds:     " << active_bounds_text(result.active_bounds, model) << "\n"
             << "rigid fit:         angle " << format_number(fit.angle * 180.0 / std::numbers::pi) << " degrees, rms "
             << format_sci(fit_rms) << "\n"
             << "message:           " << result.message << "\n";

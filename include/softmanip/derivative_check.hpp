@@ -11,12 +11,17 @@
 namespace softmanip {
 
 struct DerivativeCheck {
-  std::string term;             ///< "elastic", "pins", "external", "inertia" or "total"
+  std::string term;             ///< "elastic", "pins", "external", "inertia", "actuators" or "total"
   double gradient_abs_error = 0; ///< max_i |g_i − (E(x+εe_i) − E(x−εe_i))/2ε|
   double gradient_rel_error = 0; ///< gradient_abs_error / reference magnitude (see check_derivatives)
   double hessian_abs_error = 0;  ///< max_ij |H_ij − (g_j(x+εe_i) − g_j(x−εe_i))/2ε|
   double hessian_rel_error = 0;
-  bool passed = false;          ///< both relative errors ≤ tolerance
+  /// The mixed derivative ∂(∇E)/∂u against central differences of ∇E in each control (step
+  /// ε·max(1, |u_k|)); only for terms that depend on u (penalty pins, actuators, and the total).
+  bool control_checked = false;
+  double control_abs_error = 0;  ///< max_ik |D_ik − (∇E_i(u+δe_k) − ∇E_i(u−δe_k))/2δ|
+  double control_rel_error = 0;
+  bool passed = false;          ///< every relative error ≤ tolerance
 };
 
 struct DerivativeCheckSettings {

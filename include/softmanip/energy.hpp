@@ -66,6 +66,12 @@ public:
   /// Newton step never moves them and the free block is the Hessian restricted to the free dofs.
   void hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>& H, bool project_psd = false) const;
 
+  /// ∂(∇E)/∂u at x, a dense 2N × m matrix, for the selected terms that depend on u: penalty pins
+  /// (−k ∂p′/∂u on the pinned nodes' rows) and the energy actuators (their elements' mixed
+  /// derivatives). With exact pins the pinned rows are 0, as in the gradient. (The force Jacobian
+  /// of the sensitivities, ik.hpp, is −this plus, with exact pins, the lifting of the anchors.)
+  Eigen::MatrixXd gradient_control_jacobian(const Eigen::VectorXd& x) const;
+
   /// Whether the pins are exact constraints (the model's pin_mode, with the pin term selected).
   bool exact_pins() const;
   /// The same energy with the pins as springs of the model's pin_stiffness whatever its pin_mode

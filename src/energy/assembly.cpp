@@ -282,6 +282,26 @@ void Energy::hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>& H, b
   }
 }
 
+Eigen::MatrixXd Energy::gradient_control_jacobian(const Eigen::VectorXd& x) const {
+  Eigen::MatrixXd D = Eigen::MatrixXd::Zero(model_.num_dofs(), model_.num_controls());
+  if ((terms_ & term_pins) && !exact_pins()) {
+    const Eigen::MatrixXd dp = pin_anchors_jacobian(model_, u_);
+    for (size_t j = 0; j < model_.pins.size(); ++j)
+      D.middleRows<2>(2 * model_.pins[j].node) -= model_.pin_stiffness * dp.middleRows<2>(2 * j);
+  }
+  if (terms_ & term_actuators)
+    for_each_actuator_element(model_, x, u_, false, false, true,
+                              [&](size_t a, int, const std::vector<int>& nodes, const ElementEval& ev) {
+                                const std::vector<int>& index = model_.controls.actuators[a];
+                                for (size_t i = 0; i < nodes.size(); ++i)
+                                  for (size_t k = 0; k < index.size(); ++k)
+                                    D.block<2, 1>(2 * nodes[i], index[k]) += ev.control_jacobian.block<2, 1>(2 * i, k);
+                              });
+  if (exact_pins())
+    for (const Pin& pin : model_.pins) D.middleRows<2>(2 * pin.node).setZero();
+  return D;
+}
+
 double Energy::force_scale() const {
   const double total_area = std::accumulate(model_.area.begin(), model_.area.end(), 0.0);
   double scale = model_.external_force.norm() + model_.material.mu * std::sqrt(total_area);

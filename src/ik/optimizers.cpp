@@ -148,13 +148,22 @@ void iterate_gauss_newton(const Model& model, const IkTargets& goal, const IkSet
     Eigen::MatrixXd Ad = A;
     for (Eigen::Index i = 0; i < A.rows(); ++i) Ad(i, i) += st.damping * std::max(A(i, i), diag_floor);
     // The step within the box: the free controls' step, projected (du = P(u + du) − u).
-    const Eigen::VectorXd du = box.project(st.eq.u + solve_free(Ad, b, active)) - st.eq.u;
+    const Eigen::VectorXd du_free = solve_free(Ad, b, active);
+    const Eigen::VectorXd du = box.project(st.eq.u + du_free) - st.eq.u;
     // The decrease the Gauss–Newton model ½‖r + J du‖² promises. When even that is below the
     // stationarity threshold, no trial can show a decrease above round-off: the stage is
     // stationary, and trying would only grow the damping solve after solve (measured on the 10k
     // bar: 17 statics solves in one frame before this test).
     const double predicted = -(b.dot(du) + 0.5 * du.dot(A * du));
-    if (!(predicted > stationary_decrease(s, st) * O0)) break;
+    if (!(predicted > stationary_decrease(s, st) * O0)) {
+      // A step cut short by the bounds can promise nothing while a shorter one, closer to the
+      // free gradient, still descends: damp more before calling the stage stationary.
+      if (du != du_free && st.damping * 10.0 <= kMaxDamping) {
+        st.damping *= 10.0;
+        continue;
+      }
+      break;
+    }
     // Predictor: the tangent of the equilibrium path, x*(u + Δu) ≈ x* + (dx/du) Δu. Newton then
     // starts within O(‖Δu‖²) of the trial's equilibrium (measured on the 10k bar: the frames of
     // large target moves went from 3 Newton iterations to 1–2).
@@ -240,6 +249,10 @@ void iterate_lbfgs(const Model& model, const IkTargets& goal, const IkSettings& 
     st.lbfgs_y.clear();
     d = -gf;
   }
+  // Without memory the direction is −g, whose length depends on the controls' units: a pressure
+  // of hundreds gets a step of 1e-5. Stretch it to the Polyak step O/‖g‖² (what a linear model of
+  // O ≥ 0 needs to reach 0) when that is longer; controls of unit scale keep −g.
+  if (st.lbfgs_s.empty()) d *= std::max(1.0, st.objective / gf.squaredNorm());
   double alpha = 1.0;
   for (int k = 0; k <= 20; ++k, alpha *= 0.5) {
     const Eigen::VectorXd u_trial = box.project(st.eq.u + alpha * d);

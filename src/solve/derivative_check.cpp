@@ -53,6 +53,28 @@ DerivativeCheck check_one(const Energy& E, const Eigen::VectorXd& x, const std::
   c.gradient_rel_error = c.gradient_abs_error / std::max(g_max, floor);
   c.hessian_rel_error = c.hessian_abs_error / std::max(h_max, floor);
   c.passed = c.gradient_rel_error <= s.tolerance && c.hessian_rel_error <= s.tolerance;
+  const bool depends_on_u = (E.terms() & term_actuators) || ((E.terms() & term_pins) && !E.exact_pins());
+  if (depends_on_u && E.model().num_controls() > 0) {
+    c.control_checked = true;
+    const Eigen::MatrixXd D = E.gradient_control_jacobian(x);
+    double d_max = 0;
+    for (Eigen::Index k = 0; k < D.cols(); ++k) {
+      const Eigen::VectorXd& u = E.control();
+      const double delta = eps * std::max(1.0, std::abs(u[k]));
+      Eigen::VectorXd up = u, um = u;
+      up[k] += delta;
+      um[k] -= delta;
+      Energy(E.model(), E.layout(), up, E.inertia(), E.terms()).gradient(x, gp);
+      Energy(E.model(), E.layout(), um, E.inertia(), E.terms()).gradient(x, gm);
+      const Eigen::VectorXd fd = (gp - gm) / (2 * delta);
+      for (int i : dofs) {
+        c.control_abs_error = std::max(c.control_abs_error, std::abs(D(i, k) - fd[i]));
+        d_max = std::max(d_max, std::abs(D(i, k)));
+      }
+    }
+    c.control_rel_error = c.control_abs_error / std::max(d_max, floor);
+    c.passed = c.passed && c.control_rel_error <= s.tolerance;
+  }
   return c;
 }
 
@@ -70,7 +92,7 @@ std::vector<DerivativeCheck> check_derivatives(const Energy& energy, const Eigen
   // (where ∇E_FEM vanishes) is ~1e-8 of the force scale; below this floor errors count as absolute.
   const double floor = std::max(1e-4 * energy.force_scale(), 1e-300);
   std::vector<DerivativeCheck> out;
-  for (EnergyTerm t : {term_elastic, term_pins, term_external, term_inertia})
+  for (EnergyTerm t : {term_elastic, term_pins, term_external, term_actuators, term_inertia})
     if ((energy.terms() & t) && !(exact && t == term_pins)) out.push_back(check_one(energy.restricted(t), x, dofs, floor, s, term_name(t)));
   out.push_back(check_one(energy, x, dofs, floor, s, "total"));
   return out;
