@@ -24,6 +24,7 @@ if(TARGET softmanip_cli)
   add_dependencies(test_cli softmanip_cli)
 endif()
 softmanip_test(test_ik ik/test_ik.cpp)
+softmanip_test(test_actuators actuators/test_actuators.cpp)
 
 # The interactive viewer (apps/viewer): its logic without a window (label viewer), and GUI tests
 # that drive the real program under their own Xvfb with xdotool (label gui; see tests/gui/gui_test.py).

@@ -193,6 +193,8 @@ void iterate_gradient_descent(const Model& model, const IkTargets& goal, const I
     finish_stage(model, goal, s, st, true, "stationary: every descent direction leaves the control bounds");
     return;
   }
+  // The course's backtracking from α = 1 (slow where the controls' units make ‖g‖ small, such
+  // as a pressure of hundreds: L-BFGS and Gauss–Newton are the methods for those).
   double alpha = 1.0;
   for (int k = 0; k <= 15; ++k, alpha *= 0.5) {
     Trial t = try_controls(model, goal, s, st, box.project(st.eq.u - alpha * g), newton, it);
