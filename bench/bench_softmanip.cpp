@@ -16,6 +16,7 @@
 
 #include "bench_common.hpp"
 
+#include "softmanip/app_solver.hpp"
 #include "softmanip/dynamics.hpp"
 #include "softmanip/memory.hpp"
 #include "softmanip/ik.hpp"
@@ -398,6 +399,7 @@ const int registered = register_all();
 
 int main(int argc, char** argv) {
   softmanip::keep_freed_memory(); // as the applications do (softmanip/memory.hpp)
+  softmanip::use_application_solver_settings(1); // as the applications do (softmanip/app_solver.hpp)
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

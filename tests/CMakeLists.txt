@@ -14,6 +14,7 @@ softmanip_test(test_core core/test_mesh_model.cpp core/test_scene.cpp)
 softmanip_test(test_energy energy/test_energy.cpp)
 softmanip_test(test_solve solve/test_newton.cpp solve/test_dynamics.cpp solve/test_linear_solver.cpp
                solve/test_exact_pins.cpp)
+target_link_libraries(test_solve PRIVATE softmanip_cholmod ${CMAKE_DL_LIBS}) # the kernels against cholmod_solve
 softmanip_test(test_render render/test_render.cpp)
 target_link_libraries(test_render PRIVATE PkgConfig::CAIRO) # the test loads PNGs back
 
@@ -46,6 +47,15 @@ if(TARGET softmanip_viewer)
   endforeach()
 endif()
 softmanip_test(test_parallel solve/test_parallel.cpp)
+
+# The library inside a multithreaded program: std::thread, TBB and the caller's OpenMP team (only
+# these tests are compiled with OpenMP), without and with the applications' settings (app_solver).
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+softmanip_test(test_embedding solve/test_embedding.cpp)
+target_link_libraries(test_embedding PRIVATE OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
+softmanip_test(test_embedding_app_solver solve/test_embedding.cpp)
+target_link_libraries(test_embedding_app_solver PRIVATE softmanip::app_solver OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
+target_compile_definitions(test_embedding_app_solver PRIVATE SOFTMANIP_TEST_APP_SOLVER=1)
 
 # Validation against physics (the fast cases; validation/ holds the shared case code and the report program).
 softmanip_test(test_validation validation/test_validation.cpp)

@@ -6,6 +6,6 @@ target_link_libraries(softmanip_validation_cases PUBLIC softmanip::softmanip)
 target_compile_options(softmanip_validation_cases PRIVATE -Wall -Wextra)
 
 add_executable(softmanip_validate validate.cpp plot.cpp)
-target_link_libraries(softmanip_validate PRIVATE softmanip_validation_cases PkgConfig::CAIRO)
+target_link_libraries(softmanip_validate PRIVATE softmanip_validation_cases softmanip::app_solver PkgConfig::CAIRO)
 target_compile_definitions(softmanip_validate PRIVATE SOFTMANIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(softmanip_validate PRIVATE -Wall -Wextra)

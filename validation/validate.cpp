@@ -10,6 +10,7 @@
 #include "cases.hpp"
 #include "plot.hpp"
 
+#include "softmanip/app_solver.hpp"
 #include "softmanip/memory.hpp"
 #include "softmanip/energy.hpp"
 #include "softmanip/render.hpp"
@@ -682,6 +683,7 @@ std::string fill_template(std::string text, const std::map<std::string, std::str
 
 int main(int argc, char** argv) {
   softmanip::keep_freed_memory();
+  softmanip::use_application_solver_settings(1); // BLAS at 1 thread, CHOLMOD's regions serial (app_solver.hpp)
   Options o;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];

@@ -7,5 +7,5 @@ add_executable(softmanip_cli
   ik_commands.cpp
 )
 set_target_properties(softmanip_cli PROPERTIES OUTPUT_NAME softmanip)
-target_link_libraries(softmanip_cli PRIVATE softmanip::softmanip CLI11::CLI11)
+target_link_libraries(softmanip_cli PRIVATE softmanip::softmanip softmanip::app_solver CLI11::CLI11)
 target_compile_options(softmanip_cli PRIVATE -Wall -Wextra)

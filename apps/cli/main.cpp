@@ -13,6 +13,7 @@
 
 #include "cli.hpp"
 
+#include "softmanip/app_solver.hpp"
 #include "softmanip/memory.hpp"
 #include "softmanip/derivative_check.hpp"
 #include "softmanip/ik_settings.hpp"
@@ -57,6 +58,7 @@ void print_error(const std::string& what) { std::cerr << "softmanip: error: " <<
 
 int main(int argc, char** argv) {
   softmanip::keep_freed_memory(); // repeated solves: no page faults for recurring buffers
+  softmanip::use_application_solver_settings(1); // BLAS at 1 thread, CHOLMOD's regions serial (app_solver.hpp)
   CLI::App app{"softmanip: statics, dynamics, manipulation (inverse kinematics: move the handles so that "
                "feature points reach targets) and derivative and gradient checks of a soft 2D neo-Hookean bar "
                "glued to rigid handles.",

@@ -59,5 +59,5 @@ set_target_properties(softmanip_viewer PROPERTIES OUTPUT_NAME softmanip-viewer)
 # The backend sources include "imgui_impl_glfw.h" and friends from Debian's <imgui/backends/>.
 target_include_directories(softmanip_viewer PRIVATE ${PROJECT_SOURCE_DIR}/src ${IMGUI_INCLUDEDIR}/backends)
 target_link_libraries(softmanip_viewer PRIVATE
-  softmanip_viewer_logic glfw PkgConfig::EPOXY PkgConfig::IMGUI PkgConfig::CAIRO CLI11::CLI11)
+  softmanip_viewer_logic softmanip::app_solver glfw PkgConfig::EPOXY PkgConfig::IMGUI PkgConfig::CAIRO CLI11::CLI11)
 target_compile_options(softmanip_viewer PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wall>)

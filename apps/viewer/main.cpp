@@ -2,6 +2,7 @@
 // live) and manipulate (drag the targets; the IK optimizer follows live) a soft 2D neo-Hookean bar.
 // GLFW window + OpenGL 3.3 core (libepoxy) + Dear ImGui. The logic lives in app_state.cpp.
 
+#include "softmanip/app_solver.hpp"
 #include "softmanip/memory.hpp"
 #include "app_state.hpp"
 #include "gl_renderer.hpp"
@@ -186,6 +187,7 @@ void print_benchmark(const AppState& app, const std::string& gl, const Geometry&
 
 int main(int argc, char** argv) {
   softmanip::keep_freed_memory(); // a solve per frame: no page faults for recurring buffers
+  softmanip::use_application_solver_settings(1); // BLAS at 1 thread, CHOLMOD's regions serial (app_solver.hpp)
   Options o;
   CLI::App cli{"softmanip-viewer: simulate and manipulate a soft 2D neo-Hookean bar held by rigid handles.\n"
                "Drag handle centers (translate) and arrow tips (rotate); Space switches to manipulate mode,\n"

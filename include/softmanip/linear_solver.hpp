@@ -83,20 +83,24 @@ private:
 /// Throws std::runtime_error if A is not positive definite.
 Eigen::MatrixXd solve_AX_equals_B(const Eigen::SparseMatrix<double>& A_lower, const Eigen::MatrixXd& B);
 
-/// Whether SparseCholesky runs CHOLMOD's OpenMP regions serially (default: yes). Debian builds
-/// CHOLMOD with OpenMP and a hard-wired team of 4 threads for small per-supernode copy loops; each
-/// region costs a futex round trip, which on a 2-core virtual machine made a numeric factorization
-/// 3–5× slower than the arithmetic (docs/performance.md). The BLAS calls keep their own threads.
-/// Set false (or the environment variable SOFTMANIP_CHOLMOD_OPENMP=1) to measure the difference.
-void set_cholmod_serial_openmp(bool serial);
-bool cholmod_serial_openmp();
-
-/// Threads of the BLAS under CHOLMOD's supernodal factorization. Default 1, applied when the first
-/// SparseCholesky is made (or the environment variable SOFTMANIP_BLAS_THREADS; 0 leaves the BLAS's
-/// own choice): on the 2-core development machine a second BLAS thread made every factorization
-/// 5–15% slower (docs/performance.md). Process-wide; only OpenBLAS has the call — returns false
-/// (and changes nothing) with another BLAS or threads ≤ 0.
+/// Sets the threads of the BLAS (OpenBLAS) that CHOLMOD's supernodal factorization calls, for the
+/// whole process: a setting for applications, never made by the library itself. A SparseCholesky
+/// leaves the BLAS as the process configured it, so embedding softmanip in a program (or a Python
+/// process) does not change that program's BLAS. softmanip's own applications call
+/// use_application_solver_settings (softmanip/app_solver.hpp), which sets 1: on the 2-core
+/// development machine a second BLAS thread made every factorization 5–15% slower
+/// (bench/performance_notes.md, change 9). Only OpenBLAS has the call: returns false and changes
+/// nothing with another BLAS, or if threads ≤ 0.
 bool set_blas_threads(int threads);
+/// The thread count the last successful set_blas_threads applied; 0 if it was never called (the
+/// BLAS's own choice, e.g. OPENBLAS_NUM_THREADS or one thread per core).
 int blas_threads();
+
+/// Thread safety: distinct SparseCholesky objects may factorize and solve on different threads at
+/// once — std::thread, TBB tasks, or the threads of a caller's `#pragma omp parallel` team. Each
+/// owns its CHOLMOD state; CHOLMOD's own OpenMP regions run through the process's OpenMP runtime
+/// (nested in the caller's team if there is one). The library defines no OpenMP, BLAS or libc
+/// symbol; the serial running of CHOLMOD's regions that the applications use is an opt-in of
+/// softmanip/app_solver.hpp.
 
 } // namespace softmanip

@@ -18,98 +18,35 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <cstdlib>
 #include <cstring>
-#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
 
-// ---- CHOLMOD's OpenMP regions, run serially --------------------------------------------------
+// ---- Process-wide settings: none ------------------------------------------------------------
 //
-// Debian's CHOLMOD is compiled with OpenMP and CHOLMOD_OMP_NUM_THREADS = 4: the supernodal
-// factorization opens a parallel region (to zero or copy one supernode, to clear a map) for
-// almost every supernode, with a fixed team of 4 threads, even on a 2-core machine. Each region
-// costs libgomp a futex system call even with a team of one, and the bars here have ~10⁴ supernodes
-// at 100k triangles: measured, 330 ms of a 67 ms factorization went there. The arithmetic is in
-// the BLAS (OpenBLAS, its own threads), which this does not touch.
+// The library defines no OpenMP, BLAS or libc symbol and changes no process-wide setting on its
+// own: CHOLMOD runs its OpenMP regions through the process's libgomp, and the BLAS keeps its
+// threads unless the application calls set_blas_threads. The applications (CLI, viewer,
+// benchmarks, validation report) opt in to both of their measured settings through
+// softmanip/app_solver.hpp, a separate target linked only into them.
 //
-// The fix interposes GOMP_parallel (the entry point GCC emits for `#pragma omp parallel`, the only
-// OpenMP symbol libcholmod imports): while this thread is inside a SparseCholesky call, the region's
-// body runs directly on the calling thread — exactly what a team of one computes (omp_get_num_threads
-// is 1, omp_get_thread_num is 0 outside a parallel region) — and every other call is forwarded to
-// libgomp unchanged. Other threads and other OpenMP users in the process are unaffected.
+// Thread safety: each SparseCholesky owns its cholmod_common, factor and workspace, so different
+// objects may be used from different threads at once (std::thread, TBB, or inside a caller's
+// `#pragma omp parallel` team — CHOLMOD's regions are then nested regions of that team, which is
+// what libgomp computes correctly). One object is not to be used from two threads at once.
 
 namespace {
 
-bool serial_from_environment() {
-  const char* v = std::getenv("SOFTMANIP_CHOLMOD_OPENMP");
-  return !(v && std::string(v) == "1");
-}
-std::atomic<bool> g_serial_openmp{serial_from_environment()};
-thread_local bool t_inside_cholmod = false;
-
-/// Marks the current thread as inside CHOLMOD for the scope's duration (re-entrant).
-class CholmodScope {
-public:
-  CholmodScope() : previous_(t_inside_cholmod) { t_inside_cholmod = g_serial_openmp.load(std::memory_order_relaxed); }
-  ~CholmodScope() { t_inside_cholmod = previous_; }
-  CholmodScope(const CholmodScope&) = delete;
-  CholmodScope& operator=(const CholmodScope&) = delete;
-
-private:
-  bool previous_;
-};
-
-} // namespace
-
-extern "C" void GOMP_parallel(void (*fn)(void*), void* data, unsigned num_threads, unsigned flags) {
-  if (t_inside_cholmod) {
-    fn(data);
-    return;
-  }
-  using Entry = void (*)(void (*)(void*), void*, unsigned, unsigned);
-  static const Entry next = reinterpret_cast<Entry>(dlsym(RTLD_NEXT, "GOMP_parallel"));
-  if (!next) { // no OpenMP runtime behind us: a team of one is the only correct answer
-    fn(data);
-    return;
-  }
-  next(fn, data, num_threads, flags);
-}
-
-// ---- BLAS threads -----------------------------------------------------------------------------
-//
-// OpenBLAS (Debian's libblas.so.3 is OpenBLAS's pthread build here) starts one thread per core for
-// every large enough call. CHOLMOD's supernodal factorization makes thousands of small and medium
-// DGEMM/DSYRK/DTRSM/DPOTRF calls, and on this 2-core virtual machine waking the second thread costs
-// more than it gains: measured, one factorization with 1 vs 2 BLAS threads (minimum of 6–20,
-// interleaved) 3.6 vs 3.9 ms at 10k triangles, 7.3 vs 8.4 ms at 17k, 61 vs 69 ms at 100k, 151 vs
-// 165 ms at 200k. So softmanip sets the BLAS to one thread (once, when the first SparseCholesky is
-// made) unless told otherwise: set_blas_threads, or SOFTMANIP_BLAS_THREADS (0 = leave the BLAS
-// alone). Only OpenBLAS has the call; with another BLAS this does nothing.
-
-namespace {
-
-int blas_threads_from_environment() {
-  const char* v = std::getenv("SOFTMANIP_BLAS_THREADS");
-  return v ? std::max(0, std::atoi(v)) : 1;
-}
-std::atomic<int> g_blas_threads{blas_threads_from_environment()};
-
+// OpenBLAS (Debian's libblas.so.3 is OpenBLAS's pthread build here) has openblas_set_num_threads;
+// it is looked up, never defined, and called only from set_blas_threads.
 using SetThreads = void (*)(int);
 SetThreads openblas_set_threads() {
   static const SetThreads f = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
   return f;
 }
-
-void apply_blas_threads_once() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    const int n = g_blas_threads.load();
-    if (n > 0 && openblas_set_threads()) openblas_set_threads()(n);
-  });
-}
+std::atomic<int> g_blas_threads{0}; // the last count set_blas_threads applied; 0 = never
 
 } // namespace
 
@@ -124,15 +61,12 @@ constexpr int kSplitColumns = 16;
 } // namespace
 
 bool set_blas_threads(int threads) {
-  g_blas_threads.store(std::max(0, threads));
   if (threads <= 0 || !openblas_set_threads()) return false;
   openblas_set_threads()(threads);
+  g_blas_threads.store(threads);
   return true;
 }
 int blas_threads() { return g_blas_threads.load(); }
-
-void set_cholmod_serial_openmp(bool serial) { g_serial_openmp.store(serial); }
-bool cholmod_serial_openmp() { return g_serial_openmp.load(); }
 
 struct SparseCholesky::Impl {
   Mode mode;
@@ -158,6 +92,10 @@ struct SparseCholesky::Impl {
   // (sparse_kernels.hpp): CHOLMOD's per-call set-up cost as much as the arithmetic there.
   SimplicialCholesky simplicial;
   bool own_simplicial = false;
+  // Whether our supernodal kernels can read CHOLMOD's current factor (int indices, real double
+  // values, supernodal LLᵀ: supernodal_factor_unsupported), checked after each factorization;
+  // otherwise every solve goes through cholmod_solve2.
+  bool own_supernodal = false;
   // Scratch of the own solves: the permuted right-hand side, and supernodal_solve's gather buffer
   // (as long as the tallest supernode).
   mutable std::vector<double> rhs_permuted, supernode_rows;
@@ -186,7 +124,6 @@ struct SparseCholesky::Impl {
     common.final_ll = 1;
   }
   ~Impl() {
-    CholmodScope scope;
     free_workspace(block);
     if (permuted) cholmod_free_sparse(&permuted, &common);
     if (factor) cholmod_free_factor(&factor, &common);
@@ -242,6 +179,7 @@ struct SparseCholesky::Impl {
     if (permuted) cholmod_free_sparse(&permuted, &common);
     if (factor) cholmod_free_factor(&factor, &common);
     own_simplicial = false;
+    own_supernodal = false;
     use_split = false;
     split = SplitSolve{};
     const int n = static_cast<int>(A.cols());
@@ -280,6 +218,9 @@ struct SparseCholesky::Impl {
       return;
     }
 
+    // Only the natural order: with a second method CHOLMOD could pick AMD's order of B, and our
+    // kernels (which read L as the factor of B itself) would then solve with the wrong matrix.
+    common.nmethods = 1;
     common.method[0].ordering = CHOLMOD_NATURAL;
     common.postorder = 0; // P is already postordered
     common.supernodal = CHOLMOD_SUPERNODAL;
@@ -287,6 +228,9 @@ struct SparseCholesky::Impl {
     if (!factor) throw std::runtime_error("CHOLMOD analysis failed (status " + std::to_string(common.status) + ")");
     lnz = common.lnz;
     flops = common.fl;
+    if (factor->ordering != CHOLMOD_NATURAL)
+      throw std::logic_error("SparseCholesky: CHOLMOD did not keep the natural order of P A Pᵀ");
+    if (supernodal_factor_unsupported(*factor, false)) return; // solves by cholmod_solve2 (solve_block)
     const int* pi = static_cast<const int*>(factor->pi);
     int tallest = 0;
     for (size_t k = 0; k < factor->nsuper; ++k) tallest = std::max(tallest, pi[k + 1] - pi[k]);
@@ -400,11 +344,12 @@ struct SparseCholesky::Impl {
                                   static_cast<const double*>(permuted->x), beta);
     double shift_pair[2] = {beta, 0.0};
     const int status_ok = cholmod_factorize_p(permuted, shift_pair, nullptr, 0, factor, &common);
+    own_supernodal = supernodal_factor_unsupported(*factor) == nullptr;
     return status_ok && common.status == CHOLMOD_OK && factor->minor == factor->n;
   }
 
   bool uses_single() const {
-    return mode != Mode::eigen_ldlt && !own_simplicial && factor && factor->is_super &&
+    return mode != Mode::eigen_ldlt && !own_simplicial && factor && own_supernodal &&
            lnz >= SparseCholesky::single_precision_nonzeros();
   }
 
@@ -447,12 +392,11 @@ struct SparseCholesky::Impl {
     }
     // One right-hand side, or a few when the solve is split: column by column with our kernel
     // (10k triangles, 6 columns: 1.07 ms split vs 1.60 ms for CHOLMOD's BLAS-3 block solve).
-    if (cols == 1 || (use_split && cols <= kSplitColumns)) {
+    if (own_supernodal && (cols == 1 || (use_split && cols <= kSplitColumns))) {
       for (Eigen::Index k = 0; k < cols; ++k)
         supernodal_solve_one(static_cast<const double*>(factor->x), in + k * rows, out + k * rows, rows);
       return;
     }
-    CholmodScope scope;
     Workspace& w = block;
     auto& c = const_cast<cholmod_common&>(common);
     if (!w.rhs || w.rhs->nrow != static_cast<size_t>(rows) || w.rhs->ncol != static_cast<size_t>(cols)) {
@@ -471,7 +415,7 @@ struct SparseCholesky::Impl {
   }
 };
 
-SparseCholesky::SparseCholesky(Mode mode) : impl_(std::make_unique<Impl>(mode)) { apply_blas_threads_once(); }
+SparseCholesky::SparseCholesky(Mode mode) : impl_(std::make_unique<Impl>(mode)) {}
 SparseCholesky::~SparseCholesky() = default;
 SparseCholesky::SparseCholesky(SparseCholesky&&) noexcept = default;
 SparseCholesky& SparseCholesky::operator=(SparseCholesky&&) noexcept = default;
@@ -479,7 +423,6 @@ SparseCholesky& SparseCholesky::operator=(SparseCholesky&&) noexcept = default;
 bool SparseCholesky::factorize(const Eigen::SparseMatrix<double>& A, double shift) {
   if (!A.isCompressed()) throw std::logic_error("SparseCholesky: matrix must be compressed");
   Impl& m = *impl_;
-  CholmodScope scope;
   if (!m.same_pattern(A)) {
     if (m.mode == Mode::eigen_ldlt)
       m.analyze_ldlt(A);
@@ -499,13 +442,13 @@ SparseCholesky SparseCholesky::clone() const {
   SparseCholesky copy(m.mode);
   if (m.mode == Mode::eigen_ldlt || !m.analyzed()) return copy; // Eigen's solver cannot be copied: re-analyzed on use
   Impl& c = *copy.impl_;
-  CholmodScope scope;
   c.common.supernodal = m.common.supernodal;
   if (m.factor) c.factor = cholmod_copy_factor(m.factor, &c.common);
   c.permuted = cholmod_copy_sparse(m.permuted, &c.common);
   if ((m.factor && !c.factor) || !c.permuted) throw std::runtime_error("CHOLMOD could not copy a factorization");
   c.simplicial = m.simplicial;
   c.own_simplicial = m.own_simplicial;
+  c.own_supernodal = m.own_supernodal;
   c.rhs_permuted = m.rhs_permuted;
   c.supernode_rows = m.supernode_rows;
   c.split = m.split;

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include <tbb/parallel_invoke.h>
 
@@ -164,8 +166,25 @@ struct Supernodes {
 
 } // namespace
 
+const char* supernodal_factor_unsupported(const cholmod_factor& L, bool numeric) {
+  if (L.itype != CHOLMOD_INT) return "its indices are not int (itype is not CHOLMOD_INT)";
+  if (!L.is_super) return "it is not supernodal";
+  if (!numeric) return nullptr;
+  if (L.xtype != CHOLMOD_REAL) return "its values are not real (xtype is not CHOLMOD_REAL)";
+  if (L.dtype != CHOLMOD_DOUBLE) return "its values are not double (dtype is not CHOLMOD_DOUBLE)";
+  if (!L.is_ll) return "it is not an LLᵀ factorization";
+  if (!L.x) return "it has no values";
+  return nullptr;
+}
+
+void require_supernodal_factor(const cholmod_factor& L, bool numeric) {
+  if (const char* why = supernodal_factor_unsupported(L, numeric))
+    throw std::logic_error(std::string("softmanip's supernodal kernels cannot read this CHOLMOD factor: ") + why);
+}
+
 template <class T>
 void supernodal_solve(const cholmod_factor& L, const T* values, double* y, double* t) {
+  require_supernodal_factor(L);
   const Supernodes<T> S(L, values);
   const int nsuper = static_cast<int>(L.nsuper);
   const auto subtract = [y](int row, double v) { y[row] -= v; };
@@ -174,6 +193,7 @@ void supernodal_solve(const cholmod_factor& L, const T* values, double* y, doubl
 }
 
 SplitSolve make_split_solve(const cholmod_factor& L, const std::vector<int>& column_part) {
+  require_supernodal_factor(L, false);
   SplitSolve split;
   const int* super = static_cast<const int*>(L.super);
   split.column_part.assign(L.n, 2);
@@ -186,6 +206,19 @@ SplitSolve make_split_solve(const cholmod_factor& L, const std::vector<int>& col
     for (int j = super[k]; j < super[k + 1]; ++j) {
       split.column_part[j] = static_cast<unsigned char>(part);
       if (part == 2) split.top_columns.push_back(j);
+    }
+  }
+  // The halves are independent only if no supernode of one half has a row in the other and no top
+  // supernode has a row in a half (its update would come after the half's solve). A bisection
+  // ordering gives that, but the postordering of the elimination tree can move separator columns
+  // in front of half columns they are coupled to; then there is no split.
+  const int* pi = static_cast<const int*>(L.pi);
+  const int* rows = static_cast<const int*>(L.s);
+  for (int k = 0; k < static_cast<int>(L.nsuper); ++k) {
+    const int own = split.column_part[super[k]];
+    for (int p = pi[k]; p < pi[k + 1]; ++p) {
+      const int row_part = split.column_part[rows[p]];
+      if (row_part != own && row_part != 2) return SplitSolve{};
     }
   }
   return split;
@@ -201,6 +234,7 @@ void SplitScratch::resize(int n, int tallest) {
 template <class T>
 void supernodal_solve(const cholmod_factor& L, const T* values, const SplitSolve& split, double* y,
                       SplitScratch& scratch) {
+  require_supernodal_factor(L);
   const Supernodes<T> S(L, values);
   const unsigned char* part = split.column_part.data();
   // Forward: the halves in parallel, each sending its updates of top entries to its accumulator;

@@ -37,6 +37,15 @@ private:
   double flops_ = 0.0;
 };
 
+/// Why the supernodal kernels below cannot read the CHOLMOD factor L, or nullptr if they can. They
+/// read L's index arrays (super, pi, px, s) as int and expect a supernodal factor: itype
+/// CHOLMOD_INT and is_super. With `numeric`, they also read its values as real doubles of an LLᵀ
+/// factorization: xtype CHOLMOD_REAL, dtype CHOLMOD_DOUBLE, is_ll (a symbolic factor, straight from
+/// cholmod_analyze, has xtype CHOLMOD_PATTERN and passes only with numeric = false).
+const char* supernodal_factor_unsupported(const cholmod_factor& L, bool numeric = true);
+/// Throws std::logic_error with the reason if supernodal_factor_unsupported(L, numeric).
+void require_supernodal_factor(const cholmod_factor& L, bool numeric = true);
+
 /// y ← (L Lᵀ)⁻¹ y, in place, with a CHOLMOD supernodal LLᵀ factor in natural order, supernode by
 /// supernode: a dense triangular solve with the diagonal block and a product with the rows below.
 /// For one right-hand side CHOLMOD makes two BLAS-2 calls per supernode and pass; the supernodes of
@@ -44,7 +53,9 @@ private:
 /// L's values are taken from `values`: L.x, or a copy of it in CHOLMOD's layout rounded to single
 /// precision (the arithmetic stays in double; the solve streams L twice and is memory bound on
 /// large factors, so single-precision values halve its time). `scratch` holds at least as many
-/// doubles as the tallest supernode has rows.
+/// doubles as the tallest supernode has rows. Throws std::logic_error if L is not a factor these
+/// kernels read (require_supernodal_factor); SparseCholesky checks first and uses cholmod_solve2
+/// for such factors.
 template <class T>
 void supernodal_solve(const cholmod_factor& L, const T* values, double* y, double* scratch);
 
@@ -61,7 +72,9 @@ struct SplitSolve {
   bool usable() const { return !half[0].empty() && !half[1].empty(); }
 };
 /// The split of L given the part of every column (0, 1: halves, 2: separator). A supernode whose
-/// columns are not all in one half belongs to the top.
+/// columns are not all in one half belongs to the top. Not usable() if the halves are not
+/// independent in L (a row of one half in the other's or the top's supernodes). L may be symbolic; throws std::logic_error
+/// if its pattern is not one the kernels read (require_supernodal_factor(L, false)).
 SplitSolve make_split_solve(const cholmod_factor& L, const std::vector<int>& column_part);
 
 /// Scratch of the split solve: per half a gather buffer (`tallest`: rows of the tallest supernode)
@@ -71,7 +84,7 @@ struct SplitScratch {
   void resize(int n, int tallest);
 };
 
-/// y ← (L Lᵀ)⁻¹ y as supernodal_solve, with the halves on two threads (TBB).
+/// y ← (L Lᵀ)⁻¹ y as supernodal_solve, with the halves on two threads (TBB). Same checks.
 template <class T>
 void supernodal_solve(const cholmod_factor& L, const T* values, const SplitSolve& split, double* y,
                       SplitScratch& scratch);

@@ -11,12 +11,18 @@
 #include <gtest/gtest.h>
 
 #include "solve/ordering.hpp"
+#include "solve/sparse_kernels.hpp"
+#include "spd_matrices.hpp"
+
+#include <cholmod.h>
+#include <dlfcn.h>
 
 #include <Eigen/Dense>
 #include <tbb/global_control.h>
 
 #include <cstring>
 #include <random>
+#include <stdexcept>
 
 using namespace softmanip;
 
@@ -159,16 +165,32 @@ INSTANTIATE_TEST_SUITE_P(AllModes, SolverModes,
                            return std::string("unknown");
                          });
 
-TEST(SparseCholesky, BlasThreadsSettingIsKept) {
-  const int before = blas_threads();
-  // Debian's libblas.so.3 is OpenBLAS on the machines this runs on; with another BLAS the call
-  // reports that it could not apply the setting.
-  const bool applied = set_blas_threads(1);
-  EXPECT_EQ(blas_threads(), 1);
-  EXPECT_FALSE(set_blas_threads(0));
+TEST(SparseCholesky, BlasThreadsAreSetOnlyWhenTheApplicationAsks) {
+  // Debian's libblas.so.3 is OpenBLAS on the machines this runs on; with another BLAS there is no
+  // thread count to read and set_blas_threads reports that it changed nothing.
+  using GetThreads = int (*)();
+  const auto get = reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  const int process_threads = get ? get() : 0;
+  // Making and using solvers (a supernodal factorization calls the BLAS) leaves the BLAS alone.
+  EXPECT_EQ(blas_threads(), 0) << "nothing in this test program called set_blas_threads yet";
+  {
+    SparseCholesky chol(SparseCholesky::Mode::supernodal);
+    ASSERT_TRUE(chol.factorize(bar_hessian(60, 12, 3)));
+    ASSERT_TRUE(chol.supernodal());
+  }
   EXPECT_EQ(blas_threads(), 0);
-  set_blas_threads(before);
-  (void)applied;
+  if (get) EXPECT_EQ(get(), process_threads);
+
+  // The application's call sets it, process-wide.
+  const bool applied = set_blas_threads(1);
+  EXPECT_EQ(applied, get != nullptr);
+  if (applied) {
+    EXPECT_EQ(blas_threads(), 1);
+    EXPECT_EQ(get(), 1);
+  }
+  EXPECT_FALSE(set_blas_threads(0)); // refused, and nothing changes
+  EXPECT_EQ(blas_threads(), applied ? 1 : 0);
+  if (get && process_threads > 0) set_blas_threads(process_threads);
 }
 
 TEST(SparseCholesky, SinglePrecisionPreconditionerIsCloseToTheSolveAndFollowsRefactorization) {
@@ -266,4 +288,160 @@ TEST(LevelSetBisection, CutsABarAcrossAndRefusesDisconnectedGraphs) {
   two.setFromTriplets(t.begin(), t.end());
   two.makeCompressed();
   EXPECT_TRUE(level_set_bisection(2 * n, two.outerIndexPtr(), two.innerIndexPtr()).empty());
+}
+
+namespace {
+
+/// CHOLMOD's own factorization of A (lower triangle) in natural order, simplicial or supernodal LLᵀ,
+/// and cholmod_solve against it: the reference for our kernels, which read the same factor.
+struct CholmodReference {
+  cholmod_common c;
+  cholmod_sparse view{};
+  cholmod_factor* L = nullptr;
+  CholmodReference(const Eigen::SparseMatrix<double>& A, bool supernodal) {
+    cholmod_start(&c);
+    c.print = 0;
+    c.nmethods = 1;
+    c.method[0].ordering = CHOLMOD_NATURAL;
+    c.postorder = 0;
+    c.final_ll = 1;
+    c.supernodal = supernodal ? CHOLMOD_SUPERNODAL : CHOLMOD_SIMPLICIAL;
+    view.nrow = view.ncol = A.rows();
+    view.nzmax = A.nonZeros();
+    view.p = const_cast<int*>(A.outerIndexPtr());
+    view.i = const_cast<int*>(A.innerIndexPtr());
+    view.x = const_cast<double*>(A.valuePtr());
+    view.stype = -1;
+    view.itype = CHOLMOD_INT;
+    view.xtype = CHOLMOD_REAL;
+    view.dtype = CHOLMOD_DOUBLE;
+    view.sorted = view.packed = 1;
+    L = cholmod_analyze(&view, &c);
+    if (!L || !cholmod_factorize(&view, L, &c) || c.status != CHOLMOD_OK) throw std::runtime_error("CHOLMOD failed");
+  }
+  ~CholmodReference() {
+    cholmod_free_factor(&L, &c);
+    cholmod_finish(&c);
+  }
+  Eigen::VectorXd solve(const Eigen::VectorXd& b) {
+    cholmod_dense B{};
+    B.nrow = B.d = b.size();
+    B.ncol = 1;
+    B.nzmax = b.size();
+    B.x = const_cast<double*>(b.data());
+    B.xtype = CHOLMOD_REAL;
+    B.dtype = CHOLMOD_DOUBLE;
+    cholmod_dense* X = cholmod_solve(CHOLMOD_A, L, &B, &c);
+    Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(static_cast<const double*>(X->x), b.size());
+    cholmod_free_dense(&X, &c);
+    return x;
+  }
+  int tallest_supernode() const {
+    const int* pi = static_cast<const int*>(L->pi);
+    int t = 0;
+    for (size_t k = 0; k < L->nsuper; ++k) t = std::max(t, pi[k + 1] - pi[k]);
+    return t;
+  }
+};
+
+struct KernelCase {
+  int nx, ny, extra;
+};
+const KernelCase kernel_cases[] = {{1, 1, 0}, {3, 2, 1}, {12, 9, 10}, {30, 25, 40}, {60, 50, 30}};
+
+Eigen::VectorXd random_vector(Eigen::Index n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal;
+  Eigen::VectorXd b(n);
+  for (Eigen::Index i = 0; i < n; ++i) b[i] = normal(rng);
+  return b;
+}
+
+} // namespace
+
+TEST(SparseKernels, SupernodalSolveMatchesCholmodSolveOnRandomSpdMatrices) {
+  unsigned seed = 1;
+  for (const KernelCase& k : kernel_cases) {
+    SCOPED_TRACE("grid " + std::to_string(k.nx) + " x " + std::to_string(k.ny));
+    const Eigen::SparseMatrix<double> A = test::random_grid_spd(k.nx, k.ny, k.extra, seed++);
+    CholmodReference ref(A, true);
+    ASSERT_TRUE(ref.L->is_super);
+    ASSERT_EQ(supernodal_factor_unsupported(*ref.L), nullptr);
+    const Eigen::VectorXd b = random_vector(A.rows(), seed++);
+    const Eigen::VectorXd x_ref = ref.solve(b);
+    std::vector<double> scratch(ref.tallest_supernode());
+    Eigen::VectorXd x = b;
+    supernodal_solve(*ref.L, static_cast<const double*>(ref.L->x), x.data(), scratch.data());
+    EXPECT_LE((x - x_ref).norm(), 1e-12 * x_ref.norm());
+    EXPECT_LE(test::relative_residual(A, x, b), 1e-12);
+    // The single-precision copy of the values: close, not exact (cond(A) is small here).
+    const double* Lx = static_cast<const double*>(ref.L->x);
+    std::vector<float> single(Lx, Lx + ref.L->xsize);
+    Eigen::VectorXd xs = b;
+    supernodal_solve(*ref.L, single.data(), xs.data(), scratch.data());
+    EXPECT_LE((xs - x_ref).norm(), 1e-5 * x_ref.norm());
+  }
+}
+
+TEST(SparseKernels, SimplicialCholeskyMatchesCholmodSolveOnRandomSpdMatrices) {
+  unsigned seed = 100;
+  for (const KernelCase& k : kernel_cases) {
+    SCOPED_TRACE("grid " + std::to_string(k.nx) + " x " + std::to_string(k.ny));
+    const Eigen::SparseMatrix<double> A = test::random_grid_spd(k.nx, k.ny, k.extra, seed++);
+    CholmodReference ref(A, false);
+    ASSERT_FALSE(ref.L->is_super);
+    const Eigen::SparseMatrix<double> upper = A.transpose(); // the kernel reads the upper triangle
+    SimplicialCholesky own;
+    own.analyze(static_cast<int>(A.rows()), upper.outerIndexPtr(), upper.innerIndexPtr());
+    ASSERT_TRUE(own.factorize(upper.outerIndexPtr(), upper.innerIndexPtr(), upper.valuePtr(), 0.0));
+    const Eigen::VectorXd b = random_vector(A.rows(), seed++);
+    const Eigen::VectorXd x_ref = ref.solve(b);
+    Eigen::VectorXd x = b;
+    own.solve(x.data());
+    EXPECT_LE((x - x_ref).norm(), 1e-12 * x_ref.norm());
+    EXPECT_LE(test::relative_residual(A, x, b), 1e-12);
+    EXPECT_EQ(own.factor_nonzeros(), ref.c.lnz); // the same pattern of L
+    // The supernodal kernel refuses CHOLMOD's simplicial factor.
+    std::vector<double> scratch(A.rows());
+    EXPECT_THROW(supernodal_solve(*ref.L, static_cast<const double*>(ref.L->x), x.data(), scratch.data()),
+                 std::logic_error);
+  }
+}
+
+TEST(SparseKernels, FactorsOfAnotherTypeAreRefusedWithAClearError) {
+  const Eigen::SparseMatrix<double> A = test::random_grid_spd(20, 15, 10, 7);
+  CholmodReference ref(A, true);
+  std::vector<double> scratch(ref.tallest_supernode()), y(A.rows(), 1.0);
+  const double* Lx = static_cast<const double*>(ref.L->x);
+  auto refused = [&](const cholmod_factor& L, const char* reason) {
+    ASSERT_NE(supernodal_factor_unsupported(L), nullptr);
+    EXPECT_NE(std::string(supernodal_factor_unsupported(L)).find(reason), std::string::npos);
+    try {
+      supernodal_solve(L, Lx, y.data(), scratch.data());
+      ADD_FAILURE() << "no exception for " << reason;
+    } catch (const std::logic_error& e) {
+      EXPECT_NE(std::string(e.what()).find(reason), std::string::npos) << e.what();
+    }
+  };
+  cholmod_factor other = *ref.L; // shallow copies with one field changed (never freed)
+  other.itype = CHOLMOD_LONG;
+  refused(other, "CHOLMOD_INT");
+  EXPECT_THROW(make_split_solve(other, std::vector<int>(A.rows(), 2)), std::logic_error);
+  other = *ref.L;
+  other.xtype = CHOLMOD_COMPLEX;
+  refused(other, "CHOLMOD_REAL");
+  other = *ref.L;
+  other.dtype = CHOLMOD_SINGLE;
+  refused(other, "CHOLMOD_DOUBLE");
+  other = *ref.L;
+  other.is_ll = 0;
+  refused(other, "LL");
+  other = *ref.L;
+  other.is_super = 0;
+  refused(other, "supernodal");
+  // A symbolic factor: its pattern is readable (make_split_solve), its values are not.
+  other = *ref.L;
+  other.xtype = CHOLMOD_PATTERN;
+  EXPECT_EQ(supernodal_factor_unsupported(other, false), nullptr);
+  refused(other, "CHOLMOD_REAL");
 }
