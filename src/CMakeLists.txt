@@ -30,11 +30,13 @@ target_link_libraries(softmanip
 target_compile_options(softmanip PRIVATE -Wall -Wextra)
 
 # The applications' process-wide solver settings (include/softmanip/app_solver.hpp): the BLAS's
-# threads and CHOLMOD's OpenMP regions run serially (this target defines GOMP_parallel, exported
-# from the executable so that libcholmod binds to it). Linked by the CLI, the viewer, the
+# threads and CHOLMOD's OpenMP regions run serially (this target defines GOMP_parallel,
+# omp_get_num_threads and omp_get_thread_num, exported from the executable so that libcholmod binds
+# to them). Linked by the CLI, the viewer, the
 # benchmarks and the validation report; never part of softmanip, which sets nothing process-wide.
 add_library(softmanip_app_solver STATIC solve/app_solver.cpp)
 add_library(softmanip::app_solver ALIAS softmanip_app_solver)
 target_link_libraries(softmanip_app_solver PUBLIC softmanip::softmanip PRIVATE ${CMAKE_DL_LIBS})
-target_link_options(softmanip_app_solver INTERFACE "LINKER:--export-dynamic-symbol=GOMP_parallel")
+target_link_options(softmanip_app_solver INTERFACE "LINKER:--export-dynamic-symbol=GOMP_parallel"
+  "LINKER:--export-dynamic-symbol=omp_get_num_threads" "LINKER:--export-dynamic-symbol=omp_get_thread_num")
 target_compile_options(softmanip_app_solver PRIVATE -Wall -Wextra)

@@ -10,28 +10,31 @@
 /// region with a fixed team of CHOLMOD_OMP_NUM_THREADS = 4 for almost every supernode (to zero or
 /// copy it); each region costs libgomp a futex system call, even with a team of one, and that made
 /// a numeric factorization several times slower than its arithmetic on the 2-core development
-/// machine (17k triangles: 7 vs 28 ms; bench/performance_notes.md, change 18). CHOLMOD 3.0 has no
-/// setting for it (Common->nthreads_max came with CHOLMOD 4). This target defines GOMP_parallel —
-/// the entry point GCC emits for `#pragma omp parallel`, and the only OpenMP region entry that
-/// libcholmod imports — in the executable, ahead of libgomp. A region opened by libcholmod's code
-/// (checked by the return address) on a thread outside any OpenMP region (omp_get_level() == 0)
-/// runs its body directly on that thread: exactly what a team of one computes, since CHOLMOD's
-/// bodies ask only omp_get_num_threads() (1 there) and omp_get_thread_num() (0). Every other call
-/// — inside a caller's team, or from other code — goes to libgomp unchanged, so nested use inside
-/// `#pragma omp parallel` stays correct.
+/// machine (bench/performance_notes.md, change 18). CHOLMOD 3.0 has no setting for it
+/// (Common->nthreads_max came with CHOLMOD 4). This target defines, in the executable and ahead of
+/// libgomp, the three OpenMP symbols libcholmod imports: GOMP_parallel (the entry point GCC emits
+/// for `#pragma omp parallel`), omp_get_num_threads and omp_get_thread_num. A region opened by
+/// libcholmod's code (checked by the return address) runs its body directly on the calling thread,
+/// and while it runs the two queries answer 1 and 0 on that thread: exactly what a team of one
+/// computes, on any thread — a plain one, a TBB worker, or a thread of a caller's
+/// `#pragma omp parallel` team (where libgomp's answers would be the caller's team's, and CHOLMOD's
+/// bodies, which split their loops by them, would compute only part of the work). Every other
+/// call — regions and queries from any other code — goes to libgomp unchanged.
 
 namespace softmanip {
 
 /// Turns the serial running of CHOLMOD's OpenMP regions on or off (default off until called).
-/// Returns whether it is in effect: on, and this target's GOMP_parallel is the one the process
-/// resolves (not the case if libgomp was loaded ahead of the executable's symbols, e.g. softmanip
-/// loaded into another process, or without libgomp and libcholmod in the process).
+/// Returns whether it is in effect: on, and this target's three definitions are the ones the
+/// process resolves (not the case if this target is in a shared object loaded after libgomp, e.g.
+/// into a Python process, or without libgomp and libcholmod in the process; the regions then stay
+/// libgomp's, which is slower but correct).
 bool set_cholmod_serial_openmp(bool serial);
 /// Whether the serial running is on and in effect.
 bool cholmod_serial_openmp();
 
 /// CHOLMOD's OpenMP regions seen on the calling thread since it started, by this target's
-/// GOMP_parallel: run serially, and forwarded to libgomp (from inside a team, or while off).
+/// GOMP_parallel: run serially, and forwarded to libgomp (while off; this count also includes
+/// regions of code other than CHOLMOD, which are always forwarded).
 struct CholmodOpenMpRegions {
   long serial = 0, forwarded = 0;
 };

@@ -1,5 +1,6 @@
 // The applications' process-wide solver settings (softmanip/app_solver.hpp): target
-// softmanip::app_solver, never part of the library softmanip. Defines GOMP_parallel.
+// softmanip::app_solver, never part of the library softmanip. Defines GOMP_parallel,
+// omp_get_num_threads and omp_get_thread_num (the three OpenMP symbols libcholmod imports).
 
 #include "softmanip/app_solver.hpp"
 
@@ -16,25 +17,42 @@
 #include <mutex>
 #include <string>
 
-extern "C" void GOMP_parallel(void (*fn)(void*), void* data, unsigned num_threads, unsigned flags);
+extern "C" {
+void GOMP_parallel(void (*fn)(void*), void* data, unsigned num_threads, unsigned flags);
+int omp_get_num_threads();
+int omp_get_thread_num();
+}
 
 namespace {
 
 using Parallel = void (*)(void (*)(void*), void*, unsigned, unsigned);
-using Level = int (*)();
+using Query = int (*)();
 
 // Set once by set_cholmod_serial_openmp(true) before g_serial is stored (release); read after
 // g_serial is loaded (acquire).
 std::uintptr_t g_cholmod_begin = 0, g_cholmod_end = 0; // libcholmod's executable segment
-Level g_level = nullptr;                               // libgomp's omp_get_level
 std::atomic<bool> g_serial{false};
+thread_local bool t_in_serial_region = false; // running a CHOLMOD region's body as a team of one
 thread_local long t_serial = 0, t_forwarded = 0;
 
-/// libgomp's GOMP_parallel (the next definition after the executable's).
-Parallel next_parallel() {
-  static const Parallel next = reinterpret_cast<Parallel>(dlsym(RTLD_NEXT, "GOMP_parallel"));
-  return next;
+/// libgomp's definitions (the next after the executable's).
+template <class F>
+F next(const char* name) {
+  return reinterpret_cast<F>(dlsym(RTLD_NEXT, name));
 }
+Parallel next_parallel() {
+  static const Parallel f = next<Parallel>("GOMP_parallel");
+  return f;
+}
+Query next_num_threads() {
+  static const Query f = next<Query>("omp_get_num_threads");
+  return f;
+}
+Query next_thread_num() {
+  static const Query f = next<Query>("omp_get_thread_num");
+  return f;
+}
+bool resolves_here(const char* name, void* ours) { return dlsym(RTLD_DEFAULT, name) == ours; }
 
 /// The executable segment of the loaded libcholmod, found by name (its functions' addresses may be
 /// PLT entries of the executable).
@@ -52,16 +70,17 @@ int find_cholmod(dl_phdr_info* info, size_t, void*) {
   return 1;
 }
 
-/// Whether this file's GOMP_parallel is the one the process resolves, and libgomp and libcholmod
-/// are there to serve it.
+/// Whether this file's three definitions are the ones the process resolves (all or none: they are
+/// in one object), and libgomp and libcholmod are there.
 bool ready() {
   static std::once_flag once;
   static bool ok = false;
   std::call_once(once, [] {
     dl_iterate_phdr(find_cholmod, nullptr);
-    g_level = reinterpret_cast<Level>(dlsym(RTLD_DEFAULT, "omp_get_level"));
-    ok = g_cholmod_end != 0 && g_level && next_parallel() &&
-         dlsym(RTLD_DEFAULT, "GOMP_parallel") == reinterpret_cast<void*>(&GOMP_parallel);
+    ok = g_cholmod_end != 0 && next_parallel() && next_num_threads() && next_thread_num() &&
+         resolves_here("GOMP_parallel", reinterpret_cast<void*>(&GOMP_parallel)) &&
+         resolves_here("omp_get_num_threads", reinterpret_cast<void*>(&omp_get_num_threads)) &&
+         resolves_here("omp_get_thread_num", reinterpret_cast<void*>(&omp_get_thread_num));
   });
   return ok;
 }
@@ -71,17 +90,33 @@ bool ready() {
 extern "C" void GOMP_parallel(void (*fn)(void*), void* data, unsigned num_threads, unsigned flags) {
   if (g_serial.load(std::memory_order_acquire)) {
     const auto caller = reinterpret_cast<std::uintptr_t>(__builtin_return_address(0));
-    if (caller >= g_cholmod_begin && caller < g_cholmod_end && g_level() == 0) {
+    if (caller >= g_cholmod_begin && caller < g_cholmod_end) {
       ++t_serial;
-      fn(data); // a team of one, on this thread
+      const bool outer = t_in_serial_region;
+      t_in_serial_region = true; // the body asks for its team: one thread, number 0
+      fn(data);
+      t_in_serial_region = outer;
       return;
     }
   }
   ++t_forwarded;
-  if (const Parallel next = next_parallel())
-    next(fn, data, num_threads, flags);
+  if (const Parallel f = next_parallel())
+    f(fn, data, num_threads, flags);
   else
     fn(data); // no OpenMP runtime behind us: a team of one is the only correct answer
+}
+
+// Inside a serialized region the answers of a team of one, as libgomp gives them in a real
+// (nested) team of one; everywhere else libgomp's own.
+extern "C" int omp_get_num_threads() {
+  if (t_in_serial_region) return 1;
+  const Query f = next_num_threads();
+  return f ? f() : 1;
+}
+extern "C" int omp_get_thread_num() {
+  if (t_in_serial_region) return 0;
+  const Query f = next_thread_num();
+  return f ? f() : 0;
 }
 
 namespace softmanip {

@@ -6,10 +6,10 @@
 // Built twice: test_embedding links the library alone (CHOLMOD's regions go to libgomp; the
 // library defines no OpenMP or BLAS symbol and sets nothing process-wide), and
 // test_embedding_app_solver also links softmanip::app_solver with the applications' settings on
-// (SOFTMANIP_TEST_APP_SOLVER): CHOLMOD's regions run serially on plain threads and are forwarded to
-// libgomp inside the caller's team, where running them on the calling thread would be wrong
-// (CHOLMOD's region bodies split their loops by omp_get_num_threads()/omp_get_thread_num(), which
-// there are the caller's team's).
+// (SOFTMANIP_TEST_APP_SOLVER): CHOLMOD's regions run serially on the calling thread everywhere,
+// also on the threads of the caller's team — where their bodies, which split their loops by
+// omp_get_num_threads() and omp_get_thread_num(), must see a team of one and not the caller's team
+// (running them there with libgomp's answers gave wrong factors: "not positive definite").
 
 #include "softmanip/linear_solver.hpp"
 #if SOFTMANIP_TEST_APP_SOLVER
@@ -141,9 +141,9 @@ TEST(Embedding, SolversOnTheThreadsOfTheCallersOpenMpTeam) {
   for (const Outcome& o : outcomes) EXPECT_EQ(o.team, kThreads);
   expect_correct(outcomes);
 #if SOFTMANIP_TEST_APP_SOLVER
-  for (const Outcome& o : outcomes) { // inside the caller's team: every region goes to libgomp
-    EXPECT_EQ(o.serial, 0);
-    EXPECT_GT(o.forwarded, 0);
+  for (const Outcome& o : outcomes) { // inside the caller's team too: serial, nothing forwarded
+    EXPECT_GT(o.serial, 0);
+    EXPECT_EQ(o.forwarded, 0);
   }
 #endif
 }
