@@ -10,7 +10,7 @@
 /// region with a fixed team of CHOLMOD_OMP_NUM_THREADS = 4 for almost every supernode (to zero or
 /// copy it); each region costs libgomp a futex system call, even with a team of one, and that made
 /// a numeric factorization several times slower than its arithmetic on the 2-core development
-/// machine (bench/performance_notes.md, change 18). CHOLMOD 3.0 has no setting for it
+/// machine (bench/performance_notes.md, change 22). CHOLMOD 3.0 has no setting for it
 /// (Common->nthreads_max came with CHOLMOD 4). This target defines, in the executable and ahead of
 /// libgomp, the three OpenMP symbols libcholmod imports: GOMP_parallel (the entry point GCC emits
 /// for `#pragma omp parallel`), omp_get_num_threads and omp_get_thread_num. A region opened by
