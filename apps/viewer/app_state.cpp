@@ -143,12 +143,14 @@ void AppState::rebuild_model(bool topology_changed) {
 }
 
 void AppState::reset_state() {
-  const int H = model_->num_handles();
+  const int m = model_->num_controls();
   x_ = model_->rest;
   v_ = Eigen::VectorXd::Zero(model_->num_dofs());
-  u_ = scene_.control.size() == 3 * H ? scene_.control : Eigen::VectorXd(Eigen::VectorXd::Zero(3 * H));
-  // The rest positions are the pins' rest state: the last good control for them is u = 0.
-  solved_u_ = Eigen::VectorXd::Zero(3 * H);
+  u_ = model_->controls.project(scene_.control.size() == m ? scene_.control
+                                                           : Eigen::VectorXd(Eigen::VectorXd::Zero(m)));
+  // The rest positions are the pins' rest state (no tension, no pressure): the last good control
+  // for them is u = 0.
+  solved_u_ = Eigen::VectorXd::Zero(m);
   targets_ = scene_.targets;
   time_accumulator_ = 0.0;
   ik_.reset();
@@ -240,6 +242,9 @@ void AppState::fit_view() {
     box.extend(handle_center(h));
     box.extend(handle_tip(h));
   }
+  for (const auto& a : model_->actuators) // a cable's pull point may lie off the body
+    for (const Vector2d& p : a->polyline(x_))
+      box.extend(p);
   for (const Vector2d& p : feature_positions())
     box.extend(p);
   for (const Vector2d& p : targets_)
@@ -277,10 +282,78 @@ void AppState::pan(const Vector2d& window_delta) {
 
 // ───────────────────────────── picking and dragging ─────────────────────────────
 
-Vector2d AppState::handle_center(int h) const { return model_->handle_centers[h] + u_.segment<2>(2 * h); }
+Vector2d AppState::handle_translation(int h) const {
+  const int k = model_->controls.handles[h].translation;
+  return k >= 0 ? Vector2d(u_.segment<2>(k)) : Vector2d::Zero();
+}
+
+double AppState::handle_angle(int h) const {
+  const int k = model_->controls.handles[h].angle;
+  return k >= 0 ? u_[k] : 0.0;
+}
+
+Vector2d AppState::handle_center(int h) const { return model_->handle_centers[h] + handle_translation(h); }
 
 Vector2d AppState::handle_tip(int h) const {
+  if (!handle_movable(h)) return handle_center(h);
   return handle_center(h) + rotation(handle_angle(h)) * Vector2d(0.0, arrow_length_);
+}
+
+// ───────────────────────────── energy actuators ─────────────────────────────
+
+double AppState::actuator_value(int a) const {
+  if (a < 0 || a >= num_actuators() || model_->controls.actuators[a].empty()) return 0.0;
+  return u_[model_->controls.actuators[a].front()];
+}
+
+const ControlSpec& AppState::actuator_spec(int a) const {
+  return model_->controls.specs[model_->controls.actuators[a].front()];
+}
+
+void AppState::set_actuator_value(int a, double value) {
+  if (mode_ != Mode::simulate || a < 0 || a >= num_actuators() || model_->controls.actuators[a].empty() ||
+      !std::isfinite(value))
+    return;
+  const int k = model_->controls.actuators[a].front();
+  u_[k] = std::clamp(value, model_->controls.lower[k], model_->controls.upper[k]);
+  ik_dirty_ = true;
+}
+
+double AppState::force_scale() const { return body_weight(*model_, scene_gravity_); }
+
+Range AppState::actuator_slider_range(int a) const {
+  // A range end that is infinite (a cable's tension has none above, a cavity's pressure none at
+  // all by default) still needs a slider end. The natural force scale of a scene is the body's
+  // weight W = Σ m |g|: a cable at T = W lifts the body's weight, so a span of
+  // actuator_span_factor (default 10) weights reaches strong bending on the course's bar (a
+  // tension of a few W curls it) while keeping the slider fine enough near 0. A pressure acts as
+  // p × length: the same force spread over the cavity's size ℓ = √|A| (rest area A), so its span
+  // is factor · W / ℓ, both ways (inflate and deflate) when the range has neither end. The
+  // factor is adjustable in the panel for stiffer or heavier scenes.
+  const Range range = actuator_spec(a).range;
+  double span = actuator_span_factor_ * force_scale();
+  const Actuator& act = *model_->actuators[a];
+  if (act.closed()) {
+    const std::vector<Vector2d> loop = act.polyline(model_->rest);
+    double area = 0.0;
+    for (size_t k = 0; k < loop.size(); ++k) {
+      const Vector2d& p = loop[k];
+      const Vector2d& q = loop[(k + 1) % loop.size()];
+      area += 0.5 * (p.x() * q.y() - p.y() * q.x());
+    }
+    const double size = std::sqrt(std::abs(area));
+    if (size > 0.0) span /= size;
+  }
+  if (!(span > 0.0) || !std::isfinite(span)) span = 1.0;
+  Range r = range;
+  const bool lo = std::isfinite(range.lower), hi = std::isfinite(range.upper);
+  if (!lo && !hi) r = {-span, span};
+  else if (!hi) r.upper = std::max(range.lower, 0.0) + span;
+  else if (!lo) r.lower = std::min(range.upper, 0.0) - span;
+  const double v = actuator_value(a); // within the true range: u_ is kept in the box
+  r.lower = std::min(r.lower, v);
+  r.upper = std::max(r.upper, v);
+  return r;
 }
 
 Pick AppState::pick(const Vector2d& window_pos) const {
@@ -297,6 +370,7 @@ Pick AppState::pick(const Vector2d& window_pos) const {
   };
   if (mode_ == Mode::simulate)
     for (int h = 0; h < model_->num_handles(); ++h) {
+      if (!handle_movable(h)) continue; // a clamp: nothing to drag
       consider(PickKind::handle_tip, h, handle_tip(h));
       consider(PickKind::handle_center, h, handle_center(h));
     }
@@ -341,17 +415,23 @@ void AppState::mouse_move(const Vector2d& window_pos) {
     return;
   }
   const Vector2d w = window_to_world(window_pos);
-  const int H = model_->num_handles();
+  const ControlLayout& layout = model_->controls;
   switch (drag_.kind) {
-  case DragKind::translate_handle:
-    u_.segment<2>(2 * drag_.index) = w + drag_.grab_offset - model_->handle_centers[drag_.index];
+  case DragKind::translate_handle: {
+    const int k = layout.handles[drag_.index].translation;
+    if (k < 0) break;
+    u_.segment<2>(k) = w + drag_.grab_offset - model_->handle_centers[drag_.index];
+    u_ = layout.project(u_); // a bounded handle stops at its range
     ik_dirty_ = true;
     break;
+  }
   case DragKind::rotate_handle: {
     const Vector2d d = w - handle_center(drag_.index);
     if (d.norm() <= 1e-9 * arrow_length_) break; // on the center the angle is undefined
     const double a = std::atan2(d.y(), d.x());
-    u_[2 * H + drag_.index] += wrap_angle(a - drag_.cursor_angle);
+    const int k = layout.handles[drag_.index].angle;
+    if (k < 0) break;
+    u_[k] = std::clamp(u_[k] + wrap_angle(a - drag_.cursor_angle), layout.lower[k], layout.upper[k]);
     drag_.cursor_angle = a;
     ik_dirty_ = true;
     break;
@@ -430,7 +510,7 @@ void AppState::set_ik_settings(const IkSettings& s) {
 
 void AppState::set_control(const Eigen::VectorXd& u) {
   if (u.size() != u_.size()) return;
-  u_ = u;
+  u_ = model_->controls.project(u);
   ik_dirty_ = true;
 }
 
@@ -811,7 +891,8 @@ void AppState::start_energy_check() {
         try {
           const HessianLayout layout = make_hessian_layout(m);
           const Inertia inertia{x + h * v, h};
-          const unsigned terms = term_elastic | term_pins | term_external | (with_inertia ? term_inertia : 0u);
+          const unsigned terms = term_elastic | term_pins | term_external | (with_inertia ? term_inertia : 0u) |
+                                 (m.actuators.empty() ? 0u : term_actuators);
           const Energy energy(m, layout, u, with_inertia ? &inertia : nullptr, terms);
           r.checks = check_derivatives(energy, x);
           r.where = with_inertia ? "current state, with the inertia of the next step" : "current state";
@@ -883,6 +964,7 @@ void AppState::wait_for_checks() {
 nlohmann::ordered_json AppState::state_json() const {
   using json = nlohmann::ordered_json;
   const int H = model_->num_handles();
+  const ControlLayout& layout = model_->controls;
   json j;
   j["scene"] = scene_name_;
   j["mode"] = to_string(mode_);
@@ -905,7 +987,8 @@ nlohmann::ordered_json AppState::state_json() const {
     json nodes = json::array();
     for (const Pin& p : model_->pins)
       if (p.handle == h) nodes.push_back(p.node);
-    handles.push_back({{"translation", vec2(u_.segment<2>(2 * h))},
+    handles.push_back({{"fixed", !handle_movable(h)},
+                       {"translation", vec2(handle_translation(h))},
                        {"angle", handle_angle(h)},
                        {"center", vec2(handle_center(h))},
                        {"tip", vec2(handle_tip(h))},
@@ -915,6 +998,29 @@ nlohmann::ordered_json AppState::state_json() const {
   }
   j["handle_angles"] = angles;
   j["handles"] = handles;
+  // Cable tensions and cavity pressures, through the layout (model.actuators: cables, then cavities).
+  json cables = json::array(), cavities = json::array();
+  for (int a = 0; a < num_actuators(); ++a) {
+    const Actuator& act = *model_->actuators[a];
+    const ControlSpec& spec = actuator_spec(a);
+    const int k = layout.actuators[a].front();
+    const Range slider = actuator_slider_range(a);
+    json points = json::array();
+    for (const Vector2d& p : act.polyline(x_))
+      points.push_back(vec2(p));
+    const bool cable = std::string(act.kind()) == "cable";
+    json entry;
+    entry[cable ? "tension" : "pressure"] = actuator_value(a);
+    entry["name"] = spec.name;
+    entry["control_index"] = k;
+    entry["range"] = vector_json(Eigen::Vector2d(spec.range.lower, spec.range.upper));
+    entry["slider_range"] = vector_json(Eigen::Vector2d(slider.lower, slider.upper));
+    entry["solved"] = std::isfinite(solved_u_[k]) ? json(solved_u_[k]) : json(nullptr);
+    entry["points"] = points;
+    (cable ? cables : cavities).push_back(std::move(entry));
+  }
+  j["cables"] = cables;
+  j["cavities"] = cavities;
   j["arrow_length"] = arrow_length_;
   json positions = json::array(), rest = json::array();
   for (int i = 0; i < model_->num_nodes; ++i) {
@@ -965,14 +1071,18 @@ void AppState::benchmark_drive(int frame) {
   const double extent = arrow_length_ / kArrowLengthFraction;
   const double s = 2.0 * std::numbers::pi * frame / 120.0;
   if (mode_ == Mode::simulate) {
-    const int H = model_->num_handles();
-    if (H == 0) return;
-    const int h = H - 1;
+    // The last movable handle swings.
+    int h = model_->num_handles() - 1;
+    while (h >= 0 && !handle_movable(h))
+      --h;
+    if (h < 0) return;
+    const ControlLayout::HandleSlots& slots = model_->controls.handles[h];
+    const int m = model_->num_controls();
     Eigen::VectorXd u = u_;
-    const Eigen::VectorXd u0 =
-        scene_.control.size() == 3 * H ? scene_.control : Eigen::VectorXd(Eigen::VectorXd::Zero(3 * H));
-    u.segment<2>(2 * h) = u0.segment<2>(2 * h) + extent * Vector2d(-0.05 * (1.0 - std::cos(s)), 0.08 * std::sin(s));
-    u[2 * H + h] = u0[2 * H + h] + 0.5 * std::sin(s);
+    const Eigen::VectorXd u0 = scene_.control.size() == m ? scene_.control : Eigen::VectorXd(Eigen::VectorXd::Zero(m));
+    u.segment<2>(slots.translation) = u0.segment<2>(slots.translation) +
+                                      extent * Vector2d(-0.05 * (1.0 - std::cos(s)), 0.08 * std::sin(s));
+    u[slots.angle] = u0[slots.angle] + 0.5 * std::sin(s);
     set_control(u);
   } else {
     if (targets_.empty()) return;

@@ -26,6 +26,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdint>
 #include <future>
 #include <memory>
@@ -268,10 +269,36 @@ public:
   static constexpr size_t kMaxObjectiveLog = 2000;
 
   /// Handle h's center c + t and its arrow tip c + t + R(θ)(0, L), world, under the requested control.
+  /// A fixed handle (no controls) sits at its rest center c and has no arrow: its tip is its center.
   Vector2d handle_center(int h) const;
   Vector2d handle_tip(int h) const;
   double arrow_length() const { return arrow_length_; }
-  double handle_angle(int h) const { return u_[2 * model_->num_handles() + h]; }
+  /// Whether handle h owns controls (t, θ); fixed handles are clamps, never picked nor dragged.
+  bool handle_movable(int h) const { return model_->controls.handles[h].movable(); }
+  /// t and θ of handle h, read from u through model.controls.handles (0 for a fixed handle).
+  Vector2d handle_translation(int h) const;
+  double handle_angle(int h) const;
+
+  // ---- energy actuators (model.actuators: cables, then cavities) ----
+  int num_actuators() const { return static_cast<int>(model_->actuators.size()); }
+  /// Actuator a's control in the requested u: a cable's tension or a cavity's pressure.
+  double actuator_value(int a) const;
+  /// Sets actuator a's control, clamped to its range; the next update re-solves the statics
+  /// (as a handle drag does). Ignored in manipulate mode, where the optimizer owns u.
+  void set_actuator_value(int a, double value);
+  /// The control's spec (name, unit, range) from model.controls.
+  const ControlSpec& actuator_spec(int a) const;
+  /// Bounds of actuator a's slider: its range where finite; an infinite end is replaced by a span
+  /// of actuator_span_factor() × the body weight in force (see app_state.cpp), and the slider
+  /// always reaches the current value.
+  Range actuator_slider_range(int a) const;
+  /// The span of the sliders' infinite ends in body weights (default 10; the panel adjusts it).
+  double actuator_span_factor() const { return actuator_span_factor_; }
+  void set_actuator_span_factor(double f) {
+    if (std::isfinite(f) && f > 0.0) actuator_span_factor_ = f;
+  }
+  /// The body weight Σ m |g| with the scene's gravity (also while gravity is switched off).
+  double force_scale() const;
 
   /// Ψ per triangle at x (+∞ for inverted ones), recomputed when x changes, and the color range
   /// [0, hi] (render.cpp's rule).
@@ -297,7 +324,8 @@ public:
 
   // ---- output ----
   /// Everything a test or a script needs: mode, control, handle angles, positions, targets, feature
-  /// errors, window coordinates of handle centers / arrow tips / targets, view, content scale.
+  /// errors, window coordinates of handle centers / arrow tips / targets, cable tensions and cavity
+  /// pressures (with their ranges), view, content scale.
   nlohmann::ordered_json state_json() const;
   /// The benchmark's scripted interaction at frame k: swings the last handle (simulate mode) or
   /// moves the first target on a circle (manipulate mode).
@@ -328,6 +356,7 @@ private:
   std::unique_ptr<Model> model_;
   std::unique_ptr<StaticsWorkspace> ws_;
   double arrow_length_ = 0.15;
+  double actuator_span_factor_ = 10.0;
 
   Eigen::VectorXd x_, v_, u_, solved_u_;
   std::vector<Vector2d> targets_;

@@ -65,12 +65,152 @@ std::string format_g(double v, const char* fmt = "%.3g") {
   return buf;
 }
 
+/// Twice the signed area of a polygon (window units, y down: clockwise on screen is positive).
+double signed_area2(const std::vector<Vector2d>& p) {
+  double a = 0.0;
+  for (size_t k = 0; k < p.size(); ++k) {
+    const Vector2d& q = p[(k + 1) % p.size()];
+    a += p[k].x() * q.y() - p[k].y() * q.x();
+  }
+  return a;
+}
+
+double cross(const Vector2d& a, const Vector2d& b, const Vector2d& c) {
+  return (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
+}
+
+/// Fills a simple polygon, convex or not (ImGui 1.86 fills convex ones only): ear clipping, the
+/// ears drawn without anti-aliasing fringes so translucent fills show no seams between them.
+void fill_polygon(ImDrawList* dl, std::vector<Vector2d> p, ImU32 col) {
+  if (p.size() < 3) return;
+  const double orientation = signed_area2(p) >= 0.0 ? 1.0 : -1.0;
+  const ImDrawListFlags flags = dl->Flags;
+  dl->Flags &= ~ImDrawListFlags_AntiAliasedFill;
+  size_t guard = 0;
+  while (p.size() > 3 && guard++ < 4 * p.size() * p.size()) {
+    bool clipped = false;
+    for (size_t i = 0; i < p.size(); ++i) {
+      const Vector2d& a = p[(i + p.size() - 1) % p.size()];
+      const Vector2d& b = p[i];
+      const Vector2d& c = p[(i + 1) % p.size()];
+      if (orientation * cross(a, b, c) <= 0.0) continue; // reflex corner: not an ear
+      bool inside = false;
+      for (size_t j = 0; j < p.size() && !inside; ++j) {
+        const Vector2d& q = p[j];
+        if (&q == &a || &q == &b || &q == &c) continue;
+        inside = orientation * cross(a, b, q) > 0.0 && orientation * cross(b, c, q) > 0.0 &&
+                 orientation * cross(c, a, q) > 0.0;
+      }
+      if (inside) continue;
+      dl->AddTriangleFilled(iv(a), iv(b), iv(c), col);
+      p.erase(p.begin() + static_cast<std::ptrdiff_t>(i));
+      clipped = true;
+      break;
+    }
+    if (!clipped) break; // degenerate (self-touching) loop: the rest stays unfilled
+  }
+  if (p.size() == 3) dl->AddTriangleFilled(iv(p[0]), iv(p[1]), iv(p[2]), col);
+  dl->Flags = flags;
+}
+
+/// Text centered at `center` in `col` on a white halo (legible over any mesh color).
+void halo_text(ImDrawList* dl, const Vector2d& center, const std::string& text, ImU32 col, double ui) {
+  const ImVec2 size = ImGui::CalcTextSize(text.c_str());
+  const ImVec2 at{static_cast<float>(center.x()) - 0.5f * size.x, static_cast<float>(center.y()) - 0.5f * size.y};
+  const float d = static_cast<float>(1.3 * ui);
+  for (const auto& [dx, dy] : {std::pair{-d, 0.0f}, {d, 0.0f}, {0.0f, -d}, {0.0f, d}, {-d, -d}, {d, d}, {-d, d}, {d, -d}})
+    dl->AddText({at.x + dx, at.y + dy}, color(kWhite, 0.9), text.c_str());
+  dl->AddText(at, col, text.c_str());
+}
+
+/// A fixed handle: render.cpp's clamp marker, a gray hatched square (no arrow).
+void clamp_marker(ImDrawList* dl, const Vector2d& p, double ui) {
+  const double r = 7.0 * ui;
+  dl->AddRectFilled(iv(p - Vector2d(r, r)), iv(p + Vector2d(r, r)), color(kWhite));
+  // Hatching along x + y = o (relative to p), clipped to the square |x|, |y| ≤ r.
+  for (int k = -3; k <= 3; ++k) {
+    const double o = k * 0.6 * r;
+    const double x0 = std::max(-r, o - r), x1 = std::min(r, o + r);
+    if (x1 <= x0) continue;
+    dl->AddLine(iv(p + Vector2d(x0, o - x0)), iv(p + Vector2d(x1, o - x1)), color(kFixedHandle),
+                static_cast<float>(1.3 * ui));
+  }
+  dl->AddRect(iv(p - Vector2d(r, r)), iv(p + Vector2d(r, r)), color(kFixedHandle), 0.0f, 0,
+              static_cast<float>(2.2 * ui));
+}
+
+/// The label "T = …" / "p = …" (render.cpp's: 3 significant digits).
+std::string actuator_label(const AppState& app, int a) {
+  const bool cable = std::string(app.model().actuators[a]->kind()) == "cable";
+  return std::string(cable ? "T = " : "p = ") + format_g(app.actuator_value(a));
+}
+
+/// Cavities (translucent fill and outline) and cables (polyline from the pull point through the
+/// body points, wider with tension), with their labels; render.cpp draws them alike.
+void draw_actuators(const AppState& app, ImDrawList* dl, double s) {
+  const Model& m = app.model();
+  const Eigen::VectorXd& x = app.x();
+  std::vector<std::pair<Vector2d, int>> labels;
+  for (int pass = 0; pass < 2; ++pass) // cavities under the cables
+    for (int a = 0; a < app.num_actuators(); ++a) {
+      const Actuator& act = *m.actuators[a];
+      const bool cable = std::string(act.kind()) == "cable";
+      if (cable != (pass == 1)) continue;
+      std::vector<Vector2d> p;
+      bool finite = true;
+      for (const Vector2d& w : act.polyline(x)) {
+        p.push_back(app.world_to_window(w));
+        finite = finite && p.back().allFinite();
+      }
+      if (p.size() < 2 || !finite) continue;
+      std::vector<ImVec2> pts;
+      for (const Vector2d& q : p)
+        pts.push_back(iv(q));
+      if (!cable) {
+        fill_polygon(dl, p, color(kCavity, kCavityFillAlpha));
+        dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), color(kCavity), ImDrawFlags_Closed,
+                        static_cast<float>(2.2 * s));
+        Vector2d centroid = Vector2d::Zero();
+        for (const Vector2d& q : p)
+          centroid += q;
+        labels.push_back({centroid / static_cast<double>(p.size()), a});
+        continue;
+      }
+      const double width = cable_line_width(app.actuator_value(a), app.force_scale()) * s;
+      dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), color(kCable), ImDrawFlags_None,
+                      static_cast<float>(width));
+      for (const Vector2d& q : p)
+        dl->AddCircleFilled(iv(q), static_cast<float>(3.0 * s), color(kCable), 12);
+      // The label above the middle of the polyline (by arc length).
+      double total = 0.0;
+      for (size_t k = 0; k + 1 < p.size(); ++k)
+        total += (p[k + 1] - p[k]).norm();
+      Vector2d mid = p.front();
+      double walked = 0.0;
+      for (size_t k = 0; k + 1 < p.size(); ++k) {
+        const double len = (p[k + 1] - p[k]).norm();
+        if (walked + len >= 0.5 * total && len > 0.0) {
+          mid = p[k] + (0.5 * total - walked) / len * (p[k + 1] - p[k]);
+          break;
+        }
+        walked += len;
+      }
+      labels.push_back({mid - Vector2d(0.0, 14.0 * s), a});
+    }
+  for (const auto& [at, a] : labels) {
+    const bool cable = std::string(m.actuators[a]->kind()) == "cable";
+    halo_text(dl, at, actuator_label(app, a), color(cable ? kCable : kCavity), s);
+  }
+}
+
 void draw_overlays(const AppState& app, const UiState& ui) {
   ImDrawList* dl = ImGui::GetBackgroundDrawList();
   const double s = app.geometry().ui_scale();
   const Model& m = app.model();
   const Eigen::VectorXd& x = app.x();
   auto W = [&](const Vector2d& world) { return app.world_to_window(world); };
+
+  if (ui.draw_actuators) draw_actuators(app, dl, s);
 
   if (ui.draw_pins && !m.pins.empty()) {
     const Eigen::VectorXd anchors = pin_anchors(m, app.control());
@@ -102,6 +242,10 @@ void draw_overlays(const AppState& app, const UiState& ui) {
   }
 
   for (int h = 0; h < m.num_handles(); ++h) {
+    if (!app.handle_movable(h)) {
+      clamp_marker(dl, W(app.handle_center(h)), s);
+      continue;
+    }
     const Drag& d = app.drag();
     const Pick& p = app.hover();
     const bool rotating = (d.kind == DragKind::rotate_handle && d.index == h) ||
@@ -156,6 +300,32 @@ void draw_legend(const AppState& app, const UiState& ui) {
       dl->AddRectFilled({x0, y}, {x0 + bar_w, y + font}, color(kInverted));
       dl->AddText({x0 + bar_w + 5.0f * static_cast<float>(s), y}, color(kText), "inverted");
     }
+  }
+  // What else the scene shows: cables, cavities, fixed handles.
+  bool cables = false, cavities = false, clamps = false;
+  for (const auto& a : app.model().actuators)
+    (std::string(a->kind()) == "cable" ? cables : cavities) = true;
+  for (int hh = 0; hh < app.model().num_handles(); ++hh)
+    clamps = clamps || !app.handle_movable(hh);
+  cables = cables && ui.draw_actuators;
+  cavities = cavities && ui.draw_actuators;
+  float y = bottom + 4.0f * font;
+  const float text_x = x0 + bar_w + 5.0f * static_cast<float>(s);
+  if (cables) {
+    dl->AddLine({x0 - 4.0f * static_cast<float>(s), y + 0.5f * font}, {x0 + bar_w, y + 0.5f * font}, color(kCable),
+                static_cast<float>(3.0 * s));
+    dl->AddText({text_x, y}, color(kText), "cable, T");
+    y += 1.6f * font;
+  }
+  if (cavities) {
+    dl->AddRectFilled({x0, y}, {x0 + bar_w, y + font}, color(kCavity, kCavityFillAlpha));
+    dl->AddRect({x0, y}, {x0 + bar_w, y + font}, color(kCavity), 0.0f, 0, static_cast<float>(2.0 * s));
+    dl->AddText({text_x, y}, color(kText), "cavity, p");
+    y += 1.6f * font;
+  }
+  if (clamps) {
+    clamp_marker(dl, {x0 + 0.5 * bar_w, y + 0.5 * font}, s);
+    dl->AddText({text_x, y}, color(kText), "fixed");
   }
   ImGui::End();
 }
@@ -215,7 +385,7 @@ void file_row(const char* id, std::string& path, const char* button, float ui, c
 
 void help_section() {
   ImGui::TextWrapped("Mouse: left-drag a handle's white center to translate it, the tip of its arrow to "
-                     "rotate it (simulate mode); left-drag a red target ring to move it (both modes; in "
+                     "rotate it (simulate mode; gray hatched squares are fixed handles, clamps that do not move); left-drag a red target ring to move it (both modes; in "
                      "manipulate mode the optimizer follows live, warm-started). Right or middle drag pans, "
                      "the wheel zooms around the cursor.");
   if (ImGui::BeginTable("keys", 2, ImGuiTableFlags_SizingFixedFit | ImGuiTableFlags_RowBg)) {
@@ -234,7 +404,8 @@ void help_section() {
     ImGui::EndTable();
   }
   ImGui::TextWrapped("Space switches between simulating (you hold the handles) and manipulating (you hold "
-                     "the targets, the optimizer moves the handles). Shortcuts are ignored while typing in "
+                     "the targets, the optimizer moves the handles and sets the cable tensions and cavity pressures within "
+                     "their ranges). Shortcuts are ignored while typing in "
                      "a text field.");
 }
 
@@ -302,6 +473,30 @@ void draw_panel(AppState& app, UiState& ui) {
     if (!st.message.empty()) ImGui::TextDisabled("%s", st.message.c_str());
   }
 
+  if (app.num_actuators() > 0 && ImGui::CollapsingHeader("Actuators", ImGuiTreeNodeFlags_DefaultOpen)) {
+    const bool simulate = app.mode() == Mode::simulate;
+    if (!simulate) ImGui::TextDisabled("set by the optimizer (read-only while manipulating)");
+    ImGui::BeginDisabled(!simulate);
+    for (int a = 0; a < app.num_actuators(); ++a) {
+      const ControlSpec& spec = app.actuator_spec(a);
+      const Range r = app.actuator_slider_range(a);
+      double v = app.actuator_value(a);
+      ImGui::PushID(a);
+      // Each slider sets its entry of u; the next frame re-solves, as a handle drag does.
+      if (ImGui::SliderScalar(spec.name.c_str(), ImGuiDataType_Double, &v, &r.lower, &r.upper, "%.4g"))
+        app.set_actuator_value(a, v);
+      ImGui::PopID();
+    }
+    ImGui::EndDisabled();
+    double factor = app.actuator_span_factor();
+    static constexpr double kFactorMin = 0.1, kFactorMax = 1e4;
+    if (log_slider("span (x weight)", factor, kFactorMin, kFactorMax, "%.3g")) app.set_actuator_span_factor(factor);
+    if (ImGui::IsItemHovered())
+      ImGui::SetTooltip("slider ends where a range is unbounded: this many body weights (W = %.3g) of force;\n"
+                        "pressures: that force over the cavity's size sqrt(area)",
+                        app.force_scale());
+  }
+
   if (ImGui::CollapsingHeader("Manipulation", ImGuiTreeNodeFlags_DefaultOpen)) {
     IkSettings s_ik = app.ik_settings();
     bool changed = false;
@@ -362,6 +557,7 @@ void draw_panel(AppState& app, UiState& ui) {
     ImGui::Checkbox("pins", &ui.draw_pins);
     ImGui::SameLine();
     ImGui::Checkbox("features and targets", &ui.draw_features);
+    ImGui::Checkbox("cables and cavities", &ui.draw_actuators);
     if (ImGui::Button("Fit to view [f]")) app.fit_view();
     ImGui::SameLine();
     ImGui::TextDisabled("%.4g px / unit", app.window_pixels_per_unit());

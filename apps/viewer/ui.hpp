@@ -18,6 +18,7 @@ struct UiState {
   MeshDrawOptions mesh;
   bool draw_pins = true;
   bool draw_features = true;
+  bool draw_actuators = true; ///< cables and cavities with their tension / pressure labels
   std::string message; ///< last file operation's result
   bool message_is_error = false;
   double frame_ms = 0.0;             ///< smoothed frame time

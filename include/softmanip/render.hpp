@@ -1,7 +1,8 @@
 #pragma once
 /// @file render.hpp
 /// Anti-aliased pictures (Cairo, no GUI): the deformed mesh colored by energy density with a color
-/// bar, edges, pins, handles as arrows, features and targets; and convergence plots.
+/// bar, edges, pins, handles as arrows (fixed ones as gray clamps), cables and cavities with their
+/// tension / pressure, features and targets; and convergence plots.
 
 #include "softmanip/model.hpp"
 #include "softmanip/scene.hpp"
@@ -17,6 +18,14 @@ namespace softmanip {
 inline constexpr double kViewMargin = 0.08;
 inline constexpr double kArrowLengthFraction = 0.15;
 
+/// The body's weight Σ m_i |g| under gravity g, the force scale of the pictures (cable widths) and
+/// of the viewer's actuator sliders; 10 × the mass when g = 0 (the default |g|), so it is never 0
+/// for a body with mass.
+inline double body_weight(const Model& model, const Eigen::Vector2d& gravity) {
+  const double g = gravity.norm();
+  return model.mass.sum() * (g > 0.0 ? g : 10.0);
+}
+
 struct RenderOptions {
   int width = 1200;          ///< pixels (PNG) or points (SVG)
   int height = 700;
@@ -25,6 +34,7 @@ struct RenderOptions {
   bool draw_pins = true;
   bool draw_handles = true;
   bool draw_features = true; ///< features green, targets red, with correspondence lines
+  bool draw_actuators = true; ///< cables (polyline, "T = …") and cavities (translucent loop, "p = …")
   std::string title;         ///< drawn top-left when non-empty
 };
 

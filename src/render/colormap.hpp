@@ -25,6 +25,21 @@ inline constexpr Rgb kFeature{0.10, 0.68, 0.20};
 inline constexpr Rgb kFeatureOutline{0.02, 0.30, 0.06};
 inline constexpr Rgb kTarget{0.86, 0.08, 0.10};
 inline constexpr Rgb kCorrespondence{0.30, 0.30, 0.30};
+/// Actuators, from the Okabe–Ito palette (apart from viridis, the handles, features and targets):
+/// cables blue, cavities reddish purple (outline; the fill is the same color, translucent).
+inline constexpr Rgb kCable{0.00, 0.45, 0.70};
+inline constexpr Rgb kCavity{0.80, 0.47, 0.65};
+inline constexpr double kCavityFillAlpha = 0.28;
+/// A fixed handle (a clamp with no controls): a gray hatched square, no arrow.
+inline constexpr Rgb kFixedHandle{0.42, 0.42, 0.42};
+
+/// Cable stroke width in reference pixels: 2 at zero tension, growing mildly and saturating at 5
+/// (3 pixels more at T = ∞, half of that at T = force_scale), so a taut cable reads as heavier
+/// without hiding the mesh under it. force_scale: the body weight (render.hpp, body_weight).
+inline double cable_line_width(double tension, double force_scale) {
+  const double t = std::max(tension, 0.0), f = force_scale > 0.0 ? force_scale : 1.0;
+  return 2.0 + 3.0 * t / (t + f);
+}
 
 /// Viridis (matplotlib's default map by van der Walt & Smith) sampled at 11 evenly spaced points.
 /// Its lightness rises monotonically, so the picture reads correctly in grayscale and for

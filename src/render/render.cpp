@@ -35,7 +35,11 @@ namespace {
 
 using render_detail::Rgb;
 // The scene palette shared with the viewer (colormap.hpp).
+using render_detail::kCable;
+using render_detail::kCavity;
+using render_detail::kCavityFillAlpha;
 using render_detail::kCorrespondence;
+using render_detail::kFixedHandle;
 using render_detail::kFeature;
 using render_detail::kFeatureOutline;
 using render_detail::kHandle;
@@ -289,35 +293,50 @@ View fit_view(const Box& box, double left, double top, double right, double bott
 
 Vector2d point(const Eigen::VectorXd& stacked, int i) { return stacked.segment<2>(2 * i); }
 
-/// One handle drawn as an arrow from its deformed center c + t along its rotated "up" R(θ)(0, 1).
+/// One movable handle drawn as an arrow from its deformed center c + t along its rotated "up"
+/// R(θ)(0, 1); a fixed handle as a clamp marker at its rest center (no arrow).
 struct HandleArrow {
   Vector2d base;
   Vector2d tip;
 };
 
-/// The arrows of all handles: tip = c + t + R(θ)(0, L). The viewer lets users drag the tip to
-/// rotate a handle, so this is the one definition of where the tip is: L = kArrowLengthFraction ×
-/// the larger extent of the rest mesh's bounding box. It is taken from the rest mesh, not the
-/// current view, so the arrow keeps its length from frame to frame while the body deforms.
+/// The arrows of the movable handles: tip = c + t + R(θ)(0, L), t and θ read from u through
+/// model.controls. The viewer lets users drag the tip to rotate a handle, so this is the one
+/// definition of where the tip is: L = kArrowLengthFraction × the larger extent of the rest mesh's
+/// bounding box. It is taken from the rest mesh, not the current view, so the arrow keeps its
+/// length from frame to frame while the body deforms.
 std::vector<HandleArrow> handle_arrows(const Model& model, const Eigen::VectorXd& u) {
   Box rest;
   for (int i = 0; i < model.num_nodes; ++i) rest.extend(point(model.rest, i));
   const double length = kArrowLengthFraction * (rest.extent() > 0.0 ? rest.extent() : 1.0);
-  const int H = model.num_handles();
   std::vector<HandleArrow> arrows;
-  for (int h = 0; h < H; ++h) {
-    const Vector2d base = model.handle_centers[h] + u.segment<2>(2 * h);
-    arrows.push_back({base, base + rotation(u[2 * H + h]) * Vector2d(0.0, length)});
+  for (int h = 0; h < model.num_handles(); ++h) {
+    const ControlLayout::HandleSlots& slots = model.controls.handles[h];
+    if (!slots.movable()) continue;
+    const Vector2d base = model.handle_centers[h] + u.segment<2>(slots.translation);
+    arrows.push_back({base, base + rotation(u[slots.angle]) * Vector2d(0.0, length)});
   }
   return arrows;
 }
+
+/// A cable or cavity as drawn: its polyline at x, the value of its control and the label.
+struct ActuatorShape {
+  bool cable = true;            ///< else a cavity
+  bool closed = false;
+  std::vector<Vector2d> points; ///< world
+  double value = 0.0;           ///< tension or pressure
+  std::string label;            ///< "T = 3.2", "p = 120"
+};
 
 /// Everything the scene picture shows, in world coordinates, computed before any drawing.
 struct SceneContent {
   const Model* model = nullptr;
   const Eigen::VectorXd* x = nullptr;
   Eigen::VectorXd anchors;             ///< p′ per pin (pin_anchors)
-  std::vector<HandleArrow> arrows;
+  std::vector<HandleArrow> arrows;     ///< movable handles
+  std::vector<Vector2d> clamps;        ///< rest centers of the fixed handles
+  std::vector<ActuatorShape> actuators;
+  double force_scale = 1.0;            ///< body weight: the tension at which a cable is half as heavy as it gets
   std::vector<Vector2d> features;      ///< s_f(x)
   std::vector<Vector2d> targets;
   Eigen::VectorXd psi;                 ///< Ψ per triangle; empty when not colored by energy
@@ -336,6 +355,21 @@ SceneContent scene_content(const Scene& scene, const Model& model, const Eigen::
   c.x = &x;
   c.anchors = pin_anchors(model, u);
   c.arrows = handle_arrows(model, u);
+  for (int h = 0; h < model.num_handles(); ++h)
+    if (!model.controls.handles[h].movable()) c.clamps.push_back(model.handle_centers[h]);
+  c.force_scale = body_weight(model, scene.gravity);
+  for (size_t a = 0; a < model.actuators.size(); ++a) {
+    const Actuator& act = *model.actuators[a];
+    ActuatorShape shape;
+    shape.cable = std::string(act.kind()) == "cable";
+    shape.closed = act.closed();
+    shape.points = act.polyline(x);
+    // Cables and cavities own one control each (their tension / pressure), read through the layout.
+    const std::vector<int>& slots = model.controls.actuators[a];
+    shape.value = slots.empty() ? 0.0 : u[slots.front()];
+    shape.label = std::string(shape.cable ? "T = " : "p = ") + format_number(shape.value);
+    c.actuators.push_back(std::move(shape));
+  }
   const size_t F = std::min(scene.features.size(), scene.targets.size());
   for (size_t f = 0; f < F; ++f) {
     c.features.push_back(scene.features[f].position(x));
@@ -351,11 +385,16 @@ Box content_box(const SceneContent& c, const RenderOptions& options) {
   for (int i = 0; i < c.model->num_nodes; ++i) box.extend(point(*c.x, i));
   if (options.draw_pins)
     for (int j = 0; j < static_cast<int>(c.anchors.size() / 2); ++j) box.extend(point(c.anchors, j));
-  if (options.draw_handles)
+  if (options.draw_handles) {
     for (const HandleArrow& a : c.arrows) {
       box.extend(a.base);
       box.extend(a.tip);
     }
+    for (const Vector2d& p : c.clamps) box.extend(p);
+  }
+  if (options.draw_actuators)
+    for (const ActuatorShape& a : c.actuators)
+      for (const Vector2d& p : a.points) box.extend(p); // a cable's pull point may lie off the body
   if (options.draw_features) {
     for (const Vector2d& p : c.features) box.extend(p);
     for (const Vector2d& p : c.targets) box.extend(p);
@@ -480,6 +519,125 @@ void draw_handles(cairo_t* cr, const View& view, const SceneContent& c, const St
   }
 }
 
+/// Fixed handles: a gray square with diagonal hatching at the rest center (a clamp: no arrow,
+/// nothing to drag).
+void draw_clamps(cairo_t* cr, const View& view, const SceneContent& c, const Style& s) {
+  const double r = s.px(7.0);
+  for (const Vector2d& w : c.clamps) {
+    const Vector2d p = view(w);
+    if (!p.allFinite()) continue;
+    cairo_rectangle(cr, p.x() - r, p.y() - r, 2.0 * r, 2.0 * r);
+    set_color(cr, kWhite);
+    cairo_fill(cr);
+    // Hatching at 45°, clipped to the square.
+    cairo_save(cr);
+    cairo_rectangle(cr, p.x() - r, p.y() - r, 2.0 * r, 2.0 * r);
+    cairo_clip(cr);
+    for (int k = -3; k <= 3; ++k) {
+      const double o = k * 0.6 * r;
+      cairo_move_to(cr, p.x() - r + o, p.y() + r);
+      cairo_line_to(cr, p.x() + r + o, p.y() - r);
+    }
+    set_color(cr, kFixedHandle);
+    cairo_set_line_width(cr, s.px(1.3));
+    cairo_stroke(cr);
+    cairo_restore(cr);
+    cairo_rectangle(cr, p.x() - r, p.y() - r, 2.0 * r, 2.0 * r);
+    set_color(cr, kFixedHandle);
+    cairo_set_line_width(cr, s.px(2.2));
+    cairo_stroke(cr);
+  }
+}
+
+bool finite_points(const std::vector<Vector2d>& points) {
+  for (const Vector2d& p : points)
+    if (!p.allFinite()) return false;
+  return !points.empty();
+}
+
+void actuator_path(cairo_t* cr, const View& view, const ActuatorShape& a) {
+  for (size_t k = 0; k < a.points.size(); ++k) {
+    const Vector2d p = view(a.points[k]);
+    if (k == 0) cairo_move_to(cr, p.x(), p.y());
+    else cairo_line_to(cr, p.x(), p.y());
+  }
+  if (a.closed) cairo_close_path(cr);
+}
+
+/// Cavities under the pins and cables: translucent fill, solid outline.
+void draw_cavities(cairo_t* cr, const View& view, const SceneContent& c, const Style& s) {
+  for (const ActuatorShape& a : c.actuators) {
+    if (a.cable || !finite_points(a.points)) continue;
+    actuator_path(cr, view, a);
+    set_color(cr, kCavity, kCavityFillAlpha);
+    cairo_fill_preserve(cr);
+    set_color(cr, kCavity);
+    cairo_set_line_width(cr, s.px(2.2));
+    cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+    cairo_stroke(cr);
+  }
+}
+
+/// Cables: a polyline from the pull point (when there is one) through the body points, wider with
+/// tension (cable_line_width), the body points marked with small dots.
+void draw_cables(cairo_t* cr, const View& view, const SceneContent& c, const Style& s) {
+  for (const ActuatorShape& a : c.actuators) {
+    if (!a.cable || !finite_points(a.points)) continue;
+    actuator_path(cr, view, a);
+    set_color(cr, kCable);
+    cairo_set_line_width(cr, s.px(render_detail::cable_line_width(a.value, c.force_scale)));
+    cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+    cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+    cairo_stroke(cr);
+    for (const Vector2d& w : a.points) circle(cr, view(w), s.px(3.0));
+    cairo_fill(cr);
+  }
+}
+
+/// Where an actuator's label goes (pixels): a cable's above the middle of its polyline (by arc
+/// length), a cavity's at the centroid of its loop.
+Vector2d label_anchor(const View& view, const ActuatorShape& a, const Style& s) {
+  std::vector<Vector2d> p;
+  for (const Vector2d& w : a.points) p.push_back(view(w));
+  if (!a.cable) {
+    Vector2d sum = Vector2d::Zero();
+    for (const Vector2d& q : p) sum += q;
+    return sum / static_cast<double>(p.size());
+  }
+  double total = 0.0;
+  for (size_t k = 0; k + 1 < p.size(); ++k) total += (p[k + 1] - p[k]).norm();
+  double walked = 0.0;
+  for (size_t k = 0; k + 1 < p.size(); ++k) {
+    const double len = (p[k + 1] - p[k]).norm();
+    if (walked + len >= 0.5 * total && len > 0.0) {
+      const Vector2d mid = p[k] + (0.5 * total - walked) / len * (p[k + 1] - p[k]);
+      return mid - Vector2d(0.0, s.px(14.0));
+    }
+    walked += len;
+  }
+  return p.front() - Vector2d(0.0, s.px(14.0));
+}
+
+/// The labels "T = …" and "p = …" in the actuator's color on a white halo, over everything else.
+void draw_actuator_labels(cairo_t* cr, const View& view, const SceneContent& c, const Style& s) {
+  select_font(cr, s.px(14.0), true);
+  for (const ActuatorShape& a : c.actuators) {
+    if (!finite_points(a.points)) continue;
+    const Vector2d p = label_anchor(view, a, s);
+    cairo_font_extents_t fe;
+    cairo_font_extents(cr, &fe);
+    const double w = text_width(cr, a.label), baseline = p.y() + 0.36 * fe.ascent;
+    cairo_move_to(cr, p.x() - 0.5 * w, baseline);
+    cairo_text_path(cr, a.label.c_str());
+    set_color(cr, kWhite, 0.9);
+    cairo_set_line_width(cr, s.px(3.5));
+    cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+    cairo_stroke(cr);
+    set_color(cr, a.cable ? kCable : kCavity);
+    draw_text(cr, a.label, p.x(), p.y(), 0.5);
+  }
+}
+
 void draw_features(cairo_t* cr, const View& view, const SceneContent& c, const Style& s) {
   // Dashed correspondence lines under the markers.
   const double dash[] = {s.px(5.0), s.px(4.0)};
@@ -566,6 +724,48 @@ void draw_color_bar(cairo_t* cr, const EnergyRange& range, double width, double 
   }
 }
 
+/// Legend entries under the color bar for what else the picture shows: cables, cavities, clamps.
+void draw_actuator_legend(cairo_t* cr, const SceneContent& c, const RenderOptions& options, double width,
+                          double height, const Style& s) {
+  bool cables = false, cavities = false;
+  for (const ActuatorShape& a : c.actuators) (a.cable ? cables : cavities) = true;
+  const bool clamps = options.draw_handles && !c.clamps.empty();
+  if (!options.draw_actuators) cables = cavities = false;
+  const double x0 = width - s.px(kColorBarStrip) + s.px(20.0), sample = s.px(26.0);
+  double y = 0.8 * height + s.px(56.0);
+  select_font(cr, s.px(13.0));
+  auto label = [&](const char* text) {
+    set_color(cr, kText);
+    draw_text(cr, text, x0 + sample + s.px(8.0), y, 0.0);
+    y += s.px(22.0);
+  };
+  if (cables) {
+    cairo_move_to(cr, x0, y);
+    cairo_line_to(cr, x0 + sample, y);
+    set_color(cr, kCable);
+    cairo_set_line_width(cr, s.px(3.0));
+    cairo_stroke(cr);
+    label("cable, T");
+  }
+  if (cavities) {
+    cairo_rectangle(cr, x0, y - s.px(7.0), sample, s.px(14.0));
+    set_color(cr, kCavity, kCavityFillAlpha);
+    cairo_fill_preserve(cr);
+    set_color(cr, kCavity);
+    cairo_set_line_width(cr, s.px(2.0));
+    cairo_stroke(cr);
+    label("cavity, p");
+  }
+  if (clamps) {
+    const double r = s.px(7.0);
+    cairo_rectangle(cr, x0 + 0.5 * sample - r, y - r, 2.0 * r, 2.0 * r);
+    set_color(cr, kFixedHandle);
+    cairo_set_line_width(cr, s.px(2.2));
+    cairo_stroke(cr);
+    label("fixed");
+  }
+}
+
 void draw_title(cairo_t* cr, const std::string& title, const Style& s) {
   select_font(cr, s.px(19.0), true);
   set_color(cr, kText);
@@ -586,10 +786,17 @@ void draw_scene(cairo_t* cr, const SceneContent& c, const RenderOptions& options
 
   draw_triangles(cr, view, c, range, s);
   if (options.draw_edges) draw_edges(cr, view, c, s);
+  if (options.draw_actuators) draw_cavities(cr, view, c, s);
   if (options.draw_pins) draw_pins(cr, view, c, s);
+  if (options.draw_actuators) draw_cables(cr, view, c, s);
   if (options.draw_features) draw_features(cr, view, c, s);
-  if (options.draw_handles) draw_handles(cr, view, c, s);
+  if (options.draw_handles) {
+    draw_handles(cr, view, c, s);
+    draw_clamps(cr, view, c, s);
+  }
+  if (options.draw_actuators) draw_actuator_labels(cr, view, c, s);
   if (color_bar) draw_color_bar(cr, range, W, H, s);
+  if (color_bar) draw_actuator_legend(cr, c, options, W, H, s);
   if (!options.title.empty()) draw_title(cr, options.title, s);
 }
 

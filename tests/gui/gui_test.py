@@ -249,7 +249,8 @@ def run_manipulate(args):
     check(not final["ik"]["error"], f"IK error: {final['ik']['message']}")
     for k, e in enumerate(final["feature_errors"]):
         check(e < 1e-3, f"feature {k} is {e} from its target")
-    check(math.hypot(*final["control"][:2]) + math.hypot(*final["control"][2:4]) > 1e-4, "the handles did not move")
+    moved = sum(math.hypot(*h["translation"]) for h in final["handles"])
+    check(moved > 1e-4, "the handles did not move")
 
 
 def png_stats(args, path, rect=None):

@@ -118,8 +118,8 @@ TEST_P(Scales, DraggingTheCenterTranslatesTheHandle) {
   drag(app, grab, grab + delta);
   const double ppu = app.window_pixels_per_unit();
   const Vector2d expected(delta.x() / ppu, -delta.y() / ppu);
-  EXPECT_LT((app.control().segment<2>(2) - expected).norm(), 1e-12);
-  EXPECT_LT(app.control().segment<2>(0).norm(), 1e-15); // the other handle did not move
+  EXPECT_LT((app.handle_translation(1) - expected).norm(), 1e-12);
+  EXPECT_LT(app.handle_translation(0).norm(), 1e-15); // the other handle did not move
   EXPECT_DOUBLE_EQ(app.handle_angle(1), 0.0);
   // The solve follows: the right end nodes moved with the handle.
   settle(app, 3);
@@ -143,7 +143,7 @@ TEST_P(Scales, DraggingTheTipRotatesTheHandle) {
   }
   app.mouse_up(MouseButton::left, c + r * Vector2d(std::cos(phi0 + turn), -std::sin(phi0 + turn)));
   EXPECT_NEAR(app.handle_angle(1), turn, 1e-9);
-  EXPECT_LT(app.control().segment<2>(2).norm(), 1e-15); // rotation only
+  EXPECT_LT(app.handle_translation(1).norm(), 1e-15); // rotation only
 }
 
 TEST(ViewerLogic, RotationAccumulatesPastHalfATurn) {
@@ -274,9 +274,10 @@ TEST(ViewerLogic, AFailingSolveKeepsTheLastGoodState) {
   // One Newton iteration cannot reach a big rotation: the solve fails.
   app.approach_on_failure = false;
   app.newton_settings().max_iterations = 1;
+  const ControlLayout::HandleSlots right = app.model().controls.handles[1];
   Eigen::VectorXd u = app.control();
-  u.segment<2>(2) = Vector2d(-0.3, 0.2);
-  u[5] = 1.5;
+  u.segment<2>(right.translation) = Vector2d(-0.3, 0.2);
+  u[right.angle] = 1.5;
   app.set_control(u);
   app.update(1.0 / 60.0);
   EXPECT_FALSE(app.status().ok);
@@ -409,7 +410,7 @@ TEST(ViewerLogic, ShortcutsAndParameters) {
   EXPECT_DOUBLE_EQ(app.model().material.kappa, 1024.0);
   // Reset: rest positions, the scene's control and targets.
   Eigen::VectorXd u = app.control();
-  u[5] = 0.3;
+  u[app.model().controls.handles[1].angle] = 0.3;
   app.set_control(u);
   app.set_target(0, {0.1, 0.9});
   EXPECT_TRUE(apply_shortcut(app, 'r'));
@@ -422,9 +423,10 @@ TEST(ViewerLogic, StateJsonAndSceneSave) {
   App a(x11_geometry(2.0));
   AppState& app = a.app;
   settle(app, 2);
+  const ControlLayout::HandleSlots right = app.model().controls.handles[1];
   Eigen::VectorXd u = app.control();
-  u.segment<2>(2) = Vector2d(-0.05, 0.1);
-  u[5] = 0.25;
+  u.segment<2>(right.translation) = Vector2d(-0.05, 0.1);
+  u[right.angle] = 0.25;
   app.set_control(u);
   app.set_target(1, {0.7, 0.6});
   settle(app, 3);
@@ -456,7 +458,7 @@ TEST(ViewerLogic, DerivativeChecksRunInTheBackground) {
   // Away from the optimum (targets moved in simulate mode, no optimizer): dO/du is not ~0.
   app.set_target(0, app.targets()[0] + Vector2d(0.0, 0.05));
   Eigen::VectorXd u = app.control();
-  u[5] = 0.2;
+  u[app.model().controls.handles[1].angle] = 0.2;
   app.set_control(u);
   settle(app, 2);
   app.start_energy_check();
@@ -501,7 +503,7 @@ TEST(ViewerLogic, ExactPinsCheckbox) {
   EXPECT_EQ(app.model().pin_mode, PinMode::exact);
   EXPECT_EQ(app.current_scene().pin_mode, PinMode::exact);
   Eigen::VectorXd u = app.control();
-  u[5] = 0.3; // turn the right handle
+  u[app.model().controls.handles[1].angle] = 0.3; // turn the right handle
   app.set_control(u);
   settle(app, 5);
   ASSERT_TRUE(app.status().ok) << app.status().message;
@@ -521,4 +523,144 @@ TEST(ViewerLogic, ExactPinsCheckbox) {
   EXPECT_FALSE(app.parameters().exact_pins);
   EXPECT_EQ(app.model().pin_mode, PinMode::penalty);
   EXPECT_NE(app.parameter_notice().find("one handle only"), std::string::npos) << app.parameter_notice();
+}
+
+namespace {
+
+/// The course's bar (30 × 4 nodes) clamped at its left end by a fixed handle, with a cable along
+/// its lower side (tension range `tension_range`, "[0, 5]" or "[0, null]") and, optionally, a
+/// cavity over the middle third of its two inner rows (pressure unbounded).
+Scene cable_scene(const std::string& tension_range = "[0, 5]", bool cavity = false) {
+  std::string cavities;
+  if (cavity) {
+    std::string loop;
+    for (int c = 8; c <= 22; ++c)
+      loop += std::to_string(c * 4 + 1) + ", ";
+    for (int c = 22; c >= 8; --c)
+      loop += std::to_string(c * 4 + 2) + (c > 8 ? ", " : "");
+    cavities = R"(, "cavities": [{"nodes": [)" + loop + "]}]";
+  }
+  return parse_scene(R"({"mesh": {"bar": {"columns": 30, "rows": 4}},
+    "handles": [{"box": [[0, 0.4], [0.001, 0.6]], "fixed": true}],
+    "cables": [{"points": [{"point": [0.05, 0.46]}, {"point": [0.5, 0.46]}, {"point": [0.95, 0.46]}],
+                "tension_range": )" +
+                     tension_range + "}]" + cavities + R"(,
+    "features": [{"node": 119}], "targets": [[0.9, 0.4]],
+    "control": [1.0)" + (cavity ? ", 0.0" : "") + "]}");
+}
+
+} // namespace
+
+TEST(ViewerLogic, CableTensionThroughTheAppStateChangesTheEquilibriumWithinItsRange) {
+  App a(x11_geometry(1.0), cable_scene());
+  AppState& app = a.app;
+  ASSERT_EQ(app.num_actuators(), 1);
+  EXPECT_EQ(app.model().num_controls(), 1); // a fixed handle owns no controls
+  EXPECT_DOUBLE_EQ(app.actuator_value(0), 1.0);
+  settle(app, 3);
+  ASSERT_TRUE(app.status().ok) << app.status().failure;
+  const Vector2d tip1 = node(app.x(), 119);
+  // A taut cable along the lower side bends the free end down, more with more tension.
+  app.set_actuator_value(0, 4.0);
+  EXPECT_DOUBLE_EQ(app.actuator_value(0), 4.0);
+  EXPECT_DOUBLE_EQ(app.control()[app.model().controls.actuators[0][0]], 4.0);
+  settle(app, 5);
+  ASSERT_TRUE(app.status().ok) << app.status().failure;
+  EXPECT_DOUBLE_EQ(app.solved_control()[0], 4.0);
+  const Vector2d tip4 = node(app.x(), 119);
+  EXPECT_LT(tip4.y(), tip1.y() - 1e-3) << "tip " << tip1.transpose() << " -> " << tip4.transpose();
+  // Clamped to the range [0, 5]; the slider spans exactly that range.
+  app.set_actuator_value(0, 100.0);
+  EXPECT_DOUBLE_EQ(app.actuator_value(0), 5.0);
+  app.set_actuator_value(0, -3.0);
+  EXPECT_DOUBLE_EQ(app.actuator_value(0), 0.0);
+  const Range r = app.actuator_slider_range(0);
+  EXPECT_DOUBLE_EQ(r.lower, 0.0);
+  EXPECT_DOUBLE_EQ(r.upper, 5.0);
+  // set_control honours the bounds too.
+  app.set_control(Eigen::VectorXd::Constant(1, 7.0));
+  EXPECT_DOUBLE_EQ(app.actuator_value(0), 5.0);
+  // The state dump carries the tension and its range.
+  const auto j = app.state_json();
+  ASSERT_EQ(j["cables"].size(), 1u);
+  EXPECT_DOUBLE_EQ(j["cables"][0]["tension"].get<double>(), 5.0);
+  EXPECT_DOUBLE_EQ(j["cables"][0]["range"][1].get<double>(), 5.0);
+  EXPECT_EQ(j["cables"][0]["points"].size(), 3u);
+  EXPECT_TRUE(j["cavities"].empty());
+}
+
+TEST(ViewerLogic, UnboundedActuatorSlidersSpanTenBodyWeights) {
+  App a(x11_geometry(1.0), cable_scene("[0, null]", true));
+  AppState& app = a.app;
+  ASSERT_EQ(app.num_actuators(), 2);
+  // W = Σ m |g| = (1 × 0.1 × ρ = 1) × 10.
+  EXPECT_NEAR(app.force_scale(), 1.0, 1e-12);
+  Range r = app.actuator_slider_range(0);
+  EXPECT_DOUBLE_EQ(r.lower, 0.0);
+  EXPECT_NEAR(r.upper, 10.0, 1e-12);
+  // A pressure: the same force over the cavity's size √A, both ways. The loop spans columns
+  // 8…22 (14/29 of the length) and one row spacing (0.1/3) in height.
+  const double size = std::sqrt((14.0 / 29.0) * (0.1 / 3.0));
+  r = app.actuator_slider_range(1);
+  EXPECT_NEAR(r.upper, 10.0 / size, 1e-9);
+  EXPECT_NEAR(r.lower, -10.0 / size, 1e-9);
+  app.set_actuator_span_factor(2.0);
+  EXPECT_NEAR(app.actuator_slider_range(0).upper, 2.0, 1e-12);
+  // The slider always reaches the current value.
+  app.set_actuator_value(0, 30.0);
+  EXPECT_DOUBLE_EQ(app.actuator_slider_range(0).upper, 30.0);
+  // A pressure re-solves like a tension; the dump lists it under "cavities".
+  app.set_actuator_value(0, 2.0);
+  app.set_actuator_value(1, 50.0);
+  settle(app, 5);
+  ASSERT_TRUE(app.status().ok) << app.status().failure;
+  const auto j = app.state_json();
+  ASSERT_EQ(j["cavities"].size(), 1u);
+  EXPECT_DOUBLE_EQ(j["cavities"][0]["pressure"].get<double>(), 50.0);
+  EXPECT_TRUE(j["cavities"][0]["range"][0].is_null()); // −∞
+  EXPECT_DOUBLE_EQ(j["cables"][0]["tension"].get<double>(), 2.0);
+  EXPECT_DOUBLE_EQ(j["cavities"][0]["solved"].get<double>(), 50.0);
+}
+
+TEST(ViewerLogic, FixedHandleIsNeitherPickedNorDragged) {
+  App a(x11_geometry(1.0), cable_scene());
+  AppState& app = a.app;
+  settle(app, 2);
+  ASSERT_FALSE(app.handle_movable(0));
+  EXPECT_EQ(app.handle_translation(0), Vector2d::Zero());
+  EXPECT_EQ(app.handle_angle(0), 0.0);
+  EXPECT_EQ(app.handle_tip(0), app.handle_center(0)); // no arrow
+  const Vector2d c = app.world_to_window(app.handle_center(0));
+  EXPECT_EQ(app.pick(c).kind, PickKind::none);
+  const Eigen::VectorXd u = app.control();
+  drag(app, c, c + Vector2d(80.0, -60.0));
+  EXPECT_EQ(app.drag().kind, DragKind::none);
+  EXPECT_EQ(app.control(), u);
+  settle(app, 2);
+  for (int n : app.scene().handles[0].nodes)
+    EXPECT_LT((node(app.x(), n) - node(app.model().rest, n)).norm(), 1e-4);
+  const auto j = app.state_json();
+  EXPECT_TRUE(j["handles"][0]["fixed"].get<bool>());
+  EXPECT_DOUBLE_EQ(j["handle_angles"][0].get<double>(), 0.0);
+  // A movable handle of the default scene is not fixed.
+  App b(x11_geometry(1.0));
+  EXPECT_FALSE(b.app.state_json()["handles"][0]["fixed"].get<bool>());
+}
+
+TEST(ViewerLogic, ManipulationOptimizesTheTensionWithinItsRange) {
+  App a(x11_geometry(1.0), cable_scene());
+  AppState& app = a.app;
+  settle(app, 2);
+  app.set_mode(Mode::manipulate);
+  const double before = app.actuator_value(0);
+  app.set_actuator_value(0, 3.0); // the optimizer owns u here: ignored
+  EXPECT_DOUBLE_EQ(app.actuator_value(0), before);
+  settle(app, 40);
+  EXPECT_FALSE(app.ik_status().error) << app.ik_status().message;
+  // The only control is the tension: the optimizer moved it (the target is below the tip) and
+  // kept it within [0, 5].
+  EXPECT_NE(app.actuator_value(0), before);
+  EXPECT_GE(app.actuator_value(0), 0.0);
+  EXPECT_LE(app.actuator_value(0), 5.0);
+  EXPECT_DOUBLE_EQ(app.state_json()["cables"][0]["tension"].get<double>(), app.actuator_value(0));
 }

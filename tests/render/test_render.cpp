@@ -317,3 +317,98 @@ TEST(Colormap, ViridisEndsAndMonotoneLightness) {
     previous = luma;
   }
 }
+
+namespace {
+
+/// The bar clamped at its left end (a fixed handle), a cable along its lower side from a pull point
+/// off the body, and a cavity over the middle of its inner rows; u = [T, p].
+Scene actuator_scene(bool fixed = true) {
+  std::string loop;
+  for (int c = 8; c <= 22; ++c) loop += std::to_string(c * 4 + 1) + ", ";
+  for (int c = 22; c >= 8; --c) loop += std::to_string(c * 4 + 2) + (c > 8 ? ", " : "");
+  return parse_scene(std::string(R"({"mesh": {"bar": {"columns": 30, "rows": 4}},
+    "handles": [{"box": [[0, 0.4], [0.001, 0.6]], "fixed": )") + (fixed ? "true" : "false") + R"(}],
+    "cables": [{"points": [{"point": [0.05, 0.46]}, {"point": [0.5, 0.46]}, {"point": [0.95, 0.46]}],
+                "pull": [-0.1, 0.3], "tension_range": [0, 5]}],
+    "cavities": [{"nodes": [)" + loop + R"(]}]})");
+}
+
+int pixels_near(const Image& img, const render_detail::Rgb& c, int tolerance = 12) {
+  int n = 0;
+  for (std::uint32_t p : img.pixels) n += channel_distance(p & 0xFFFFFF, packed(c)) <= tolerance;
+  return n;
+}
+
+/// u with the cable's tension T and the cavity's pressure p, set through the layout.
+Eigen::VectorXd actuator_controls(const Model& model, double T, double p) {
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(model.num_controls());
+  for (size_t a = 0; a < model.actuators.size(); ++a)
+    u[model.controls.actuators[a][0]] = std::string(model.actuators[a]->kind()) == "cable" ? T : p;
+  return u;
+}
+
+} // namespace
+
+TEST_F(RenderTest, CablesAndCavitiesAreDrawnInTheirColors) {
+  const Scene scene = actuator_scene();
+  const Model model = build_model(scene);
+  ASSERT_EQ(model.actuators.size(), 2u);
+  const std::string path = file("actuators.png");
+  render_scene(scene, model, model.rest, actuator_controls(model, 3.2, 120.0), path);
+  const Image img = load_png(path);
+  ASSERT_EQ(img.width, 1200);
+  // The cable (polyline, dots, label "T = 3.2" and legend sample) and the cavity outline.
+  EXPECT_GT(pixels_near(img, render_detail::kCable), 1500);
+  EXPECT_GT(pixels_near(img, render_detail::kCavity), 800);
+  // No arrow: the only handle is fixed.
+  EXPECT_LT(pixels_near(img, render_detail::kHandle), 5);
+
+  // Without actuators drawn neither color appears.
+  RenderOptions off;
+  off.draw_actuators = false;
+  render_scene(scene, model, model.rest, actuator_controls(model, 3.2, 120.0), file("off.png"), off);
+  const Image none = load_png(file("off.png"));
+  EXPECT_LT(pixels_near(none, render_detail::kCable), 5);
+  EXPECT_LT(pixels_near(none, render_detail::kCavity), 5);
+
+  // The SVG picture renders too.
+  render_scene(scene, model, model.rest, actuator_controls(model, 3.2, 120.0), file("actuators.svg"));
+  EXPECT_NE(read_text(file("actuators.svg")).find("<svg"), std::string::npos);
+}
+
+TEST_F(RenderTest, CableWidthGrowsWithTension) {
+  const Scene scene = actuator_scene();
+  const Model model = build_model(scene);
+  RenderOptions options;
+  options.color_by_energy = false; // no legend (its samples have a fixed width), plain fill
+  render_scene(scene, model, model.rest, actuator_controls(model, 0.0, 0.0), file("slack.png"), options);
+  render_scene(scene, model, model.rest, actuator_controls(model, 5.0, 0.0), file("taut.png"), options);
+  const int slack = pixels_near(load_png(file("slack.png")), render_detail::kCable);
+  const int taut = pixels_near(load_png(file("taut.png")), render_detail::kCable);
+  EXPECT_GT(slack, 500);
+  EXPECT_GT(taut, 1.3 * slack) << "slack " << slack << ", taut " << taut;
+  // Mildly: at most the width rule's 5 / 2.
+  EXPECT_LT(taut, 3.0 * slack);
+  EXPECT_DOUBLE_EQ(render_detail::cable_line_width(0.0, 1.0), 2.0);
+  EXPECT_DOUBLE_EQ(render_detail::cable_line_width(1.0, 1.0), 3.5);
+  EXPECT_LT(render_detail::cable_line_width(1e12, 1.0), 5.0 + 1e-9);
+}
+
+TEST_F(RenderTest, FixedHandlesAreGrayClampsWithoutArrows) {
+  RenderOptions options;
+  options.color_by_energy = false;
+  options.draw_edges = false;
+  options.draw_pins = false;
+  options.draw_actuators = false;
+  const Scene fixed = actuator_scene(true), movable = actuator_scene(false);
+  const Model mf = build_model(fixed), mm = build_model(movable);
+  ASSERT_EQ(mf.num_controls(), 2);
+  ASSERT_EQ(mm.num_controls(), 5); // t_x, t_y, θ, T, p
+  render_scene(fixed, mf, mf.rest, Eigen::VectorXd::Zero(2), file("fixed.png"), options);
+  render_scene(movable, mm, mm.rest, Eigen::VectorXd::Zero(5), file("movable.png"), options);
+  const Image f = load_png(file("fixed.png")), m = load_png(file("movable.png"));
+  EXPECT_GT(pixels_near(f, render_detail::kFixedHandle), 40);
+  EXPECT_LT(pixels_near(f, render_detail::kHandle), 5);
+  EXPECT_LT(pixels_near(m, render_detail::kFixedHandle), 5);
+  EXPECT_GT(pixels_near(m, render_detail::kHandle), 100);
+}
