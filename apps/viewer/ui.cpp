@@ -113,14 +113,17 @@ void fill_polygon(ImDrawList* dl, std::vector<Vector2d> p, ImU32 col) {
   dl->Flags = flags;
 }
 
-/// Text centered at `center` in `col` on a white halo (legible over any mesh color).
-void halo_text(ImDrawList* dl, const Vector2d& center, const std::string& text, ImU32 col, double ui) {
+/// A label tag centered at `center`: render.cpp's white box outlined in the actuator's color, the
+/// text in a darker shade of it.
+void tag_text(ImDrawList* dl, const Vector2d& center, const std::string& text, const Rgb& c, double ui) {
   const ImVec2 size = ImGui::CalcTextSize(text.c_str());
+  const float pad = static_cast<float>(4.0 * ui);
   const ImVec2 at{static_cast<float>(center.x()) - 0.5f * size.x, static_cast<float>(center.y()) - 0.5f * size.y};
-  const float d = static_cast<float>(1.3 * ui);
-  for (const auto& [dx, dy] : {std::pair{-d, 0.0f}, {d, 0.0f}, {0.0f, -d}, {0.0f, d}, {-d, -d}, {d, d}, {-d, d}, {d, -d}})
-    dl->AddText({at.x + dx, at.y + dy}, color(kWhite, 0.9), text.c_str());
-  dl->AddText(at, col, text.c_str());
+  dl->AddRectFilled({at.x - pad, at.y - 0.5f * pad}, {at.x + size.x + pad, at.y + size.y + 0.5f * pad},
+                    color(kWhite, 0.88));
+  dl->AddRect({at.x - pad, at.y - 0.5f * pad}, {at.x + size.x + pad, at.y + size.y + 0.5f * pad}, color(c), 0.0f, 0,
+              static_cast<float>(1.2 * ui));
+  dl->AddText(at, color(darker(c)), text.c_str());
 }
 
 /// A fixed handle: render.cpp's clamp marker, a gray hatched square (no arrow).
@@ -199,7 +202,7 @@ void draw_actuators(const AppState& app, ImDrawList* dl, double s) {
     }
   for (const auto& [at, a] : labels) {
     const bool cable = std::string(m.actuators[a]->kind()) == "cable";
-    halo_text(dl, at, actuator_label(app, a), color(cable ? kCable : kCavity), s);
+    tag_text(dl, at, actuator_label(app, a), cable ? kCable : kCavity, s);
   }
 }
 

@@ -30,6 +30,8 @@ inline constexpr Rgb kCorrespondence{0.30, 0.30, 0.30};
 inline constexpr Rgb kCable{0.00, 0.45, 0.70};
 inline constexpr Rgb kCavity{0.80, 0.47, 0.65};
 inline constexpr double kCavityFillAlpha = 0.28;
+/// A darker shade of c (labels in an actuator's color that read on white).
+inline constexpr Rgb darker(const Rgb& c, double f = 0.7) { return {f * c.r, f * c.g, f * c.b}; }
 /// A fixed handle (a clamp with no controls): a gray hatched square, no arrow.
 inline constexpr Rgb kFixedHandle{0.42, 0.42, 0.42};
 

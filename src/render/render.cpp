@@ -618,22 +618,24 @@ Vector2d label_anchor(const View& view, const ActuatorShape& a, const Style& s) 
   return p.front() - Vector2d(0.0, s.px(14.0));
 }
 
-/// The labels "T = …" and "p = …" in the actuator's color on a white halo, over everything else.
+/// The labels "T = …" and "p = …": tags (white boxes outlined in the actuator's color, text in a
+/// darker shade of it) over everything else, so they read on any mesh color.
 void draw_actuator_labels(cairo_t* cr, const View& view, const SceneContent& c, const Style& s) {
   select_font(cr, s.px(14.0), true);
+  cairo_font_extents_t fe;
+  cairo_font_extents(cr, &fe);
   for (const ActuatorShape& a : c.actuators) {
     if (!finite_points(a.points)) continue;
     const Vector2d p = label_anchor(view, a, s);
-    cairo_font_extents_t fe;
-    cairo_font_extents(cr, &fe);
-    const double w = text_width(cr, a.label), baseline = p.y() + 0.36 * fe.ascent;
-    cairo_move_to(cr, p.x() - 0.5 * w, baseline);
-    cairo_text_path(cr, a.label.c_str());
-    set_color(cr, kWhite, 0.9);
-    cairo_set_line_width(cr, s.px(3.5));
-    cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+    const double w = text_width(cr, a.label), h = 0.72 * fe.ascent, pad = s.px(4.0);
+    cairo_rectangle(cr, p.x() - 0.5 * w - pad, p.y() - 0.5 * h - pad, w + 2.0 * pad, h + 2.0 * pad);
+    set_color(cr, kWhite, 0.88);
+    cairo_fill_preserve(cr);
+    const Rgb color = a.cable ? kCable : kCavity;
+    set_color(cr, color);
+    cairo_set_line_width(cr, s.px(1.2));
     cairo_stroke(cr);
-    set_color(cr, a.cable ? kCable : kCavity);
+    set_color(cr, render_detail::darker(color));
     draw_text(cr, a.label, p.x(), p.y(), 0.5);
   }
 }
