@@ -158,7 +158,7 @@ TEST_F(RenderTest, DeformedAndRotatedPictureDiffers) {
   const std::string rest = file("rest.png"), moved = file("moved.png");
   render_scene(scene_, model_, model_.rest, zero_controls(), rest, options);
   Eigen::VectorXd u = zero_controls();
-  u[2 * model_.num_handles() + 1] = 0.5; // θ of the second handle
+  u[model_.controls.handles[1].angle] = 0.5; // θ of the second handle
   render_scene(scene_, model_, bent(model_), u, moved, options);
 
   const Image a = load_png(rest), b = load_png(moved);
