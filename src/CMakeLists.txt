@@ -5,7 +5,9 @@ add_library(softmanip
   core/scene_json.cpp
   core/model.cpp
   core/memory.cpp
+  energy/material.cpp
   energy/neo_hookean.cpp
+  energy/stvk.cpp
   energy/triangle.cpp
   energy/assembly.cpp
   solve/cholmod_solver.cpp

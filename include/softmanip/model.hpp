@@ -8,9 +8,12 @@
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 #include <array>
+#include <memory>
 #include <vector>
 
 namespace softmanip {
+
+class MaterialModel; // softmanip/material.hpp
 
 /// A zero-length spring from node `node` to its anchor p′ = c_h + t_h + R(θ_h) offset.
 struct Pin {
@@ -28,6 +31,7 @@ struct Model {
   Eigen::VectorXd mass;                        ///< lumped mass per node, m_i = Σ_{t∋i} ρ A_t / 3 (length N)
   Eigen::VectorXd external_force;              ///< gravity m_i g plus loads, length 2N
   Material material;
+  std::shared_ptr<const MaterialModel> material_model; ///< the density of `material` (build_model)
   double pin_stiffness = 0.0;
   PinMode pin_mode = PinMode::penalty; ///< exact: pinned nodes sit on their anchors (Dirichlet)
   std::vector<Pin> pins;

@@ -14,10 +14,13 @@
 
 namespace softmanip {
 
-/// Neo-Hookean parameters of Ψ(F) = μ/2 (‖F‖²_F − 2) − μ ln J + κ/2 (ln J)².
+/// The elastic material: a registered density (softmanip/material.hpp) and its two moduli. The
+/// default "neo-hookean" is Ψ(F) = μ/2 (‖F‖²_F − 2) − μ ln J + κ/2 (ln J)²; "stvk" is
+/// St. Venant–Kirchhoff. For both, μ and κ are the small-strain Lamé μ and λ.
 struct Material {
   double mu = 1024.0;    ///< shear modulus μ [energy / area], > 0
   double kappa = 1024.0; ///< bulk-like modulus κ [energy / area], > 0
+  std::string model = "neo-hookean"; ///< registered model name (material_models())
 };
 
 /// How handle nodes are held. penalty: zero-length springs of stiffness pin_stiffness to their

@@ -1,5 +1,7 @@
 #include "softmanip/model.hpp"
 
+#include "softmanip/material.hpp"
+
 #include <Eigen/LU>
 #include <algorithm>
 #include <cassert>
@@ -15,6 +17,7 @@ Model build_model(const Scene& scene) {
   m.rest = mesh.rest;
   m.triangles = mesh.triangles;
   m.material = scene.material;
+  m.material_model = make_material_model(scene.material);
   m.pin_stiffness = scene.pin_stiffness;
   m.pin_mode = scene.pin_mode;
   m.mass = Eigen::VectorXd::Zero(m.num_nodes);

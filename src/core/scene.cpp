@@ -1,5 +1,6 @@
 // The built-in default scene and the invariants every Scene must satisfy before a Model is built.
 
+#include "softmanip/material.hpp"
 #include "softmanip/scene.hpp"
 
 #include <charconv>
@@ -200,6 +201,9 @@ void validate_scene(const Scene& s) {
   detail::validate_mesh(s.mesh);
   require_positive(s.material.mu, "/material/mu");
   require_positive(s.material.kappa, "/material/kappa");
+  if (!find_material_model(s.material.model))
+    throw InputError("/material/model", "unknown material model '" + s.material.model +
+                                            "'; expected one of: " + material_model_names());
   require_positive(s.density, "/density");
   require_finite(s.gravity, "/gravity");
   require_positive(s.pin_stiffness, "/pin_stiffness");

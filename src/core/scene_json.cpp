@@ -4,6 +4,7 @@
 // on the first problem, so that a user sees exactly which entry of which list is wrong.
 
 #include "softmanip/ik_settings.hpp"
+#include "softmanip/material.hpp"
 #include "softmanip/scene.hpp"
 
 #include <Eigen/LU> // Matrix2d::inverse(); without it Eigen recurses forever at run time
@@ -330,19 +331,31 @@ MeshSource read_mesh(const json& j, const std::string& path) {
 // ---------------------------------------------------------------------------------------------
 // "material"
 
-/// Plane-strain Lamé parameters: μ = E / (2(1+ν)), λ = Eν / ((1+ν)(1−2ν)); κ takes λ's role.
-Material material_from_youngs(double E, double nu) {
-  return Material{E / (2.0 * (1.0 + nu)), E * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))};
+/// A registered material model name (softmanip/material.hpp); an unknown one is an error that
+/// suggests a close name and lists the registered ones.
+std::string read_material_model(const json& j, const std::string& path) {
+  const std::string name = read_string(j, path);
+  if (find_material_model(name)) return name;
+  std::string message = "unknown material model '" + name + "'";
+  for (const MaterialModelInfo& info : material_models()) {
+    const size_t d = edit_distance(name, info.name);
+    if (d <= 2 && d < name.size()) {
+      message += "; did you mean '" + std::string(info.name) + "'?";
+      break;
+    }
+  }
+  throw InputError(path, message + "; expected one of: " + material_model_names());
 }
 
 Material read_material(const json& j, const std::string& path) {
   expect_object(j, path);
-  check_keys(j, path, {"mu", "kappa", "youngs_modulus", "poisson_ratio"});
+  check_keys(j, path, {"model", "mu", "kappa", "youngs_modulus", "poisson_ratio"});
   const bool lame = j.contains("mu") || j.contains("kappa");
   const bool engineering = j.contains("youngs_modulus") || j.contains("poisson_ratio");
   if (lame && engineering)
     throw InputError(path, "give either 'mu' and 'kappa' or 'youngs_modulus' and 'poisson_ratio', not a mix");
-  Material m; // defaults μ = κ = 1024
+  Material m; // defaults μ = κ = 1024, neo-Hookean
+  if (const json* v = member(j, "model")) m.model = read_material_model(*v, child(path, "model"));
   if (engineering) {
     const double E = read_number(required_member(j, path, "youngs_modulus", "required with 'poisson_ratio'"),
                                  child(path, "youngs_modulus"));
@@ -352,7 +365,7 @@ Material read_material(const json& j, const std::string& path) {
     // ν ≤ 0 gives κ ≤ 0 (the energy would not be convex in ln J); ν → 0.5 makes κ blow up.
     if (!(nu > 0 && nu < 0.5))
       throw InputError(child(path, "poisson_ratio"), "must lie strictly between 0 and 0.5, got " + number_text(nu));
-    return material_from_youngs(E, nu);
+    return material_from_youngs(m.model, E, nu); // each model's own small-strain (μ, κ)
   }
   if (const json* v = member(j, "mu")) m.mu = read_positive(*v, child(path, "mu"));
   if (const json* v = member(j, "kappa")) m.kappa = read_positive(*v, child(path, "kappa"));
@@ -742,7 +755,7 @@ ordered_json scene_json(const Scene& s) {
 
   ordered_json doc;
   doc["mesh"] = mesh;
-  doc["material"] = {{"mu", s.material.mu}, {"kappa", s.material.kappa}};
+  doc["material"] = {{"model", s.material.model}, {"mu", s.material.mu}, {"kappa", s.material.kappa}};
   doc["density"] = s.density;
   doc["gravity"] = vec2_json(s.gravity);
   doc["pin_stiffness"] = s.pin_stiffness;

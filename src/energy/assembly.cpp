@@ -7,7 +7,6 @@
 
 #include "softmanip/energy.hpp"
 
-#include "energy/neo_hookean.hpp"
 #include "energy/pins.hpp"
 #include "energy/triangle.hpp"
 
@@ -90,7 +89,7 @@ void for_each_element_by_color(const AssemblyPlan& plan, const F& f) {
 
 void add_triangle_gradient(const Model& model, const Eigen::VectorXd& x, double scale, size_t e, Eigen::VectorXd& g) {
   const auto& t = model.triangles[e];
-  const Vector6d ge = triangle_gradient(gather(x, t), model.Dm_inv[e], model.area[e], model.material);
+  const Vector6d ge = triangle_gradient(gather(x, t), model.Dm_inv[e], model.area[e], *model.material_model);
   for (int a = 0; a < 3; ++a) g.segment<2>(2 * t[a]) += scale * ge.segment<2>(2 * a);
 }
 
@@ -130,7 +129,7 @@ std::shared_ptr<const AssemblyPlan> make_plan(const Model& model) {
 
 double elastic_energy(const Model& model, const Eigen::VectorXd& x) {
   return chunked_sum(model.triangles.size(), [&](size_t e) {
-    return triangle_energy(gather(x, model.triangles[e]), model.Dm_inv[e], model.area[e], model.material);
+    return triangle_energy(gather(x, model.triangles[e]), model.Dm_inv[e], model.area[e], *model.material_model);
   });
 }
 
@@ -143,6 +142,7 @@ Energy::Energy(const Model& model, const HessianLayout& layout, Eigen::VectorXd 
     : model_(model), layout_(layout), anchors_(std::move(anchors)), inertia_(inertia), terms_(terms),
       plan_(make_plan(model)) {
   assert(anchors_.size() == 2 * static_cast<Eigen::Index>(model.pins.size()));
+  assert(model.material_model && "the Model comes from build_model");
   if (!inertia_) terms_ &= ~unsigned(term_inertia);
 }
 
@@ -210,8 +210,8 @@ void Energy::hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>& H, b
   if (terms_ & term_elastic) {
     // Straight into the CSC values through the precomputed slots: no search, no allocation.
     auto add_element = [&](size_t e) {
-      const Matrix6d He =
-          triangle_hessian(gather(x, model_.triangles[e]), model_.Dm_inv[e], model_.area[e], model_.material, project);
+      const Matrix6d He = triangle_hessian(gather(x, model_.triangles[e]), model_.Dm_inv[e], model_.area[e],
+                                           *model_.material_model, project);
       const auto& slots = layout_.triangle_slots[e];
       int k = 0;
       for (int a = 0; a < 6; ++a)
@@ -250,7 +250,8 @@ double Energy::force_scale() const {
 Eigen::VectorXd energy_densities(const Model& model, const Eigen::VectorXd& x) {
   Eigen::VectorXd psi(model.triangles.size());
   for (size_t e = 0; e < model.triangles.size(); ++e)
-    psi[e] = psi_neohookean(deformation_gradient(gather(x, model.triangles[e]), model.Dm_inv[e]), model.material);
+    psi[e] =
+        element_density(deformation_gradient(gather(x, model.triangles[e]), model.Dm_inv[e]), *model.material_model);
   return psi;
 }
 

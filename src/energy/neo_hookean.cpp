@@ -1,6 +1,5 @@
 #include "energy/neo_hookean.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <cmath>
 #include <limits>
@@ -46,12 +45,35 @@ Eigen::Matrix4d d2psi_neohookean_dF2(const Eigen::Matrix2d& F, const Material& m
   return mat.mu * Eigen::Matrix4d::Identity() + alpha * c * c.transpose() + beta * dC;
 }
 
-Eigen::Matrix4d project_psd(const Eigen::Matrix4d& A) {
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(A);
-  Eigen::Vector4d lambda = eig.eigenvalues();
-  if (lambda.minCoeff() >= 0.0) return A;
-  lambda = lambda.cwiseMax(0.0);
-  return eig.eigenvectors() * lambda.asDiagonal() * eig.eigenvectors().transpose();
+namespace {
+
+class NeoHookean final : public MaterialModel {
+public:
+  explicit NeoHookean(const Material& m) : mat_(m) {}
+  double psi(const Eigen::Matrix2d& F) const override { return psi_neohookean(F, mat_); }
+  Eigen::Matrix2d stress(const Eigen::Matrix2d& F) const override { return dpsi_neohookean_dF(F, mat_); }
+  Eigen::Matrix4d stress_derivative(const Eigen::Matrix2d& F) const override { return d2psi_neohookean_dF2(F, mat_); }
+  LameParameters small_strain() const override { return {mat_.mu, mat_.kappa}; }
+
+private:
+  Material mat_;
+};
+
+} // namespace
+
+const MaterialModelInfo& neo_hookean_material_info() {
+  static const MaterialModelInfo info{
+      "neo-hookean",
+      "compressible neo-Hookean: mu/2 (|F|^2 - 2) - mu ln J + kappa/2 (ln J)^2",
+      [](const Material& m) -> std::shared_ptr<const MaterialModel> { return std::make_shared<NeoHookean>(m); },
+      [](const LameParameters& l) {
+        Material m;
+        m.mu = l.mu;
+        m.kappa = l.lambda; // Ψ ≈ μ ε:ε + κ/2 (tr ε)² (docs/model.md §3)
+        m.model = "neo-hookean";
+        return m;
+      }};
+  return info;
 }
 
 } // namespace softmanip

@@ -6,7 +6,11 @@
 //   P = ∂Ψ/∂F  = μ F + (κ ln J − μ) F⁻ᵀ
 //   ∂²Ψ/∂F²    = μ I₄ + (κ(1 − ln J) + μ)/J² vec(C)vec(C)ᵀ + (κ ln J − μ)/J ∂vec(C)/∂vec(F)
 // with C = J F⁻ᵀ the cofactor matrix (∂J/∂F = C). docs/model.md derives these.
+//
+// The registered material "neo-hookean" (the default; softmanip/material.hpp) wraps these
+// functions; the element kernels reach them only through that interface.
 
+#include "softmanip/material.hpp"
 #include "softmanip/scene.hpp"
 
 #include <Eigen/Core>
@@ -20,7 +24,7 @@ Eigen::Matrix2d dpsi_neohookean_dF(const Eigen::Matrix2d& F, const Material& mat
 /// ∂²Ψ/∂F² as a 4×4 matrix over vec(F). Precondition: det F > 0.
 Eigen::Matrix4d d2psi_neohookean_dF2(const Eigen::Matrix2d& F, const Material& mat);
 
-/// Replaces a symmetric matrix by its projection onto the PSD cone (negative eigenvalues → 0).
-Eigen::Matrix4d project_psd(const Eigen::Matrix4d& A);
+/// The registry entry of "neo-hookean" (small strain: Lamé μ, λ = κ).
+const MaterialModelInfo& neo_hookean_material_info();
 
 } // namespace softmanip

@@ -1,6 +1,8 @@
 #include "energy/triangle.hpp"
 
-#include "energy/neo_hookean.hpp"
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <limits>
 
 namespace softmanip {
 
@@ -22,8 +24,14 @@ Eigen::Matrix2d deformation_gradient(const Vector6d& q, const Eigen::Matrix2d& D
   return Ds * Dm_inv;
 }
 
-double triangle_energy(const Vector6d& q, const Eigen::Matrix2d& Dm_inv, double area, const Material& mat) {
-  return area * psi_neohookean(deformation_gradient(q, Dm_inv), mat);
+double element_density(const Eigen::Matrix2d& F, const MaterialModel& mat) {
+  // The inversion policy of every material (triangle.hpp); `!(J > 0)` also catches a NaN J.
+  if (!(F.determinant() > 0.0)) return std::numeric_limits<double>::infinity();
+  return mat.psi(F);
+}
+
+double triangle_energy(const Vector6d& q, const Eigen::Matrix2d& Dm_inv, double area, const MaterialModel& mat) {
+  return area * element_density(deformation_gradient(q, Dm_inv), mat);
 }
 
 namespace {
@@ -43,8 +51,8 @@ struct VertexWeights {
 
 } // namespace
 
-Vector6d triangle_gradient(const Vector6d& q, const Eigen::Matrix2d& Dm_inv, double area, const Material& mat) {
-  const Eigen::Matrix2d P = dpsi_neohookean_dF(deformation_gradient(q, Dm_inv), mat);
+Vector6d triangle_gradient(const Vector6d& q, const Eigen::Matrix2d& Dm_inv, double area, const MaterialModel& mat) {
+  const Eigen::Matrix2d P = mat.stress(deformation_gradient(q, Dm_inv));
   // g_a = A Σ_j w_aj P(:, j)  (= A Bᵀ vec P)
   const VertexWeights W(Dm_inv);
   Vector6d g;
@@ -52,9 +60,9 @@ Vector6d triangle_gradient(const Vector6d& q, const Eigen::Matrix2d& Dm_inv, dou
   return g;
 }
 
-Matrix6d triangle_hessian(const Vector6d& q, const Eigen::Matrix2d& Dm_inv, double area, const Material& mat,
+Matrix6d triangle_hessian(const Vector6d& q, const Eigen::Matrix2d& Dm_inv, double area, const MaterialModel& mat,
                           bool project) {
-  Eigen::Matrix4d d2 = d2psi_neohookean_dF2(deformation_gradient(q, Dm_inv), mat);
+  Eigen::Matrix4d d2 = mat.stress_derivative(deformation_gradient(q, Dm_inv));
   if (project) d2 = project_psd(d2);
   // H = A Bᵀ (∂²Ψ/∂F²) B with B = W ⊗ I₂: the 2 × 2 block of vertices (a, b) is
   // A Σ_{j,l} w_aj w_bl D_jl, D_jl the 2 × 2 block of ∂²Ψ/∂F² for columns j, l of F.
@@ -71,6 +79,14 @@ Matrix6d triangle_hessian(const Vector6d& q, const Eigen::Matrix2d& Dm_inv, doub
       H.block<2, 2>(2 * b, 2 * a) = Hab.transpose();
     }
   return H;
+}
+
+Eigen::Matrix4d project_psd(const Eigen::Matrix4d& A) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(A);
+  Eigen::Vector4d lambda = eig.eigenvalues();
+  if (lambda.minCoeff() >= 0.0) return A;
+  lambda = lambda.cwiseMax(0.0);
+  return eig.eigenvectors() * lambda.asDiagonal() * eig.eigenvectors().transpose();
 }
 
 } // namespace softmanip

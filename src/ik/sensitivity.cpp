@@ -21,7 +21,7 @@ Matrix6d element_hessian(const Model& model, const Eigen::VectorXd& x, int e) {
   const auto& t = model.triangles[e];
   Vector6d q;
   for (int a = 0; a < 3; ++a) q.segment<2>(2 * a) = node(x, t[a]);
-  return triangle_hessian(q, model.Dm_inv[e], model.area[e], model.material, false);
+  return triangle_hessian(q, model.Dm_inv[e], model.area[e], *model.material_model, false);
 }
 
 /// Calls f(free node, pin index, 2 × 2 block of H(x)) for every coupling of a free node to a pinned

@@ -3,6 +3,7 @@
 
 #include "softmanip/derivative_check.hpp"
 #include "softmanip/energy.hpp"
+#include "softmanip/material.hpp"
 
 #include "energy/neo_hookean.hpp"
 #include "energy/triangle.hpp"
@@ -27,6 +28,7 @@ Eigen::Matrix2d random_F(std::mt19937& rng) {
 }
 
 const Material kMat{1024.0, 1024.0};
+const std::shared_ptr<const MaterialModel> kNH = make_material_model(kMat);
 
 } // namespace
 
@@ -113,16 +115,17 @@ TEST(TriangleKernel, GradientAndHessianMatchFiniteDifferences) {
     Vector6d q;
     q << 0, 0, Dm.col(0), Dm.col(1);
     for (int i = 0; i < 6; ++i) q[i] += U(rng);
-    const Vector6d g = triangle_gradient(q, Dm_inv, A, kMat);
-    const Matrix6d H = triangle_hessian(q, Dm_inv, A, kMat);
+    const Vector6d g = triangle_gradient(q, Dm_inv, A, *kNH);
+    const Matrix6d H = triangle_hessian(q, Dm_inv, A, *kNH);
     const double eps = 1e-7;
     for (int i = 0; i < 6; ++i) {
       Vector6d qp = q, qm = q;
       qp[i] += eps;
       qm[i] -= eps;
-      const double fd = (triangle_energy(qp, Dm_inv, A, kMat) - triangle_energy(qm, Dm_inv, A, kMat)) / (2 * eps);
+      const double fd = (triangle_energy(qp, Dm_inv, A, *kNH) - triangle_energy(qm, Dm_inv, A, *kNH)) / (2 * eps);
       EXPECT_NEAR(g[i], fd, 1e-5 * std::max(1.0, g.norm()));
-      const Vector6d fdH = (triangle_gradient(qp, Dm_inv, A, kMat) - triangle_gradient(qm, Dm_inv, A, kMat)) / (2 * eps);
+      const Vector6d fdH =
+          (triangle_gradient(qp, Dm_inv, A, *kNH) - triangle_gradient(qm, Dm_inv, A, *kNH)) / (2 * eps);
       EXPECT_LT((H.col(i) - fdH).norm(), 1e-5 * H.norm());
     }
   }
@@ -152,8 +155,8 @@ TEST(TriangleKernel, StructuredProductsEqualTheExplicitMap) {
   const Eigen::Matrix2d P = dpsi_neohookean_dF(F, kMat);
   const Vector6d g_ref = A * B.transpose() * Eigen::Map<const Eigen::Vector4d>(P.data());
   const Matrix6d H_ref = A * B.transpose() * d2psi_neohookean_dF2(F, kMat) * B;
-  EXPECT_LT((triangle_gradient(q, Dm_inv, A, kMat) - g_ref).norm(), 1e-13 * g_ref.norm());
-  EXPECT_LT((triangle_hessian(q, Dm_inv, A, kMat, false) - H_ref).norm(), 1e-13 * H_ref.norm());
+  EXPECT_LT((triangle_gradient(q, Dm_inv, A, *kNH) - g_ref).norm(), 1e-13 * g_ref.norm());
+  EXPECT_LT((triangle_hessian(q, Dm_inv, A, *kNH, false) - H_ref).norm(), 1e-13 * H_ref.norm());
 }
 
 class AssembledTerms : public ::testing::TestWithParam<unsigned> {};

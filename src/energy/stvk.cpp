@@ -1,0 +1,77 @@
+#include "energy/stvk.hpp"
+
+#include <memory>
+
+namespace softmanip {
+
+namespace {
+/// Green–Lagrange strain E = ½(FᵀF − I).
+Eigen::Matrix2d green_strain(const Eigen::Matrix2d& F) {
+  return 0.5 * (F.transpose() * F - Eigen::Matrix2d::Identity());
+}
+
+/// S = 2μ E + κ tr(E) I.
+Eigen::Matrix2d second_piola(const Eigen::Matrix2d& E, const Material& mat) {
+  return 2.0 * mat.mu * E + (mat.kappa * E.trace()) * Eigen::Matrix2d::Identity();
+}
+} // namespace
+
+double psi_stvk(const Eigen::Matrix2d& F, const Material& mat) {
+  const Eigen::Matrix2d E = green_strain(F);
+  const double trE = E.trace();
+  return mat.mu * E.squaredNorm() + 0.5 * mat.kappa * trE * trE; // tr(E²) = ‖E‖²_F (E symmetric)
+}
+
+Eigen::Matrix2d dpsi_stvk_dF(const Eigen::Matrix2d& F, const Material& mat) {
+  return F * second_piola(green_strain(F), mat);
+}
+
+Eigen::Matrix4d d2psi_stvk_dF2(const Eigen::Matrix2d& F, const Material& mat) {
+  const Eigen::Matrix2d S = second_piola(green_strain(F), mat);
+  const Eigen::Matrix2d FFt = F * F.transpose();
+  // Entry (i + 2J, k + 2L) is ∂P_iJ/∂F_kL; each term is symmetric under (i, J) ↔ (k, L).
+  Eigen::Matrix4d H;
+  for (int L = 0; L < 2; ++L)
+    for (int k = 0; k < 2; ++k)
+      for (int J = 0; J < 2; ++J)
+        for (int i = 0; i < 2; ++i) {
+          double h = mat.mu * F(i, L) * F(k, J) + mat.kappa * F(i, J) * F(k, L);
+          if (i == k) h += S(L, J);
+          if (J == L) h += mat.mu * FFt(i, k);
+          H(i + 2 * J, k + 2 * L) = h;
+        }
+  return H;
+}
+
+namespace {
+
+class StVenantKirchhoff final : public MaterialModel {
+public:
+  explicit StVenantKirchhoff(const Material& m) : mat_(m) {}
+  double psi(const Eigen::Matrix2d& F) const override { return psi_stvk(F, mat_); }
+  Eigen::Matrix2d stress(const Eigen::Matrix2d& F) const override { return dpsi_stvk_dF(F, mat_); }
+  Eigen::Matrix4d stress_derivative(const Eigen::Matrix2d& F) const override { return d2psi_stvk_dF2(F, mat_); }
+  LameParameters small_strain() const override { return {mat_.mu, mat_.kappa}; }
+
+private:
+  Material mat_;
+};
+
+} // namespace
+
+const MaterialModelInfo& stvk_material_info() {
+  static const MaterialModelInfo info{
+      "stvk",
+      "St. Venant-Kirchhoff: mu tr(E^2) + kappa/2 (tr E)^2, E = (F^T F - I)/2",
+      [](const Material& m) -> std::shared_ptr<const MaterialModel> { return std::make_shared<StVenantKirchhoff>(m); },
+      [](const LameParameters& l) {
+        Material m;
+        m.mu = l.mu;
+        m.kappa = l.lambda; // S ≈ 2μ ε + κ tr(ε) I at small strain
+        m.model = "stvk";
+        return m;
+      }};
+  return info;
+}
+
+} // namespace softmanip
