@@ -29,17 +29,17 @@ Eigen::Matrix2d dpsi_stvk_dF(const Eigen::Matrix2d& F, const Material& mat) {
 Eigen::Matrix4d d2psi_stvk_dF2(const Eigen::Matrix2d& F, const Material& mat) {
   const Eigen::Matrix2d S = second_piola(green_strain(F), mat);
   const Eigen::Matrix2d FFt = F * F.transpose();
-  // Entry (i + 2J, k + 2L) is ∂P_iJ/∂F_kL; each term is symmetric under (i, J) ↔ (k, L).
+  // Entry (r, c) = (i + 2J, k + 2L) is ∂P_iJ/∂F_kL. The formula is symmetric under (i, J) ↔ (k, L);
+  // the upper triangle is copied from the lower one so that the result is symmetric to the bit.
   Eigen::Matrix4d H;
-  for (int L = 0; L < 2; ++L)
-    for (int k = 0; k < 2; ++k)
-      for (int J = 0; J < 2; ++J)
-        for (int i = 0; i < 2; ++i) {
-          double h = mat.mu * F(i, L) * F(k, J) + mat.kappa * F(i, J) * F(k, L);
-          if (i == k) h += S(L, J);
-          if (J == L) h += mat.mu * FFt(i, k);
-          H(i + 2 * J, k + 2 * L) = h;
-        }
+  for (int c = 0; c < 4; ++c)
+    for (int r = c; r < 4; ++r) {
+      const int i = r % 2, J = r / 2, k = c % 2, L = c / 2;
+      double h = mat.mu * F(i, L) * F(k, J) + mat.kappa * F(i, J) * F(k, L);
+      if (i == k) h += S(L, J);
+      if (J == L) h += mat.mu * FFt(i, k);
+      H(r, c) = H(c, r) = h;
+    }
   return H;
 }
 

@@ -334,6 +334,21 @@ TEST_F(Cli, CheckDerivativesJson) {
   }
 }
 
+TEST_F(Cli, CheckDerivativesStvkPasses) {
+  write("stvk.json", R"({"material": {"model": "stvk"}})");
+  const Outcome r = run("check-derivatives stvk.json --control=0.01,-0.02,0.03,0,0.1,-0.2 --json");
+  EXPECT_EQ(r.status, 0) << describe(r);
+  EXPECT_EQ(json::parse(r.out).at("passed"), true) << r.out;
+}
+
+TEST_F(Cli, UnknownMaterialModelIsAnInputError) {
+  write("bad.json", R"({"material": {"model": "stvk2"}})");
+  const Outcome r = run("statics bad.json");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("/material/model"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("neo-hookean, stvk"), std::string::npos) << r.err;
+}
+
 TEST_F(Cli, CheckDerivativesFailureIsStatus1) {
   // A tolerance no finite difference can meet.
   const Outcome r = run("check-derivatives default --tolerance 1e-30 --json");

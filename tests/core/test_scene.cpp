@@ -29,6 +29,7 @@ void expect_same_scene(const Scene& a, const Scene& b) {
   EXPECT_EQ(a.mesh.triangles, b.mesh.triangles);
   EXPECT_EQ(a.material.mu, b.material.mu);
   EXPECT_EQ(a.material.kappa, b.material.kappa);
+  EXPECT_EQ(a.material.model, b.material.model);
   EXPECT_EQ(a.density, b.density);
   EXPECT_EQ(a.gravity, b.gravity);
   EXPECT_EQ(a.pin_stiffness, b.pin_stiffness);
