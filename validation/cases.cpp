@@ -4,6 +4,7 @@
 #include "cases.hpp"
 
 #include "softmanip/energy.hpp"
+#include "softmanip/material.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -88,7 +89,17 @@ double elliptic_K(double k) {
 // ---------------------------------------------------------------------------------------------
 // Closed forms
 
+namespace {
+/// The nonlinear closed forms below are neo-Hookean's (independent of src/energy on purpose, so that
+/// they test it); they refuse another material rather than silently describe the wrong one.
+void require_neo_hookean(const Material& m, const char* what) {
+  if (m.model != "neo-hookean")
+    throw std::invalid_argument(std::string(what) + ": closed form of the neo-Hookean material, not '" + m.model + "'");
+}
+} // namespace
+
 double psi(const Eigen::Matrix2d& F, const Material& m) {
+  require_neo_hookean(m, "psi");
   const double J = F.determinant();
   if (!(J > 0)) return std::numeric_limits<double>::infinity();
   const double lnJ = std::log(J);
@@ -96,19 +107,22 @@ double psi(const Eigen::Matrix2d& F, const Material& m) {
 }
 
 Eigen::Matrix2d first_piola(const Eigen::Matrix2d& F, const Material& m) {
+  require_neo_hookean(m, "first_piola");
   const double J = F.determinant();
   return m.mu * F + (m.kappa * std::log(J) - m.mu) * F.inverse().transpose();
 }
 
 Moduli2D small_strain_moduli(const Material& m) {
+  const LameParameters l = make_material_model(m)->small_strain(); // λ = κ for both registered models
   Moduli2D e;
-  e.E = 4.0 * m.mu * (m.mu + m.kappa) / (2.0 * m.mu + m.kappa);
-  e.nu = m.kappa / (2.0 * m.mu + m.kappa);
-  e.G = m.mu;
+  e.E = 4.0 * l.mu * (l.mu + l.lambda) / (2.0 * l.mu + l.lambda);
+  e.nu = l.lambda / (2.0 * l.mu + l.lambda);
+  e.G = l.mu;
   return e;
 }
 
 double lateral_stretch(double lambda, const Material& m) {
+  require_neo_hookean(m, "lateral_stretch");
   // g(l2) = κ ln(λ l2) + μ (l2² − 1) is increasing in l2 > 0, −∞ at 0+, so it has one root.
   auto g = [&](double l2) { return m.kappa * std::log(lambda * l2) + m.mu * (l2 * l2 - 1.0); };
   double lo = 1e-12, hi = 1.0;

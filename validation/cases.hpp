@@ -22,13 +22,16 @@ namespace softmanip::validation {
 // ---------------------------------------------------------------------------------------------
 // Closed forms (written independently of src/energy, from the formulas in docs/model.md)
 
+/// The nonlinear closed forms (psi, first_piola, lateral_stretch, uniaxial_traction) are those of the
+/// neo-Hookean material and throw std::invalid_argument for another m.model.
 /// Ψ(F) = μ/2 (‖F‖² − 2) − μ ln J + κ/2 (ln J)²; +∞ for J ≤ 0.
 double psi(const Eigen::Matrix2d& F, const Material& m);
 /// P = μ F + (κ ln J − μ) F⁻ᵀ.
 Eigen::Matrix2d first_piola(const Eigen::Matrix2d& F, const Material& m);
 
-/// The small-strain (linearized) 2D moduli: Lamé μ and λ = κ, 2D Young's modulus
-/// E₂ = 4μ(μ+κ)/(2μ+κ), 2D Poisson ratio ν₂ = κ/(2μ+κ), shear modulus G = μ.
+/// The small-strain (linearized) 2D moduli of any registered material (MaterialModel::small_strain):
+/// Lamé μ and λ (= κ for neo-Hookean and StVK), 2D Young's modulus
+/// E₂ = 4μ(μ+λ)/(2μ+λ), 2D Poisson ratio ν₂ = λ/(2μ+λ), shear modulus G = μ.
 struct Moduli2D {
   double E = 0, nu = 0, G = 0;
 };

@@ -2,6 +2,8 @@
 
 #include "ui.hpp"
 
+#include "softmanip/material.hpp"
+
 #include "render/colormap.hpp" // the library's viridis table, as in the Cairo renderer
 
 #include <imgui.h>
@@ -285,6 +287,14 @@ void draw_panel(AppState& app, UiState& ui) {
     if (ImGui::Checkbox("slow [s]", &slow)) app.set_slow_motion(slow);
     Parameters p = app.parameters();
     bool changed = false;
+    if (ImGui::BeginCombo("material", p.material.model.c_str())) {
+      for (const MaterialModelInfo& m : material_models())
+        if (ImGui::Selectable(m.name, p.material.model == m.name)) {
+          changed |= p.material.model != m.name;
+          p.material.model = m.name;
+        }
+      ImGui::EndCombo();
+    }
     changed |= log_slider("mu (shear)", p.material.mu, 1.0, 1e6);
     changed |= log_slider("kappa (bulk)", p.material.kappa, 1.0, 1e6);
     ImGui::BeginDisabled(p.exact_pins); // springs only

@@ -4,6 +4,7 @@
 // IK following a dragged target, dynamics stepping, shortcuts, scene save, derivative checks.
 
 #include "app_state.hpp"
+#include "softmanip/material.hpp"
 
 #include <gtest/gtest.h>
 
@@ -407,6 +408,15 @@ TEST(ViewerLogic, ShortcutsAndParameters) {
   p.material.kappa = -1.0;
   app.set_parameters(p);
   EXPECT_DOUBLE_EQ(app.model().material.kappa, 1024.0);
+  // The material model switches the density (a new model); an unknown name is ignored.
+  p = app.parameters();
+  p.material.model = "stvk";
+  app.set_parameters(p);
+  EXPECT_EQ(app.model().material.model, "stvk");
+  EXPECT_EQ(app.model().material_model->small_strain().mu, 2048.0);
+  p.material.model = "no-such-material";
+  app.set_parameters(p);
+  EXPECT_EQ(app.model().material.model, "stvk");
   // Reset: rest positions, the scene's control and targets.
   Eigen::VectorXd u = app.control();
   u[5] = 0.3;
