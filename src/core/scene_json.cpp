@@ -340,7 +340,7 @@ std::string read_material_model(const json& j, const std::string& path) {
   for (const MaterialModelInfo& info : material_models()) {
     const size_t d = edit_distance(name, info.name);
     if (d <= 2 && d < name.size()) {
-      message += "; did you mean '" + std::string(info.name) + "'?";
+      message += " (did you mean '" + std::string(info.name) + "'?)";
       break;
     }
   }
