@@ -8,7 +8,6 @@
 #include "softmanip/energy.hpp"
 
 #include "energy/actuator_terms.hpp"
-#include "energy/neo_hookean.hpp"
 #include "energy/pins.hpp"
 #include "energy/triangle.hpp"
 
@@ -101,7 +100,7 @@ void project_psd_in_place(Eigen::MatrixXd& A) {
 
 void add_triangle_gradient(const Model& model, const Eigen::VectorXd& x, double scale, size_t e, Eigen::VectorXd& g) {
   const auto& t = model.triangles[e];
-  const Vector6d ge = triangle_gradient(gather(x, t), model.Dm_inv[e], model.area[e], model.material);
+  const Vector6d ge = triangle_gradient(gather(x, t), model.Dm_inv[e], model.area[e], *model.material_model);
   for (int a = 0; a < 3; ++a) g.segment<2>(2 * t[a]) += scale * ge.segment<2>(2 * a);
 }
 
@@ -141,7 +140,7 @@ std::shared_ptr<const AssemblyPlan> make_plan(const Model& model) {
 
 double elastic_energy(const Model& model, const Eigen::VectorXd& x) {
   return chunked_sum(model.triangles.size(), [&](size_t e) {
-    return triangle_energy(gather(x, model.triangles[e]), model.Dm_inv[e], model.area[e], model.material);
+    return triangle_energy(gather(x, model.triangles[e]), model.Dm_inv[e], model.area[e], *model.material_model);
   });
 }
 
@@ -154,6 +153,7 @@ Energy::Energy(const Model& model, const HessianLayout& layout, const Eigen::Vec
     : model_(model), layout_(layout), u_(u), anchors_(pin_anchors(model, u)), inertia_(inertia), terms_(terms),
       plan_(make_plan(model)) {
   assert(u.size() == model.num_controls());
+  assert(model.material_model && "the Model comes from build_model");
   if (!inertia_) terms_ &= ~unsigned(term_inertia);
   if (model.actuators.empty()) terms_ &= ~unsigned(term_actuators);
 }
@@ -240,8 +240,8 @@ void Energy::hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>& H, b
   if (terms_ & term_elastic) {
     // Straight into the CSC values through the precomputed slots: no search, no allocation.
     auto add_element = [&](size_t e) {
-      const Matrix6d He =
-          triangle_hessian(gather(x, model_.triangles[e]), model_.Dm_inv[e], model_.area[e], model_.material, project);
+      const Matrix6d He = triangle_hessian(gather(x, model_.triangles[e]), model_.Dm_inv[e], model_.area[e],
+                                           *model_.material_model, project);
       const auto& slots = layout_.triangle_slots[e];
       int k = 0;
       for (int a = 0; a < 6; ++a)
@@ -320,7 +320,8 @@ double Energy::force_scale() const {
 Eigen::VectorXd energy_densities(const Model& model, const Eigen::VectorXd& x) {
   Eigen::VectorXd psi(model.triangles.size());
   for (size_t e = 0; e < model.triangles.size(); ++e)
-    psi[e] = psi_neohookean(deformation_gradient(gather(x, model.triangles[e]), model.Dm_inv[e]), model.material);
+    psi[e] =
+        element_density(deformation_gradient(gather(x, model.triangles[e]), model.Dm_inv[e]), *model.material_model);
   return psi;
 }
 
