@@ -58,6 +58,21 @@ void for_each_pin_coupling(const Model& model, const Eigen::VectorXd& x, const E
 /// are μ ∂p′/∂u only: it sits on its anchor whatever the other controls do).
 bool free_node(const Model& model, int i) { return model.pin_mode == PinMode::penalty || model.node_pin[i] < 0; }
 
+/// Calls f(node i, control k, ∂F_i/∂u_k) for the energy actuators' entries of G = ∂F/∂u =
+/// −∂(∇E_a)/∂u_a, element by element, on the rows that carry them (free_node).
+template <class F>
+void for_each_actuator_force(const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& u, const F& f) {
+  for_each_actuator_element(model, x, u, false, false, true,
+                            [&](size_t a, int, const std::vector<int>& nodes, const ElementEval& ev) {
+                              const std::vector<int>& index = model.controls.actuators[a];
+                              for (size_t i = 0; i < nodes.size(); ++i) {
+                                if (!free_node(model, nodes[i])) continue;
+                                for (size_t k = 0; k < index.size(); ++k)
+                                  f(nodes[i], index[k], Eigen::Vector2d(-ev.control_jacobian.block<2, 1>(2 * i, k)));
+                              }
+                            });
+}
+
 } // namespace
 
 Eigen::MatrixXd force_control_jacobian(const Model& model, const Eigen::VectorXd& u, const Eigen::VectorXd& x) {
@@ -66,15 +81,7 @@ Eigen::MatrixXd force_control_jacobian(const Model& model, const Eigen::VectorXd
   if (!model.actuators.empty()) {
     // F = −∇E, so an actuator's columns are −∂(∇E_a)/∂u_a, element by element.
     require_equilibrium(model, x);
-    for_each_actuator_element(model, x, u, false, false, true,
-                              [&](size_t a, int, const std::vector<int>& nodes, const ElementEval& ev) {
-                                const std::vector<int>& index = model.controls.actuators[a];
-                                for (size_t i = 0; i < nodes.size(); ++i) {
-                                  if (!free_node(model, nodes[i])) continue;
-                                  for (size_t k = 0; k < index.size(); ++k)
-                                    G.block<2, 1>(2 * nodes[i], index[k]) -= ev.control_jacobian.block<2, 1>(2 * i, k);
-                                }
-                              });
+    for_each_actuator_force(model, x, u, [&](int i, int k, const Eigen::Vector2d& f) { G.block<2, 1>(2 * i, k) += f; });
   }
   if (model.pin_mode == PinMode::penalty) {
     // ∇_{x_i} E_pin = k (x_i − p′_j(u)), so ∂F_i/∂u = k ∂p′_j/∂u.
@@ -107,15 +114,7 @@ Eigen::VectorXd force_control_jacobian_transpose_times(const Model& model, const
   };
   if (!model.actuators.empty()) {
     require_equilibrium(model, x);
-    for_each_actuator_element(model, x, u, false, false, true,
-                              [&](size_t a, int, const std::vector<int>& nodes, const ElementEval& ev) {
-                                const std::vector<int>& index = model.controls.actuators[a];
-                                for (size_t i = 0; i < nodes.size(); ++i) {
-                                  if (!free_node(model, nodes[i])) continue;
-                                  for (size_t k = 0; k < index.size(); ++k)
-                                    out[index[k]] -= ev.control_jacobian.block<2, 1>(2 * i, k).dot(node(lambda, nodes[i]));
-                                }
-                              });
+    for_each_actuator_force(model, x, u, [&](int i, int k, const Eigen::Vector2d& f) { out[k] += f.dot(node(lambda, i)); });
   }
   if (model.pin_mode == PinMode::penalty) {
     for (const Pin& pin : model.pins) add(pin, model.pin_stiffness * node(lambda, pin.node));
