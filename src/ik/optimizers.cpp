@@ -149,7 +149,7 @@ void iterate_gauss_newton(const Model& model, const IkTargets& goal, const IkSet
     for (Eigen::Index i = 0; i < A.rows(); ++i) Ad(i, i) += st.damping * std::max(A(i, i), diag_floor);
     // The step within the box: the free controls' step, projected (du = P(u + du) − u).
     const Eigen::VectorXd du_free = solve_free(Ad, b, active);
-    const Eigen::VectorXd du = box.project(st.eq.u + du_free) - st.eq.u;
+    const Eigen::VectorXd du = box.bounded() ? Eigen::VectorXd(box.project(st.eq.u + du_free) - st.eq.u) : du_free;
     // The decrease the Gauss–Newton model ½‖r + J du‖² promises. When even that is below the
     // stationarity threshold, no trial can show a decrease above round-off: the stage is
     // stationary, and trying would only grow the damping solve after solve (measured on the 10k
@@ -260,7 +260,8 @@ void iterate_lbfgs(const Model& model, const IkTargets& goal, const IkSettings& 
     const Eigen::VectorXd u_trial = box.project(st.eq.u + alpha * d);
     Trial t = try_controls(model, goal, s, st, u_trial, newton, it);
     // Armijo along the projected path: the decrease g·(P(u + αd) − u) predicts.
-    if (t.objective <= st.objective + 1e-4 * g.dot(u_trial - st.eq.u)) {
+    const double decrease = box.bounded() ? g.dot(u_trial - st.eq.u) : alpha * g.dot(d);
+    if (t.objective <= st.objective + 1e-4 * decrease) {
       const double O0 = st.objective;
       const Eigen::VectorXd u0 = st.eq.u;
       accept(st, std::move(t), it);
