@@ -14,6 +14,7 @@
 /// solving, and every output is staged in a temporary file and renamed into place only at the end.
 
 #include "softmanip/model.hpp"
+#include "softmanip/newton.hpp"
 #include "softmanip/controls.hpp"
 #include "softmanip/scene.hpp"
 
@@ -174,12 +175,22 @@ void stage_picture(OutputTransaction& out, const std::string& option, const std:
 // ---------------------------------------------------------------------------------------------
 // commands.cpp
 
+/// --tolerance and --max-iterations of statics and simulate: Newton's settings.
+struct NewtonOptions {
+  double tolerance = 0.0;    ///< set from NewtonSettings{} in main
+  int max_iterations = 0;    ///< set from NewtonSettings{} in main
+};
+/// The Newton settings, with the options checked (InputError naming the option).
+NewtonSettings newton_settings_from(const NewtonOptions& o);
+
 struct StaticsOptions {
   std::string scene;
   std::string control;
   bool control_given = false;
   std::string output;
   std::string png;
+  NewtonOptions newton;
+  int load_steps = 1;
 };
 int run_statics(const StaticsOptions& o);
 
@@ -190,8 +201,10 @@ struct SimulateOptions {
   bool timestep_given = false;
   std::string control;
   bool control_given = false;
+  std::string keyframes;     ///< --keyframes FILE.json: time-varying controls
   std::string output;
   std::string png;
+  NewtonOptions newton;
 };
 int run_simulate(const SimulateOptions& o);
 
@@ -241,6 +254,8 @@ struct IkOptions {
   std::string output;
   std::string png;
   std::string plot;
+  bool no_continuation = false; ///< --no-continuation: one solve at the given weight
+  double max_stretch = 3.0;     ///< --max-stretch: warn when a triangle's principal stretch exceeds it
 };
 int run_ik(const IkOptions& o);
 

@@ -112,12 +112,38 @@ private:
 
 } // namespace
 
+NewtonSettings newton_settings_from(const NewtonOptions& o) {
+  if (!(std::isfinite(o.tolerance) && o.tolerance > 0.0))
+    throw InputError("--tolerance", "must be a positive finite number, got " + format_number(o.tolerance));
+  if (o.max_iterations < 1)
+    throw InputError("--max-iterations", "must be positive, got " + std::to_string(o.max_iterations));
+  NewtonSettings s;
+  s.tolerance = o.tolerance;
+  s.max_iterations = o.max_iterations;
+  return s;
+}
+
 // ---------------------------------------------------------------------------------------------
 // statics
+
+namespace {
+
+/// "3, 4, 4" (iterations per load step)
+std::string iterations_text(const std::vector<NewtonReport>& steps) {
+  std::string text;
+  for (const NewtonReport& r : steps) text += (text.empty() ? "" : ", ") + std::to_string(r.iterations);
+  return text;
+}
+
+} // namespace
 
 int run_statics(const StaticsOptions& o) {
   const Scene scene = load_scene_file(o.scene);
   const Eigen::VectorXd u = parse_control(o.control, o.control_given, scene);
+  const NewtonSettings newton = newton_settings_from(o.newton);
+  if (o.load_steps < 1 || o.load_steps > 100000)
+    throw InputError("--load-steps", "must be between 1 and 100000, got " + std::to_string(o.load_steps));
+  check_statics_held(scene);
   if (!o.output.empty()) validate_output_path("--output", o.output, OutputKind::json);
   if (!o.png.empty()) validate_output_path("--png", o.png, OutputKind::picture);
   require_distinct_outputs("--output", o.output, "--png", o.png);
@@ -126,9 +152,15 @@ int run_statics(const StaticsOptions& o) {
   Eigen::VectorXd x = model.rest;
   const auto start = Clock::now();
   StaticsWorkspace workspace(model);
-  const NewtonReport report = solve_statics(model, u, x, workspace);
+  const SteppedStatics stepped = solve_statics_in_steps(model, u, x, workspace, o.load_steps, newton);
   const double ms = milliseconds_since(start);
-  require_converged("statics", report, x);
+  const NewtonReport& report = stepped.steps.back();
+  const int failed = static_cast<int>(stepped.steps.size());
+  require_converged(o.load_steps == 1 ? std::string("statics")
+                                      : "statics, load step " + std::to_string(failed) + " of " +
+                                            std::to_string(o.load_steps) + " (load factor " +
+                                            format_number(static_cast<double>(failed) / o.load_steps) + ")",
+                    report, x);
 
   OutputTransaction out;
   if (!o.png.empty())
@@ -139,10 +171,16 @@ int run_statics(const StaticsOptions& o) {
     j["control"] = vector_to_json(u);
     j["energy"] = report.energy;
     j["converged"] = report.converged;
-    j["iterations"] = report.iterations;
+    j["iterations"] = stepped.iterations;
     j["gradient_norm"] = report.gradient_norm;
     j["force_scale"] = report.force_scale;
     j["message"] = report.message;
+    j["tolerance"] = newton.tolerance;
+    j["max_iterations"] = newton.max_iterations;
+    j["load_steps"] = o.load_steps;
+    ordered_json per_step = ordered_json::array();
+    for (const NewtonReport& r : stepped.steps) per_step.push_back(r.iterations);
+    j["load_step_iterations"] = std::move(per_step);
     j["scene"] = scene_value(scene);
     out.write_json("--output", o.output, j);
   }
@@ -151,8 +189,12 @@ int run_statics(const StaticsOptions& o) {
   std::cout << "scene:       " << scene_label(o.scene) << " (" << model.num_nodes << " nodes, "
             << model.triangles.size() << " triangles, " << model.num_handles() << " handles)\n"
             << "control:     " << format_vector(u) << "\n"
-            << "converged:   " << (report.converged ? "yes" : "no") << " after " << report.iterations
-            << " Newton iterations\n"
+            << "converged:   " << (report.converged ? "yes" : "no") << " after " << stepped.iterations
+            << " Newton iterations"
+            << (o.load_steps > 1 ? " in " + std::to_string(o.load_steps) + " load steps (" +
+                                       iterations_text(stepped.steps) + ")"
+                                 : std::string())
+            << "\n"
             << "|grad E|:    " << format_sci(report.gradient_norm) << " (tolerance relative to force scale "
             << format_number(report.force_scale) << ")\n"
             << "energy:      " << format_number(report.energy, 10) << "\n"
@@ -168,11 +210,20 @@ int run_statics(const StaticsOptions& o) {
 
 int run_simulate(const SimulateOptions& o) {
   const Scene scene = load_scene_file(o.scene);
-  const Eigen::VectorXd u = parse_control(o.control, o.control_given, scene);
+  if (o.control_given && !o.keyframes.empty())
+    throw InputError("--keyframes", "give either --control (constant controls) or --keyframes, not both");
+  const Eigen::VectorXd u_constant = parse_control(o.control, o.control_given, scene);
+  std::vector<ControlKeyframe> keyframes;
+  if (!o.keyframes.empty())
+    keyframes = parse_control_keyframes(read_text_file(o.keyframes), make_control_layout(scene), o.keyframes);
+  const bool keyframed = !keyframes.empty();
   if (o.steps < 1) throw InputError("--steps", "must be at least 1, got " + std::to_string(o.steps));
   const double h = o.timestep_given ? o.timestep : scene.timestep;
   if (!(std::isfinite(h) && h > 0.0))
     throw InputError("--timestep", "must be a positive finite number, got " + format_number(h));
+  const NewtonSettings newton = newton_settings_from(o.newton);
+  const auto control_at = [&](int k) { return keyframed ? interpolate_keyframes(keyframes, k * h) : u_constant; };
+  const Eigen::VectorXd u = control_at(o.steps); // the control of the last frame
   if (!o.output.empty()) validate_output_path("--output", o.output, OutputKind::json);
   if (!o.png.empty()) validate_output_path("--png", o.png, OutputKind::picture);
   require_distinct_outputs("--output", o.output, "--png", o.png);
@@ -182,7 +233,10 @@ int run_simulate(const SimulateOptions& o) {
   StaticsWorkspace workspace(model);
   ordered_json frames = ordered_json::array();
   const bool keep_frames = !o.output.empty();
-  if (keep_frames) frames.push_back({{"time", 0.0}, {"positions", positions_to_json(state.x)}});
+  if (keep_frames) {
+    frames.push_back({{"time", 0.0}, {"positions", positions_to_json(state.x)}});
+    if (keyframed) frames.back()["control"] = vector_to_json(control_at(0));
+  }
 
   int total_iterations = 0;
   int max_iterations = 0;
@@ -190,7 +244,8 @@ int run_simulate(const SimulateOptions& o) {
   {
     ProgressBar progress(o.steps);
     for (int k = 1; k <= o.steps; ++k) {
-      const NewtonReport report = step_implicit_euler(model, u, h, state, workspace);
+      const Eigen::VectorXd uk = control_at(k);
+      const NewtonReport report = step_implicit_euler(model, uk, h, state, workspace, newton);
       try {
         require_converged("step " + std::to_string(k), report, state.x);
         if (!all_finite(state.v)) throw SolveError("step " + std::to_string(k), "non-finite velocities");
@@ -200,7 +255,10 @@ int run_simulate(const SimulateOptions& o) {
       }
       total_iterations += report.iterations;
       max_iterations = std::max(max_iterations, report.iterations);
-      if (keep_frames) frames.push_back({{"time", k * h}, {"positions", positions_to_json(state.x)}});
+      if (keep_frames) {
+        frames.push_back({{"time", k * h}, {"positions", positions_to_json(state.x)}});
+        if (keyframed) frames.back()["control"] = vector_to_json(uk);
+      }
       progress.update(k);
     }
   }
@@ -217,6 +275,14 @@ int run_simulate(const SimulateOptions& o) {
     j["timestep"] = h;
     j["frames"] = std::move(frames);
     j["control"] = vector_to_json(u);
+    if (keyframed) {
+      ordered_json keys = ordered_json::array();
+      for (const ControlKeyframe& f : keyframes)
+        keys.push_back({{"time", f.time}, {"control", vector_to_json(f.control)}});
+      j["keyframes"] = std::move(keys);
+    }
+    j["tolerance"] = newton.tolerance;
+    j["max_iterations"] = newton.max_iterations;
     j["scene"] = scene_value(scene);
     out.write_json("--output", o.output, j);
   }
@@ -226,6 +292,9 @@ int run_simulate(const SimulateOptions& o) {
             << model.triangles.size() << " triangles, " << model.num_handles() << " handles)\n"
             << "steps:             " << o.steps << " of h = " << format_number(h) << " (t = "
             << format_number(o.steps * h) << ")\n"
+            << (keyframed ? "controls:          " + std::to_string(keyframes.size()) + " keyframes from " +
+                                o.keyframes + ", linearly interpolated; at the end " + format_vector(u) + "\n"
+                          : std::string())
             << "Newton iterations: " << total_iterations << " in total, at most " << max_iterations
             << " per step\n"
             << "kinetic energy:    " << format_number(kinetic, 10) << " at the end\n"
@@ -256,7 +325,7 @@ bool well_shaped(const Model& model, const Eigen::VectorXd& x) {
   return true;
 }
 
-/// rest + a random displacement (fixed seed) of amplitude 1% of the bar's size (the larger side
+/// rest + a random displacement (fixed seed) of amplitude 1% of the body's size (the larger side
 /// of its bounding box), halved until every triangle is well-shaped.
 Eigen::VectorXd perturbed_state(const Model& model, unsigned seed, double& amplitude) {
   const int n = model.num_nodes;

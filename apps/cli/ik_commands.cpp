@@ -105,12 +105,26 @@ std::string describe_regularizer(const RegularizerSettings& reg) {
   return s;
 }
 
-/// The movable handles' angles θ_h in degrees.
-Eigen::VectorXd handle_angles_degrees(const Eigen::VectorXd& u, const Model& model) {
+/// The movable handles' angles θ_h in degrees: as u holds them (`wrapped` false), or wrapped to
+/// (−180°, 180°] (the rotation they stand for).
+Eigen::VectorXd handle_angles_degrees(const Eigen::VectorXd& u, const Model& model, bool wrapped) {
   std::vector<double> angles;
   for (const auto& slots : model.controls.handles)
-    if (slots.movable()) angles.push_back(u[slots.angle] * (180.0 / std::numbers::pi));
+    if (slots.movable()) {
+      const double theta = wrapped ? wrap_angle(u[slots.angle]) : u[slots.angle];
+      angles.push_back(theta * (180.0 / std::numbers::pi));
+    }
   return Eigen::Map<const Eigen::VectorXd>(angles.data(), static_cast<Eigen::Index>(angles.size()));
+}
+
+/// "[12.5, -90] degrees", and the angles u holds when a handle turned more than half a turn.
+std::string handle_angles_text(const Eigen::VectorXd& u, const Model& model) {
+  const Eigen::VectorXd wrapped = handle_angles_degrees(u, model, true);
+  const Eigen::VectorXd raw = handle_angles_degrees(u, model, false);
+  std::string text = format_vector(wrapped) + " degrees";
+  if (raw.size() > 0 && (wrapped - raw).cwiseAbs().maxCoeff() > 1e-9)
+    text += " (wrapped to (-180, 180]; the control holds " + format_vector(raw) + " degrees)";
+  return text;
 }
 
 /// "cable 0 tension 2.5, cavity 0 pressure 40" for the energy actuators' controls ("" without).
@@ -184,6 +198,13 @@ IkSettings ik_settings_from(const IkOptions& o, const Scene& scene) {
   if (!o.goal.regularizer.empty() && s.regularizer.weight == 0.0)
     std::cerr << "softmanip: warning: --regularizer " << o.goal.regularizer
               << " has no effect: the regularizer weight is 0 (give --regularize [W])\n";
+  if (o.no_continuation) {
+    s.regularizer.continuation = false;
+    if (s.regularizer.weight == 0.0)
+      std::cerr << "softmanip: warning: --no-continuation has no effect: the regularizer weight is 0\n";
+  }
+  if (!(std::isfinite(o.max_stretch) && o.max_stretch > 1.0))
+    throw InputError("--max-stretch", "must be a finite number > 1, got " + format_number(o.max_stretch));
   return s;
 }
 
@@ -251,6 +272,7 @@ void stage_plot(OutputTransaction& out, const std::string& path, const IkResult&
 int run_ik(const IkOptions& o) {
   Scene scene = load_scene_file(o.scene);
   require_features(scene, o.scene);
+  check_statics_held(scene);
   const Eigen::VectorXd u0 = parse_control(o.control, o.control_given, scene);
   scene.targets = targets_from(o.goal, scene);
   const IkSettings settings = ik_settings_from(o, scene);
@@ -286,6 +308,10 @@ int run_ik(const IkOptions& o) {
   const bool regularized = settings.regularizer.weight > 0.0;
   const bool gauss_newton = settings.method == IkMethod::gauss_newton;
   const double final_O = result.history.empty() ? result.objective : result.history.back().objective;
+  const StretchExtremes stretch = principal_stretch_extremes(model, result.x);
+  const bool overstretched = stretch.max_stretch > o.max_stretch;
+  // One word for how it ended: the targets reached, a stationary best fit, or the iteration limit.
+  const std::string outcome = result.reachable ? "reached" : result.converged ? "stationary" : "iteration-limit";
 
   OutputTransaction out;
   if (!o.png.empty())
@@ -304,6 +330,12 @@ int run_ik(const IkOptions& o) {
     j["iterations"] = result.iterations;
     j["converged"] = result.converged;
     j["reachable"] = result.reachable;
+    j["outcome"] = outcome;
+    j["handle_angles_degrees"] = vector_to_json(handle_angles_degrees(result.u, model, true));
+    j["max_stretch"] = {{"value", stretch.max_stretch},
+                        {"triangle", stretch.max_triangle},
+                        {"threshold", o.max_stretch},
+                        {"exceeded", overstretched}};
     j["active_bounds"] = active_bounds_json(result.active_bounds, model);
     j["message"] = result.message;
     j["history"] = std::move(history);
@@ -338,15 +370,18 @@ int run_ik(const IkOptions& o) {
             << "final O:           " << sci(final_O) << (regularized ? " (O_targets " + sci(result.objective) + ")" : "")
             << "\n"
             << "max feature error: " << format_sci(result.max_feature_error) << "\n"
-            << "converged:         " << (result.converged ? "yes" : "no (iteration limit reached)") << "\n"
-            << "reachable:         "
-            << (result.reachable ? "yes (O_targets < tolerance " + format_number(settings.tolerance) + ")"
-                                 : "no (O_targets >= tolerance " + format_number(settings.tolerance) +
-                                       "): the best fit found is shown")
+            << "outcome:           "
+            << (result.reachable ? "targets reached (O_targets < tolerance " + format_number(settings.tolerance) + ")"
+                : result.converged
+                    ? "stationary: the targets are not reachable; best fit found (O_targets " + sci(result.objective) +
+                          " >= tolerance " + format_number(settings.tolerance) + ")"
+                    : "not converged: iteration limit reached (O_targets " + sci(result.objective) + ")")
             << "\n"
+            << "max stretch:       " << format_number(stretch.max_stretch, 4) << " (triangle " << stretch.max_triangle
+            << (overstretched ? ", above --max-stretch " + format_number(o.max_stretch) : std::string()) << ")\n"
             << "time:              " << std::fixed << std::setprecision(2) << ms << " ms\n"
             << std::defaultfloat << "final control:     " << format_vector(result.u) << "\n"
-            << "handle angles:     " << format_vector(handle_angles_degrees(result.u, model)) << " degrees\n"
+            << "handle angles:     " << handle_angles_text(result.u, model) << "\n"
             << (model.actuators.empty() ? "" : "actuators:         " + actuator_controls_text(result.u, model) + "\n")
             << "active bounds:     " << active_bounds_text(result.active_bounds, model) << "\n"
             << "rigid fit:         angle " << format_number(fit.angle * 180.0 / std::numbers::pi) << " degrees, rms "
@@ -358,6 +393,11 @@ int run_ik(const IkOptions& o) {
   if (!result.converged)
     std::cerr << "softmanip: warning: ik did not converge: " << result.message
               << " (raise --max-iterations or try another --method)\n";
+  if (overstretched)
+    std::cerr << "softmanip: warning: the body is stretched " << format_number(stretch.max_stretch, 3)
+              << " times its rest length in triangle " << stretch.max_triangle << " (max principal stretch above "
+              << "--max-stretch " << format_number(o.max_stretch)
+              << "): the answer is far outside small strains; try --regularize or closer targets\n";
   return exit_success;
 }
 
@@ -389,6 +429,7 @@ ordered_json finite_or_null(double v) { return std::isfinite(v) ? ordered_json(v
 int run_check_gradient(const CheckGradientOptions& o) {
   Scene scene = load_scene_file(o.scene);
   require_features(scene, o.scene);
+  check_statics_held(scene);
   const Eigen::VectorXd u = parse_control(o.control, o.control_given, scene);
   scene.targets = targets_from(o.goal, scene);
   const RegularizerSettings reg = regularizer_from(o.goal, scene.ik.regularizer);

@@ -123,15 +123,6 @@ bool all_finite(const Eigen::VectorXd& v) { return v.allFinite(); }
 
 namespace {
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, std::string("cannot open file: ") + std::strerror(errno));
-  std::ostringstream s;
-  s << in.rdbuf();
-  if (in.bad()) throw InputError(path, "cannot read file");
-  return s.str();
-}
-
 /// The problem part of an InputError's message ("path: problem").
 std::string problem_of(const InputError& e) {
   const std::string what = e.what();
@@ -207,7 +198,7 @@ LoadedState load_scene_or_result(const std::string& path) {
     s.kind = "scene";
     return s;
   }
-  const std::string text = read_file(path);
+  const std::string text = read_text_file(path); // the wording of every input file
   const json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
   const bool is_result = j.is_object() && j.contains("positions");
   const bool is_frames = j.is_object() && !is_result && j.contains("frames");

@@ -1,10 +1,13 @@
 // softmanip: the command-line front end of the softmanip library.
 //
-//   softmanip statics SCENE [--control u1,u2,…] [--output result.json] [--png picture.png]
-//   softmanip simulate SCENE --steps N [--timestep h] [--control …] [--output frames.json] [--png last.png]
+//   softmanip statics SCENE [--control u1,u2,…] [--load-steps N] [--tolerance T] [--max-iterations N]
+//                           [--output result.json] [--png picture.png]
+//   softmanip simulate SCENE --steps N [--timestep h] [--control … | --keyframes keys.json]
+//                            [--tolerance T] [--max-iterations N] [--output frames.json] [--png last.png]
 //   softmanip check-derivatives SCENE [--control …] [--json]
 //   softmanip render SCENE|RESULT --output picture.png|.svg
-//   softmanip ik SCENE [--targets x1,y1,…] [--method …] [--gradient …] [--regularize [W]] [--output …]
+//   softmanip ik SCENE [--targets x1,y1,…] [--method …] [--gradient …] [--regularize [W]]
+//                      [--no-continuation] [--max-stretch S] [--output …]
 //   softmanip check-gradient SCENE [--control …] [--targets …] [--regularize [W]] [--json]
 //
 // Exit statuses: 0 success; 1 a check failed; 2 bad input (scene errors, bad options, command-line
@@ -20,14 +23,17 @@
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <exception>
+#include <functional>
 #include <iostream>
 
 namespace {
 
 using namespace softmanip::cli;
 
-constexpr const char* scene_help = "scene JSON file, or the word \"default\" for the built-in 1 x 0.1 bar";
+constexpr const char* scene_help =
+    "scene JSON file, or the word \"default\" for the built-in scene (a 1 x 0.1 bar held at both ends)";
 constexpr const char* control_help =
     "handle controls u = t1x,t1y,...,tHx,tHy,theta1,...,thetaH: 3 comma-separated numbers per handle "
     "(translations, then angles in radians); default: the scene's control. Write --control=-0.1,0,... "
@@ -54,16 +60,48 @@ void add_goal_options(CLI::App* cmd, GoalOptions& goal, CLI::Option*& targets, C
 
 void print_error(const std::string& what) { std::cerr << "softmanip: error: " << what << std::endl; }
 
+/// --tolerance and --max-iterations of statics and simulate (Newton's settings).
+void add_newton_options(CLI::App* cmd, NewtonOptions& newton) {
+  const softmanip::NewtonSettings defaults{};
+  newton.tolerance = defaults.tolerance;
+  newton.max_iterations = defaults.max_iterations;
+  cmd->add_option("--tolerance", newton.tolerance,
+                  "Newton converges when |grad E| <= T times the force scale (relative, > 0)")
+      ->capture_default_str();
+  cmd->add_option("--max-iterations", newton.max_iterations, "Newton iteration limit per solve (> 0)")
+      ->capture_default_str();
+}
+
+/// Long options given in `args` that `cmd` does not know, each with a close known name:
+/// "--tolerence" -> "--tolerance".
+std::string option_suggestion(const CLI::App* cmd, const std::vector<std::string>& args) {
+  std::vector<std::string> known;
+  for (const CLI::Option* opt : cmd->get_options())
+    for (const std::string& name : opt->get_lnames()) known.push_back(name);
+  known.push_back("help");
+  for (std::size_t i = 1; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--") break;
+    if (a.rfind("--", 0) != 0 || a.size() <= 2) continue;
+    const std::string name = a.substr(2, a.find('=') == std::string::npos ? std::string::npos : a.find('=') - 2);
+    if (std::find(known.begin(), known.end(), name) != known.end()) continue;
+    const std::string best = softmanip::closest_name(name, known);
+    if (!best.empty()) return "unknown option \"--" + name + "\"; did you mean '--" + best + "'?";
+  }
+  return "";
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
   softmanip::keep_freed_memory(); // repeated solves: no page faults for recurring buffers
   softmanip::use_application_solver_settings(1); // BLAS at 1 thread, CHOLMOD's regions serial (app_solver.hpp)
-  CLI::App app{"softmanip: statics, dynamics, manipulation (inverse kinematics: move the handles so that "
-               "feature points reach targets) and derivative and gradient checks of a soft 2D neo-Hookean bar "
-               "glued to rigid handles.",
+  CLI::App app{"softmanip: statics, dynamics, manipulation (inverse kinematics: move the handles, cables and "
+               "cavities so that feature points reach targets) and derivative and gradient checks of a soft 2D "
+               "body (neo-Hookean or St. Venant-Kirchhoff finite elements) held by rigid handles.",
                "softmanip"};
   app.footer(exit_status_help);
+  app.set_version_flag("--version", "softmanip " SOFTMANIP_VERSION, "print the version and exit");
   app.require_subcommand(1);
 
   // statics --------------------------------------------------------------------------------------
@@ -78,12 +116,19 @@ int main(int argc, char** argv) {
                           "write the result JSON here (.json): positions, control, energy, converged, "
                           "iterations, gradient_norm, force_scale, message and the scene");
   cmd_statics->add_option("--png", statics.png, "draw the equilibrium here (.png or .svg)");
+  add_newton_options(cmd_statics, statics.newton);
+  cmd_statics
+      ->add_option("--load-steps", statics.load_steps,
+                   "reach the equilibrium through N equilibria at the load factors 1/N, 2/N, ..., 1 (gravity, "
+                   "loads and every control scaled), each warm-started from the one before: for large loads")
+      ->capture_default_str();
 
   // simulate -------------------------------------------------------------------------------------
   SimulateOptions simulate;
   CLI::App* cmd_simulate = app.add_subcommand(
-      "simulate", "Run N implicit-Euler steps from rest (zero velocity) under constant controls, print a "
-                  "summary, and optionally write every frame as JSON and the last frame as a picture. A "
+      "simulate", "Run N implicit-Euler steps of the body from rest (zero velocity) under constant controls "
+                  "(--control) or keyframed ones (--keyframes), print a summary, and optionally write every "
+                  "frame as JSON and the last frame as a picture. A body held by nothing falls freely. A "
                   "progress bar is shown on stderr when it is a terminal.");
   cmd_simulate->footer(exit_status_help);
   cmd_simulate->add_option("scene", simulate.scene, scene_help)->required();
@@ -95,6 +140,11 @@ int main(int argc, char** argv) {
                            "write the frames JSON here (.json): timestep, frames [{time, positions}] with "
                            "frame 0 the initial state, control and the scene");
   cmd_simulate->add_option("--png", simulate.png, "draw the last frame here (.png or .svg)");
+  cmd_simulate->add_option("--keyframes", simulate.keyframes,
+                           "time-varying controls: a JSON file [{\"time\": t, \"control\": [u...]}, ...] with "
+                           "increasing times, linearly interpolated (the first control before the first time, "
+                           "the last after the last); step k uses u(k h). Not with --control");
+  add_newton_options(cmd_simulate, simulate.newton);
 
   // check-derivatives ----------------------------------------------------------------------------
   CheckDerivativesOptions check;
@@ -103,8 +153,8 @@ int main(int argc, char** argv) {
   CLI::App* cmd_check = app.add_subcommand(
       "check-derivatives",
       "Compare the energy's gradient and Hessian with central finite differences, per term (elastic, pins, "
-      "external) and in total, at the rest state and at a randomly perturbed state (fixed seed, amplitude 1% "
-      "of the bar's size). Exits with status 1 when a check fails.");
+      "external, actuators) and in total, at the rest state and at a randomly perturbed state (fixed seed, "
+      "amplitude 1% of the body's size). Exits with status 1 when a check fails.");
   cmd_check->footer(exit_status_help);
   cmd_check->add_option("scene", check.scene, scene_help)->required();
   CLI::Option* check_control = cmd_check->add_option("--control", check.control, control_help);
@@ -157,6 +207,13 @@ int main(int argc, char** argv) {
                      "history, rigid_fit, ..., and the scene with the targets used (softmanip render reads it)");
   cmd_ik->add_option("--png", ik.png, "draw the final equilibrium with features and targets here (.png or .svg)");
   cmd_ik->add_option("--plot", ik.plot, "plot the objective per iteration here (.png or .svg, log scale)");
+  cmd_ik->add_flag("--no-continuation", ik.no_continuation,
+                   "with a regularizer: one solve of O + R at the given weight (no reduced-weight stages and no "
+                   "final stage at weight 0; the targets are then fitted, not reached)");
+  cmd_ik->add_option("--max-stretch", ik.max_stretch,
+                     "warn (stderr, and max_stretch in the JSON) when a triangle's largest principal stretch "
+                     "exceeds S (> 1)")
+      ->capture_default_str();
 
   // check-gradient -------------------------------------------------------------------------------
   CheckGradientOptions check_gradient;
@@ -190,10 +247,21 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     const bool unknown_command = app.get_subcommands().empty() && args.size() > 1 && !args[1].empty() &&
                                  args[1][0] != '-';
-    if (unknown_command)
+    std::vector<std::string> commands;
+    const CLI::App& all = app;
+    for (const CLI::App* sub : all.get_subcommands(std::function<bool(const CLI::App*)>()))
+      commands.push_back(sub->get_name());
+    const std::string suggestion = unknown_command ? softmanip::closest_name(args[1], commands) : "";
+    const std::string option_hint =
+        app.get_subcommands().empty() ? "" : option_suggestion(app.get_subcommands().front(), args);
+    if (unknown_command && !suggestion.empty())
+      print_error("command line: unknown subcommand \"" + args[1] + "\"; did you mean '" + suggestion + "'?");
+    else if (unknown_command)
       print_error("command line: unknown subcommand \"" + args[1] +
                   "\" (expected statics, simulate, check-derivatives, render, ik or "
                   "check-gradient)");
+    else if (!option_hint.empty())
+      print_error("command line: " + option_hint);
     else
       print_error(std::string("command line: ") + e.what());
     std::cerr << "Run with --help for more information." << std::endl;

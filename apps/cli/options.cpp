@@ -29,8 +29,9 @@ const char* const exit_status_help =
     "Errors are reported on stderr as \"softmanip: error: <where>: <problem>\", where <where> is a\n"
     "JSON path in the scene (\"/handles/1/box\") or a command-line option (\"--control\").";
 
-const std::vector<std::string_view> numeric_options = {"--control", "--targets",   "--timestep",
-                                                       "--step",    "--tolerance", "--max-iterations"};
+const std::vector<std::string_view> numeric_options = {"--control",        "--targets",    "--timestep",
+                                                       "--step",           "--tolerance",  "--max-iterations",
+                                                       "--load-steps",     "--max-stretch"};
 
 const char* const regularize_option = "--regularize";
 

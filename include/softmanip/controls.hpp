@@ -58,4 +58,22 @@ ControlLayout make_control_layout(const Scene& scene);
 /// The human name of entry k of u ("handle 1 angle", "cable 0 tension").
 std::string control_name(const ControlLayout& layout, int k);
 
+/// Controls prescribed at one time, for time-varying controls in dynamics.
+struct ControlKeyframe {
+  double time = 0.0;        ///< [time]
+  Eigen::VectorXd control;  ///< u at that time (the layout's length, within its bounds)
+};
+
+/// Parses keyframes from JSON text: a non-empty array [{"time": t, "control": [u…]}, …] with
+/// strictly increasing finite times and controls of the layout's length within its bounds.
+/// Throws InputError at "<source>#<JSON pointer>" ("keys.json#/2/time: …"; just `source` for
+/// malformed JSON or a document that is not an array).
+std::vector<ControlKeyframe> parse_control_keyframes(const std::string& json_text, const ControlLayout& layout,
+                                                     const std::string& source = "");
+
+/// u(t) by linear interpolation between the keyframes around t; the first keyframe's control
+/// before the first time and the last one's after the last time. `keyframes` must be non-empty and
+/// sorted (as parse_control_keyframes returns them).
+Eigen::VectorXd interpolate_keyframes(const std::vector<ControlKeyframe>& keyframes, double t);
+
 } // namespace softmanip

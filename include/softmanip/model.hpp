@@ -53,6 +53,18 @@ Model build_model(const Scene& scene);
 /// Rotation matrix R(θ), counter-clockwise for θ > 0.
 Eigen::Matrix2d rotation(double theta);
 
+/// θ wrapped to (−π, π]: the same rotation as θ (a handle's angle in u may have turned many times).
+double wrap_angle(double theta);
+
+/// The extreme principal stretches (singular values of F = Ds Dm⁻¹) over the triangles at x.
+struct StretchExtremes {
+  double max_stretch = 1.0; ///< largest σ₁ over the triangles
+  int max_triangle = -1;    ///< where (−1 without triangles)
+  double min_stretch = 1.0; ///< smallest σ₂ over the triangles (< 1: compression)
+  int min_triangle = -1;
+};
+StretchExtremes principal_stretch_extremes(const Model& model, const Eigen::VectorXd& x);
+
 /// Pin anchors stacked per pin (length 2P): p′_j(u) = c + t + R(θ)(X_j − c) on a movable handle
 /// (t, θ read from u through model.controls), p′_j = X_j on a fixed one.
 Eigen::VectorXd pin_anchors(const Model& model, const Eigen::VectorXd& u);

@@ -115,4 +115,21 @@ struct StaticsWorkspace {
 NewtonReport solve_statics(const Model& model, const Eigen::VectorXd& u, Eigen::VectorXd& x,
                            StaticsWorkspace& workspace, const NewtonSettings& settings = {});
 
+/// Statics reached in load steps, for loads too large for one Newton solve from rest.
+struct SteppedStatics {
+  /// One report per step solved; fewer than the steps asked for when step steps.size() failed.
+  std::vector<NewtonReport> steps;
+  bool converged = false; ///< every step converged (x holds the equilibrium at full load)
+  int iterations = 0;     ///< Newton iterations over all steps
+};
+
+/// Static equilibrium x*(u) under the full load, reached through `steps` ≥ 1 equilibria: step
+/// k = 1 … steps solves at the load factor s = k/steps, with the external force (gravity and
+/// loads) scaled to s·f and every control to s·u (handle moves, cable tensions, cavity
+/// pressures; u = 0 and f = 0 is the rest state), warm-started from step k − 1. One step is
+/// solve_statics. On failure x is left unchanged and the last report says why. Throws
+/// std::invalid_argument if steps < 1.
+SteppedStatics solve_statics_in_steps(const Model& model, const Eigen::VectorXd& u, Eigen::VectorXd& x,
+                                      StaticsWorkspace& workspace, int steps, const NewtonSettings& settings = {});
+
 } // namespace softmanip

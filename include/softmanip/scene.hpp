@@ -8,6 +8,7 @@
 #include "softmanip/mesh.hpp"
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -131,8 +132,32 @@ struct InputError : std::runtime_error {
 /// Throws InputError naming the JSON path on any problem.
 Scene parse_scene(const std::string& json_text);
 
-/// Loads a scene file; the name "default" gives default_scene(). Throws InputError.
+/// Loads a scene file; the name "default" gives default_scene(). Throws InputError (a missing
+/// file as read_text_file reports it).
 Scene load_scene(const std::string& path_or_default);
+
+/// The whole text of an input file (a scene, a result, keyframes). Every input file fails with
+/// the same wording, InputError(path, …): "cannot read file: no such file", "cannot read file:
+/// it is a directory", or "cannot read file: <reason>" (such as "permission denied").
+std::string read_text_file(const std::string& path);
+
+/// Edit distance between two names with adjacent transpositions ("desnity" is one edit from
+/// "density"), for "did you mean" suggestions.
+std::size_t edit_distance(const std::string& a, const std::string& b);
+/// The candidate `word` is most likely a misspelling of: the closest one when it is at most 2
+/// edits away and fewer edits than `word` has characters; "" otherwise.
+std::string closest_name(const std::string& word, const std::vector<std::string>& candidates);
+
+/// Refuses a scene whose static equilibrium is undetermined because nothing holds (part of) the
+/// body: statics, manipulation and gradient checks call it before solving; dynamics of a free
+/// body stays legal. Throws InputError("/handles", "the body is not held: add a handle (or pins)
+/// so statics has a solution…") when
+///   * no handle holds any node (whatever the gravity, loads, cables and cavities: a cable pulls
+///     only under tension and holds nothing at zero tension, a cavity acts within the body), or
+///   * a part of the mesh not connected to the rest by triangles holds no pinned node.
+/// A single pinned node is enough (pins hold in both directions; the rotation about it is
+/// settled by gravity and loads, as for a pendulum).
+void check_statics_held(const Scene& scene);
 
 /// Serializes a scene back to JSON text that parse_scene reads into an equal scene
 /// (explicit vertices/triangles, handle node lists).

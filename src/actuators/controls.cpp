@@ -4,8 +4,11 @@
 #include "softmanip/actuator.hpp"
 #include "softmanip/controls.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 namespace softmanip {
 
@@ -83,6 +86,93 @@ ControlLayout make_control_layout(const Scene& scene) {
 
 std::string control_name(const ControlLayout& layout, int k) {
   return k >= 0 && k < layout.size() ? layout.specs[k].name : "control " + std::to_string(k);
+}
+
+namespace {
+
+std::string number_text(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+} // namespace
+
+std::vector<ControlKeyframe> parse_control_keyframes(const std::string& json_text, const ControlLayout& layout,
+                                                     const std::string& source) {
+  using nlohmann::json;
+  const auto at = [&](const std::string& pointer) { return source + "#" + pointer; };
+  const std::string shape = "an array of keyframes [{\"time\": t, \"control\": [...]}, ...]";
+  json doc;
+  try {
+    doc = json::parse(json_text);
+  } catch (const json::exception& e) {
+    throw InputError(source, std::string("malformed JSON: ") + e.what());
+  }
+  if (!doc.is_array()) throw InputError(source, "expected " + shape + ", got " + doc.type_name());
+  if (doc.empty()) throw InputError(source, "expected at least one keyframe in " + shape);
+  std::string names;
+  for (const ControlSpec& spec : layout.specs) names += (names.empty() ? "" : ", ") + spec.name;
+  std::vector<ControlKeyframe> keyframes;
+  for (size_t k = 0; k < doc.size(); ++k) {
+    const std::string here = "/" + std::to_string(k);
+    const json& entry = doc[k];
+    if (!entry.is_object())
+      throw InputError(at(here), "expected a keyframe {\"time\": t, \"control\": [...]}, got " +
+                                     std::string(entry.type_name()));
+    for (const auto& [key, value] : entry.items())
+      if (key != "time" && key != "control") {
+        const std::string best = closest_name(key, {"time", "control"});
+        throw InputError(at(here + "/" + key), "unknown key '" + key + "'" +
+                                                   (best.empty() ? "; expected time and control"
+                                                                 : "; did you mean '" + best + "'?"));
+      }
+    for (const char* key : {"time", "control"})
+      if (!entry.contains(key)) throw InputError(at(here), std::string("missing key \"") + key + "\"");
+    ControlKeyframe f;
+    const json& time = entry.at("time");
+    if (!time.is_number()) throw InputError(at(here + "/time"), "expected a number, got " + std::string(time.type_name()));
+    f.time = time.get<double>();
+    if (!std::isfinite(f.time)) throw InputError(at(here + "/time"), "the time is not finite");
+    if (!keyframes.empty() && !(f.time > keyframes.back().time))
+      throw InputError(at(here + "/time"), "times must increase: " + number_text(f.time) + " follows " +
+                                               number_text(keyframes.back().time) + " (keyframe " +
+                                               std::to_string(k - 1) + ")");
+    const json& control = entry.at("control");
+    const std::string where = here + "/control";
+    if (!control.is_array())
+      throw InputError(at(where), "expected an array of " + std::to_string(layout.size()) + " numbers, got " +
+                                      std::string(control.type_name()));
+    if (static_cast<int>(control.size()) != layout.size())
+      throw InputError(at(where), "expected " + std::to_string(layout.size()) + " values (u = [" + names + "]), got " +
+                                      std::to_string(control.size()));
+    f.control.resize(layout.size());
+    for (int i = 0; i < layout.size(); ++i) {
+      const json& v = control[static_cast<size_t>(i)];
+      const std::string entry_path = where + "/" + std::to_string(i);
+      if (!v.is_number()) throw InputError(at(entry_path), "expected a number, got " + std::string(v.type_name()));
+      const double d = v.get<double>();
+      if (!std::isfinite(d)) throw InputError(at(entry_path), "not finite");
+      if (d < layout.lower[i] || d > layout.upper[i])
+        throw InputError(at(entry_path), layout.specs[static_cast<size_t>(i)].name + " = " + number_text(d) +
+                                             " lies outside its range [" + number_text(layout.lower[i]) + ", " +
+                                             number_text(layout.upper[i]) + "]");
+      f.control[i] = d;
+    }
+    keyframes.push_back(std::move(f));
+  }
+  return keyframes;
+}
+
+Eigen::VectorXd interpolate_keyframes(const std::vector<ControlKeyframe>& keyframes, double t) {
+  if (t <= keyframes.front().time) return keyframes.front().control;
+  if (t >= keyframes.back().time) return keyframes.back().control;
+  const auto next = std::upper_bound(keyframes.begin(), keyframes.end(), t,
+                                     [](double time, const ControlKeyframe& f) { return time < f.time; });
+  const ControlKeyframe& b = *next;
+  const ControlKeyframe& a = *(next - 1);
+  const double w = (t - a.time) / (b.time - a.time);
+  return (1.0 - w) * a.control + w * b.control;
 }
 
 } // namespace softmanip

@@ -54,6 +54,32 @@ Model build_model(const Scene& scene) {
   return m;
 }
 
+double wrap_angle(double theta) {
+  constexpr double pi = 3.14159265358979323846;
+  double r = std::remainder(theta, 2.0 * pi); // in [−π, π]
+  if (r <= -pi) r += 2.0 * pi;
+  return r;
+}
+
+StretchExtremes principal_stretch_extremes(const Model& model, const Eigen::VectorXd& x) {
+  StretchExtremes s;
+  for (size_t t = 0; t < model.triangles.size(); ++t) {
+    const auto& tri = model.triangles[t];
+    Eigen::Matrix2d Ds;
+    Ds.col(0) = node(x, tri[1]) - node(x, tri[0]);
+    Ds.col(1) = node(x, tri[2]) - node(x, tri[0]);
+    const Eigen::Matrix2d F = Ds * model.Dm_inv[t];
+    // Singular values of a 2×2 matrix in closed form: σ = q ± r.
+    const double e = 0.5 * (F(0, 0) + F(1, 1)), f = 0.5 * (F(0, 0) - F(1, 1));
+    const double g = 0.5 * (F(1, 0) + F(0, 1)), h = 0.5 * (F(1, 0) - F(0, 1));
+    const double q = std::hypot(e, h), r = std::hypot(f, g);
+    const double s1 = q + r, s2 = std::abs(q - r);
+    if (s.max_triangle < 0 || s1 > s.max_stretch) s.max_stretch = s1, s.max_triangle = static_cast<int>(t);
+    if (s.min_triangle < 0 || s2 < s.min_stretch) s.min_stretch = s2, s.min_triangle = static_cast<int>(t);
+  }
+  return s;
+}
+
 HessianLayout make_hessian_layout(const Model& model) {
   const int n = model.num_dofs();
   // The pattern follows from node adjacency: dofs of nodes p ≤ q that share a triangle couple as a

@@ -4,6 +4,7 @@
 #include "softmanip/material.hpp"
 #include "softmanip/scene.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <limits>
@@ -326,6 +327,58 @@ void validate_scene(const Scene& s) {
                                                       ", " + format_number(spec.range.upper) + "]");
   }
   validate_ik(s.ik);
+}
+
+void check_statics_held(const Scene& s) {
+  const std::string problem = "the body is not held: add a handle (or pins) so statics has a solution";
+  const int n = s.mesh.num_nodes();
+  std::vector<char> held(static_cast<size_t>(n), 0);
+  bool any_held = false;
+  for (const Handle& h : s.handles)
+    for (int i : h.nodes)
+      if (i >= 0 && i < n) held[static_cast<size_t>(i)] = 1, any_held = true;
+  if (!any_held) {
+    bool pulled = false;
+    for (const Cable& c : s.cables) pulled = pulled || c.has_pull;
+    std::string why;
+    if (pulled)
+      why = " (a cable with a pull point holds the body only under tension, in one direction, and not at all at "
+            "zero tension)";
+    else if (!s.cables.empty() || !s.cavities.empty())
+      why = " (cables and cavities act within the body and hold nothing)";
+    throw InputError("/handles", problem + why);
+  }
+  // The parts of the mesh joined by triangles (union-find); each needs a pinned node.
+  std::vector<int> parent(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) parent[static_cast<size_t>(i)] = i;
+  auto root = [&](int i) {
+    while (parent[static_cast<size_t>(i)] != i) {
+      int& p = parent[static_cast<size_t>(i)];
+      p = parent[static_cast<size_t>(p)]; // path halving
+      i = p;
+    }
+    return i;
+  };
+  for (const auto& t : s.mesh.triangles)
+    for (int k = 1; k < 3; ++k) {
+      const int a = root(t[0]), b = root(t[k]);
+      if (a != b) parent[static_cast<size_t>(std::max(a, b))] = std::min(a, b);
+    }
+  std::vector<char> part_held(static_cast<size_t>(n), 0);
+  std::vector<int> part_size(static_cast<size_t>(n), 0);
+  for (int i = 0; i < n; ++i) {
+    const int r = root(i);
+    ++part_size[static_cast<size_t>(r)];
+    if (held[static_cast<size_t>(i)]) part_held[static_cast<size_t>(r)] = 1;
+  }
+  // The roots are the smallest node of their part (unions keep the smaller index as root).
+  for (int i = 0; i < n; ++i)
+    if (root(i) == i && !part_held[static_cast<size_t>(i)])
+      throw InputError("/handles", "the body is not held: the part of the mesh connected to node " +
+                                       std::to_string(i) + " (" + std::to_string(part_size[static_cast<size_t>(i)]) +
+                                       " of " + std::to_string(n) +
+                                       " nodes) is on no handle; add a handle (or pins) there so statics has a "
+                                       "solution");
 }
 
 } // namespace softmanip

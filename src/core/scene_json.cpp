@@ -12,7 +12,10 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
@@ -130,34 +133,13 @@ std::string type_name(const json& j) { return j.type_name(); }
   throw InputError(path, "expected " + expected + ", got " + type_name(j));
 }
 
-/// Edit distance with adjacent transpositions ("desnity" is one edit from "density").
-size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<std::vector<size_t>> d(a.size() + 1, std::vector<size_t>(b.size() + 1));
-  for (size_t i = 0; i <= a.size(); ++i)
-    d[i][0] = i;
-  for (size_t j = 0; j <= b.size(); ++j)
-    d[0][j] = j;
-  for (size_t i = 1; i <= a.size(); ++i)
-    for (size_t j = 1; j <= b.size(); ++j) {
-      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
-        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
-    }
-  return d[a.size()][b.size()];
-}
-
 using KeyList = std::initializer_list<const char*>;
 
 /// "unknown key 'desnity'; did you mean 'density'?" or, with no close match, the allowed keys.
 std::string unknown_key_message(const std::string& key, KeyList allowed) {
-  std::string best;
-  size_t best_distance = std::numeric_limits<size_t>::max();
-  for (const char* k : allowed) {
-    const size_t d = edit_distance(key, k);
-    if (d < best_distance) best_distance = d, best = k;
-  }
+  const std::string best = closest_name(key, std::vector<std::string>(allowed.begin(), allowed.end()));
   std::string message = "unknown key '" + key + "'";
-  if (best_distance <= 2 && best_distance < key.size()) return message + "; did you mean '" + best + "'?";
+  if (!best.empty()) return message + "; did you mean '" + best + "'?";
   std::string list;
   for (const char* k : allowed)
     list += (list.empty() ? "" : ", ") + std::string(k);
@@ -338,13 +320,10 @@ std::string read_material_model(const json& j, const std::string& path) {
   const std::string name = read_string(j, path);
   if (find_material_model(name)) return name;
   std::string message = "unknown material model '" + name + "'";
-  for (const MaterialModelInfo& info : material_models()) {
-    const size_t d = edit_distance(name, info.name);
-    if (d <= 2 && d < name.size()) {
-      message += " (did you mean '" + std::string(info.name) + "'?)";
-      break;
-    }
-  }
+  std::vector<std::string> names;
+  for (const MaterialModelInfo& info : material_models()) names.emplace_back(info.name);
+  const std::string best = closest_name(name, names);
+  if (!best.empty()) message += " (did you mean '" + best + "'?)";
   throw InputError(path, message + "; expected one of: " + material_model_names());
 }
 
@@ -906,19 +885,55 @@ void write_compact(std::ostream& out, const ordered_json& j, int indent) {
 
 } // namespace
 
+size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::vector<size_t>> d(a.size() + 1, std::vector<size_t>(b.size() + 1));
+  for (size_t i = 0; i <= a.size(); ++i)
+    d[i][0] = i;
+  for (size_t j = 0; j <= b.size(); ++j)
+    d[0][j] = j;
+  for (size_t i = 1; i <= a.size(); ++i)
+    for (size_t j = 1; j <= b.size(); ++j) {
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
+        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  return d[a.size()][b.size()];
+}
+
+std::string closest_name(const std::string& word, const std::vector<std::string>& candidates) {
+  std::string best;
+  size_t best_distance = std::numeric_limits<size_t>::max();
+  for (const std::string& c : candidates) {
+    const size_t d = edit_distance(word, c);
+    if (d < best_distance) best_distance = d, best = c;
+  }
+  return best_distance <= 2 && best_distance < word.size() ? best : std::string();
+}
+
+std::string read_text_file(const std::string& path) {
+  const std::string problem = "cannot read file: ";
+  std::error_code ec;
+  const std::filesystem::file_status status = std::filesystem::status(path, ec);
+  if (status.type() == std::filesystem::file_type::not_found) throw InputError(path, problem + "no such file");
+  if (status.type() == std::filesystem::file_type::directory) throw InputError(path, problem + "it is a directory");
+  errno = 0;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    std::string reason = errno != 0 ? std::strerror(errno) : "it cannot be opened";
+    if (!reason.empty()) reason[0] = static_cast<char>(std::tolower(static_cast<unsigned char>(reason[0])));
+    throw InputError(path, problem + reason);
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw InputError(path, problem + "read error");
+  return text.str();
+}
+
 Scene parse_scene(const std::string& json_text) { return parse_scene_from(json_text, ""); }
 
 Scene load_scene(const std::string& path_or_default) {
   if (path_or_default == "default") return default_scene();
-  std::error_code ec;
-  if (std::filesystem::is_directory(path_or_default, ec))
-    throw InputError(path_or_default, "cannot read file (it is a directory)");
-  std::ifstream in(path_or_default, std::ios::binary);
-  if (!in) throw InputError(path_or_default, "cannot read file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw InputError(path_or_default, "cannot read file");
-  return parse_scene_from(text.str(), path_or_default);
+  return parse_scene_from(read_text_file(path_or_default), path_or_default);
 }
 
 std::string scene_to_json(const Scene& scene) {

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 namespace softmanip {
 
@@ -402,6 +403,32 @@ NewtonReport solve_statics(const Model& model, const Eigen::VectorXd& u, Eigen::
                            StaticsWorkspace& ws, const NewtonSettings& settings) {
   const Energy energy(model, ws.layout, u);
   return minimize_newton(energy, x, ws.solver, ws.hessian, settings);
+}
+
+SteppedStatics solve_statics_in_steps(const Model& model, const Eigen::VectorXd& u, Eigen::VectorXd& x,
+                                      StaticsWorkspace& ws, int steps, const NewtonSettings& settings) {
+  if (steps < 1) throw std::invalid_argument("solve_statics_in_steps: steps must be at least 1");
+  SteppedStatics result;
+  if (steps == 1) {
+    result.steps.push_back(solve_statics(model, u, x, ws, settings));
+    result.converged = result.steps.back().converged;
+    result.iterations = result.steps.back().iterations;
+    return result;
+  }
+  Model scaled = model; // the same layout; only the external force changes per step
+  Eigen::VectorXd y = x;
+  for (int k = 1; k <= steps; ++k) {
+    const double s = k == steps ? 1.0 : static_cast<double>(k) / steps;
+    scaled.external_force = s * model.external_force;
+    const Eigen::VectorXd uk = k == steps ? u : Eigen::VectorXd(s * u);
+    const Energy energy(scaled, ws.layout, uk);
+    result.steps.push_back(minimize_newton(energy, y, ws.solver, ws.hessian, settings));
+    result.iterations += result.steps.back().iterations;
+    if (!result.steps.back().converged) return result;
+  }
+  result.converged = true;
+  x = y;
+  return result;
 }
 
 } // namespace softmanip

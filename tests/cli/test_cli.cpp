@@ -222,7 +222,7 @@ const BadScene bad_scenes[] = {
     {"zero_timestep", R"({"timestep": 0})", "/timestep"},
     {"box_selects_no_node", R"({"handles": [{"box": [[5, 5], [6, 6]]}]})", "/handles/0/box"},
     {"feature_outside_mesh", R"({"features": [{"point": [5, 5]}], "targets": [[0, 0]]})", "/features/0/point"},
-    {"missing_file", nullptr, "bad.json"},
+    {"missing_file", nullptr, "bad.json: cannot read file: no such file"},
 };
 
 TEST_F(Cli, BadScenesAreBadInputAndWriteNothing) {
@@ -414,7 +414,7 @@ constexpr const char* one_handle_scene = R"({
 
 void expect_consistent_ik_result(const json& j) {
   for (const char* key : {"control", "positions", "objective", "max_feature_error", "iterations", "converged",
-                          "reachable", "message", "history", "history_detail", "method", "gradient", "regularizer",
+                          "reachable", "outcome", "handle_angles_degrees", "max_stretch", "message", "history", "history_detail", "method", "gradient", "regularizer",
                           "features", "targets", "rigid_fit", "time_ms", "scene"})
     ASSERT_TRUE(j.contains(key)) << key;
   expect_positions(j.at("positions"), j.at("scene").at("mesh").at("vertices").size());
@@ -440,8 +440,12 @@ TEST_F(Cli, IkReachesMovedTargets) {
   expect_consistent_ik_result(j);
   EXPECT_EQ(j.at("converged"), true) << j.at("message");
   EXPECT_EQ(j.at("reachable"), true);
+  EXPECT_EQ(j.at("outcome"), "reached");
+  EXPECT_NE(r.out.find("outcome:           targets reached"), std::string::npos) << r.out;
   EXPECT_LT(j.at("objective").get<double>(), 1e-12);
   EXPECT_LE(j.at("iterations").get<int>(), 10);
+  EXPECT_EQ(j.at("max_stretch").at("exceeded"), false);
+  EXPECT_EQ(j.at("handle_angles_degrees").size(), 2u);
   const json& history = j.at("history");
   for (std::size_t k = 1; k < history.size(); ++k)
     EXPECT_LE(history[k].get<double>(), history[k - 1].get<double>()) << "iteration " << k;
@@ -515,11 +519,15 @@ TEST_F(Cli, IkUnreachableTargetsAreNotAFailure) {
   write("one-handle.json", one_handle_scene);
   const Outcome r = run("ik one-handle.json --targets 0.1,0.5,1.7,0.5 --output result.json --png picture.png");
   ASSERT_EQ(r.status, 0) << describe(r);
-  EXPECT_NE(r.out.find("reachable:         no"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("outcome:           stationary: the targets are not reachable; best fit found"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find("converged:"), std::string::npos) << "one outcome line, not converged + reachable\n" << r.out;
   const json j = read_json("result.json");
   expect_consistent_ik_result(j);
   EXPECT_EQ(j.at("converged"), true);
   EXPECT_EQ(j.at("reachable"), false);
+  EXPECT_EQ(j.at("outcome"), "stationary");
   EXPECT_GT(j.at("objective").get<double>(), 0.1);
   EXPECT_NE(j.at("message").get<std::string>().find("not reached"), std::string::npos) << j.at("message");
   EXPECT_EQ(j.at("control").size(), 3u);
@@ -569,9 +577,10 @@ TEST_F(Cli, IkIterationLimitIsAWarning) {
                         " --method gradient-descent --max-iterations 2 --output result.json");
   ASSERT_EQ(r.status, 0) << describe(r);
   EXPECT_NE(r.err.find("softmanip: warning: ik did not converge"), std::string::npos) << r.err;
-  EXPECT_NE(r.out.find("converged:         no"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("outcome:           not converged: iteration limit reached"), std::string::npos) << r.out;
   const json j = read_json("result.json");
   EXPECT_EQ(j.at("converged"), false);
+  EXPECT_EQ(j.at("outcome"), "iteration-limit");
   EXPECT_EQ(j.at("iterations"), 2);
   EXPECT_EQ(j.at("history").size(), 3u);
 }
@@ -715,6 +724,58 @@ TEST_F(Cli, HelpForEverySubcommand) {
   }
 }
 
+TEST_F(Cli, VersionIsTheProjectVersion) {
+  const Outcome r = run("--version");
+  EXPECT_EQ(r.status, 0) << describe(r);
+  EXPECT_EQ(r.out, "softmanip " SOFTMANIP_TEST_VERSION "\n") << r.out;
+}
+
+TEST_F(Cli, MisspelledSubcommandsAndOptionsGetASuggestion) {
+  Outcome r = run("statcs default");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("softmanip: error: command line: unknown subcommand \"statcs\"; did you mean 'statics'?"),
+            std::string::npos)
+      << r.err;
+  r = run("check-gradients default");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("did you mean 'check-gradient'?"), std::string::npos) << r.err;
+  r = run("frobnicate default");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("unknown subcommand \"frobnicate\" (expected statics, simulate"), std::string::npos) << r.err;
+  r = run("statics default --tolerence 1e-3");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("unknown option \"--tolerence\"; did you mean '--tolerance'?"), std::string::npos) << r.err;
+  r = run("ik default --no-continuaton");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("did you mean '--no-continuation'?"), std::string::npos) << r.err;
+}
+
+TEST_F(Cli, OneWordingForAMissingFile) {
+  const std::string missing = "no-such.json: cannot read file: no such file";
+  for (const char* command : {"statics no-such.json", "simulate no-such.json --steps 2", "render no-such.json -o p.png",
+                              "ik no-such.json", "check-gradient no-such.json", "check-derivatives no-such.json",
+                              "simulate default --steps 2 --keyframes no-such.json"}) {
+    const Outcome r = run(command);
+    EXPECT_EQ(r.status, 2) << command << "\n" << describe(r);
+    EXPECT_NE(r.err.find("softmanip: error: " + missing), std::string::npos) << command << "\n" << r.err;
+  }
+  fs::create_directory(dir_ / "folder.json");
+  const Outcome r = run("render folder.json -o p.png");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("folder.json: cannot read file: it is a directory"), std::string::npos) << r.err;
+}
+
+TEST_F(Cli, HelpSpeaksOfTheBody) {
+  for (const char* sub : {"", "statics ", "simulate ", "check-derivatives ", "render ", "ik ", "check-gradient "}) {
+    const Outcome r = run(std::string(sub) + "--help");
+    ASSERT_EQ(r.status, 0) << sub << "\n" << describe(r);
+    EXPECT_EQ(r.out.find("the bar"), std::string::npos) << sub << "\n" << r.out;
+    EXPECT_EQ(r.out.find("bar's"), std::string::npos) << sub << "\n" << r.out;
+    EXPECT_EQ(r.out.find("neo-Hookean bar"), std::string::npos) << sub << "\n" << r.out;
+  }
+  EXPECT_NE(run("--help").out.find("body"), std::string::npos);
+}
+
 TEST_F(Cli, CommandLineErrorsAreBadInput) {
   for (const char* args : {"", "no-such-command", "statics", "statics default --no-such-option",
                            "render default", "ik", "check-gradient", "ik default --no-such-option"}) {
@@ -758,4 +819,255 @@ TEST_F(Cli, ExactPinsInStaticsIkAndGradientChecks) {
           " --method lbfgs --gradient fd-objective --output ik.json");
   ASSERT_EQ(r.status, 0) << describe(r);
   EXPECT_EQ(read_json("ik.json").at("reachable"), true);
+}
+
+// ---------------------------------------------------------------------------------------------
+// A body held by nothing
+
+namespace {
+
+/// Two triangles with a feature and no handles (an explicit mesh gets none by default).
+constexpr const char* unheld_scene = R"({
+  "mesh": {"vertices": [[0, 0], [1, 0], [1, 1], [0, 1]], "triangles": [[0, 1, 2], [0, 2, 3]]},
+  "features": [{"node": 2}]
+})";
+
+} // namespace
+
+TEST_F(Cli, ABodyHeldByNothingFailsBeforeSolving) {
+  write("free.json", unheld_scene);
+  const std::string message =
+      "softmanip: error: /handles: the body is not held: add a handle (or pins) so statics has a solution";
+  for (const char* command : {"statics free.json --output result.json --png picture.png",
+                              "ik free.json --targets 1.1,1 --output result.json --png picture.png --plot plot.png",
+                              "check-gradient free.json --targets 1.1,1 --json"}) {
+    const Outcome r = run(command);
+    EXPECT_EQ(r.status, 2) << command << "\n" << describe(r);
+    EXPECT_NE(r.err.find(message), std::string::npos) << command << "\n" << r.err;
+    EXPECT_EQ(r.err.find("Newton"), std::string::npos) << "nothing was solved\n" << r.err;
+    EXPECT_TRUE(r.out.empty()) << command << "\n" << r.out;
+    EXPECT_EQ(files_except("free.json").size(), 0u) << command;
+  }
+  // A part of the mesh held by nothing: a second square beside the held one.
+  write("half.json", R"({
+    "mesh": {"vertices": [[0,0],[1,0],[1,1],[0,1],[2,0],[3,0],[3,1],[2,1]],
+             "triangles": [[0,1,2],[0,2,3],[4,5,6],[4,6,7]]},
+    "handles": [{"nodes": [0, 1]}]})");
+  Outcome r = run("statics half.json");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("/handles: the body is not held: the part of the mesh connected to node 4"), std::string::npos)
+      << r.err;
+  // Only cables: they pull in one direction only, under tension.
+  write("cable-only.json", R"({
+    "handles": [],
+    "cables": [{"points": [{"node": 40}, {"node": 46}], "pull": [0.5, 1.0]}],
+    "control": [2]})");
+  r = run("statics cable-only.json");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("the body is not held: add a handle (or pins) so statics has a solution (a cable with a pull "
+                       "point holds the body only under tension"),
+            std::string::npos)
+      << r.err;
+  // Dynamics of a free body is legal: it falls.
+  r = run("simulate free.json --steps 3 --output frames.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  const json frames = read_json("frames.json").at("frames");
+  EXPECT_LT(frames[3].at("positions")[0][1].get<double>(), 0.0);
+  // One pinned node holds the body (gravity settles the rotation about it).
+  write("pendulum.json", R"({
+    "mesh": {"vertices": [[0, 0], [1, 0], [1, 1], [0, 1]], "triangles": [[0, 1, 2], [0, 2, 3]]},
+    "handles": [{"nodes": [3]}]})");
+  r = run("statics pendulum.json");
+  EXPECT_EQ(r.status, 0) << describe(r);
+}
+
+// ---------------------------------------------------------------------------------------------
+// IK answers: wrapped angles, stretch warnings, continuation
+
+TEST_F(Cli, IkReportsWrappedAnglesAndWarnsOfLargeStretch) {
+  // The issue's case: targets far outside the bar's reach stretch it many times over.
+  const Outcome r = run("ik default --targets 5,5,0.5,0.25 --output result.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  const json j = read_json("result.json");
+  expect_consistent_ik_result(j);
+  const json& angles = j.at("handle_angles_degrees");
+  ASSERT_EQ(angles.size(), 2u);
+  for (std::size_t h = 0; h < 2; ++h) {
+    const double wrapped = angles[h].get<double>();
+    EXPECT_GT(wrapped, -180.0);
+    EXPECT_LE(wrapped, 180.0);
+    const double raw = j.at("control")[4 + h].get<double>();
+    EXPECT_NEAR(std::remainder(raw * 180.0 / std::numbers::pi - wrapped, 360.0), 0.0, 1e-6) << "the same rotation";
+  }
+  const json& stretch = j.at("max_stretch");
+  EXPECT_GT(stretch.at("value").get<double>(), 3.0);
+  EXPECT_EQ(stretch.at("threshold").get<double>(), 3.0);
+  EXPECT_EQ(stretch.at("exceeded"), true);
+  EXPECT_NE(r.err.find("softmanip: warning: the body is stretched"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--max-stretch 3"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("max stretch:"), std::string::npos) << r.out;
+
+  // A threshold above the stretch: no warning.
+  const double value = stretch.at("value").get<double>();
+  const Outcome quiet = run("ik default --targets 5,5,0.5,0.25 --max-stretch " + std::to_string(2 * value));
+  ASSERT_EQ(quiet.status, 0) << describe(quiet);
+  EXPECT_EQ(quiet.err.find("stretched"), std::string::npos) << quiet.err;
+  for (const char* bad : {"1", "0.5", "-2", "abc"}) {
+    const Outcome b = run(std::string("ik default --max-stretch ") + bad + " --output result2.json");
+    EXPECT_EQ(b.status, 2) << bad << "\n" << describe(b);
+    EXPECT_FALSE(exists("result2.json"));
+  }
+}
+
+TEST_F(Cli, IkAnglesOfAFullTurnAreShownWrapped) {
+  // Start beyond a full turn: the text shows the wrapped angle and the raw one.
+  const Outcome r = run(std::string("ik default --targets ") + reachable_targets +
+                        " --control=0,0,0,0,6.5,-6.5 --output result.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  const json j = read_json("result.json");
+  for (std::size_t h = 0; h < 2; ++h) {
+    const double raw = j.at("control")[4 + h].get<double>() * 180.0 / std::numbers::pi;
+    const double wrapped = j.at("handle_angles_degrees")[h].get<double>();
+    EXPECT_GT(std::abs(raw), 180.0);
+    EXPECT_LE(std::abs(wrapped), 180.0);
+  }
+  EXPECT_NE(r.out.find("wrapped to (-180, 180]; the control holds"), std::string::npos) << r.out;
+}
+
+TEST_F(Cli, IkNoContinuationSolvesOnceAtTheGivenWeight) {
+  const Outcome r = run(std::string("ik default --targets ") + vertical_targets +
+                        " --regularize 0.5 --no-continuation --output result.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  const json j = read_json("result.json");
+  expect_consistent_ik_result(j);
+  EXPECT_EQ(j.at("regularizer").at("continuation"), false);
+  EXPECT_EQ(j.at("scene").at("ik").at("regularizer").at("continuation"), false);
+  for (const json& it : j.at("history_detail")) EXPECT_EQ(it.at("weight").get<double>(), 0.5);
+  EXPECT_NE(r.out.find("regularizer:       rigidity, weight 0.5\n"), std::string::npos) << r.out;
+  // With continuation (the default) the last stage runs at weight 0.
+  const Outcome c = run(std::string("ik default --targets ") + vertical_targets + " --regularize 0.5 --output c.json");
+  ASSERT_EQ(c.status, 0) << describe(c);
+  EXPECT_EQ(read_json("c.json").at("history_detail").back().at("weight").get<double>(), 0.0);
+  // Without a regularizer the flag does nothing, and says so.
+  const Outcome n = run(std::string("ik default --targets ") + reachable_targets + " --no-continuation");
+  ASSERT_EQ(n.status, 0) << describe(n);
+  EXPECT_NE(n.err.find("--no-continuation has no effect"), std::string::npos) << n.err;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Newton settings and load steps
+
+TEST_F(Cli, StaticsAndSimulateTakeNewtonSettings) {
+  Outcome r = run("statics default --tolerance 1e-4 --max-iterations 50 --output loose.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  const json loose = read_json("loose.json");
+  EXPECT_EQ(loose.at("tolerance").get<double>(), 1e-4);
+  EXPECT_EQ(loose.at("max_iterations").get<int>(), 50);
+  r = run("statics default --output tight.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  const json tight = read_json("tight.json");
+  EXPECT_EQ(tight.at("tolerance").get<double>(), 1e-9);
+  EXPECT_LT(loose.at("iterations").get<int>(), tight.at("iterations").get<int>());
+  // One Newton iteration cannot reach the default tolerance: a solve failure, nothing written.
+  r = run("statics default --max-iterations 1 --output result.json");
+  EXPECT_EQ(r.status, 3) << describe(r);
+  EXPECT_NE(r.err.find("softmanip: error: statics:"), std::string::npos) << r.err;
+  EXPECT_FALSE(exists("result.json"));
+  r = run("simulate default --steps 2 --max-iterations 1 --output frames.json");
+  EXPECT_EQ(r.status, 3) << describe(r);
+  EXPECT_NE(r.err.find("softmanip: error: step 1:"), std::string::npos) << r.err;
+  r = run("simulate default --steps 2 --tolerance 1e-6 --output frames.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_EQ(read_json("frames.json").at("tolerance").get<double>(), 1e-6);
+  for (const char* name : {"frames.json", "loose.json", "tight.json"}) fs::remove(dir_ / name);
+  for (const char* command : {"statics default --tolerance 0", "statics default --tolerance -1e-3",
+                              "statics default --max-iterations 0", "simulate default --steps 2 --tolerance 0",
+                              "simulate default --steps 2 --max-iterations -3", "statics default --load-steps 0",
+                              "statics default --load-steps -2"}) {
+    const Outcome b = run(std::string(command) + " --output out.json");
+    EXPECT_EQ(b.status, 2) << command << "\n" << describe(b);
+    EXPECT_NE(b.err.find("softmanip: error: --"), std::string::npos) << command << "\n" << b.err;
+    EXPECT_TRUE(files_except().empty()) << command;
+  }
+}
+
+TEST_F(Cli, StaticsLoadSteps) {
+  Outcome r = run("statics default --control=0.05,0,-0.05,0,0.4,-0.4 --output one.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  r = run("statics default --control=0.05,0,-0.05,0,0.4,-0.4 --load-steps 4 --output four.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(r.out.find("in 4 load steps"), std::string::npos) << r.out;
+  const json one = read_json("one.json"), four = read_json("four.json");
+  EXPECT_EQ(four.at("load_steps"), 4);
+  ASSERT_EQ(four.at("load_step_iterations").size(), 4u);
+  int total = 0;
+  for (const json& k : four.at("load_step_iterations")) total += k.get<int>();
+  EXPECT_EQ(four.at("iterations").get<int>(), total);
+  EXPECT_EQ(one.at("load_steps"), 1);
+  for (std::size_t i = 0; i < 90; ++i)
+    for (std::size_t k = 0; k < 2; ++k)
+      EXPECT_NEAR(four["positions"][i][k].get<double>(), one["positions"][i][k].get<double>(), 1e-7);
+  // A failure names its load step.
+  write("overload.json", R"({"loads": [{"node": 45, "force": [0, -1e12]}]})");
+  r = run("statics overload.json --load-steps 3 --max-iterations 30 --output result.json");
+  EXPECT_EQ(r.status, 3) << describe(r);
+  EXPECT_NE(r.err.find("softmanip: error: statics, load step 1 of 3 (load factor 0.333333):"), std::string::npos)
+      << r.err;
+  EXPECT_FALSE(exists("result.json"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Keyframed controls
+
+TEST_F(Cli, SimulateFollowsKeyframedControls) {
+  write("keys.json", R"([{"time": 0, "control": [0, 0, 0, 0, 0, 0]},
+                         {"time": 0.04, "control": [0, 0, 0.1, 0, 0, 0.4]}])");
+  const Outcome r = run("simulate default --steps 6 --keyframes keys.json --output frames.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(r.out.find("2 keyframes from keys.json"), std::string::npos) << r.out;
+  const json j = read_json("frames.json");
+  const json& frames = j.at("frames");
+  ASSERT_EQ(frames.size(), 7u);
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const double expected = std::min(1.0, 0.01 * static_cast<double>(k) / 0.04);
+    EXPECT_NEAR(frames[k].at("control")[2].get<double>(), 0.1 * expected, 1e-12) << "frame " << k;
+    EXPECT_NEAR(frames[k].at("control")[5].get<double>(), 0.4 * expected, 1e-12) << "frame " << k;
+  }
+  EXPECT_EQ(j.at("control"), frames[6].at("control")) << "the last frame's control, for render";
+  ASSERT_EQ(j.at("keyframes").size(), 2u);
+  // The right end follows its handle: moved right by about 0.1 at the end.
+  EXPECT_GT(frames[6].at("positions")[88][0].get<double>(), 1.05);
+  EXPECT_LT(frames[1].at("positions")[88][0].get<double>(), 1.05);
+}
+
+TEST_F(Cli, BadKeyframesNameTheirJsonPath) {
+  write("cable.json", R"({"cables": [{"points": [{"node": 40}, {"node": 46}], "tension_range": [0, 5]}]})");
+  struct Case {
+    const char* scene;
+    const char* keys;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"default", R"([{"time": 0.1, "control": [0, 0, 0, 0, 0, 0]}, {"time": 0.05, "control": [0, 0, 0, 0, 0, 0]}])",
+       "keys.json#/1/time: times must increase: 0.05 follows 0.1 (keyframe 0)"},
+      {"default", R"([{"time": 0, "control": [0, 0, 0, 0]}])",
+       "keys.json#/0/control: expected 6 values (u = [handle 0 x, handle 0 y, handle 1 x, handle 1 y, handle 0 "
+       "angle, handle 1 angle]), got 4"},
+      {"cable.json", R"([{"time": 0, "control": [0, 0, 0, 0, 0, 0, 1]}, {"time": 1, "control": [0, 0, 0, 0, 0, 0, 9]}])",
+       "keys.json#/1/control/6: cable 0 tension = 9 lies outside its range [0, 5]"},
+      {"default", R"([{"time": 0, "contrl": [0, 0, 0, 0, 0, 0]}])", "keys.json#/0/contrl: unknown key 'contrl'"},
+      {"default", R"({"time": 0})", "keys.json: expected an array of keyframes"},
+      {"default", R"([{"time": 0, "control": [0, 0, 0, 0, 0, 0]},)", "keys.json: malformed JSON"},
+  };
+  for (const Case& c : cases) {
+    write("keys.json", c.keys);
+    const Outcome r = run(std::string("simulate ") + c.scene + " --steps 2 --keyframes keys.json --output frames.json");
+    EXPECT_EQ(r.status, 2) << c.keys << "\n" << describe(r);
+    EXPECT_NE(r.err.find(std::string("softmanip: error: ") + c.message), std::string::npos) << c.keys << "\n" << r.err;
+    EXPECT_FALSE(exists("frames.json")) << c.keys;
+  }
+  write("keys.json", R"([{"time": 0, "control": [0, 0, 0, 0, 0, 0]}])");
+  const Outcome both = run("simulate default --steps 2 --keyframes keys.json --control=0,0,0,0,0,0");
+  EXPECT_EQ(both.status, 2) << describe(both);
+  EXPECT_NE(both.err.find("softmanip: error: --keyframes: give either --control"), std::string::npos) << both.err;
 }

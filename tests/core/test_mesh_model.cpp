@@ -142,3 +142,47 @@ TEST(Memory, AllocatorSettingIsAcceptedOnGlibc) {
   EXPECT_FALSE(softmanip::keep_freed_memory());
 #endif
 }
+
+TEST(Angles, WrapToTheHalfOpenTurnAroundZero) {
+  const double pi = std::numbers::pi;
+  EXPECT_EQ(wrap_angle(0.0), 0.0);
+  EXPECT_NEAR(wrap_angle(0.3), 0.3, 1e-15);
+  EXPECT_NEAR(wrap_angle(-0.3), -0.3, 1e-15);
+  EXPECT_NEAR(wrap_angle(2 * pi + 0.3), 0.3, 1e-14);
+  EXPECT_NEAR(wrap_angle(-7 * pi + 0.1), -pi + 0.1, 1e-13);
+  EXPECT_NEAR(wrap_angle(pi), pi, 1e-15) << "+180 degrees stays";
+  EXPECT_NEAR(wrap_angle(-pi), pi, 1e-15) << "-180 degrees becomes +180";
+  EXPECT_NEAR(wrap_angle(3 * pi), pi, 1e-14);
+  // The angles: 2988 and -7408 degrees.
+  EXPECT_NEAR(wrap_angle(2988.0 * pi / 180) * 180 / pi, 108.0, 1e-9);
+  EXPECT_NEAR(wrap_angle(-7408.0 * pi / 180) * 180 / pi, 152.0, 1e-9);
+  for (double theta = -20.0; theta < 20.0; theta += 0.37) {
+    const double w = wrap_angle(theta);
+    EXPECT_GT(w, -pi);
+    EXPECT_LE(w, pi);
+    EXPECT_NEAR(std::cos(w), std::cos(theta), 1e-12);
+    EXPECT_NEAR(std::sin(w), std::sin(theta), 1e-12);
+  }
+}
+
+TEST(Stretch, PrincipalStretchesOfAffineDeformations) {
+  const Scene scene = default_scene();
+  const Model model = build_model(scene);
+  StretchExtremes s = principal_stretch_extremes(model, model.rest);
+  EXPECT_NEAR(s.max_stretch, 1.0, 1e-12);
+  EXPECT_NEAR(s.min_stretch, 1.0, 1e-12);
+  // x = R diag(3, 0.5) X: every triangle has stretches 3 and 0.5, whatever the rotation.
+  Eigen::Matrix2d F = rotation(2.0) * Eigen::Vector2d(3.0, 0.5).asDiagonal();
+  Eigen::VectorXd x = model.rest;
+  for (int i = 0; i < model.num_nodes; ++i) node(x, i) = F * node(model.rest, i);
+  s = principal_stretch_extremes(model, x);
+  EXPECT_NEAR(s.max_stretch, 3.0, 1e-12);
+  EXPECT_NEAR(s.min_stretch, 0.5, 1e-12);
+  // One node pulled far away: the largest stretch is in a triangle holding it.
+  node(x, 45) += Eigen::Vector2d(0.0, 5.0);
+  s = principal_stretch_extremes(model, x);
+  EXPECT_GT(s.max_stretch, 10.0);
+  ASSERT_GE(s.max_triangle, 0);
+  const auto& t = model.triangles[static_cast<size_t>(s.max_triangle)];
+  EXPECT_TRUE(t[0] == 45 || t[1] == 45 || t[2] == 45);
+}

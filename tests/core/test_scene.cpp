@@ -663,9 +663,170 @@ TEST(LoadScene, MissingFile) {
     ADD_FAILURE() << "no InputError";
   } catch (const InputError& e) {
     EXPECT_EQ(e.path, path);
-    EXPECT_EQ(std::string(e.what()), path + ": cannot read file");
+    EXPECT_EQ(std::string(e.what()), path + ": cannot read file: no such file");
   }
-  EXPECT_THROW(load_scene(std::string(SOFTMANIP_SOURCE_DIR) + "/scenes"), InputError); // a directory
+  const std::string directory = std::string(SOFTMANIP_SOURCE_DIR) + "/scenes";
+  try {
+    load_scene(directory);
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), directory + ": cannot read file: it is a directory");
+  }
+  // Every input file fails with the same words.
+  try {
+    read_text_file(path);
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": cannot read file: no such file");
+  }
+}
+
+TEST(Names, ClosestNameSuggestsLikelyMisspellingsOnly) {
+  EXPECT_EQ(edit_distance("desnity", "density"), 1u);
+  EXPECT_EQ(edit_distance("statcs", "statics"), 1u);
+  const std::vector<std::string> commands = {"statics", "simulate", "check-derivatives", "render", "ik",
+                                             "check-gradient"};
+  EXPECT_EQ(closest_name("statcs", commands), "statics");
+  EXPECT_EQ(closest_name("simulte", commands), "simulate");
+  EXPECT_EQ(closest_name("rendr", commands), "render");
+  EXPECT_EQ(closest_name("check-gradients", commands), "check-gradient");
+  EXPECT_EQ(closest_name("frobnicate", commands), "");
+  EXPECT_EQ(closest_name("k", commands), "") << "one letter is no basis for a guess";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Is the body held? (check_statics_held)
+
+namespace {
+
+/// Expects check_statics_held to throw at /handles with all of `needles` in the message.
+void expect_not_held(const Scene& s, std::initializer_list<std::string> needles) {
+  try {
+    check_statics_held(s);
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.path, "/handles");
+    const std::string what = e.what();
+    for (const std::string& needle : needles)
+      EXPECT_NE(what.find(needle), std::string::npos) << "'" << needle << "' not in: " << what;
+  }
+}
+
+} // namespace
+
+TEST(StaticsHeld, ABodyWithoutHandlesIsNotHeld) {
+  const std::string problem = "the body is not held: add a handle (or pins) so statics has a solution";
+  EXPECT_NO_THROW(check_statics_held(default_scene()));
+  Scene s = parse_scene(R"({"mesh": {"vertices": [[0,0],[1,0],[1,1],[0,1]], "triangles": [[0,1,2],[0,2,3]]}})");
+  ASSERT_TRUE(s.handles.empty());
+  expect_not_held(s, {problem});
+  // Without gravity too: the equilibrium is then only determined up to a rigid motion.
+  s.gravity.setZero();
+  expect_not_held(s, {problem});
+  // One pinned node holds it (the rotation about it is settled by gravity, like a pendulum's).
+  s.handles.push_back(Handle{{0}, node(s.mesh.rest, 0)});
+  EXPECT_NO_THROW(check_statics_held(s));
+}
+
+TEST(StaticsHeld, CablesPullOnlyUnderTensionAndHoldNothing) {
+  Scene s = default_scene();
+  s.handles.clear();
+  Cable c;
+  Feature a, b;
+  a.nodes = {40, 40, 40};
+  b.nodes = {46, 46, 46};
+  c.points = {a, b};
+  c.has_pull = true;
+  c.pull = Eigen::Vector2d(0.5, 1.0);
+  s.cables.push_back(c);
+  s.control = Eigen::VectorXd::Constant(1, 5.0);
+  validate_scene(s);
+  expect_not_held(s, {"the body is not held", "only under tension"});
+  s.cables[0].has_pull = false;
+  expect_not_held(s, {"the body is not held", "act within the body"});
+}
+
+TEST(StaticsHeld, EveryPartOfTheMeshNeedsAHandle) {
+  // Two separate squares; a handle on the first only.
+  Scene s = parse_scene(R"({"mesh": {"vertices": [[0,0],[1,0],[1,1],[0,1],[2,0],[3,0],[3,1],[2,1]],
+                                     "triangles": [[0,1,2],[0,2,3],[4,5,6],[4,6,7]]},
+                            "handles": [{"nodes": [0, 1]}]})");
+  expect_not_held(s, {"the body is not held", "connected to node 4 (4 of 8 nodes)", "add a handle (or pins)"});
+  s.handles.push_back(Handle{{6}, node(s.mesh.rest, 6)});
+  s.control = Eigen::VectorXd::Zero(s.num_controls());
+  EXPECT_NO_THROW(check_statics_held(s));
+}
+
+TEST(StaticsHeld, TheSceneFilesAreHeld) {
+  for (const char* name : {"default.json", "tip-load.json", "three-handles.json", "cable-finger.json",
+                           "pneumatic-actuator.json", "cable-cavity.json", "ring.json"})
+    EXPECT_NO_THROW(check_statics_held(load_scene(scene_file(name)))) << name;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Keyframed controls (parse_control_keyframes, interpolate_keyframes)
+
+namespace {
+
+void expect_keyframe_error(const std::string& text, const std::string& path, const std::string& needle) {
+  SCOPED_TRACE(text);
+  const ControlLayout layout = make_control_layout(default_scene());
+  try {
+    parse_control_keyframes(text, layout, "keys.json");
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.path, path) << e.what();
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
+}
+
+} // namespace
+
+TEST(Keyframes, ParseAndInterpolateLinearly) {
+  const ControlLayout layout = make_control_layout(default_scene());
+  const auto keys = parse_control_keyframes(R"([{"time": 0, "control": [0, 0, 0, 0, 0, 0]},
+                                               {"time": 1, "control": [0.2, 0, 0, 0, 0, 1]},
+                                               {"control": [0.2, 0, 0, 0.4, 0, 1], "time": 3}])",
+                                            layout, "keys.json");
+  ASSERT_EQ(keys.size(), 3u);
+  EXPECT_EQ(keys[2].time, 3.0);
+  const Eigen::VectorXd mid = interpolate_keyframes(keys, 0.25);
+  EXPECT_NEAR(mid[0], 0.05, 1e-15);
+  EXPECT_NEAR(mid[5], 0.25, 1e-15);
+  EXPECT_NEAR(interpolate_keyframes(keys, 2.0)[3], 0.2, 1e-15);
+  EXPECT_EQ(interpolate_keyframes(keys, -1.0), keys[0].control) << "held before the first keyframe";
+  EXPECT_EQ(interpolate_keyframes(keys, 10.0), keys[2].control) << "held after the last";
+  EXPECT_EQ(interpolate_keyframes(keys, 1.0), keys[1].control);
+}
+
+TEST(Keyframes, ErrorsNameTheFileAndTheJsonPath) {
+  const std::string zero = "[0, 0, 0, 0, 0, 0]";
+  expect_keyframe_error("[{\"time\": 0,", "keys.json", "malformed JSON");
+  expect_keyframe_error(R"({"time": 0})", "keys.json", "expected an array of keyframes");
+  expect_keyframe_error("[]", "keys.json", "at least one keyframe");
+  expect_keyframe_error("[{\"time\": 1, \"control\": " + zero + "}, {\"time\": 0.5, \"control\": " + zero + "}]",
+                        "keys.json#/1/time", "times must increase: 0.5 follows 1");
+  expect_keyframe_error("[{\"time\": 1, \"control\": " + zero + "}, {\"time\": 1, \"control\": " + zero + "}]",
+                        "keys.json#/1/time", "times must increase");
+  expect_keyframe_error(R"([{"time": 0, "control": [0, 0, 0]}])", "keys.json#/0/control",
+                        "expected 6 values (u = [handle 0 x, handle 0 y, handle 1 x, handle 1 y, handle 0 angle, "
+                        "handle 1 angle]), got 3");
+  expect_keyframe_error(R"([{"time": 0, "control": [0, 0, "a", 0, 0, 0]}])", "keys.json#/0/control/2",
+                        "expected a number");
+  expect_keyframe_error(R"([{"time": "0", "control": [0, 0, 0, 0, 0, 0]}])", "keys.json#/0/time", "expected a number");
+  expect_keyframe_error(R"([{"time": 0}])", "keys.json#/0", "missing key \"control\"");
+  expect_keyframe_error(R"([{"tme": 0, "control": [0, 0, 0, 0, 0, 0]}])", "keys.json#/0/tme", "did you mean 'time'?");
+  expect_keyframe_error(R"([3])", "keys.json#/0", "expected a keyframe");
+  // Bounds: a cable's tension in [0, 5].
+  Scene s = parse_scene(R"({"cables": [{"points": [{"node": 40}, {"node": 46}], "tension_range": [0, 5]}]})");
+  try {
+    parse_control_keyframes(R"([{"time": 0, "control": [0, 0, 0, 0, 0, 0, 7]}])", make_control_layout(s), "k.json");
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.path, "k.json#/0/control/6");
+    EXPECT_NE(std::string(e.what()).find("cable 0 tension = 7 lies outside its range [0, 5]"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(LoadScene, MalformedFileIsReportedAtTheFileName) {
