@@ -310,6 +310,7 @@ int run_ik(const IkOptions& o) {
   const double final_O = result.history.empty() ? result.objective : result.history.back().objective;
   const StretchExtremes stretch = principal_stretch_extremes(model, result.x);
   const bool overstretched = stretch.max_stretch > o.max_stretch;
+  const bool single_solve = regularized && !settings.regularizer.continuation;
   // One word for how it ended: the targets reached, a stationary best fit, or the iteration limit.
   const std::string outcome = result.reachable ? "reached" : result.converged ? "stationary" : "iteration-limit";
 
@@ -372,6 +373,10 @@ int run_ik(const IkOptions& o) {
             << "max feature error: " << format_sci(result.max_feature_error) << "\n"
             << "outcome:           "
             << (result.reachable ? "targets reached (O_targets < tolerance " + format_number(settings.tolerance) + ")"
+                : result.converged && single_solve
+                    ? "stationary: best fit of O + R at weight " + format_number(settings.regularizer.weight) +
+                          " (--no-continuation: the targets are fitted, not reached; O_targets " +
+                          sci(result.objective) + ")"
                 : result.converged
                     ? "stationary: the targets are not reachable; best fit found (O_targets " + sci(result.objective) +
                           " >= tolerance " + format_number(settings.tolerance) + ")"
@@ -397,7 +402,8 @@ int run_ik(const IkOptions& o) {
     std::cerr << "softmanip: warning: the body is stretched " << format_number(stretch.max_stretch, 3)
               << " times its rest length in triangle " << stretch.max_triangle << " (max principal stretch above "
               << "--max-stretch " << format_number(o.max_stretch)
-              << "): the answer is far outside small strains; try --regularize or closer targets\n";
+              << "): the answer is far outside small strains; try "
+              << (regularized ? "a larger --regularize weight" : "--regularize") << " or closer targets\n";
   return exit_success;
 }
 

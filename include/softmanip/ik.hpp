@@ -136,6 +136,7 @@ struct IkState {
   double weight = 0.0;           ///< regularizer weight of the current stage
   int stage = 0;                 ///< continuation stage (0 = the given weight)
   double damping = 1e-3;         ///< LM damping λ (relative to the diagonal of JᵀJ)
+  double damping_growth = 2.0;   ///< factor of λ on the next rejected step (doubles per rejection)
   double objective = 0.0;
   std::vector<IkIteration> history;
   // L-BFGS memory: pairs (s_k, y_k) and the last gradient.

@@ -149,7 +149,9 @@ void iterate_gauss_newton(const Model& model, const IkTargets& goal, const IkSet
     for (Eigen::Index i = 0; i < A.rows(); ++i) Ad(i, i) += st.damping * std::max(A(i, i), diag_floor);
     // The step within the box: the free controls' step, projected (du = P(u + du) − u).
     const Eigen::VectorXd du_free = solve_free(Ad, b, active);
-    const Eigen::VectorXd du = box.project(st.eq.u + du_free) - st.eq.u;
+    const Eigen::VectorXd u_step = st.eq.u + du_free;
+    const bool clipped = (u_step.array() < box.lower.array()).any() || (u_step.array() > box.upper.array()).any();
+    const Eigen::VectorXd du = clipped ? Eigen::VectorXd(box.project(u_step) - st.eq.u) : du_free;
     // The decrease the Gauss–Newton model ½‖r + J du‖² promises. When even that is below the
     // stationarity threshold, no trial can show a decrease above round-off: the stage is
     // stationary, and trying would only grow the damping solve after solve (measured on the 10k
@@ -158,7 +160,8 @@ void iterate_gauss_newton(const Model& model, const IkTargets& goal, const IkSet
     if (!(predicted > stationary_decrease(s, st) * O0)) {
       // A step cut short by the bounds can promise nothing while a shorter one, closer to the
       // free gradient, still descends: damp more before calling the stage stationary.
-      if (du != du_free && st.damping * 10.0 <= kMaxDamping) {
+      // (Only when the bounds did cut it: u + du − u differs from du by round-off alone.)
+      if (clipped && st.damping * 10.0 <= kMaxDamping) {
         st.damping *= 10.0;
         continue;
       }
@@ -170,17 +173,27 @@ void iterate_gauss_newton(const Model& model, const IkTargets& goal, const IkSet
     const Eigen::VectorXd x_predicted = st.eq.x + dxdu * du;
     Trial t = try_controls(model, goal, s, st, st.eq.u + du, newton, it, &x_predicted);
     if (t.objective < O0) {
+      // The damping follows the gain ratio ρ = actual / predicted decrease (Nielsen's update):
+      // a step the model predicted well (ρ near 1) shrinks λ up to 3 times, a poorly predicted one
+      // (ρ near 0) raises it. Dividing by 3 on every decrease instead makes the next, longer step
+      // fail whenever the model is poor, and λ zig-zags (×10 on the rejection, ÷3 on the next
+      // success) at two statics solves per iteration.
+      const double rho = (O0 - t.objective) / predicted;
       accept(st, std::move(t), it);
-      st.damping = std::max(st.damping / 3.0, 1e-12);
+      const double factor = std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
+      st.damping = std::clamp(st.damping * factor, 1e-12, kMaxDamping);
+      st.damping_growth = 2.0;
       it.damping = st.damping;
       if (st.objective >= O0 * (1.0 - stationary_decrease(s, st)))
         finish_stage(model, goal, s, st, true, "stationary: the objective stopped decreasing");
       return;
     }
-    st.damping *= 10.0;
+    st.damping *= st.damping_growth;
+    st.damping_growth *= 2.0;
   }
   it.damping = st.damping;
   st.damping = 1e-3;
+  st.damping_growth = 2.0;
   finish_stage(model, goal, s, st, true, "stationary: no damped Gauss-Newton step decreases the objective");
 }
 

@@ -1071,3 +1071,26 @@ TEST_F(Cli, BadKeyframesNameTheirJsonPath) {
   EXPECT_EQ(both.status, 2) << describe(both);
   EXPECT_NE(both.err.find("softmanip: error: --keyframes: give either --control"), std::string::npos) << both.err;
 }
+
+// ---------------------------------------------------------------------------------------------
+// Gauss-Newton on the ring: the damping follows the gain ratio instead of zig-zagging
+
+TEST_F(Cli, IkOnTheRingDoesNotZigZag) {
+  const std::string ring = "'" SOFTMANIP_SOURCE_DIR "/scenes/ring.json'";
+  // Measured with the former ÷3 / ×10 damping rule: 56 iterations with --regularize and 49
+  // without, both stalling at O ≈ 7e-4 and 4e-3 ("not reachable"); with the gain ratio 32 and 13.
+  Outcome r = run("ik " + ring + " --regularize --output regularized.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  json j = read_json("regularized.json");
+  EXPECT_EQ(j.at("outcome"), "reached") << j.at("message");
+  EXPECT_LE(j.at("iterations").get<int>(), 40);
+  // No iteration spends more than a few statics solves on rejected trials.
+  int solves = 0;
+  for (const json& it : j.at("history_detail")) solves += it.at("statics_solves").get<int>();
+  EXPECT_LE(solves, 2 * j.at("iterations").get<int>() + 10);
+  r = run("ik " + ring + " --output plain.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  j = read_json("plain.json");
+  EXPECT_EQ(j.at("outcome"), "reached") << j.at("message");
+  EXPECT_LE(j.at("iterations").get<int>(), 20);
+}

@@ -797,6 +797,9 @@ TEST(Keyframes, ParseAndInterpolateLinearly) {
   EXPECT_EQ(interpolate_keyframes(keys, -1.0), keys[0].control) << "held before the first keyframe";
   EXPECT_EQ(interpolate_keyframes(keys, 10.0), keys[2].control) << "held after the last";
   EXPECT_EQ(interpolate_keyframes(keys, 1.0), keys[1].control);
+  // The example file, for the default scene.
+  const std::string example = std::string(SOFTMANIP_SOURCE_DIR) + "/scenes/keyframes/turn.json";
+  EXPECT_EQ(parse_control_keyframes(read_text_file(example), layout, example).size(), 3u);
 }
 
 TEST(Keyframes, ErrorsNameTheFileAndTheJsonPath) {

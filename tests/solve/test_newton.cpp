@@ -148,3 +148,45 @@ TEST(SparseCholesky, ReportsIndefiniteMatricesAndSolvesManyRightHandSides) {
   EXPECT_EQ(chol.symbolic_analyses(), 1);
   EXPECT_THROW(solve_AX_equals_B(A, B), std::runtime_error);
 }
+
+TEST(LoadSteps, ReachTheSameEquilibriumAndReportTheFailingStep) {
+  Scene scene = default_scene();
+  scene.loads.push_back({88, Eigen::Vector2d(0.0, -20.0)});
+  scene.control << 0.05, 0.0, -0.05, 0.0, 0.3, -0.3;
+  const Model model = build_model(scene);
+  StaticsWorkspace ws(model);
+  Eigen::VectorXd direct = model.rest;
+  const NewtonReport r = solve_statics(model, scene.control, direct, ws);
+  ASSERT_TRUE(r.converged) << r.message;
+
+  Eigen::VectorXd x = model.rest;
+  const SteppedStatics one = solve_statics_in_steps(model, scene.control, x, ws, 1);
+  ASSERT_TRUE(one.converged);
+  ASSERT_EQ(one.steps.size(), 1u);
+  EXPECT_EQ(x, direct) << "one step is solve_statics";
+
+  x = model.rest;
+  const SteppedStatics four = solve_statics_in_steps(model, scene.control, x, ws, 4);
+  ASSERT_TRUE(four.converged) << four.steps.back().message;
+  ASSERT_EQ(four.steps.size(), 4u);
+  int total = 0;
+  for (const NewtonReport& step : four.steps) total += step.iterations;
+  EXPECT_EQ(four.iterations, total);
+  EXPECT_LT((x - direct).cwiseAbs().maxCoeff(), 1e-7) << "the same equilibrium";
+
+  // A load no step sequence can carry: the failure is reported at its step, x is left unchanged.
+  scene.loads.back().force = Eigen::Vector2d(0.0, -1e12);
+  const Model overloaded = build_model(scene);
+  StaticsWorkspace ws2(overloaded);
+  x = overloaded.rest;
+  NewtonSettings settings;
+  settings.max_iterations = 20;
+  const SteppedStatics failed = solve_statics_in_steps(overloaded, scene.control, x, ws2, 3, settings);
+  EXPECT_FALSE(failed.converged);
+  ASSERT_GE(failed.steps.size(), 1u);
+  EXPECT_LE(failed.steps.size(), 3u);
+  EXPECT_FALSE(failed.steps.back().converged);
+  EXPECT_EQ(x, overloaded.rest);
+
+  EXPECT_THROW(solve_statics_in_steps(model, scene.control, x, ws, 0), std::invalid_argument);
+}
