@@ -14,6 +14,7 @@
 /// solving, and every output is staged in a temporary file and renamed into place only at the end.
 
 #include "softmanip/model.hpp"
+#include "softmanip/render.hpp"
 #include "softmanip/controls.hpp"
 #include "softmanip/scene.hpp"
 
@@ -83,7 +84,7 @@ void check_control_bounds(const std::string& where, const Eigen::VectorXd& u, co
 /// Kinds of output file, by accepted extension.
 enum class OutputKind {
   json,    ///< .json
-  picture, ///< .png or .svg
+  picture, ///< .png, .svg or .pdf
 };
 
 /// Checks an output path before any work is done: supported extension (case-insensitive), not a
@@ -110,7 +111,7 @@ public:
   ~OutputTransaction();
 
   /// Registers `path` (written for `option`) and returns the temporary name to write instead:
-  /// "<path>.tmp", or "<path>.tmp.png" / "<path>.tmp.svg" for pictures (the renderer picks the
+  /// "<path>.tmp", or "<path>.tmp.png" / ".tmp.svg" / ".tmp.pdf" for pictures (the renderer picks the
   /// format from the extension).
   std::string stage(const std::string& option, const std::string& path);
   /// Writes JSON text (write_json_text) to the staged temporary file for `path`. Throws
@@ -167,6 +168,16 @@ std::string format_sci(double v);
 std::string format_vector(const Eigen::VectorXd& v);
 /// "default scene" for "default", else the path.
 std::string scene_label(const std::string& path);
+/// The picture options of `render` and of every --png: --range, --log, --rest, --axes, --scale-bar.
+struct PictureOptions {
+  std::string range; ///< "LO,HI" or "pLO,pHI"; empty: automatic
+  bool log = false, rest = false, axes = false, scale_bar = false;
+};
+/// Parses them (InputError("--range", …)) into the render options every picture of this run uses.
+void set_picture_options(const PictureOptions& o);
+/// RenderOptions with the picture options set by set_picture_options.
+RenderOptions picture_render_options();
+
 /// Draws the scene at (x, u) into a file staged in `out` for `option`; render errors name `option`.
 void stage_picture(OutputTransaction& out, const std::string& option, const std::string& path, const Scene& scene,
                    const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& u, const std::string& title);

@@ -53,9 +53,24 @@ std::string format_vector(const Eigen::VectorXd& v) {
 
 std::string scene_label(const std::string& path) { return path == "default" ? "default scene" : path; }
 
+namespace {
+RenderOptions g_picture_options; // set once per run from the command line
+} // namespace
+
+void set_picture_options(const PictureOptions& o) {
+  RenderOptions ro;
+  ro.color_scale = parse_color_range(o.range, o.log);
+  ro.draw_rest = o.rest;
+  ro.draw_axes = o.axes;
+  ro.draw_scale_bar = o.scale_bar;
+  g_picture_options = ro;
+}
+
+RenderOptions picture_render_options() { return g_picture_options; }
+
 void stage_picture(OutputTransaction& out, const std::string& option, const std::string& path, const Scene& scene,
                    const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& u, const std::string& title) {
-  RenderOptions ro;
+  RenderOptions ro = picture_render_options();
   ro.title = title;
   const std::string temporary = out.stage(option, path);
   try {
@@ -378,7 +393,7 @@ int run_render(const RenderCommandOptions& o) {
   const Model model = build_model(loaded.scene);
   const Eigen::VectorXd x = loaded.x.size() ? loaded.x : model.rest;
 
-  RenderOptions ro;
+  RenderOptions ro = picture_render_options();
   ro.width = o.width;
   ro.height = o.height;
   ro.title = o.title;

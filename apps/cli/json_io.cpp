@@ -26,7 +26,7 @@ OutputTransaction::~OutputTransaction() {
 std::string OutputTransaction::stage(const std::string& option, const std::string& path) {
   const std::string ext = extension_of(path);
   std::string temporary = path + ".tmp";
-  if (ext == ".png" || ext == ".svg") temporary += ext;
+  if (ext == ".png" || ext == ".svg" || ext == ".pdf") temporary += ext;
   staged_.push_back({option, path, temporary});
   return temporary;
 }

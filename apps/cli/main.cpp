@@ -3,7 +3,7 @@
 //   softmanip statics SCENE [--control u1,u2,…] [--output result.json] [--png picture.png]
 //   softmanip simulate SCENE --steps N [--timestep h] [--control …] [--output frames.json] [--png last.png]
 //   softmanip check-derivatives SCENE [--control …] [--json]
-//   softmanip render SCENE|RESULT --output picture.png|.svg
+//   softmanip render SCENE|RESULT --output picture.png|.svg|.pdf [--range LO,HI|pLO,pHI] [--log] [--rest] [--axes] [--scale-bar]
 //   softmanip ik SCENE [--targets x1,y1,…] [--method …] [--gradient …] [--regularize [W]] [--output …]
 //   softmanip check-gradient SCENE [--control …] [--targets …] [--regularize [W]] [--json]
 //
@@ -52,6 +52,17 @@ void add_goal_options(CLI::App* cmd, GoalOptions& goal, CLI::Option*& targets, C
   cmd->add_option("--regularizer", goal.regularizer, regularizer_help);
 }
 
+/// The picture options of `render` and of every --png (PictureOptions in cli.hpp).
+void add_picture_options(CLI::App* cmd, PictureOptions& p) {
+  cmd->add_option("--range", p.range,
+                  "color range of the energy density: LO,HI (values) or pLO,pHI (percentiles, e.g. p2,p98); "
+                  "default: 0 to the 98th percentile");
+  cmd->add_flag("--log", p.log, "color by log10 of the energy density (default range: 2nd to 98th percentile)");
+  cmd->add_flag("--rest", p.rest, "draw the rest shape's outline (dashed)");
+  cmd->add_flag("--axes", p.axes, "draw a frame with world-coordinate ticks");
+  cmd->add_flag("--scale-bar", p.scale_bar, "draw a scale bar of a round length");
+}
+
 void print_error(const std::string& what) { std::cerr << "softmanip: error: " << what << std::endl; }
 
 } // namespace
@@ -77,7 +88,9 @@ int main(int argc, char** argv) {
   cmd_statics->add_option("-o,--output", statics.output,
                           "write the result JSON here (.json): positions, control, energy, converged, "
                           "iterations, gradient_norm, force_scale, message and the scene");
-  cmd_statics->add_option("--png", statics.png, "draw the equilibrium here (.png or .svg)");
+  PictureOptions picture;
+  cmd_statics->add_option("--png", statics.png, "draw the equilibrium here (.png, .svg or .pdf)");
+  add_picture_options(cmd_statics, picture);
 
   // simulate -------------------------------------------------------------------------------------
   SimulateOptions simulate;
@@ -94,7 +107,8 @@ int main(int argc, char** argv) {
   cmd_simulate->add_option("-o,--output", simulate.output,
                            "write the frames JSON here (.json): timestep, frames [{time, positions}] with "
                            "frame 0 the initial state, control and the scene");
-  cmd_simulate->add_option("--png", simulate.png, "draw the last frame here (.png or .svg)");
+  cmd_simulate->add_option("--png", simulate.png, "draw the last frame here (.png, .svg or .pdf)");
+  add_picture_options(cmd_simulate, picture);
 
   // check-derivatives ----------------------------------------------------------------------------
   CheckDerivativesOptions check;
@@ -120,16 +134,17 @@ int main(int argc, char** argv) {
   RenderCommandOptions render;
   CLI::App* cmd_render = app.add_subcommand(
       "render", "Draw a scene at rest (under the scene's control), a result JSON written by `statics`, or "
-                "the last frame of a frames JSON written by `simulate`, as PNG or SVG.");
+                "the last frame of a frames JSON written by `simulate`, as PNG, SVG or PDF.");
   cmd_render->footer(exit_status_help);
   cmd_render->add_option("input", render.input,
                          "scene JSON file, \"default\", or a result / frames JSON from statics / simulate")
       ->required();
-  cmd_render->add_option("-o,--output", render.output, "picture to write (.png or .svg)")->required();
+  cmd_render->add_option("-o,--output", render.output, "picture to write (.png, .svg or .pdf)")->required();
   cmd_render->add_option("--width", render.width, "width in pixels (PNG) or points (SVG)")->capture_default_str();
   cmd_render->add_option("--height", render.height, "height in pixels (PNG) or points (SVG)")
       ->capture_default_str();
   cmd_render->add_option("--title", render.title, "title drawn at the top left");
+  add_picture_options(cmd_render, picture);
 
   // ik -------------------------------------------------------------------------------------------
   IkOptions ik;
@@ -155,8 +170,9 @@ int main(int argc, char** argv) {
   cmd_ik->add_option("-o,--output", ik.output,
                      "write the result JSON here (.json): control, positions, objective, converged, reachable, "
                      "history, rigid_fit, ..., and the scene with the targets used (softmanip render reads it)");
-  cmd_ik->add_option("--png", ik.png, "draw the final equilibrium with features and targets here (.png or .svg)");
-  cmd_ik->add_option("--plot", ik.plot, "plot the objective per iteration here (.png or .svg, log scale)");
+  cmd_ik->add_option("--png", ik.png, "draw the final equilibrium with features and targets here (.png, .svg or .pdf)");
+  add_picture_options(cmd_ik, picture);
+  cmd_ik->add_option("--plot", ik.plot, "plot the objective per iteration here (.png, .svg or .pdf, log scale)");
 
   // check-gradient -------------------------------------------------------------------------------
   CheckGradientOptions check_gradient;
@@ -202,6 +218,7 @@ int main(int argc, char** argv) {
 
   // run ------------------------------------------------------------------------------------------
   try {
+    set_picture_options(picture); // checks --range before any work
     if (cmd_statics->parsed()) {
       statics.control_given = statics_control->count() > 0;
       return run_statics(statics);

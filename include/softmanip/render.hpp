@@ -1,8 +1,10 @@
 #pragma once
 /// @file render.hpp
-/// Anti-aliased pictures (Cairo, no GUI): the deformed mesh colored by energy density with a color
-/// bar, edges, pins, handles as arrows (fixed ones as gray clamps), cables and cavities with their
-/// tension / pressure, features and targets; and convergence plots.
+/// Anti-aliased pictures (Cairo, no GUI; PNG, SVG or PDF): the deformed mesh colored by energy
+/// density with a color bar (robust default range, percentiles or values, linear or log), edges,
+/// pins, handles as arrows (fixed ones as gray clamps), loads as arrows, cables and cavities with
+/// their tension / pressure, features and targets, a legend, optional axes, scale bar and rest
+/// shape; and convergence plots.
 
 #include "softmanip/model.hpp"
 #include "softmanip/scene.hpp"
@@ -14,9 +16,48 @@ namespace softmanip {
 
 /// Picture conventions shared by the Cairo renderer and the interactive viewer, so both show a
 /// scene alike: empty space around the fitted content as a fraction of its larger extent (every
-/// side), and the handle arrow's length as a fraction of the rest mesh's larger extent.
+/// side), and the handle arrow's length as a fraction of the larger extent of what is shown (the
+/// viewer: of the rest mesh, so a dragged arrow keeps its length; the pictures: of the drawn
+/// content, so arrows stay visible however far the body moved or stretched).
 inline constexpr double kViewMargin = 0.08;
 inline constexpr double kArrowLengthFraction = 0.15;
+/// The longest load arrow in the pictures, as a fraction of the drawn content's larger extent
+/// (the others scale with |f|).
+inline constexpr double kLoadArrowFraction = 0.12;
+
+/// How energy densities Ψ map onto the colormap.
+struct ColorScale {
+  enum class Mode {
+    automatic,   ///< [0, 98th percentile of Ψ] (log: [2nd, 98th] percentile of the positive Ψ)
+    values,      ///< [lo, hi] as given
+    percentiles, ///< [lo-th, hi-th] percentile of Ψ (lo, hi in [0, 100])
+  };
+  Mode mode = Mode::automatic;
+  double lo = 0.0, hi = 0.0;
+  bool log = false; ///< color by log10 Ψ (ticks at decades)
+};
+
+/// Parses the text of `--range`: "LO,HI" (values, LO < HI) or "pLO,pHI" (percentiles such as
+/// "p2,p98", 0 ≤ LO < HI ≤ 100); "auto" or "" gives the automatic range. With log, values must be
+/// positive. Throws InputError("--range", …).
+ColorScale parse_color_range(const std::string& text, bool log = false);
+
+/// The color range of one picture, from the triangles' Ψ (render_scene and the viewer's legend).
+struct EnergyColorRange {
+  double lo = 0.0, hi = 1.0; ///< Ψ at the bottom and the top of the colormap
+  bool log = false;
+  bool at_rest = false;      ///< every finite Ψ is round-off (≤ 1e-9 max(μ, κ, 1)): drawn as 0, the bar says "at rest"
+  double max = 0.0;          ///< the largest finite Ψ
+  bool clipped_high = false; ///< some Ψ lie above hi (drawn in the top color)
+  bool clipped_low = false;  ///< some Ψ lie below lo (drawn in the bottom color)
+  bool any_inverted = false; ///< some Ψ are not finite (inverted triangles, drawn magenta)
+  /// Where Ψ sits on the colormap, in [0, 1] (clamped; 0 at rest).
+  double fraction(double psi) const;
+};
+
+/// The color range of the finite Ψ under `scale`. A few highly strained triangles (a pinned corner,
+/// a hole's rim) no longer set the range alone: by default the top is the 98th percentile.
+EnergyColorRange energy_color_range(const Eigen::VectorXd& psi, const Material& material, const ColorScale& scale = {});
 
 /// The body's weight Σ m_i |g| under gravity g, the force scale of the pictures (cable widths) and
 /// of the viewer's actuator sliders; 10 × the mass when g = 0 (the default |g|), so it is never 0
@@ -27,19 +68,30 @@ inline double body_weight(const Model& model, const Eigen::Vector2d& gravity) {
 }
 
 struct RenderOptions {
-  int width = 1200;          ///< pixels (PNG) or points (SVG)
+  int width = 1200;          ///< pixels (PNG) or points (SVG, PDF)
   int height = 700;
   bool color_by_energy = true;
+  ColorScale color_scale;    ///< the colormap's range (automatic, values or percentiles; linear or log)
+  /// Another per-triangle quantity to color by instead of Ψ (one value per triangle, ≥ 0; not
+  /// finite: magenta), named on the color bar by field_label and field_unit. Empty: Ψ.
+  Eigen::VectorXd field;
+  std::string field_label = "energy density \u03A8";
+  std::string field_unit = "[energy/area]";
   bool draw_edges = true;
   bool draw_pins = true;
   bool draw_handles = true;
   bool draw_features = true; ///< features green, targets red, with correspondence lines
   bool draw_actuators = true; ///< cables (polyline, "T = …") and cavities (translucent loop, "p = …")
+  bool draw_loads = true;    ///< the scene's nodal loads as arrows (length ∝ |f|)
+  bool draw_legend = true;   ///< one entry per kind of marker shown, under the color bar
+  bool draw_rest = false;    ///< the rest shape's outline, dashed gray
+  bool draw_axes = false;    ///< a frame with world-coordinate ticks
+  bool draw_scale_bar = false; ///< a bar of a round length at the bottom left
   std::string title;         ///< drawn top-left when non-empty
 };
 
 /// Draws the scene at configuration x under controls u to `path`; the format follows the extension
-/// (.png or .svg). Throws InputError("--output", …) for another extension or an unwritable path.
+/// (.png, .svg or .pdf). Throws InputError("--output", …) for another extension or an unwritable path.
 void render_scene(const Scene& scene, const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& u,
                   const std::string& path, const RenderOptions& options = {});
 
@@ -49,7 +101,7 @@ struct PlotSeries {
   std::vector<double> values; ///< one value per iteration (> 0 for the log axis)
 };
 
-/// Plots series against iteration index on a logarithmic y axis (PNG or SVG by extension).
+/// Plots series against iteration index on a logarithmic y axis (PNG, SVG or PDF by extension).
 void plot_convergence(const std::vector<PlotSeries>& series, const std::string& path, const std::string& title,
                       const std::string& y_label = "objective O");
 

@@ -34,6 +34,10 @@ inline constexpr double kCavityFillAlpha = 0.28;
 inline constexpr Rgb darker(const Rgb& c, double f = 0.7) { return {f * c.r, f * c.g, f * c.b}; }
 /// A fixed handle (a clamp with no controls): a gray hatched square, no arrow.
 inline constexpr Rgb kFixedHandle{0.42, 0.42, 0.42};
+/// Nodal loads: near-black arrows (thinner than the handles' arrows).
+inline constexpr Rgb kLoad{0.10, 0.10, 0.10};
+/// The rest shape's outline (dashed).
+inline constexpr Rgb kRestShape{0.30, 0.30, 0.30};
 
 /// Cable stroke width in reference pixels: 2 at zero tension, growing mildly and saturating at 5
 /// (3 pixels more at T = ∞, half of that at T = force_scale), so a taut cable reads as heavier

@@ -8,6 +8,7 @@
 #include "render/colormap.hpp"
 #include "softmanip/energy.hpp"
 
+#include <cairo-pdf.h>
 #include <cairo-svg.h>
 #include <cairo.h>
 
@@ -52,7 +53,7 @@ using Eigen::Vector2d;
 
 // ───────────────────────────── output: format, atomic write ─────────────────────────────
 
-enum class PictureFormat { png, svg };
+enum class PictureFormat { png, svg, pdf };
 
 /// The format named by the path's extension (case-insensitive). Checked before anything is created.
 PictureFormat picture_format(const std::string& path) {
@@ -61,7 +62,8 @@ PictureFormat picture_format(const std::string& path) {
   std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
   if (lower == ".png") return PictureFormat::png;
   if (lower == ".svg") return PictureFormat::svg;
-  throw InputError("--output", "unsupported picture format '" + ext + "': use .png or .svg");
+  if (lower == ".pdf") return PictureFormat::pdf;
+  throw InputError("--output", "unsupported picture format '" + ext + "': use .png, .svg or .pdf");
 }
 
 InputError cannot_write(const std::string& path, const std::string& reason) {
@@ -150,13 +152,13 @@ cairo_status_t draw_on(cairo_surface_t* surface, const DrawFn& draw) {
   return cairo_status(cr.get());
 }
 
-/// Draws a width × height picture (pixels for PNG, points for SVG) and writes it atomically.
+/// Draws a width × height picture (pixels for PNG, points for SVG and PDF) and writes it atomically.
 void write_picture(const std::string& path, PictureFormat format, int width, int height, const DrawFn& draw) {
   TempFile tmp(path);
   Sink sink{tmp.file()};
   cairo_status_t status = CAIRO_STATUS_SUCCESS;
   {
-    // The surface dies before tmp: an SVG surface flushes into the stream when finished.
+    // The surface dies before tmp: a vector surface flushes into the stream when finished.
     SurfacePtr surface;
     if (format == PictureFormat::png) {
       surface.reset(cairo_image_surface_create(CAIRO_FORMAT_ARGB32, width, height));
@@ -164,7 +166,8 @@ void write_picture(const std::string& path, PictureFormat format, int width, int
       if (status == CAIRO_STATUS_SUCCESS) status = draw_on(surface.get(), draw);
       if (status == CAIRO_STATUS_SUCCESS) status = cairo_surface_write_to_png_stream(surface.get(), write_to_sink, &sink);
     } else {
-      surface.reset(cairo_svg_surface_create_for_stream(write_to_sink, &sink, width, height));
+      surface.reset(format == PictureFormat::svg ? cairo_svg_surface_create_for_stream(write_to_sink, &sink, width, height)
+                                                 : cairo_pdf_surface_create_for_stream(write_to_sink, &sink, width, height));
       status = cairo_surface_status(surface.get());
       if (status == CAIRO_STATUS_SUCCESS) status = draw_on(surface.get(), draw);
       cairo_surface_finish(surface.get());
@@ -301,14 +304,10 @@ struct HandleArrow {
 };
 
 /// The arrows of the movable handles: tip = c + t + R(θ)(0, L), t and θ read from u through
-/// model.controls. The viewer lets users drag the tip to rotate a handle, so this is the one
-/// definition of where the tip is: L = kArrowLengthFraction × the larger extent of the rest mesh's
-/// bounding box. It is taken from the rest mesh, not the current view, so the arrow keeps its
-/// length from frame to frame while the body deforms.
-std::vector<HandleArrow> handle_arrows(const Model& model, const Eigen::VectorXd& u) {
-  Box rest;
-  for (int i = 0; i < model.num_nodes; ++i) rest.extend(point(model.rest, i));
-  const double length = kArrowLengthFraction * (rest.extent() > 0.0 ? rest.extent() : 1.0);
+/// model.controls. L is `length` in world units: kArrowLengthFraction × the larger extent of the
+/// drawn content without the arrows (scene_content), so the arrows keep their size relative to the
+/// picture however far the body moved or stretched (a rest-mesh length would vanish on large motions).
+std::vector<HandleArrow> handle_arrows(const Model& model, const Eigen::VectorXd& u, double length) {
   std::vector<HandleArrow> arrows;
   for (int h = 0; h < model.num_handles(); ++h) {
     const ControlLayout::HandleSlots& slots = model.controls.handles[h];
@@ -339,44 +338,25 @@ struct SceneContent {
   double force_scale = 1.0;            ///< body weight: the tension at which a cable is half as heavy as it gets
   std::vector<Vector2d> features;      ///< s_f(x)
   std::vector<Vector2d> targets;
+  std::vector<HandleArrow> loads;      ///< from the loaded node along f, length ∝ |f|
+  std::vector<std::array<Vector2d, 2>> rest_outline; ///< boundary edges of the rest mesh (draw_rest)
   Eigen::VectorXd psi;                 ///< Ψ per triangle; empty when not colored by energy
 };
 
-SceneContent scene_content(const Scene& scene, const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& u,
-                           const RenderOptions& options) {
-  if (x.size() != model.num_dofs())
-    throw std::invalid_argument("render_scene: x has " + std::to_string(x.size()) + " entries, expected " +
-                                std::to_string(model.num_dofs()));
-  if (u.size() != model.num_controls())
-    throw std::invalid_argument("render_scene: u has " + std::to_string(u.size()) + " entries, expected " +
-                                std::to_string(model.num_controls()));
-  SceneContent c;
-  c.model = &model;
-  c.x = &x;
-  c.anchors = pin_anchors(model, u);
-  c.arrows = handle_arrows(model, u);
-  for (int h = 0; h < model.num_handles(); ++h)
-    if (!model.controls.handles[h].movable()) c.clamps.push_back(model.handle_centers[h]);
-  c.force_scale = body_weight(model, scene.gravity);
-  for (size_t a = 0; a < model.actuators.size(); ++a) {
-    const Actuator& act = *model.actuators[a];
-    ActuatorShape shape;
-    shape.cable = std::string(act.kind()) == "cable";
-    shape.closed = act.closed();
-    shape.points = act.polyline(x);
-    // Cables and cavities own one control each (their tension / pressure), read through the layout.
-    const std::vector<int>& slots = model.controls.actuators[a];
-    shape.value = slots.empty() ? 0.0 : u[slots.front()];
-    shape.label = std::string(shape.cable ? "T = " : "p = ") + format_number(shape.value);
-    c.actuators.push_back(std::move(shape));
+/// Edges of exactly one triangle: the outline of the mesh (outer boundary and holes).
+std::vector<std::array<int, 2>> boundary_edges(const Model& model) {
+  std::vector<std::array<int, 2>> edges;
+  for (const auto& t : model.triangles)
+    for (int k = 0; k < 3; ++k) edges.push_back({std::min(t[k], t[(k + 1) % 3]), std::max(t[k], t[(k + 1) % 3])});
+  std::sort(edges.begin(), edges.end());
+  std::vector<std::array<int, 2>> once;
+  for (size_t i = 0; i < edges.size();) {
+    size_t j = i;
+    while (j < edges.size() && edges[j] == edges[i]) ++j;
+    if (j - i == 1) once.push_back(edges[i]);
+    i = j;
   }
-  const size_t F = std::min(scene.features.size(), scene.targets.size());
-  for (size_t f = 0; f < F; ++f) {
-    c.features.push_back(scene.features[f].position(x));
-    c.targets.push_back(scene.targets[f]);
-  }
-  if (options.color_by_energy) c.psi = energy_densities(model, x);
-  return c;
+  return once;
 }
 
 /// What the view must fit: nodes always, the rest only when drawn.
@@ -399,34 +379,76 @@ Box content_box(const SceneContent& c, const RenderOptions& options) {
     for (const Vector2d& p : c.features) box.extend(p);
     for (const Vector2d& p : c.targets) box.extend(p);
   }
+  if (options.draw_loads)
+    for (const HandleArrow& a : c.loads) box.extend(a.tip);
+  for (const auto& e : c.rest_outline) box.extend(e[0]);
   return box;
 }
 
-/// Color scale of Ψ: [0, max finite Ψ]. Ψ ≥ 0 for neo-Hookean, so 0 is the natural floor (tiny
-/// negative values are rounding). At rest Ψ is pure rounding noise of size ~μ·ε, so the top is
-/// at least kMinEnergyRangeFactor · max(μ, κ) — otherwise noise would be stretched over the whole
-/// colormap and the rest shape would look like confetti.
-constexpr double kMinEnergyRangeFactor = 1e-9;
-
-struct EnergyRange {
-  double lo = 0.0, hi = 1.0;
-  bool any_inverted = false;
-};
-
-EnergyRange energy_range(const Eigen::VectorXd& psi, const Material& material) {
-  EnergyRange r;
-  double top = 0.0;
-  for (double v : psi) {
-    if (std::isfinite(v)) top = std::max(top, v);
-    else r.any_inverted = true;
+SceneContent scene_content(const Scene& scene, const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& u,
+                           const RenderOptions& options) {
+  if (x.size() != model.num_dofs())
+    throw std::invalid_argument("render_scene: x has " + std::to_string(x.size()) + " entries, expected " +
+                                std::to_string(model.num_dofs()));
+  if (u.size() != model.num_controls())
+    throw std::invalid_argument("render_scene: u has " + std::to_string(u.size()) + " entries, expected " +
+                                std::to_string(model.num_controls()));
+  SceneContent c;
+  c.model = &model;
+  c.x = &x;
+  c.anchors = pin_anchors(model, u);
+  for (int h = 0; h < model.num_handles(); ++h)
+    if (!model.controls.handles[h].movable()) c.clamps.push_back(model.handle_centers[h]);
+  c.force_scale = body_weight(model, scene.gravity);
+  for (size_t a = 0; a < model.actuators.size(); ++a) {
+    const Actuator& act = *model.actuators[a];
+    ActuatorShape shape;
+    shape.cable = std::string(act.kind()) == "cable";
+    shape.closed = act.closed();
+    shape.points = act.polyline(x);
+    // Cables and cavities own one control each (their tension / pressure), read through the layout.
+    const std::vector<int>& slots = model.controls.actuators[a];
+    shape.value = slots.empty() ? 0.0 : u[slots.front()];
+    shape.label = std::string(shape.cable ? "T = " : "p = ") + format_number(shape.value);
+    c.actuators.push_back(std::move(shape));
   }
-  r.hi = std::max(top, kMinEnergyRangeFactor * std::max({material.mu, material.kappa, 1.0}));
-  return r;
+  const size_t F = std::min(scene.features.size(), scene.targets.size());
+  for (size_t f = 0; f < F; ++f) {
+    c.features.push_back(scene.features[f].position(x));
+    c.targets.push_back(scene.targets[f]);
+  }
+  if (options.color_by_energy) {
+    if (options.field.size() == 0) {
+      c.psi = energy_densities(model, x);
+    } else {
+      if (options.field.size() != static_cast<Eigen::Index>(model.triangles.size()))
+        throw std::invalid_argument("render_scene: field has " + std::to_string(options.field.size()) +
+                                    " entries, expected one per triangle (" + std::to_string(model.triangles.size()) + ")");
+      c.psi = options.field;
+    }
+  }
+  if (options.draw_rest)
+    for (const auto& e : boundary_edges(model)) c.rest_outline.push_back({point(model.rest, e[0]), point(model.rest, e[1])});
+
+  // Arrow lengths relative to what is drawn: the content without the arrows sets the scale.
+  const Box box = content_box(c, options);
+  const double extent = box.extent() > 0.0 ? box.extent() : 1.0;
+  c.arrows = handle_arrows(model, u, kArrowLengthFraction * extent);
+  double max_load = 0.0;
+  for (const Load& l : scene.loads)
+    if (l.node >= 0 && l.node < model.num_nodes && l.force.allFinite()) max_load = std::max(max_load, l.force.norm());
+  if (max_load > 0.0)
+    for (const Load& l : scene.loads) {
+      if (l.node < 0 || l.node >= model.num_nodes || !l.force.allFinite() || !(l.force.norm() > 0.0)) continue;
+      const Vector2d base = point(x, l.node);
+      c.loads.push_back({base, base + kLoadArrowFraction * extent / max_load * l.force});
+    }
+  return c;
 }
 
-Rgb triangle_color(double psi, const EnergyRange& range) {
+Rgb triangle_color(double psi, const EnergyColorRange& range) {
   if (!std::isfinite(psi)) return kInverted;
-  return render_detail::viridis((psi - range.lo) / (range.hi - range.lo));
+  return render_detail::viridis(range.fraction(psi));
 }
 
 void triangle_path(cairo_t* cr, const View& view, const Eigen::VectorXd& x, const std::array<int, 3>& t) {
@@ -441,7 +463,7 @@ bool finite_triangle(const Eigen::VectorXd& x, const std::array<int, 3>& t) {
   return point(x, t[0]).allFinite() && point(x, t[1]).allFinite() && point(x, t[2]).allFinite();
 }
 
-void draw_triangles(cairo_t* cr, const View& view, const SceneContent& c, const EnergyRange& range, const Style& s) {
+void draw_triangles(cairo_t* cr, const View& view, const SceneContent& c, const EnergyColorRange& range, const Style& s) {
   const Model& m = *c.model;
   for (size_t t = 0; t < m.triangles.size(); ++t) {
     if (!finite_triangle(*c.x, m.triangles[t])) continue;
@@ -482,71 +504,6 @@ void draw_pins(cairo_t* cr, const View& view, const SceneContent& c, const Style
     if (a.allFinite()) circle(cr, a, s.px(2.6));
   }
   cairo_fill(cr);
-}
-
-void draw_arrow(cairo_t* cr, const Vector2d& base, const Vector2d& tip, const Style& s) {
-  const Vector2d d = tip - base;
-  const double len = d.norm();
-  if (!(len > 0.0)) return;
-  const Vector2d dir = d / len, normal(-dir.y(), dir.x());
-  const double head = std::min(s.px(16.0), 0.5 * len); // short arrows keep a visible shaft
-  const Vector2d neck = tip - head * dir;
-  set_color(cr, kHandle);
-  cairo_set_line_width(cr, s.px(3.0));
-  cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
-  cairo_move_to(cr, base.x(), base.y());
-  cairo_line_to(cr, neck.x(), neck.y());
-  cairo_stroke(cr);
-  const Vector2d l = neck + 0.45 * head * normal, r = neck - 0.45 * head * normal;
-  cairo_move_to(cr, tip.x(), tip.y());
-  cairo_line_to(cr, l.x(), l.y());
-  cairo_line_to(cr, r.x(), r.y());
-  cairo_close_path(cr);
-  cairo_fill(cr);
-}
-
-void draw_handles(cairo_t* cr, const View& view, const SceneContent& c, const Style& s) {
-  for (const HandleArrow& a : c.arrows) {
-    const Vector2d base = view(a.base), tip = view(a.tip);
-    if (!base.allFinite() || !tip.allFinite()) continue;
-    draw_arrow(cr, base, tip, s);
-    circle(cr, base, s.px(6.0));
-    set_color(cr, kWhite);
-    cairo_fill_preserve(cr);
-    set_color(cr, kHandle);
-    cairo_set_line_width(cr, s.px(2.5));
-    cairo_stroke(cr);
-  }
-}
-
-/// Fixed handles: a gray square with diagonal hatching at the rest center (a clamp: no arrow,
-/// nothing to drag).
-void draw_clamps(cairo_t* cr, const View& view, const SceneContent& c, const Style& s) {
-  const double r = s.px(7.0);
-  for (const Vector2d& w : c.clamps) {
-    const Vector2d p = view(w);
-    if (!p.allFinite()) continue;
-    cairo_rectangle(cr, p.x() - r, p.y() - r, 2.0 * r, 2.0 * r);
-    set_color(cr, kWhite);
-    cairo_fill(cr);
-    // Hatching at 45°, clipped to the square.
-    cairo_save(cr);
-    cairo_rectangle(cr, p.x() - r, p.y() - r, 2.0 * r, 2.0 * r);
-    cairo_clip(cr);
-    for (int k = -3; k <= 3; ++k) {
-      const double o = k * 0.6 * r;
-      cairo_move_to(cr, p.x() - r + o, p.y() + r);
-      cairo_line_to(cr, p.x() + r + o, p.y() - r);
-    }
-    set_color(cr, kFixedHandle);
-    cairo_set_line_width(cr, s.px(1.3));
-    cairo_stroke(cr);
-    cairo_restore(cr);
-    cairo_rectangle(cr, p.x() - r, p.y() - r, 2.0 * r, 2.0 * r);
-    set_color(cr, kFixedHandle);
-    cairo_set_line_width(cr, s.px(2.2));
-    cairo_stroke(cr);
-  }
 }
 
 bool finite_points(const std::vector<Vector2d>& points) {
@@ -640,6 +597,158 @@ void draw_actuator_labels(cairo_t* cr, const View& view, const SceneContent& c, 
   }
 }
 
+/// Pixel width of the color bar's column, and height at the top for the title.
+constexpr double kColorBarStrip = 150.0;
+constexpr double kTitleStrip = 44.0;
+/// Gap between the body and the column of the color bar and legend.
+constexpr double kColumnGap = 18.0;
+/// Room for the axes' tick labels (left, bottom) when drawn.
+constexpr double kAxesLeft = 66.0, kAxesBottom = 46.0;
+constexpr double kLegendRow = 22.0, kLegendSample = 26.0;
+
+/// Nice tick values (1-2-5 steps) inside [lo, hi], at most about max_ticks of them.
+std::vector<double> nice_ticks(double lo, double hi, int max_ticks) {
+  std::vector<double> ticks;
+  const double span = hi - lo;
+  if (!(span > 0.0) || !std::isfinite(span)) return ticks;
+  const double raw = span / std::max(max_ticks, 1), mag = std::pow(10.0, std::floor(std::log10(raw)));
+  double step = 10.0 * mag;
+  for (double m : {1.0, 2.0, 5.0})
+    if (m * mag >= raw) {
+      step = m * mag;
+      break;
+    }
+  for (double k = std::ceil(lo / step - 1e-9); k * step <= hi + 1e-9 * span; k += 1.0)
+    ticks.push_back(std::abs(k) < 1e-9 ? 0.0 : k * step);
+  return ticks;
+}
+
+/// The largest 1-2-5 length not above `limit`.
+double nice_length_below(double limit) {
+  if (!(limit > 0.0) || !std::isfinite(limit)) return 0.0;
+  const double mag = std::pow(10.0, std::floor(std::log10(limit)));
+  for (double m : {5.0, 2.0, 1.0})
+    if (m * mag <= limit * (1.0 + 1e-12)) return m * mag;
+  return mag;
+}
+
+void draw_arrow(cairo_t* cr, const Vector2d& base, const Vector2d& tip, const Style& s, const Rgb& color,
+                double width, double head_size) {
+  const Vector2d d = tip - base;
+  const double len = d.norm();
+  if (!(len > 0.0)) return;
+  const Vector2d dir = d / len, normal(-dir.y(), dir.x());
+  const double head = std::min(s.px(head_size), 0.5 * len); // short arrows keep a visible shaft
+  const Vector2d neck = tip - head * dir;
+  set_color(cr, color);
+  cairo_set_line_width(cr, s.px(width));
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
+  cairo_move_to(cr, base.x(), base.y());
+  cairo_line_to(cr, neck.x(), neck.y());
+  cairo_stroke(cr);
+  const Vector2d l = neck + 0.45 * head * normal, r = neck - 0.45 * head * normal;
+  cairo_move_to(cr, tip.x(), tip.y());
+  cairo_line_to(cr, l.x(), l.y());
+  cairo_line_to(cr, r.x(), r.y());
+  cairo_close_path(cr);
+  cairo_fill(cr);
+}
+
+void handle_marker(cairo_t* cr, const Vector2d& base, const Vector2d& tip, const Style& s) {
+  draw_arrow(cr, base, tip, s, kHandle, 3.0, 16.0);
+  circle(cr, base, s.px(6.0));
+  set_color(cr, kWhite);
+  cairo_fill_preserve(cr);
+  set_color(cr, kHandle);
+  cairo_set_line_width(cr, s.px(2.5));
+  cairo_stroke(cr);
+}
+
+void draw_handles(cairo_t* cr, const View& view, const SceneContent& c, const Style& s) {
+  for (const HandleArrow& a : c.arrows) {
+    const Vector2d base = view(a.base), tip = view(a.tip);
+    if (!base.allFinite() || !tip.allFinite()) continue;
+    handle_marker(cr, base, tip, s);
+  }
+}
+
+/// Loads: thinner dark arrows from the loaded node along f.
+void draw_loads(cairo_t* cr, const View& view, const SceneContent& c, const Style& s) {
+  for (const HandleArrow& a : c.loads) {
+    const Vector2d base = view(a.base), tip = view(a.tip);
+    if (!base.allFinite() || !tip.allFinite()) continue;
+    draw_arrow(cr, base, tip, s, render_detail::kLoad, 2.2, 11.0);
+  }
+}
+
+void dashed(cairo_t* cr, const Style& s) {
+  const double dash[] = {s.px(6.0), s.px(4.0)};
+  cairo_set_dash(cr, dash, 2, 0.0);
+}
+
+/// The rest shape's outline, dashed gray over the mesh.
+void draw_rest_outline(cairo_t* cr, const View& view, const SceneContent& c, const Style& s) {
+  for (const auto& e : c.rest_outline) {
+    const Vector2d a = view(e[0]), b = view(e[1]);
+    cairo_move_to(cr, a.x(), a.y());
+    cairo_line_to(cr, b.x(), b.y());
+  }
+  dashed(cr, s);
+  set_color(cr, render_detail::kRestShape);
+  cairo_set_line_width(cr, s.px(1.4));
+  cairo_stroke(cr);
+  cairo_set_dash(cr, nullptr, 0, 0.0);
+}
+
+/// Clamp marker: a gray square with diagonal hatching (a fixed handle: no arrow, nothing to drag).
+void clamp_marker(cairo_t* cr, const Vector2d& p, const Style& s) {
+  const double r = s.px(7.0);
+  cairo_rectangle(cr, p.x() - r, p.y() - r, 2.0 * r, 2.0 * r);
+  set_color(cr, kWhite);
+  cairo_fill(cr);
+  // Hatching at 45°, clipped to the square.
+  cairo_save(cr);
+  cairo_rectangle(cr, p.x() - r, p.y() - r, 2.0 * r, 2.0 * r);
+  cairo_clip(cr);
+  for (int k = -3; k <= 3; ++k) {
+    const double o = k * 0.6 * r;
+    cairo_move_to(cr, p.x() - r + o, p.y() + r);
+    cairo_line_to(cr, p.x() + r + o, p.y() - r);
+  }
+  set_color(cr, kFixedHandle);
+  cairo_set_line_width(cr, s.px(1.3));
+  cairo_stroke(cr);
+  cairo_restore(cr);
+  cairo_rectangle(cr, p.x() - r, p.y() - r, 2.0 * r, 2.0 * r);
+  set_color(cr, kFixedHandle);
+  cairo_set_line_width(cr, s.px(2.2));
+  cairo_stroke(cr);
+}
+
+/// Fixed handles at their rest centers.
+void draw_clamps(cairo_t* cr, const View& view, const SceneContent& c, const Style& s) {
+  for (const Vector2d& w : c.clamps) {
+    const Vector2d p = view(w);
+    if (p.allFinite()) clamp_marker(cr, p, s);
+  }
+}
+
+void target_marker(cairo_t* cr, const Vector2d& p, const Style& s) {
+  circle(cr, p, s.px(7.5));
+  set_color(cr, kTarget);
+  cairo_set_line_width(cr, s.px(2.2));
+  cairo_stroke(cr);
+}
+
+void feature_marker(cairo_t* cr, const Vector2d& p, const Style& s) {
+  circle(cr, p, s.px(4.2));
+  set_color(cr, kFeature);
+  cairo_fill_preserve(cr);
+  set_color(cr, kFeatureOutline);
+  cairo_set_line_width(cr, s.px(1.0));
+  cairo_stroke(cr);
+}
+
 void draw_features(cairo_t* cr, const View& view, const SceneContent& c, const Style& s) {
   // Dashed correspondence lines under the markers.
   const double dash[] = {s.px(5.0), s.px(4.0)};
@@ -657,32 +766,143 @@ void draw_features(cairo_t* cr, const View& view, const SceneContent& c, const S
   // Targets are rings and features filled dots inside them, so both stay visible when they coincide.
   for (const Vector2d& t : c.targets) {
     const Vector2d p = view(t);
-    if (!p.allFinite()) continue;
-    circle(cr, p, s.px(7.5));
-    set_color(cr, kTarget);
-    cairo_set_line_width(cr, s.px(2.2));
-    cairo_stroke(cr);
+    if (p.allFinite()) target_marker(cr, p, s);
   }
   for (const Vector2d& f : c.features) {
     const Vector2d p = view(f);
-    if (!p.allFinite()) continue;
-    circle(cr, p, s.px(4.2));
-    set_color(cr, kFeature);
-    cairo_fill_preserve(cr);
-    set_color(cr, kFeatureOutline);
-    cairo_set_line_width(cr, s.px(1.0));
-    cairo_stroke(cr);
+    if (p.allFinite()) feature_marker(cr, p, s);
   }
 }
 
-/// Pixel width reserved at the right for the color bar, and height at the top for the title.
-constexpr double kColorBarStrip = 150.0;
-constexpr double kTitleStrip = 44.0;
+// ───────────────────────────── color bar, legend, axes, scale bar ─────────────────────────────
 
-/// Vertical viridis bar with min/max labels; a magenta swatch below it when triangles are inverted.
-void draw_color_bar(cairo_t* cr, const EnergyRange& range, double width, double height, const Style& s) {
-  const double x0 = width - s.px(kColorBarStrip) + s.px(44.0), bar_w = s.px(18.0);
-  const double top = 0.2 * height, bottom = 0.8 * height;
+/// One legend row: a sample drawn in [x, x + w] around height y, and its text.
+struct LegendEntry {
+  std::string text;
+  std::function<void(cairo_t*, double x, double y, double w, const Style&)> sample;
+};
+
+/// One entry per kind of thing the picture shows, in drawing order.
+std::vector<LegendEntry> legend_entries(const SceneContent& c, const RenderOptions& o) {
+  std::vector<LegendEntry> e;
+  if (o.draw_handles && !c.arrows.empty())
+    e.push_back({"handle", [](cairo_t* cr, double x, double y, double w, const Style& s) {
+                   handle_marker(cr, {x + s.px(6.0), y}, {x + w + s.px(4.0), y}, s);
+                 }});
+  if (o.draw_handles && !c.clamps.empty())
+    e.push_back({"fixed handle", [](cairo_t* cr, double x, double y, double w, const Style& s) {
+                   clamp_marker(cr, {x + 0.5 * w, y}, s);
+                 }});
+  if (o.draw_pins && !c.model->pins.empty())
+    e.push_back({"pin anchor", [](cairo_t* cr, double x, double y, double w, const Style& s) {
+                   circle(cr, {x + 0.5 * w, y}, s.px(2.6));
+                   set_color(cr, kPin);
+                   cairo_fill(cr);
+                 }});
+  if (o.draw_features && !c.features.empty()) {
+    e.push_back({"feature", [](cairo_t* cr, double x, double y, double w, const Style& s) {
+                   feature_marker(cr, {x + 0.5 * w, y}, s);
+                 }});
+    e.push_back({"target", [](cairo_t* cr, double x, double y, double w, const Style& s) {
+                   target_marker(cr, {x + 0.5 * w, y}, s);
+                 }});
+  }
+  if (o.draw_loads && !c.loads.empty())
+    e.push_back({"load", [](cairo_t* cr, double x, double y, double w, const Style& s) {
+                   draw_arrow(cr, {x, y}, {x + w, y}, s, render_detail::kLoad, 2.2, 11.0);
+                 }});
+  bool cables = false, cavities = false;
+  for (const ActuatorShape& a : c.actuators) (a.cable ? cables : cavities) = true;
+  if (o.draw_actuators && cables)
+    e.push_back({"cable, T", [](cairo_t* cr, double x, double y, double w, const Style& s) {
+                   cairo_move_to(cr, x, y);
+                   cairo_line_to(cr, x + w, y);
+                   set_color(cr, kCable);
+                   cairo_set_line_width(cr, s.px(3.0));
+                   cairo_stroke(cr);
+                 }});
+  if (o.draw_actuators && cavities)
+    e.push_back({"cavity, p", [](cairo_t* cr, double x, double y, double w, const Style& s) {
+                   cairo_rectangle(cr, x, y - s.px(7.0), w, s.px(14.0));
+                   set_color(cr, kCavity, kCavityFillAlpha);
+                   cairo_fill_preserve(cr);
+                   set_color(cr, kCavity);
+                   cairo_set_line_width(cr, s.px(2.0));
+                   cairo_stroke(cr);
+                 }});
+  if (!c.rest_outline.empty())
+    e.push_back({"rest shape", [](cairo_t* cr, double x, double y, double w, const Style& s) {
+                   cairo_move_to(cr, x, y);
+                   cairo_line_to(cr, x + w, y);
+                   dashed(cr, s);
+                   set_color(cr, render_detail::kRestShape);
+                   cairo_set_line_width(cr, s.px(1.4));
+                   cairo_stroke(cr);
+                   cairo_set_dash(cr, nullptr, 0, 0.0);
+                 }});
+  return e;
+}
+
+void draw_legend_entries(cairo_t* cr, const std::vector<LegendEntry>& entries, double x0, double y, const Style& s) {
+  select_font(cr, s.px(13.0));
+  for (const LegendEntry& e : entries) {
+    e.sample(cr, x0, y, s.px(kLegendSample), s);
+    set_color(cr, kText);
+    select_font(cr, s.px(13.0));
+    draw_text(cr, e.text, x0 + s.px(kLegendSample + 8.0), y, 0.0);
+    y += s.px(kLegendRow);
+  }
+}
+
+/// Tick values of the color bar: nice values for a linear scale, decades (and 2, 5 between them
+/// when the range spans less than two decades) for a log scale.
+std::vector<double> color_bar_ticks(const EnergyColorRange& r) {
+  if (r.at_rest) return {0.0};
+  if (!r.log) {
+    std::vector<double> t = nice_ticks(r.lo, r.hi, 5);
+    if (t.size() < 2) t = {r.lo, r.hi};
+    return t;
+  }
+  const double a = std::log10(r.lo), b = std::log10(r.hi);
+  std::vector<double> t;
+  const double step = b - a > 12.0 ? 2.0 : 1.0;
+  for (double k = std::ceil(a - 1e-9); k <= b + 1e-9; k += step) t.push_back(std::pow(10.0, k));
+  if (t.size() < 3)
+    for (double k = std::floor(a); k <= b; k += 1.0)
+      for (double m : {2.0, 5.0}) {
+        const double v = m * std::pow(10.0, k);
+        if (v >= r.lo * (1 - 1e-9) && v <= r.hi * (1 + 1e-9)) t.push_back(v);
+      }
+  std::sort(t.begin(), t.end());
+  if (t.size() < 2) t = {r.lo, r.hi};
+  return t;
+}
+
+/// The second line of the color bar's heading: the unit, and "log" on a log scale.
+std::string color_bar_unit(const RenderOptions& o, const EnergyColorRange& r) {
+  return o.field_unit + (r.log ? (o.field_unit.empty() ? "log scale" : " (log)") : "");
+}
+
+/// The height of the color bar's block above the bar (heading and the clipped-top marker) and below it.
+double color_bar_head(const Style& s) { return s.px(58.0); }
+double color_bar_foot(const EnergyColorRange& r, const Style& s) {
+  return s.px(r.clipped_low ? 18.0 : 6.0) + (r.any_inverted ? s.px(26.0) : 0.0) + (r.at_rest ? s.px(24.0) : 0.0);
+}
+
+/// Vertical viridis bar from `top` to `bottom` with nice ticks, a heading with the unit, a
+/// pointed end where values are clipped (with the maximum), a magenta swatch when triangles are
+/// inverted, and "at rest" when Ψ is round-off only. Returns the y below it.
+double draw_color_bar(cairo_t* cr, const EnergyColorRange& range, const RenderOptions& o, double x0, double head_top,
+                      double bar_h, const Style& s) {
+  const double bar_w = s.px(18.0);
+  const double top = head_top + color_bar_head(s), bottom = top + bar_h;
+  select_font(cr, s.px(14.0));
+  set_color(cr, kText);
+  draw_text(cr, o.field_label, x0, head_top + s.px(10.0), 0.0);
+  select_font(cr, s.px(12.0));
+  const std::string unit = color_bar_unit(o, range);
+  draw_text(cr, unit, x0, head_top + s.px(28.0), 0.0);
+
   cairo_pattern_t* gradient = cairo_pattern_create_linear(0.0, bottom, 0.0, top);
   const auto& table = render_detail::kViridis;
   for (size_t i = 0; i < table.size(); ++i)
@@ -696,76 +916,118 @@ void draw_color_bar(cairo_t* cr, const EnergyRange& range, double width, double 
   cairo_set_line_width(cr, s.px(1.0));
   cairo_stroke(cr);
 
+  // A triangle beyond a clipped end, in that end's color: values continue past the bar.
+  auto extension = [&](double y_base, double dir, const Rgb& color) {
+    cairo_move_to(cr, x0, y_base);
+    cairo_line_to(cr, x0 + bar_w, y_base);
+    cairo_line_to(cr, x0 + 0.5 * bar_w, y_base + dir * s.px(12.0));
+    cairo_close_path(cr);
+    set_color(cr, color);
+    cairo_fill_preserve(cr);
+    set_color(cr, kAxis);
+    cairo_stroke(cr);
+  };
+  select_font(cr, s.px(12.0));
+  if (range.clipped_high) {
+    extension(top, -1.0, table.back());
+    set_color(cr, kText);
+    draw_text(cr, "max " + format_number(range.max), x0 + bar_w + s.px(8.0), top - s.px(15.0), 0.0);
+  }
+  if (range.clipped_low) extension(bottom, 1.0, table.front());
+
   select_font(cr, s.px(13.0));
-  for (const auto& [value, y] : {std::pair{range.hi, top}, std::pair{range.lo, bottom}}) {
+  double last_y = std::numeric_limits<double>::infinity();
+  for (double v : color_bar_ticks(range)) {
+    const double y = bottom - range.fraction(v) * bar_h;
+    if (std::abs(y - last_y) < s.px(15.0)) continue; // labels would touch
+    last_y = y;
     cairo_move_to(cr, x0 + bar_w, y);
     cairo_line_to(cr, x0 + bar_w + s.px(5.0), y);
     set_color(cr, kAxis);
+    cairo_set_line_width(cr, s.px(1.0));
     cairo_stroke(cr);
     set_color(cr, kText);
-    draw_text(cr, format_number(value), x0 + bar_w + s.px(8.0), y, 0.0);
+    draw_text(cr, format_number(v), x0 + bar_w + s.px(8.0), y, 0.0);
   }
 
-  // The label runs upward along the bar's left side.
-  cairo_save(cr);
-  cairo_translate(cr, x0 - s.px(14.0), 0.5 * (top + bottom));
-  cairo_rotate(cr, -std::numbers::pi / 2.0);
-  select_font(cr, s.px(14.0));
-  set_color(cr, kText);
-  draw_text(cr, "energy density \u03A8", 0.0, 0.0, 0.5);
-  cairo_restore(cr);
-
+  double y = bottom + s.px(range.clipped_low ? 18.0 : 6.0);
+  select_font(cr, s.px(13.0));
   if (range.any_inverted) {
-    const double y = bottom + s.px(26.0);
+    y += s.px(13.0);
     cairo_rectangle(cr, x0, y - s.px(7.0), bar_w, s.px(14.0));
     set_color(cr, kInverted);
     cairo_fill(cr);
-    select_font(cr, s.px(13.0));
     set_color(cr, kText);
     draw_text(cr, "inverted", x0 + bar_w + s.px(8.0), y, 0.0);
+    y += s.px(13.0);
   }
+  if (range.at_rest) {
+    y += s.px(12.0);
+    set_color(cr, kText);
+    draw_text(cr, o.field.size() ? "all 0" : "at rest: \u03A8 = 0", x0, y, 0.0);
+    y += s.px(12.0);
+  }
+  return y;
 }
 
-/// Legend entries under the color bar for what else the picture shows: cables, cavities, clamps.
-void draw_actuator_legend(cairo_t* cr, const SceneContent& c, const RenderOptions& options, double width,
-                          double height, const Style& s) {
-  bool cables = false, cavities = false;
-  for (const ActuatorShape& a : c.actuators) (a.cable ? cables : cavities) = true;
-  const bool clamps = options.draw_handles && !c.clamps.empty();
-  if (!options.draw_actuators) cables = cavities = false;
-  const double x0 = width - s.px(kColorBarStrip) + s.px(20.0), sample = s.px(26.0);
-  double y = 0.8 * height + s.px(56.0);
-  select_font(cr, s.px(13.0));
-  auto label = [&](const char* text) {
+/// A frame around the view's area with world-coordinate ticks on its left and bottom sides.
+void draw_axes(cairo_t* cr, const View& view, double left, double top, double right, double bottom, const Style& s) {
+  auto world_x = [&](double px) { return view.world_center.x() + (px - view.pixel_center.x()) / view.scale; };
+  auto world_y = [&](double py) { return view.world_center.y() - (py - view.pixel_center.y()) / view.scale; };
+  set_color(cr, kAxis);
+  cairo_set_line_width(cr, s.px(1.0));
+  cairo_rectangle(cr, left, top, right - left, bottom - top);
+  cairo_stroke(cr);
+  select_font(cr, s.px(12.0));
+  const int nx = std::max(2, static_cast<int>((right - left) / s.px(110.0)));
+  const int ny = std::max(2, static_cast<int>((bottom - top) / s.px(70.0)));
+  for (double v : nice_ticks(world_x(left), world_x(right), nx)) {
+    const double px = view({v, 0.0}).x();
+    cairo_move_to(cr, px, bottom);
+    cairo_line_to(cr, px, bottom + s.px(5.0));
+    set_color(cr, kAxis);
+    cairo_stroke(cr);
     set_color(cr, kText);
-    draw_text(cr, text, x0 + sample + s.px(8.0), y, 0.0);
-    y += s.px(22.0);
-  };
-  if (cables) {
-    cairo_move_to(cr, x0, y);
-    cairo_line_to(cr, x0 + sample, y);
-    set_color(cr, kCable);
-    cairo_set_line_width(cr, s.px(3.0));
-    cairo_stroke(cr);
-    label("cable, T");
+    draw_text(cr, format_number(v), px, bottom + s.px(16.0), 0.5);
   }
-  if (cavities) {
-    cairo_rectangle(cr, x0, y - s.px(7.0), sample, s.px(14.0));
-    set_color(cr, kCavity, kCavityFillAlpha);
-    cairo_fill_preserve(cr);
-    set_color(cr, kCavity);
-    cairo_set_line_width(cr, s.px(2.0));
+  for (double v : nice_ticks(world_y(bottom), world_y(top), ny)) {
+    const double py = view({0.0, v}).y();
+    cairo_move_to(cr, left, py);
+    cairo_line_to(cr, left - s.px(5.0), py);
+    set_color(cr, kAxis);
     cairo_stroke(cr);
-    label("cavity, p");
+    set_color(cr, kText);
+    draw_text(cr, format_number(v), left - s.px(8.0), py, 1.0);
   }
-  if (clamps) {
-    const double r = s.px(7.0);
-    cairo_rectangle(cr, x0 + 0.5 * sample - r, y - r, 2.0 * r, 2.0 * r);
-    set_color(cr, kFixedHandle);
-    cairo_set_line_width(cr, s.px(2.2));
-    cairo_stroke(cr);
-    label("fixed");
+  select_font(cr, s.px(13.0));
+  draw_text(cr, "x", 0.5 * (left + right), bottom + s.px(36.0), 0.5);
+  cairo_save(cr);
+  cairo_translate(cr, left - s.px(52.0), 0.5 * (top + bottom));
+  cairo_rotate(cr, -std::numbers::pi / 2.0);
+  draw_text(cr, "y", 0.0, 0.0, 0.5);
+  cairo_restore(cr);
+}
+
+/// A bar of a round length (about a fifth of the content's width) at the bottom left of the area.
+void draw_scale_bar(cairo_t* cr, const View& view, const Box& box, double left, double bottom, const Style& s) {
+  const double width = box.empty() ? 0.0 : box.hi.x() - box.lo.x();
+  const double length = nice_length_below(0.2 * std::max(width, box.extent()));
+  if (!(length > 0.0) || !(view.scale > 0.0)) return;
+  const double x0 = left + s.px(18.0), x1 = x0 + length * view.scale, y = bottom - s.px(16.0);
+  set_color(cr, kText);
+  cairo_set_line_width(cr, s.px(3.0));
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
+  cairo_move_to(cr, x0, y);
+  cairo_line_to(cr, x1, y);
+  cairo_stroke(cr);
+  cairo_set_line_width(cr, s.px(1.5));
+  for (double x : {x0, x1}) {
+    cairo_move_to(cr, x, y - s.px(6.0));
+    cairo_line_to(cr, x, y + s.px(6.0));
   }
+  cairo_stroke(cr);
+  select_font(cr, s.px(13.0));
+  draw_text(cr, format_number(length), 0.5 * (x0 + x1), y - s.px(14.0), 0.5);
 }
 
 void draw_title(cairo_t* cr, const std::string& title, const Style& s) {
@@ -774,6 +1036,9 @@ void draw_title(cairo_t* cr, const std::string& title, const Style& s) {
   draw_text(cr, title, s.px(16.0), s.px(28.0), 0.0, false);
 }
 
+/// The picture: the view is fitted into the area left of the column (color bar and legend), and
+/// the column is then placed right next to the body and centered on it vertically, so a tall or
+/// narrow body does not leave its color bar far away at the picture's edge.
 void draw_scene(cairo_t* cr, const SceneContent& c, const RenderOptions& options) {
   const double W = options.width, H = options.height;
   const Style s = style_for(options.width, options.height);
@@ -781,24 +1046,73 @@ void draw_scene(cairo_t* cr, const SceneContent& c, const RenderOptions& options
   cairo_paint(cr);
 
   const bool color_bar = c.psi.size() > 0;
-  const double right = color_bar ? W - s.px(kColorBarStrip) : W;
-  const double top = options.title.empty() ? 0.0 : s.px(kTitleStrip);
-  const View view = fit_view(content_box(c, options), 0.0, top, right, H);
-  const EnergyRange range = color_bar ? energy_range(c.psi, c.model->material) : EnergyRange{};
+  const EnergyColorRange range =
+      color_bar ? energy_color_range(c.psi, c.model->material, options.color_scale) : EnergyColorRange{};
+  const std::vector<LegendEntry> legend = options.draw_legend ? legend_entries(c, options) : std::vector<LegendEntry>{};
+  select_font(cr, s.px(13.0));
+  double legend_w = 0.0;
+  for (const LegendEntry& e : legend) legend_w = std::max(legend_w, s.px(kLegendSample + 8.0) + text_width(cr, e.text));
+  double column_w = 0.0;
+  if (color_bar) {
+    select_font(cr, s.px(14.0));
+    const double label_w = text_width(cr, options.field_label);
+    select_font(cr, s.px(12.0));
+    const double unit_w = text_width(cr, color_bar_unit(options, range));
+    column_w = std::max({s.px(kColorBarStrip), s.px(28.0) + legend_w, s.px(24.0) + std::max(label_w, unit_w)});
+  }
+  else if (!legend.empty()) column_w = s.px(kColumnGap + 12.0) + legend_w;
 
+  double left = 0.0, top = options.title.empty() ? 0.0 : s.px(kTitleStrip), right = W - column_w, bottom = H;
+  if (options.draw_axes) {
+    left += s.px(kAxesLeft);
+    bottom -= s.px(kAxesBottom);
+    right -= s.px(10.0);
+    top += options.title.empty() ? s.px(12.0) : 0.0;
+  }
+  const Box box = content_box(c, options);
+  const View view = fit_view(box, left, top, right, bottom);
+
+  if (options.draw_axes) draw_axes(cr, view, left, top, right, bottom, s);
   draw_triangles(cr, view, c, range, s);
   if (options.draw_edges) draw_edges(cr, view, c, s);
+  if (!c.rest_outline.empty()) draw_rest_outline(cr, view, c, s);
   if (options.draw_actuators) draw_cavities(cr, view, c, s);
   if (options.draw_pins) draw_pins(cr, view, c, s);
   if (options.draw_actuators) draw_cables(cr, view, c, s);
+  if (options.draw_loads) draw_loads(cr, view, c, s);
   if (options.draw_features) draw_features(cr, view, c, s);
   if (options.draw_handles) {
     draw_handles(cr, view, c, s);
     draw_clamps(cr, view, c, s);
   }
   if (options.draw_actuators) draw_actuator_labels(cr, view, c, s);
-  if (color_bar) draw_color_bar(cr, range, W, H, s);
-  if (color_bar) draw_actuator_legend(cr, c, options, W, H, s);
+  if (options.draw_scale_bar) draw_scale_bar(cr, view, box, left, bottom, s);
+
+  if (column_w > 0.0) {
+    // The body's extent on the picture.
+    double body_right = right, center_y = 0.5 * (top + bottom), body_h = 0.0;
+    if (!box.empty()) {
+      const Vector2d lo = view({box.lo.x(), box.hi.y()}), hi = view({box.hi.x(), box.lo.y()});
+      body_right = hi.x();
+      center_y = 0.5 * (lo.y() + hi.y());
+      body_h = hi.y() - lo.y();
+    }
+    const double column_x = options.draw_axes ? W - column_w + s.px(6.0)
+                                              : std::clamp(body_right + s.px(kColumnGap), 0.0, W - column_w);
+    const double legend_h = legend.size() * s.px(kLegendRow);
+    const double legend_gap = color_bar && !legend.empty() ? s.px(22.0) : 0.0;
+    const double fixed_h = color_bar ? color_bar_head(s) + color_bar_foot(range, s) : 0.0;
+    const double avail = H - top - s.px(20.0);
+    double bar_h = color_bar ? std::clamp(body_h, 0.3 * H, 0.6 * H) : 0.0;
+    if (color_bar && fixed_h + bar_h + legend_gap + legend_h > avail)
+      bar_h = std::max(s.px(60.0), avail - fixed_h - legend_gap - legend_h);
+    const double total = fixed_h + bar_h + legend_gap + legend_h;
+    const double column_top = std::max(top + s.px(10.0), std::min(center_y - 0.5 * total, H - s.px(10.0) - total));
+    double y = column_top;
+    const double x0 = column_x + s.px(12.0);
+    if (color_bar) y = draw_color_bar(cr, range, options, x0, column_top, bar_h, s) + legend_gap;
+    draw_legend_entries(cr, legend, x0, y + 0.5 * s.px(kLegendRow) - s.px(4.0), s);
+  }
   if (!options.title.empty()) draw_title(cr, options.title, s);
 }
 
@@ -1040,6 +1354,125 @@ void draw_plot(cairo_t* cr, const std::vector<PlotSeries>& series, const std::st
 }
 
 } // namespace
+
+// ───────────────────────────── energy color range ─────────────────────────────
+
+namespace {
+
+/// At rest Ψ is pure rounding noise of size ~μ·ε: below this fraction of max(μ, κ, 1) it counts as 0,
+/// so the color bar does not show a round-off maximum such as 4.3e-6.
+constexpr double kRoundOffFactor = 1e-9;
+constexpr double kDefaultLowPercentile = 2.0, kDefaultHighPercentile = 98.0;
+/// The automatic log range spans at most this many decades below its top.
+constexpr double kMaxLogDecades = 8.0;
+
+/// The p-th percentile (0 … 100) of sorted values, linearly interpolated.
+double percentile(const std::vector<double>& sorted, double p) {
+  if (sorted.empty()) return 0.0;
+  const double pos = std::clamp(p, 0.0, 100.0) / 100.0 * static_cast<double>(sorted.size() - 1);
+  const auto i = static_cast<size_t>(std::floor(pos));
+  const size_t j = std::min(i + 1, sorted.size() - 1);
+  return sorted[i] + (pos - static_cast<double>(i)) * (sorted[j] - sorted[i]);
+}
+
+} // namespace
+
+double EnergyColorRange::fraction(double psi) const {
+  if (at_rest || !std::isfinite(psi)) return 0.0;
+  double t = 0.0;
+  if (log) {
+    const double l = std::log10(std::max(psi, lo * 1e-3)); // Ψ ≤ 0 lands below the bottom: clamped
+    t = (l - std::log10(lo)) / (std::log10(hi) - std::log10(lo));
+  } else {
+    t = (psi - lo) / (hi - lo);
+  }
+  return std::isfinite(t) ? std::clamp(t, 0.0, 1.0) : 0.0;
+}
+
+EnergyColorRange energy_color_range(const Eigen::VectorXd& psi, const Material& material, const ColorScale& scale) {
+  EnergyColorRange r;
+  r.log = scale.log;
+  std::vector<double> finite, positive;
+  for (double v : psi) {
+    if (!std::isfinite(v)) {
+      r.any_inverted = true;
+      continue;
+    }
+    finite.push_back(v);
+    r.max = std::max(r.max, v);
+  }
+  const double noise = kRoundOffFactor * std::max({material.mu, material.kappa, 1.0});
+  for (double v : finite)
+    if (v > noise) positive.push_back(v);
+  std::sort(finite.begin(), finite.end());
+  std::sort(positive.begin(), positive.end());
+  r.at_rest = r.max <= noise;
+
+  if (scale.mode == ColorScale::Mode::values) {
+    r.lo = scale.lo;
+    r.hi = scale.hi;
+    r.at_rest = false; // the user's range is drawn as asked
+  } else if (r.at_rest) {
+    r.lo = r.log ? 1.0 : 0.0;
+    r.hi = r.log ? 10.0 : 1.0;
+  } else if (r.log) {
+    // Over the Ψ above round-off: the percentiles asked, by default [2nd, 98th].
+    const bool automatic = scale.mode == ColorScale::Mode::automatic;
+    r.lo = percentile(positive, automatic ? kDefaultLowPercentile : scale.lo);
+    r.hi = percentile(positive, automatic ? kDefaultHighPercentile : scale.hi);
+    if (!(r.hi > 0.0)) r.hi = r.max;
+    r.lo = std::max(r.lo, r.hi * std::pow(10.0, -kMaxLogDecades));
+    if (!(r.lo < r.hi)) r.lo = r.hi / 10.0;
+  } else if (scale.mode == ColorScale::Mode::percentiles) {
+    r.lo = percentile(finite, scale.lo);
+    r.hi = percentile(finite, scale.hi);
+  } else {
+    // 0 is the natural floor (Ψ ≥ 0; tiny negative values are rounding), the top the 98th
+    // percentile, so a few highly strained triangles do not leave the rest of the body dark.
+    r.lo = 0.0;
+    r.hi = percentile(finite, kDefaultHighPercentile);
+    if (!(r.hi > noise)) r.hi = r.max; // a few strained triangles in a body at rest
+  }
+  if (!(r.hi > r.lo)) r.hi = r.lo + std::max(noise, std::abs(r.lo) * 1e-6);
+  for (double v : finite) {
+    r.clipped_high = r.clipped_high || v > r.hi * (1.0 + 1e-12);
+    r.clipped_low = r.clipped_low || v < r.lo * (1.0 - 1e-12) - (r.log ? 0.0 : noise);
+  }
+  if (r.at_rest) r.clipped_high = r.clipped_low = false;
+  return r;
+}
+
+ColorScale parse_color_range(const std::string& text, bool log) {
+  ColorScale scale;
+  scale.log = log;
+  std::string t;
+  for (char ch : text)
+    if (!std::isspace(static_cast<unsigned char>(ch))) t += ch;
+  if (t.empty() || t == "auto") return scale;
+  const size_t comma = t.find(',');
+  auto fail = [&](const std::string& why) -> InputError {
+    return InputError("--range", why + " in \"" + text + "\" (expected LO,HI such as 0,500, or percentiles such as p2,p98)");
+  };
+  if (comma == std::string::npos || t.find(',', comma + 1) != std::string::npos) throw fail("need two values");
+  const std::string a = t.substr(0, comma), b = t.substr(comma + 1);
+  const bool pa = !a.empty() && (a[0] == 'p' || a[0] == 'P'), pb = !b.empty() && (b[0] == 'p' || b[0] == 'P');
+  if (pa != pb) throw fail("both ends must be values or both percentiles");
+  auto number = [&](const std::string& s) {
+    const std::string digits = pa ? s.substr(1) : s;
+    char* end = nullptr;
+    const double v = digits.empty() ? std::nan("") : std::strtod(digits.c_str(), &end);
+    if (digits.empty() || end != digits.c_str() + digits.size() || !std::isfinite(v))
+      throw fail("\"" + s + "\" is not a " + std::string(pa ? "percentile" : "finite number"));
+    return v;
+  };
+  scale.lo = number(a);
+  scale.hi = number(b);
+  scale.mode = pa ? ColorScale::Mode::percentiles : ColorScale::Mode::values;
+  if (!(scale.lo < scale.hi)) throw fail("LO must be less than HI");
+  if (pa && (scale.lo < 0.0 || scale.hi > 100.0)) throw fail("percentiles lie between 0 and 100");
+  if (!pa && log && !(scale.lo > 0.0)) throw fail("with --log both values must be positive");
+  return scale;
+}
 
 void render_scene(const Scene& scene, const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& u,
                   const std::string& path, const RenderOptions& options) {

@@ -2,6 +2,7 @@
 // stored reference images (which would break on any font or anti-aliasing change).
 
 #include "render/colormap.hpp"
+#include "softmanip/energy.hpp"
 #include "softmanip/model.hpp"
 #include "softmanip/render.hpp"
 #include "softmanip/scene.hpp"
@@ -9,6 +10,7 @@
 #include <cairo.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -227,7 +229,7 @@ TEST_F(RenderTest, RejectsOtherFormatsWithoutCreatingAnything) {
     EXPECT_NE(std::string(e.what()).find("'.jpg'"), std::string::npos) << e.what();
   }
   EXPECT_THROW(render_scene(scene_, model_, model_.rest, zero_controls(), file("noextension")), InputError);
-  EXPECT_THROW(plot_convergence({{"a", {1.0}}}, file("plot.pdf"), "t"), InputError);
+  EXPECT_THROW(plot_convergence({{"a", {1.0}}}, file("plot.jpg"), "t"), InputError);
   EXPECT_TRUE(listing().empty());
 }
 
@@ -397,6 +399,7 @@ TEST_F(RenderTest, CableWidthGrowsWithTension) {
 TEST_F(RenderTest, FixedHandlesAreGrayClampsWithoutArrows) {
   RenderOptions options;
   options.color_by_energy = false;
+  options.draw_legend = false; // its anti-aliased text has every gray
   options.draw_edges = false;
   options.draw_pins = false;
   options.draw_actuators = false;
@@ -411,4 +414,257 @@ TEST_F(RenderTest, FixedHandlesAreGrayClampsWithoutArrows) {
   EXPECT_LT(pixels_near(f, render_detail::kHandle), 5);
   EXPECT_LT(pixels_near(m, render_detail::kFixedHandle), 5);
   EXPECT_GT(pixels_near(m, render_detail::kHandle), 100);
+}
+
+// ───────────────────────────── figure options ─────────────────────────────
+
+namespace {
+
+bool near_viridis(std::uint32_t p, int tolerance = 10) {
+  for (int k = 0; k <= 100; ++k)
+    if (channel_distance(p, packed(render_detail::viridis(k / 100.0))) < tolerance) return true;
+  return false;
+}
+
+/// The color bar's x extent: columns holding a long unbroken run of colormap pixels, yellow at its
+/// top and purple at its bottom (the mesh's runs are broken by its gray edges).
+std::pair<int, int> color_bar_columns(const Image& img) {
+  int first = -1, last = -1;
+  const std::uint32_t top = packed(render_detail::viridis(1.0)), bottom = packed(render_detail::viridis(0.0));
+  for (int x = 0; x < img.width; ++x) {
+    for (int y = 0; y < img.height; ++y) {
+      if (!near_viridis(img.at(x, y))) continue;
+      int end = y;
+      while (end + 1 < img.height && near_viridis(img.at(x, end + 1))) ++end;
+      if (end - y >= img.height / 5 && channel_distance(img.at(x, y), top) < 25 &&
+          channel_distance(img.at(x, end), bottom) < 25) {
+        if (first < 0) first = x;
+        last = x;
+        break;
+      }
+      y = end;
+    }
+  }
+  return {first, last};
+}
+
+/// The rightmost column with a non-white pixel left of x_limit.
+int rightmost_ink(const Image& img, int x_limit) {
+  for (int x = x_limit - 1; x >= 0; --x)
+    for (int y = 0; y < img.height; ++y)
+      if (!img.white(x, y)) return x;
+  return -1;
+}
+
+} // namespace
+
+TEST(ColorRange, RobustDefaultIsTheNinetyEighthPercentileAndZeroAtRest) {
+  const Material material;
+  // 100 triangles at Ψ = 1 … 100 and one at 1e6: the outlier no longer sets the range.
+  Eigen::VectorXd psi(101);
+  for (int i = 0; i < 100; ++i) psi[i] = i + 1.0;
+  psi[100] = 1e6;
+  const EnergyColorRange r = energy_color_range(psi, material);
+  EXPECT_EQ(r.lo, 0.0);
+  EXPECT_NEAR(r.hi, 99.0, 1.0); // the 98th percentile of 101 values
+  EXPECT_TRUE(r.clipped_high);
+  EXPECT_DOUBLE_EQ(r.max, 1e6);
+  EXPECT_DOUBLE_EQ(r.fraction(1e6), 1.0);
+  EXPECT_NEAR(r.fraction(0.5 * r.hi), 0.5, 1e-12);
+
+  // At rest Ψ is round-off: the range says so, and everything maps to 0 (no "4.3e-6" top).
+  Eigen::VectorXd noise = Eigen::VectorXd::Constant(50, 4.3e-12);
+  noise[3] = -1e-13;
+  const EnergyColorRange rest = energy_color_range(noise, material);
+  EXPECT_TRUE(rest.at_rest);
+  EXPECT_FALSE(rest.clipped_high);
+  EXPECT_EQ(rest.fraction(4.3e-12), 0.0);
+  const Scene scene = default_scene();
+  const Model model = build_model(scene);
+  EXPECT_TRUE(energy_color_range(energy_densities(model, model.rest), model.material).at_rest);
+
+  // Inverted triangles are reported and do not break the range.
+  psi[5] = std::numeric_limits<double>::infinity();
+  EXPECT_TRUE(energy_color_range(psi, material).any_inverted);
+}
+
+TEST(ColorRange, ValuesPercentilesAndLog) {
+  const Material material;
+  Eigen::VectorXd psi(1001);
+  for (int i = 0; i <= 1000; ++i) psi[i] = std::pow(10.0, -3.0 + 6.0 * i / 1000.0); // 1e-3 … 1e3
+  // Values.
+  EnergyColorRange r = energy_color_range(psi, material, parse_color_range("1, 10"));
+  EXPECT_EQ(r.lo, 1.0);
+  EXPECT_EQ(r.hi, 10.0);
+  EXPECT_TRUE(r.clipped_low);
+  EXPECT_TRUE(r.clipped_high);
+  // Percentiles.
+  r = energy_color_range(psi, material, parse_color_range("p0,p50"));
+  EXPECT_NEAR(r.lo, 1e-3, 1e-12);
+  EXPECT_NEAR(r.hi, 1.0, 1e-9);
+  // Log: decades are evenly spaced on the colormap; the default range is [p2, p98].
+  r = energy_color_range(psi, material, parse_color_range("", true));
+  EXPECT_TRUE(r.log);
+  EXPECT_NEAR(std::log10(r.lo), -3.0 + 0.02 * 6.0, 1e-6);
+  EXPECT_NEAR(std::log10(r.hi), -3.0 + 0.98 * 6.0, 1e-6);
+  r = energy_color_range(psi, material, parse_color_range("1e-2,1e2", true));
+  EXPECT_NEAR(r.fraction(1e-1) - r.fraction(1e-2), r.fraction(1e2) - r.fraction(1e1), 1e-12);
+  EXPECT_NEAR(r.fraction(1.0), 0.5, 1e-12);
+
+  // Bad ranges name --range.
+  for (const char* bad : {"1", "1,2,3", "2,1", "p2,98", "p-1,p50", "p10,p101", "a,b", "0,1e400"}) {
+    try {
+      (void)parse_color_range(bad);
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.path, "--range") << bad;
+    }
+  }
+  EXPECT_THROW((void)parse_color_range("0,10", true), InputError); // log needs positive values
+  EXPECT_EQ(parse_color_range("auto").mode, ColorScale::Mode::automatic);
+}
+
+TEST_F(RenderTest, AnOutlierNoLongerLeavesTheBodyDark) {
+  // The bent bar plus one node pulled far: one very strained triangle pair.
+  Eigen::VectorXd x = bent(model_);
+  x[2 * 45] += 0.05;
+  const std::string path = file("outlier.png");
+  render_scene(scene_, model_, x, zero_controls(), path);
+  const Image img = load_png(path);
+  // The mesh's pixels: most are well above the bottom of the colormap (with the maximum as the
+  // top they would nearly all be dark purple).
+  const auto [bar_first, bar_last] = color_bar_columns(img);
+  ASSERT_GT(bar_first, 0);
+  const std::uint32_t bottom = packed(render_detail::viridis(0.0)), low = packed(render_detail::viridis(0.15));
+  int mesh = 0, dark = 0;
+  for (int y = 0; y < img.height; ++y)
+    for (int x0 = 0; x0 < bar_first - 20; ++x0) {
+      const std::uint32_t p = img.at(x0, y);
+      if (img.white(x0, y)) continue;
+      ++mesh;
+      dark += channel_distance(p, bottom) < 25 || channel_distance(p, low) < 25;
+    }
+  ASSERT_GT(mesh, 10000);
+  EXPECT_LT(dark, mesh / 2) << dark << " dark of " << mesh;
+}
+
+TEST_F(RenderTest, ColorBarSitsNextToATallBody) {
+  // A tall narrow body (0.1 wide, 1 tall): the bar is beside it, not at the picture's right edge.
+  const Scene scene = parse_scene(R"({"mesh": {"bar": {"columns": 3, "rows": 30, "length": 0.1, "height": 1.0,
+                                      "origin": [0, 0]}}})");
+  const Model model = build_model(scene);
+  Eigen::VectorXd x = model.rest;
+  for (int i = 0; i < model.num_nodes; ++i) x[2 * i] += 0.02 * x[2 * i + 1] * x[2 * i + 1]; // bend it
+  const std::string path = file("tall.png");
+  render_scene(scene, model, x, Eigen::VectorXd::Zero(model.num_controls()), path);
+  const Image img = load_png(path);
+  const auto [bar_first, bar_last] = color_bar_columns(img);
+  ASSERT_GT(bar_first, 0);
+  const int body_right = rightmost_ink(img, bar_first - 30);
+  ASSERT_GT(body_right, 0);
+  EXPECT_LT(bar_first - body_right, 140) << "bar at " << bar_first << ", body ends at " << body_right;
+  EXPECT_LT(bar_last, img.width - 300) << "the bar should not be pinned at the right edge";
+}
+
+TEST_F(RenderTest, WritesPdf) {
+  const std::string path = file("scene.pdf");
+  RenderOptions options;
+  options.title = "pdf";
+  render_scene(scene_, model_, bent(model_), zero_controls(), path, options);
+  const std::string text = read_text(path);
+  EXPECT_EQ(text.rfind("%PDF-", 0), 0u);
+  EXPECT_NE(text.find("%%EOF"), std::string::npos);
+  plot_convergence({{"a", {1.0, 0.1, 0.01}}}, file("plot.pdf"), "t");
+  EXPECT_EQ(read_text(file("plot.pdf")).rfind("%PDF-", 0), 0u);
+  std::vector<std::string> names = listing();
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"plot.pdf", "scene.pdf"}));
+}
+
+TEST_F(RenderTest, LoadsAreArrows) {
+  Scene scene = scene_;
+  scene.loads.push_back({model_.num_nodes - 2, {0.0, -5.0}});
+  const Model model = build_model(scene);
+  RenderOptions on, off;
+  off.draw_loads = false;
+  render_scene(scene, model, model.rest, zero_controls(), file("load.png"), on);
+  render_scene(scene, model, model.rest, zero_controls(), file("noload.png"), off);
+  const int with = pixels_near(load_png(file("load.png")), render_detail::kLoad, 20);
+  const int without = pixels_near(load_png(file("noload.png")), render_detail::kLoad, 20);
+  // The arrow (kLoadArrowFraction × ~1.1 ≈ 0.13 long, ~130 px at this scale) and its legend sample.
+  EXPECT_GT(with - without, 120) << with << " vs " << without;
+}
+
+TEST_F(RenderTest, LegendNamesHandlesPinsFeaturesAndTargets) {
+  RenderOptions with, without;
+  without.draw_legend = false;
+  render_scene(scene_, model_, model_.rest, zero_controls(), file("legend.png"), with);
+  render_scene(scene_, model_, model_.rest, zero_controls(), file("nolegend.png"), without);
+  const Image a = load_png(file("legend.png")), b = load_png(file("nolegend.png"));
+  // The legend sits under the color bar: its samples in the handle, feature and target colors.
+  const auto [bar_first, bar_last] = color_bar_columns(a);
+  ASSERT_GT(bar_first, 0);
+  auto count_right = [&](const Image& img, const render_detail::Rgb& c) {
+    int n = 0;
+    for (int y = 0; y < img.height; ++y)
+      for (int x = bar_first - 20; x < img.width; ++x) n += channel_distance(img.at(x, y), packed(c)) <= 12;
+    return n;
+  };
+  for (const auto& c : {render_detail::kHandle, render_detail::kFeature, render_detail::kTarget, render_detail::kPin}) {
+    EXPECT_GT(count_right(a, c), 8);
+    EXPECT_LT(count_right(b, c), 3);
+  }
+}
+
+TEST_F(RenderTest, ArrowsKeepTheirSizeOnLargeMotions) {
+  // The body stretched 8× along x about its left end (and the right handle moved along): with
+  // arrows fixed in world units they would shrink 8× on the picture.
+  RenderOptions options;
+  options.color_by_energy = false;
+  options.draw_legend = false;
+  render_scene(scene_, model_, model_.rest, zero_controls(), file("rest.png"), options);
+  Eigen::VectorXd x = model_.rest, u = zero_controls();
+  for (int i = 0; i < model_.num_nodes; ++i) x[2 * i] *= 8.0;
+  u[model_.controls.handles[1].translation] = 7.0;
+  render_scene(scene_, model_, x, u, file("stretched.png"), options);
+  const int rest = pixels_near(load_png(file("rest.png")), render_detail::kHandle);
+  const int stretched = pixels_near(load_png(file("stretched.png")), render_detail::kHandle);
+  EXPECT_GT(rest, 300);
+  EXPECT_GT(stretched, 0.6 * rest) << "rest " << rest << ", stretched " << stretched;
+}
+
+TEST_F(RenderTest, RestOverlayAxesAndScaleBar) {
+  RenderOptions plain;
+  plain.draw_legend = false;
+  RenderOptions rest = plain, axes = plain;
+  rest.draw_rest = true;
+  axes.draw_axes = true;
+  axes.draw_scale_bar = true;
+  Eigen::VectorXd x = bent(model_);
+  for (int i = 0; i < model_.num_nodes; ++i) x[2 * i + 1] -= 0.2; // well below the rest shape
+  render_scene(scene_, model_, x, zero_controls(), file("plain.png"), plain);
+  render_scene(scene_, model_, x, zero_controls(), file("rest.png"), rest);
+  render_scene(scene_, model_, x, zero_controls(), file("axes.png"), axes);
+  const Image a = load_png(file("plain.png")), r = load_png(file("rest.png")), b = load_png(file("axes.png"));
+  // Gray (r = g = b), not white: the dashed outline, the frame, ticks and labels.
+  auto gray = [](std::uint32_t p) {
+    const int cr = (p >> 16) & 0xFF, cg = (p >> 8) & 0xFF, cb = p & 0xFF;
+    return std::max({cr, cg, cb}) - std::min({cr, cg, cb}) < 8 && cr < 230;
+  };
+  auto count_gray = [&](const Image& img, int x0, int x1) {
+    int n = 0;
+    for (int y = 0; y < img.height; ++y)
+      for (int xx = x0; xx < x1; ++xx) n += gray(img.at(xx, y));
+    return n;
+  };
+  // The rest outline: ~2000 px of dashed line where the plain picture has white.
+  EXPECT_GT(count_gray(r, 0, 1000) - count_gray(a, 0, 1000), 600);
+  // The axes' frame: a column near the left edge that is gray almost from top to bottom.
+  int best_b = 0, best_a = 0;
+  for (int xx = 40; xx < 90; ++xx) {
+    best_b = std::max(best_b, count_gray(b, xx, xx + 1));
+    best_a = std::max(best_a, count_gray(a, xx, xx + 1));
+  }
+  EXPECT_GT(best_b, b.height / 2);
+  EXPECT_LT(best_a, b.height / 4);
 }
