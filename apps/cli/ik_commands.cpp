@@ -424,14 +424,11 @@ int run_check_gradient(const CheckGradientOptions& o) {
     checks.push_back(std::move(c));
   }
   const Eigen::VectorXd& fd = checks.front().gradient;
-  const double scale = std::max(fd.norm(), 1e-12);
   bool all_passed = all_finite(fd);
   for (std::size_t k = 1; k < checks.size(); ++k) {
     PathCheck& c = checks[k];
-    const Eigen::VectorXd diff = c.gradient - fd;
-    c.rel_error = diff.norm() / scale;
-    c.abs_error = diff.size() ? diff.cwiseAbs().maxCoeff() : 0.0;
-    c.passed = all_finite(c.gradient) && std::isfinite(c.rel_error) && c.rel_error <= o.tolerance;
+    const GradientAgreement a = gradient_agreement(c.gradient, fd, o.tolerance); // the viewer's criterion too
+    c.rel_error = a.rel_error, c.abs_error = a.abs_error, c.passed = a.passed;
     all_passed = all_passed && c.passed;
   }
   const bool weak = uninformative(scene, model, u);

@@ -5,8 +5,12 @@
 #include "softmanip/energy.hpp"
 #include "softmanip/material.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cctype>
 #include <chrono>
+#include <filesystem>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -199,6 +203,23 @@ std::string AppState::save_scene(const std::string& path) const {
   return "";
 }
 
+std::string AppState::load_file(const std::string& name) {
+  try {
+    Scene scene = load_named_scene(name);
+    load(std::move(scene), name);
+    return "";
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+}
+
+bool GradientCheckResult::all_passed() const {
+  if (!error.empty()) return false;
+  for (size_t k = 1; k < paths.size(); ++k)
+    if (!paths[k].error.empty() || !paths[k].passed) return false;
+  return paths.size() > 1;
+}
+
 // ───────────────────────────── geometry and view ─────────────────────────────
 
 void AppState::set_geometry(const Geometry& g) {
@@ -218,13 +239,75 @@ void AppState::set_geometry(const Geometry& g) {
   }
 }
 
+double AppState::default_panel_width() const {
+  const double ui = geometry_.ui_scale();
+  const double window_logical = geometry_.window_size.x() / (ui > 0.0 ? ui : 1.0);
+  return std::max(kMinPanelWidth, std::min(kPanelWidth, 0.375 * window_logical));
+}
+
+double AppState::panel_width() const {
+  const double ui = geometry_.ui_scale();
+  const double window_logical = geometry_.window_size.x() / (ui > 0.0 ? ui : 1.0);
+  const double w = panel_width_ > 0.0 ? panel_width_ : default_panel_width();
+  return std::max(std::min(kMinPanelWidth, window_logical), std::min(w, kMaxPanelFraction * window_logical));
+}
+
+void AppState::set_panel(double width_logical, bool collapsed) {
+  if (!std::isfinite(width_logical)) return;
+  const double before = panel_collapsed_ ? 0.0 : panel_width();
+  if (!collapsed) panel_width_ = width_logical; // a collapsed panel keeps its width for when it opens
+  panel_collapsed_ = collapsed;
+  const double after = panel_collapsed_ ? 0.0 : panel_width();
+  if (std::abs(after - before) > 0.5 && have_geometry_ && !view_user_) fit_view();
+}
+
+void AppState::set_keep_in_view(bool on) {
+  keep_in_view_ = on;
+  if (on) follow_content();
+}
+
+Rect AppState::panel_rect_window() const {
+  const double ui = geometry_.ui_scale();
+  const Vector2d W = geometry_.window_size;
+  const double w = (panel_collapsed_ ? kCollapsedPanelWidth : panel_width()) * ui;
+  const double h = panel_collapsed_ ? kCollapsedPanelHeight * ui : W.y() - kStatusHeight * ui;
+  return {{0.0, 0.0}, {std::min(w, W.x()), std::max(0.0, h)}};
+}
+
+Rect AppState::status_rect_window() const {
+  const double ui = geometry_.ui_scale();
+  const Vector2d W = geometry_.window_size;
+  return {{0.0, std::max(0.0, W.y() - kStatusHeight * ui)}, W};
+}
+
 Rect AppState::scene_rect_window() const {
   const double ui = geometry_.ui_scale();
   const Vector2d W = geometry_.window_size;
-  Rect r{{kPanelWidth * ui, 0.0}, {W.x() - kLegendWidth * ui, W.y() - kStatusHeight * ui}};
+  const double left = panel_collapsed_ ? 0.0 : panel_width() * ui;
+  const double top = panel_collapsed_ ? kCollapsedPanelHeight * ui : 0.0;
+  Rect r{{left, top}, {W.x() - kLegendWidth * ui, W.y() - kStatusHeight * ui}};
   if (r.hi.x() - r.lo.x() < 0.2 * W.x()) r.lo.x() = 0.0, r.hi.x() = W.x(); // a tiny window: use all of it
   if (r.hi.y() - r.lo.y() < 0.2 * W.y()) r.lo.y() = 0.0, r.hi.y() = W.y();
   return r;
+}
+
+void AppState::follow_content() {
+  if (!keep_in_view_ || view_user_ || !have_geometry_ || drag_.kind != DragKind::none) return;
+  const Rect c = content_rect_window();
+  if (!(c.lo.x() <= c.hi.x()) || !c.lo.allFinite() || !c.hi.allFinite()) return;
+  const Rect r = scene_rect_window();
+  const double m = kKeepInViewMargin * geometry_.ui_scale();
+  const Vector2d lo = r.lo.array() + m, hi = r.hi.array() - m;
+  if ((c.hi - c.lo).x() > (hi - lo).x() || (c.hi - c.lo).y() > (hi - lo).y()) {
+    fit_view(); // it no longer fits: zoom out
+    return;
+  }
+  Vector2d shift = Vector2d::Zero(); // window units
+  for (int k = 0; k < 2; ++k) {
+    if (c.lo[k] < lo[k]) shift[k] = lo[k] - c.lo[k];
+    else if (c.hi[k] > hi[k]) shift[k] = hi[k] - c.hi[k];
+  }
+  if (shift.squaredNorm() > 0.0) view_.origin += window_to_framebuffer(shift);
 }
 
 Vector2d AppState::window_to_framebuffer(const Vector2d& p) const {
@@ -235,7 +318,7 @@ Vector2d AppState::framebuffer_to_window(const Vector2d& p) const {
   return p.cwiseQuotient(geometry_.framebuffer_per_window());
 }
 
-void AppState::fit_view() {
+Rect AppState::content_world() const {
   Box box;
   for (int i = 0; i < model_->num_nodes; ++i)
     box.extend(node(x_, i));
@@ -250,6 +333,23 @@ void AppState::fit_view() {
     box.extend(p);
   for (const Vector2d& p : targets_)
     box.extend(p);
+  return {box.lo, box.hi};
+}
+
+Rect AppState::content_rect_window() const {
+  const Rect w = content_world();
+  if (!(w.lo.x() <= w.hi.x())) return w;
+  const Vector2d a = world_to_window({w.lo.x(), w.hi.y()}), b = world_to_window({w.hi.x(), w.lo.y()});
+  return {a.cwiseMin(b), a.cwiseMax(b)};
+}
+
+void AppState::fit_view() {
+  Box box;
+  {
+    const Rect w = content_world();
+    box.extend(w.lo);
+    box.extend(w.hi);
+  }
   const Rect rw = scene_rect_window();
   const Vector2d lo = window_to_framebuffer(rw.lo), hi = window_to_framebuffer(rw.hi);
   const Vector2d center_fb = 0.5 * (lo + hi);
@@ -453,6 +553,7 @@ void AppState::mouse_up(MouseButton, const Vector2d& window_pos) {
   if (drag_.kind != DragKind::none && drag_.kind != DragKind::pan) mouse_move(window_pos);
   drag_ = {};
   hover_ = pick(window_pos);
+  follow_content(); // a handle or target released over the panel comes back into sight
 }
 
 // ───────────────────────────── switches ─────────────────────────────
@@ -563,6 +664,7 @@ void AppState::update(double frame_dt) {
   }
   single_step_ = false;
   solver_seconds_ = seconds_since(t0);
+  follow_content();
 }
 
 void AppState::step_statics() {
@@ -856,30 +958,15 @@ void AppState::step_ik(double seconds_left) {
 const Eigen::VectorXd& AppState::energy_densities() const {
   if (psi_version_ != x_version_) {
     psi_ = softmanip::energy_densities(*model_, x_);
-    double top = 0.0;
-    psi_inverted_ = false;
-    for (double v : psi_) {
-      if (std::isfinite(v))
-        top = std::max(top, v);
-      else
-        psi_inverted_ = true;
-    }
-    // render.cpp's rule: [0, max finite Ψ], the top at least 1e-9 · max(μ, κ, 1) so that the
-    // rounding noise of the rest state does not fill the whole colormap.
-    psi_hi_ = std::max(top, 1e-9 * std::max({model_->material.mu, model_->material.kappa, 1.0}));
+    psi_range_ = energy_color_range(psi_, model_->material); // the pictures' rule (render.hpp)
     psi_version_ = x_version_;
   }
   return psi_;
 }
 
-double AppState::energy_range_hi() const {
+const EnergyColorRange& AppState::energy_range() const {
   energy_densities();
-  return psi_hi_;
-}
-
-bool AppState::any_inverted() const {
-  energy_densities();
-  return psi_inverted_;
+  return psi_range_;
 }
 
 // ───────────────────────────── derivative checks ─────────────────────────────
@@ -928,13 +1015,20 @@ void AppState::start_gradient_check() {
         c.path = p;
         const auto tp = Clock::now();
         try {
+          if (!gradient_path_supported(m, p)) throw std::runtime_error("not available with exact pins");
           c.gradient = objective_gradient_u(ctx, p);
-          if (p == GradientPath::fd_objective) reference = c.gradient;
-          if (reference.size() == c.gradient.size() && reference.size() > 0) {
-            const Eigen::VectorXd d = c.gradient - reference;
-            c.abs_error = d.lpNorm<Eigen::Infinity>();
-            c.rel_error = d.norm() / std::max({reference.norm(), c.gradient.norm(), 1e-300});
+          if (p == GradientPath::fd_objective) {
+            reference = c.gradient;
+            r.reference_norm = reference.norm();
+            // Below this, the reference's own error could exceed the tolerance (ik.hpp).
+            r.noise_floor = fd_gradient_noise(ctx, reference) / r.tolerance;
           }
+          // check-gradient's criterion, through the one library function.
+          const GradientAgreement a = gradient_agreement(c.gradient, reference, r.tolerance, r.noise_floor);
+          c.abs_error = a.abs_error;
+          c.rel_error = a.rel_error;
+          c.passed = a.passed;
+          if (p == GradientPath::fd_objective) r.too_small = a.too_small;
         } catch (const std::exception& e) {
           c.error = e.what();
         }
@@ -1130,6 +1224,60 @@ Scene parse_bar_scene(const std::string& spec) {
   bar.columns = static_cast<int>(cols);
   bar.rows = static_cast<int>(rows);
   return bar_scene(bar); // the default scene's setup on this bar
+}
+
+std::string check_output_path(const std::string& path, const std::string& extension) {
+  namespace fs = std::filesystem;
+  if (path.empty()) return "empty output path";
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (!extension.empty() && ext != extension)
+    return "unsupported extension \"" + ext + "\" of \"" + path + "\" (expected " + extension + ")";
+  std::error_code ec;
+  const fs::path p(path);
+  if (fs::is_directory(p, ec)) return "\"" + path + "\" is a directory";
+  const fs::path parent = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  if (!fs::is_directory(parent, ec))
+    return "cannot write \"" + path + "\": directory \"" + parent.string() + "\" does not exist";
+  if (::access(parent.c_str(), W_OK | X_OK) != 0)
+    return "cannot write \"" + path + "\": directory \"" + parent.string() + "\" is not writable";
+  if (fs::exists(p, ec) && ::access(p.c_str(), W_OK) != 0) return "cannot write \"" + path + "\": the file is not writable";
+  return "";
+}
+
+Scene load_named_scene(const std::string& name) {
+  static const std::regex bar(R"(^\s*bar\s+(\S+)\s*$)");
+  std::smatch m;
+  if (std::regex_match(name, m, bar)) return parse_bar_scene(m[1]);
+  return load_scene(name);
+}
+
+ObjectivePlotAxes objective_plot_axes(const std::vector<double>& values, int max_y_ticks, int max_x_ticks) {
+  ObjectivePlotAxes a;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (double v : values)
+    if (std::isfinite(v) && v > 0.0) {
+      lo = std::min(lo, std::log10(v));
+      hi = std::max(hi, std::log10(v));
+    }
+  if (lo <= hi) {
+    a.decade_lo = static_cast<int>(std::floor(lo));
+    a.decade_hi = static_cast<int>(std::ceil(hi));
+  }
+  if (a.decade_hi <= a.decade_lo) a.decade_hi = a.decade_lo + 1;
+  const int span = a.decade_hi - a.decade_lo;
+  const int y_step = (span + std::max(max_y_ticks, 2) - 2) / (std::max(max_y_ticks, 2) - 1);
+  for (int k = a.decade_lo; k <= a.decade_hi; k += std::max(y_step, 1))
+    a.y_ticks.push_back(k);
+  a.x_max = std::max<int>(1, static_cast<int>(values.size()) - 1);
+  const int n = std::max(max_x_ticks, 1);
+  int x_step = 0;
+  for (int mag = 1; x_step == 0; mag *= 10)
+    for (int f : {1, 2, 5})
+      if (x_step == 0 && a.x_max / (f * mag) <= n) x_step = f * mag;
+  for (int k = 0; k <= a.x_max; k += x_step)
+    a.x_ticks.push_back(k);
+  return a;
 }
 
 TimingStats timing_stats(std::vector<double> v) {

@@ -42,9 +42,15 @@ using Eigen::Vector2d;
 
 /// Sizes in logical pixels of the screen areas the UI reserves around the scene (ui.cpp draws them
 /// at exactly these sizes, the view is fitted into what remains).
-inline constexpr double kPanelWidth = 380.0;  ///< control panel on the left
+inline constexpr double kPanelWidth = 380.0;  ///< control panel on the left, at most (see default_panel_width)
+inline constexpr double kMinPanelWidth = 220.0; ///< the narrowest the panel can be dragged
+inline constexpr double kMaxPanelFraction = 0.7; ///< the widest, as a fraction of the window
+inline constexpr double kCollapsedPanelWidth = 160.0; ///< a collapsed panel: its title bar only
+inline constexpr double kCollapsedPanelHeight = 24.0;
 inline constexpr double kLegendWidth = 120.0; ///< energy color bar on the right
 inline constexpr double kStatusHeight = 30.0; ///< status line at the bottom
+/// Margin kept between the content and the scene rectangle's edges by "keep in view".
+inline constexpr double kKeepInViewMargin = 12.0;
 /// Pick radius around handle centers, arrow tips and targets.
 inline constexpr double kPickRadius = 12.0;
 // kViewMargin and kArrowLengthFraction: softmanip/render.hpp, shared with the Cairo pictures.
@@ -148,8 +154,12 @@ struct EnergyCheckResult {
 struct GradientPathCheck {
   GradientPath path = GradientPath::fd_objective;
   Eigen::VectorXd gradient;
-  double abs_error = 0.0; ///< ‖g − g_fd-objective‖∞
-  double rel_error = 0.0; ///< ‖g − g_fd-objective‖₂ / max(‖g_fd-objective‖₂, ‖g‖₂, tiny)
+  /// Against fd-objective by gradient_agreement (softmanip/ik.hpp), `softmanip check-gradient`'s
+  /// criterion: rel_error = ‖g − g_fd‖₂ / ‖g_fd‖₂, abs_error = ‖g − g_fd‖∞, passed when
+  /// rel_error ≤ GradientCheckResult::tolerance.
+  double abs_error = 0.0;
+  double rel_error = 0.0;
+  bool passed = false;
   double seconds = 0.0;
   std::string error;
 };
@@ -157,9 +167,29 @@ struct GradientPathCheck {
 struct GradientCheckResult {
   std::vector<GradientPathCheck> paths; ///< every path, fd-objective (the reference) first
   double objective = 0.0;
+  double tolerance = kGradientCheckTolerance; ///< the CLI's default
+  double reference_norm = 0.0;  ///< ‖g_fd-objective‖₂
+  double noise_floor = 0.0;     ///< fd_gradient_noise / tolerance: a smaller ‖g_fd‖ cannot be judged
+  bool too_small = false;       ///< ‖g_fd‖ ≤ noise_floor: at an optimum; the relative errors say nothing
   double seconds = 0.0;
   std::string error;
+  /// "pass" when every path passed, "FAIL" otherwise (a path that threw counts as failed).
+  bool all_passed() const;
 };
+
+/// The log10 O plot's axes: whole decades around the values (at least one), their ticks, and
+/// iteration ticks on x.
+struct ObjectivePlotAxes {
+  int decade_lo = 0, decade_hi = 1; ///< y from 10^lo to 10^hi
+  std::vector<int> y_ticks;         ///< decades to label (at most max_y_ticks)
+  int x_max = 1;                    ///< iterations on x: 0 … x_max
+  std::vector<int> x_ticks;
+};
+ObjectivePlotAxes objective_plot_axes(const std::vector<double>& values, int max_y_ticks = 5, int max_x_ticks = 5);
+
+/// A scene by the name the viewer shows for it: "default", "bar COLSxROWS" (parse_bar_scene), or a
+/// scene file. Throws InputError (a missing file names it).
+Scene load_named_scene(const std::string& name);
 
 // ───────────────────────────── the application state ─────────────────────────────
 
@@ -180,6 +210,9 @@ public:
   Scene current_scene() const;
   /// Writes current_scene() as JSON (scene_to_json). Returns "" or the error.
   std::string save_scene(const std::string& path) const;
+  /// Loads the scene named `name` (load_named_scene); on failure the current scene stays and the
+  /// error is returned ("" on success).
+  std::string load_file(const std::string& name);
 
   // ---- geometry and view ----
   void set_geometry(const Geometry& g);
@@ -187,6 +220,27 @@ public:
   const View& view() const { return view_; }
   /// The window-space rectangle the scene is fitted into (the window minus panel, legend, status).
   Rect scene_rect_window() const;
+  /// The control panel (left, above the status line) and the status line (the window's whole
+  /// width at the bottom, so it is never cut off by the panel), in window units.
+  Rect panel_rect_window() const;
+  Rect status_rect_window() const;
+  /// The panel's width in logical pixels as the user dragged it (clamped to [kMinPanelWidth,
+  /// kMaxPanelFraction × window]); until then default_panel_width. A collapsed panel is a title
+  /// bar only and leaves the scene the whole width. The view refits when the panel changes and
+  /// the user has not moved the view.
+  double panel_width() const;
+  bool panel_collapsed() const { return panel_collapsed_; }
+  void set_panel(double width_logical, bool collapsed);
+  /// kPanelWidth, but at most 40% of a small window (300 of an 800 px wide one).
+  double default_panel_width() const;
+  /// "Keep in view" (on by default): while the user has not panned or zoomed, the view follows the
+  /// content (nodes, handles with their arrows, features, targets) once no drag is under way —
+  /// panning to bring it back inside the scene rectangle, or refitting when it no longer fits — so
+  /// a handle dragged over the panel comes back into sight on release.
+  bool keep_in_view() const { return keep_in_view_; }
+  void set_keep_in_view(bool on);
+  /// The content's bounding box in window units.
+  Rect content_rect_window() const;
   Vector2d window_to_framebuffer(const Vector2d& p) const;
   Vector2d framebuffer_to_window(const Vector2d& p) const;
   Vector2d window_to_world(const Vector2d& p) const { return view_.framebuffer_to_world(window_to_framebuffer(p)); }
@@ -301,10 +355,11 @@ public:
   double force_scale() const;
 
   /// Ψ per triangle at x (+∞ for inverted ones), recomputed when x changes, and the color range
-  /// [0, hi] (render.cpp's rule).
+  /// (energy_color_range, the pictures' rule: [0, 98th percentile], 0 at rest).
   const Eigen::VectorXd& energy_densities() const;
-  double energy_range_hi() const;
-  bool any_inverted() const;
+  const EnergyColorRange& energy_range() const;
+  double energy_range_hi() const { return energy_range().hi; }
+  bool any_inverted() const { return energy_range().any_inverted; }
   /// Bumped whenever x (or the model) changes: the renderer re-uploads its vertex buffers then.
   std::uint64_t x_version() const { return x_version_; }
   /// Bumped when the mesh topology changes (a new scene).
@@ -345,6 +400,10 @@ private:
   /// starts descends to a minimum). Returns true and sets eq when found.
   bool snap_to_stable(const Eigen::VectorXd& u, const Eigen::VectorXd& x0, StaticsWorkspace& ws, Equilibrium& eq);
   void log_objective(double O);
+  /// Applies keep-in-view (see keep_in_view()) now.
+  void follow_content();
+  /// What fit_view fits, world coordinates (lo.x > hi.x when there is nothing).
+  Rect content_world() const;
   Eigen::VectorXd gravity_vector() const;
   /// The loaded scene with the panel's physics parameters (what the model is built from).
   Scene physics_scene() const;
@@ -388,8 +447,10 @@ private:
   std::uint64_t x_version_ = 1, topology_version_ = 1;
   mutable std::uint64_t psi_version_ = 0;
   mutable Eigen::VectorXd psi_;
-  mutable double psi_hi_ = 1.0;
-  mutable bool psi_inverted_ = false;
+  mutable EnergyColorRange psi_range_;
+  double panel_width_ = -1.0; // logical pixels; < 0: default_panel_width()
+  bool panel_collapsed_ = false;
+  bool keep_in_view_ = true;
 
   std::future<EnergyCheckResult> energy_job_;
   std::future<GradientCheckResult> gradient_job_;
@@ -409,6 +470,11 @@ struct ShortcutHelp {
   const char* action;
 };
 extern const ShortcutHelp kShortcuts[8];
+
+/// Checks an output file before the session starts: the extension (when `extension` is not empty,
+/// case-insensitive), not a directory, an existing writable folder. Returns "" or the problem
+/// ("cannot write \"shots/a.png\": directory \"shots\" does not exist").
+std::string check_output_path(const std::string& path, const std::string& extension);
 
 /// Parses "COLSxROWS" (e.g. "250x21") into the default scene with that bar; throws InputError.
 Scene parse_bar_scene(const std::string& cols_x_rows);

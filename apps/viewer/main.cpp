@@ -24,6 +24,7 @@
 #include <fstream>
 #include <iostream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 using namespace softmanip;
@@ -224,6 +225,18 @@ int main(int argc, char** argv) {
   cli.add_option("--ready-file", o.ready_file, "after the third frame, write the state JSON here (for GUI tests)");
   CLI11_PARSE(cli, argc, argv);
 
+  // Output paths are checked before any window opens, as the command-line tool does: a missing
+  // folder fails now with status 2, not after the session when the file is written.
+  for (const auto& [option, path, ext] : {std::tuple<const char*, std::string, const char*>{"--screenshot", o.screenshot, ".png"},
+                                          {"--state-out", o.state_out, ".json"},
+                                          {"--ready-file", o.ready_file, ""}}) {
+    if (path.empty()) continue;
+    if (const std::string err = check_output_path(path, ext); !err.empty()) {
+      std::cerr << "softmanip-viewer: " << option << ": " << err << "\n";
+      return 2;
+    }
+  }
+
   Scene scene;
   std::string name;
   try {
@@ -296,7 +309,7 @@ int main(int argc, char** argv) {
     app.set_dynamics(o.dynamics);
     app.set_frame_budget(1e-3 * o.budget_ms);
     UiState ui;
-    ui.scene_path = o.scene_bar.empty() ? o.scene : "default";
+    ui.scene_path = name; // "bar 250x21" for --scene-bar: Load reads that name back (load_named_scene)
     Context ctx{&app};
     glfwGetCursorPos(window, &ctx.cursor.x(), &ctx.cursor.y());
     glfwSetWindowUserPointer(window, &ctx);

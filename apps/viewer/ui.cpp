@@ -297,9 +297,23 @@ void draw_legend(const AppState& app, const UiState& ui) {
       dl->AddRectFilledMultiColor({x0, y_hi}, {x0 + bar_w, y_lo}, c_hi, c_hi, c_lo, c_lo);
     }
     dl->AddRect({x0, top}, {x0 + bar_w, bottom}, color(kText, 0.8), 0.0f, 0, 1.0f);
-    const std::string hi = format_g(app.energy_range_hi());
-    dl->AddText({x0 + bar_w + 5.0f * static_cast<float>(s), top - 0.5f * font}, color(kText), hi.c_str());
-    dl->AddText({x0 + bar_w + 5.0f * static_cast<float>(s), bottom - 0.5f * font}, color(kText), "0");
+    // The pictures' range (energy_color_range): [0, 98th percentile], "at rest" when Ψ is round-off.
+    const EnergyColorRange& range = app.energy_range();
+    const float label_x = x0 + bar_w + 5.0f * static_cast<float>(s);
+    if (range.at_rest) {
+      dl->AddText({x0, bottom + 0.4f * font}, color(kText), "at rest");
+    } else {
+      const std::string hi = format_g(range.hi), mid = format_g(0.5 * (range.lo + range.hi));
+      dl->AddText({label_x, top - 0.5f * font}, color(kText), hi.c_str());
+      dl->AddText({label_x, 0.5f * (top + bottom) - 0.5f * font}, color(kText), mid.c_str());
+      if (range.clipped_high) {
+        const std::string max = "max " + format_g(range.max);
+        dl->AddTriangleFilled({x0, top}, {x0 + bar_w, top}, {x0 + 0.5f * bar_w, top - 0.7f * font},
+                              color(render_detail::kViridis.back()));
+        dl->AddText({x0 - 4.0f * static_cast<float>(s), bottom + 0.4f * font}, color(kText, 0.8), max.c_str());
+      }
+    }
+    dl->AddText({label_x, bottom - 0.5f * font}, color(kText), "0");
     if (app.any_inverted()) {
       const float y = bottom + 2.2f * font;
       dl->AddRectFilled({x0, y}, {x0 + bar_w, y + font}, color(kInverted));
@@ -338,9 +352,11 @@ void draw_legend(const AppState& app, const UiState& ui) {
 void draw_status(const AppState& app, const UiState& ui) {
   const double s = app.geometry().ui_scale();
   const Vector2d Wsz = app.geometry().window_size;
-  const float left = static_cast<float>(kPanelWidth * s), h = static_cast<float>(kStatusHeight * s);
-  ImGui::SetNextWindowPos({left, static_cast<float>(Wsz.y()) - h});
-  ImGui::SetNextWindowSize({static_cast<float>(Wsz.x()) - left, h});
+  (void)Wsz;
+  (void)s;
+  const Rect r = app.status_rect_window(); // the whole width: the panel ends above it
+  ImGui::SetNextWindowPos(iv(r.lo));
+  ImGui::SetNextWindowSize(iv(r.hi - r.lo));
   const ImGuiWindowFlags flags = ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoInputs |
                                  ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing |
                                  ImGuiWindowFlags_NoNav;
@@ -349,12 +365,37 @@ void draw_status(const AppState& app, const UiState& ui) {
   const char* what = app.mode() == Mode::manipulate ? "manipulate (IK)"
                      : app.dynamics()               ? (app.slow_motion() ? "dynamics, slow motion" : "dynamics")
                                                     : "statics";
-  ImGui::Text("frame %.1f ms | solver %.1f ms | Newton %d it | |grad E| %.2e | O %.3e | %s%s%s", ui.frame_ms,
-              ui.solver_ms, st.frame_iterations, st.gradient_norm, app.objective(), what,
-              app.parameters().gravity ? "" : ", no gravity", app.paused() ? " | PAUSED" : "");
+  // The fields by importance; those that do not fit the window's width are left out (timings first).
+  char buf[160];
+  std::vector<std::pair<int, std::string>> fields; // (priority: lower is dropped first, text)
+  std::snprintf(buf, sizeof buf, "%s%s%s", what, app.parameters().gravity ? "" : ", no gravity",
+                app.paused() ? ", PAUSED" : "");
+  fields.push_back({9, buf});
+  std::snprintf(buf, sizeof buf, "O %.3e", app.objective());
+  fields.push_back({5, buf});
+  std::snprintf(buf, sizeof buf, "|grad E| %.2e", st.gradient_norm);
+  fields.push_back({4, buf});
+  std::snprintf(buf, sizeof buf, "Newton %d it", st.frame_iterations);
+  fields.push_back({3, buf});
+  std::snprintf(buf, sizeof buf, "solver %.1f ms", ui.solver_ms);
+  fields.push_back({2, buf});
+  std::snprintf(buf, sizeof buf, "frame %.1f ms", ui.frame_ms);
+  fields.push_back({1, buf});
+  const float avail = ImGui::GetContentRegionAvail().x;
+  const std::string failure = st.failure.empty() ? "" : " | " + st.failure;
+  auto joined = [&](int min_priority) {
+    std::string text;
+    for (const auto& [priority, t] : fields)
+      if (priority >= min_priority) text += (text.empty() ? "" : " | ") + t;
+    return text;
+  };
+  int min_priority = 0;
+  while (min_priority < 9 && ImGui::CalcTextSize((joined(min_priority) + failure).c_str()).x > avail)
+    ++min_priority;
+  ImGui::TextUnformatted(joined(min_priority).c_str());
   if (!st.failure.empty()) {
-    ImGui::SameLine();
-    ImGui::TextColored(kErrorColor, "| %s", st.failure.c_str());
+    ImGui::SameLine(0.0f, 0.0f);
+    ImGui::TextColored(kErrorColor, "%s", failure.c_str());
   }
   ImGui::End();
 }
@@ -414,19 +455,94 @@ void help_section() {
                      "a text field.");
 }
 
+/// The objective per IK iteration on a log axis: a frame with decade ticks (1e-6, …) on the left and
+/// iteration ticks below; the label and the current value sit above the frame, never over the curve.
+void objective_plot(const std::vector<double>& log, float s) {
+  if (log.empty())
+    ImGui::TextUnformatted("objective O (log axis): no iterations yet");
+  else
+    ImGui::Text("objective O (log axis), now %.3e", log.back());
+  const ObjectivePlotAxes ax = objective_plot_axes(log);
+  const float font = ImGui::GetFontSize();
+  const ImVec2 p0 = ImGui::GetCursorScreenPos();
+  const float w = ImGui::GetContentRegionAvail().x, h = 120.0f * s;
+  ImGui::Dummy({w, h});
+  ImDrawList* dl = ImGui::GetWindowDrawList();
+  char label[32];
+  float label_w = 0.0f;
+  for (int k : ax.y_ticks) {
+    std::snprintf(label, sizeof label, "1e%d", k);
+    label_w = std::max(label_w, ImGui::CalcTextSize(label).x);
+  }
+  const float x0 = p0.x + label_w + 6.0f * s, x1 = p0.x + w - 6.0f * s;
+  const float y0 = p0.y + 0.5f * font, y1 = p0.y + h - font - 4.0f * s;
+  if (!(x1 > x0 + 10.0f && y1 > y0 + 10.0f)) return;
+  dl->AddRectFilled({x0, y0}, {x1, y1}, color(kWhite));
+  auto px = [&](double it) { return x0 + static_cast<float>(it / ax.x_max) * (x1 - x0); };
+  auto py = [&](double l) {
+    const double t = (l - ax.decade_lo) / (ax.decade_hi - ax.decade_lo);
+    return y1 - static_cast<float>(std::clamp(t, 0.0, 1.0)) * (y1 - y0);
+  };
+  for (int k : ax.y_ticks) {
+    const float y = py(k);
+    dl->AddLine({x0, y}, {x1, y}, IM_COL32(225, 225, 225, 255));
+    std::snprintf(label, sizeof label, "1e%d", k);
+    const ImVec2 size = ImGui::CalcTextSize(label);
+    dl->AddText({x0 - 3.0f * s - size.x, y - 0.5f * size.y}, color(kText), label);
+  }
+  for (int it : ax.x_ticks) {
+    const float x = px(it);
+    dl->AddLine({x, y1}, {x, y1 + 3.0f * s}, color(kText));
+    std::snprintf(label, sizeof label, "%d", it);
+    const ImVec2 size = ImGui::CalcTextSize(label);
+    dl->AddText({std::clamp(x - 0.5f * size.x, x0 - 0.5f * size.x, x1 - size.x), y1 + 3.0f * s}, color(kText), label);
+  }
+  dl->AddRect({x0, y0}, {x1, y1}, color(kText, 0.7));
+  std::vector<ImVec2> pts;
+  for (size_t i = 0; i < log.size(); ++i)
+    if (std::isfinite(log[i])) pts.push_back({px(static_cast<double>(i)), py(std::log10(std::max(log[i], 1e-300)))});
+  if (pts.size() >= 2)
+    dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), color(render_detail::series_color(0)), ImDrawFlags_None,
+                    1.5f * s);
+  else if (pts.size() == 1)
+    dl->AddCircleFilled(pts[0], 2.5f * s, color(render_detail::series_color(0)));
+}
+
 void draw_panel(AppState& app, UiState& ui) {
   const float s = static_cast<float>(app.geometry().ui_scale());
   const Vector2d Wsz = app.geometry().window_size;
+  // Resizable by its right edge (the height is the window's above the status line) and
+  // collapsible by its title bar; the app keeps the width and refits the view when it changes.
+  const float height = static_cast<float>(Wsz.y() - kStatusHeight * s);
+  const float max_w = std::max(static_cast<float>(kMinPanelWidth) * s, static_cast<float>(kMaxPanelFraction * Wsz.x()));
   ImGui::SetNextWindowPos({0.0f, 0.0f});
-  ImGui::SetNextWindowSize({static_cast<float>(kPanelWidth) * s, static_cast<float>(Wsz.y())});
-  ImGui::Begin("softmanip-viewer", nullptr,
-               ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
-                   ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoBringToFrontOnFocus);
+  ImGui::SetNextWindowCollapsed(app.panel_collapsed(), ImGuiCond_Once);
+  ImGui::SetNextWindowSize({static_cast<float>(app.panel_width()) * s, height}, ImGuiCond_Once);
+  ImGui::SetNextWindowSizeConstraints({std::min(static_cast<float>(kMinPanelWidth) * s, max_w), height}, {max_w, height});
+  const bool open = ImGui::Begin("softmanip-viewer", nullptr,
+                                 ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoSavedSettings |
+                                     ImGuiWindowFlags_NoBringToFrontOnFocus);
+  app.set_panel(ImGui::GetWindowWidth() / s, ImGui::IsWindowCollapsed());
+  if (!open) {
+    ImGui::End();
+    return;
+  }
   ImGui::PushItemWidth(0.55f * ImGui::GetWindowWidth());
   const Model& m = app.model();
   ImGui::TextWrapped("%s: %d triangles, %d nodes, %d handles, %d features", app.scene_name().c_str(),
                      static_cast<int>(m.triangles.size()), m.num_nodes, m.num_handles(),
                      static_cast<int>(app.targets().size()));
+  // A failed Load (or Save) shows here, where it is seen, until dismissed or the next success.
+  if (ui.message_is_error && !ui.message.empty()) {
+    ImGui::PushStyleColor(ImGuiCol_ChildBg, ImVec4(1.0f, 0.90f, 0.90f, 1.0f));
+    ImGui::PushStyleColor(ImGuiCol_Text, kErrorColor);
+    ImGui::TextWrapped("%s", ui.message.c_str());
+    ImGui::PopStyleColor(2);
+    if (ImGui::SmallButton("dismiss")) {
+      ui.message.clear();
+      ui.message_is_error = false;
+    }
+  }
 
   int mode = app.mode() == Mode::simulate ? 0 : 1;
   if (ImGui::RadioButton("Simulate", &mode, 0)) app.set_mode(Mode::simulate);
@@ -542,15 +658,7 @@ void draw_panel(AppState& app, UiState& ui) {
 
     const IkStatus& ik = app.ik_status();
     if (app.mode() == Mode::manipulate) {
-      const auto& log = app.objective_log();
-      std::vector<float> values;
-      values.reserve(log.size());
-      for (double O : log)
-        values.push_back(static_cast<float>(std::log10(std::max(O, 1e-300))));
-      const std::string overlay =
-          log.empty() ? std::string("log10 O (no iterations yet)") : "log10 O, now " + format_g(log.back(), "%.3e");
-      ImGui::PlotLines("##objective", values.data(), static_cast<int>(values.size()), 0, overlay.c_str(), FLT_MAX,
-                       FLT_MAX, ImVec2(ImGui::GetContentRegionAvail().x, 110.0f * s));
+      objective_plot(app.objective_log(), s);
       ImGui::Text("iterations %d (restarts %d, snap-throughs %d)", ik.iterations, ik.restarts, ik.snaps);
       if (!ik.message.empty()) {
         if (ik.error) ImGui::PushStyleColor(ImGuiCol_Text, kErrorColor);
@@ -571,6 +679,11 @@ void draw_panel(AppState& app, UiState& ui) {
     ImGui::SameLine();
     ImGui::Checkbox("features and targets", &ui.draw_features);
     ImGui::Checkbox("cables and cavities", &ui.draw_actuators);
+    bool keep = app.keep_in_view();
+    if (ImGui::Checkbox("keep in view", &keep)) app.set_keep_in_view(keep);
+    if (ImGui::IsItemHovered())
+      ImGui::SetTooltip("the view follows the body, handles and targets (pans back or zooms out when they leave it);\n"
+                        "paused while you pan or zoom yourself: Fit [f] resumes it");
     if (ImGui::Button("Fit to view [f]")) app.fit_view();
     ImGui::SameLine();
     ImGui::TextDisabled("%.4g px / unit", app.window_pixels_per_unit());
@@ -615,9 +728,18 @@ void draw_panel(AppState& app, UiState& ui) {
       if (!r->error.empty()) {
         ImGui::TextColored(kErrorColor, "%s", r->error.c_str());
       } else {
-        ImGui::TextDisabled("O = %.3e (%.2f s); errors relative to fd-objective", r->objective, r->seconds);
-        if (ImGui::BeginTable("gradient_checks", 4, ImGuiTableFlags_Borders | ImGuiTableFlags_SizingStretchProp)) {
-          for (const char* h : {"path", "rel error", "abs error", "ms"})
+        ImGui::TextDisabled("O = %.3e (%.2f s); relative to fd-objective, pass: rel <= %.0e (check-gradient's criterion)",
+                            r->objective, r->seconds, r->tolerance);
+        if (r->too_small)
+          ImGui::TextColored(ImVec4(0.65f, 0.40f, 0.0f, 1.0f),
+                             "|dO/du| = %.1e is too small to judge: the finite differences' own error (%.1e) "
+                             "could exceed the tolerance, as at an optimum; check away from it",
+                             r->reference_norm, r->noise_floor * r->tolerance);
+        else
+          ImGui::TextColored(r->all_passed() ? kOkColor : kErrorColor, "%s",
+                             r->all_passed() ? "all paths agree" : "SOME PATHS DISAGREE");
+        if (ImGui::BeginTable("gradient_checks", 5, ImGuiTableFlags_Borders | ImGuiTableFlags_SizingStretchProp)) {
+          for (const char* h : {"path", "rel error", "abs error", "ms", ""})
             ImGui::TableSetupColumn(h);
           ImGui::TableHeadersRow();
           for (const GradientPathCheck& c : r->paths) {
@@ -630,17 +752,26 @@ void draw_panel(AppState& app, UiState& ui) {
               if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", c.error.c_str());
               ImGui::TableNextColumn();
               ImGui::TableNextColumn();
+              ImGui::TableNextColumn();
               continue;
             }
             ImGui::TableNextColumn();
-            if (c.path == GradientPath::fd_objective)
+            const bool reference = c.path == GradientPath::fd_objective;
+            if (reference)
               ImGui::TextDisabled("reference");
             else
               ImGui::Text("%.1e", c.rel_error);
             ImGui::TableNextColumn();
-            ImGui::Text("%.1e", c.abs_error);
+            if (!reference) ImGui::Text("%.1e", c.abs_error);
             ImGui::TableNextColumn();
             ImGui::Text("%.1f", 1e3 * c.seconds);
+            ImGui::TableNextColumn();
+            if (reference)
+              ImGui::TextUnformatted("");
+            else if (r->too_small)
+              ImGui::TextDisabled("n/a");
+            else
+              ImGui::TextColored(c.passed ? kOkColor : kErrorColor, c.passed ? "pass" : "FAIL");
           }
           ImGui::EndTable();
         }
@@ -649,16 +780,11 @@ void draw_panel(AppState& app, UiState& ui) {
   }
 
   if (ImGui::CollapsingHeader("Files", ImGuiTreeNodeFlags_DefaultOpen)) {
-    ImGui::TextDisabled("scene file (or \"default\")");
+    ImGui::TextDisabled("scene file (or \"default\", \"bar 250x21\")");
     file_row("load", ui.scene_path, "Load", s, [&] {
-      try {
-        app.load(load_scene(ui.scene_path), ui.scene_path);
-        ui.message = "loaded " + ui.scene_path;
-        ui.message_is_error = false;
-      } catch (const std::exception& e) {
-        ui.message = e.what();
-        ui.message_is_error = true;
-      }
+      const std::string err = app.load_file(ui.scene_path);
+      ui.message = err.empty() ? "loaded " + ui.scene_path : "cannot load: " + err;
+      ui.message_is_error = !err.empty();
     });
     ImGui::TextDisabled("save the current state as a scene");
     file_row("save", ui.save_path, "Save scene", s, [&] {

@@ -118,6 +118,34 @@ Eigen::MatrixXd solve_with_hessian(const GradientContext& ctx, const Eigen::Matr
 /// dx/du = H⁻¹ ∂F/∂u at the equilibrium (m right-hand sides in one solve).
 Eigen::MatrixXd equilibrium_jacobian(const GradientContext& ctx);
 
+// ---- checking a gradient against a reference --------------------------------------------------
+
+/// The default tolerance of `softmanip check-gradient` and of the viewer's dO/du check.
+inline constexpr double kGradientCheckTolerance = 1e-4;
+
+/// How a gradient agrees with a reference (the fd-objective path): the one criterion of
+/// `softmanip check-gradient` and of the viewer's dO/du check.
+struct GradientAgreement {
+  double rel_error = 0.0; ///< ‖g − ref‖₂ / max(‖ref‖₂, 1e-12)
+  double abs_error = 0.0; ///< ‖g − ref‖∞
+  bool passed = false;    ///< g and ref finite and rel_error ≤ tolerance
+  /// ‖ref‖₂ ≤ noise_floor: the reference is as small as its own finite-difference noise (as at an
+  /// optimum, where dO/du → 0), so the relative error measures the noise, not the gradient.
+  bool too_small = false;
+};
+
+/// Compares g with the reference. `noise_floor` (≥ 0) only sets too_small; passed is the same
+/// criterion whatever it is.
+GradientAgreement gradient_agreement(const Eigen::VectorXd& g, const Eigen::VectorXd& reference, double tolerance,
+                                     double noise_floor = 0.0);
+
+/// An estimate of the fd-objective gradient's own error at ctx: ‖g(2h) − g(h)‖₂ with g(h) =
+/// `fd_gradient` (the fd-objective path at ctx.fd_step = h). Truncation grows 4× with the step
+/// and rounding halves, so the difference bounds both. Re-solves statics 2m times; throws
+/// std::runtime_error as objective_gradient_u does. A reference with ‖ref‖ · tolerance below it
+/// cannot be judged: pass noise / tolerance as gradient_agreement's noise_floor.
+double fd_gradient_noise(const GradientContext& ctx, const Eigen::VectorXd& fd_gradient);
+
 // ---- optimizers ------------------------------------------------------------------------------
 
 struct IkIteration {

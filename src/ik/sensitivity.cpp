@@ -7,6 +7,9 @@
 #include "energy/actuator_terms.hpp"
 #include "energy/triangle.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace softmanip {
@@ -262,6 +265,29 @@ Eigen::VectorXd objective_gradient_u(const GradientContext& c, GradientPath path
   }
   }
   throw std::logic_error("unknown gradient path");
+}
+
+GradientAgreement gradient_agreement(const Eigen::VectorXd& g, const Eigen::VectorXd& reference, double tolerance,
+                                     double noise_floor) {
+  GradientAgreement a;
+  if (g.size() != reference.size()) {
+    a.rel_error = a.abs_error = std::numeric_limits<double>::infinity();
+    return a;
+  }
+  const Eigen::VectorXd diff = g - reference;
+  const double scale = std::max(reference.norm(), 1e-12);
+  a.rel_error = diff.norm() / scale;
+  a.abs_error = diff.size() ? diff.cwiseAbs().maxCoeff() : 0.0;
+  a.passed = g.allFinite() && reference.allFinite() && std::isfinite(a.rel_error) && a.rel_error <= tolerance;
+  a.too_small = reference.allFinite() && reference.norm() <= noise_floor;
+  return a;
+}
+
+double fd_gradient_noise(const GradientContext& ctx, const Eigen::VectorXd& fd_gradient) {
+  const GradientContext doubled{ctx.model, ctx.goal, ctx.regularizer, ctx.weight, ctx.eq, ctx.ws, ctx.newton,
+                                2.0 * ctx.fd_step};
+  const Eigen::VectorXd g2 = objective_gradient_u(doubled, GradientPath::fd_objective);
+  return g2.size() == fd_gradient.size() ? (g2 - fd_gradient).norm() : std::numeric_limits<double>::infinity();
 }
 
 } // namespace softmanip

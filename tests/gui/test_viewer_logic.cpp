@@ -200,7 +200,8 @@ TEST_P(Scales, FitToViewFramesTheContent) {
   const Vector2d mid = app.world_to_window(0.5 * (lo + hi));
   EXPECT_LT((mid - 0.5 * (r.lo + r.hi)).norm(), 1e-6);
   // The scene rectangle leaves the panel, legend and status line out, in UI-scaled units.
-  EXPECT_NEAR(r.lo.x(), kPanelWidth * app.geometry().ui_scale(), 1e-12);
+  EXPECT_NEAR(r.lo.x(), app.panel_width() * app.geometry().ui_scale(), 1e-12);
+  EXPECT_NEAR(app.panel_width(), kPanelWidth, 1e-12); // 1280 logical pixels wide: the full panel
 }
 
 TEST_P(Scales, ZoomKeepsThePointUnderTheCursor) {
@@ -673,4 +674,168 @@ TEST(ViewerLogic, ManipulationOptimizesTheTensionWithinItsRange) {
   EXPECT_GE(app.actuator_value(0), 0.0);
   EXPECT_LE(app.actuator_value(0), 5.0);
   EXPECT_DOUBLE_EQ(app.state_json()["cables"][0]["tension"].get<double>(), app.actuator_value(0));
+}
+
+// ───────────────────────────── panel, status line, keep in view ─────────────────────────────
+
+namespace {
+
+Geometry small_window() {
+  Geometry g;
+  g.window_size = {800.0, 500.0};
+  g.framebuffer_size = g.window_size;
+  return g;
+}
+
+bool inside(const Rect& r, const Vector2d& p) {
+  return p.x() >= r.lo.x() - 1e-9 && p.x() <= r.hi.x() + 1e-9 && p.y() >= r.lo.y() - 1e-9 && p.y() <= r.hi.y() + 1e-9;
+}
+
+} // namespace
+
+TEST(ViewerLogic, PanelFitsASmallWindowIsResizableAndCollapsible) {
+  App a(small_window());
+  AppState& app = a.app;
+  // 800 × 500: the panel takes 300 px (not 380, half the window), the status line the whole width.
+  EXPECT_NEAR(app.panel_width(), 300.0, 1e-9);
+  const Rect panel = app.panel_rect_window(), status = app.status_rect_window(), scene = app.scene_rect_window();
+  EXPECT_NEAR(status.lo.x(), 0.0, 1e-12);
+  EXPECT_NEAR(status.hi.x(), 800.0, 1e-12);
+  EXPECT_NEAR(status.hi.y(), 500.0, 1e-12);
+  EXPECT_LE(panel.hi.y(), status.lo.y() + 1e-9) << "the panel ends above the status line";
+  EXPECT_NEAR(scene.lo.x(), panel.hi.x(), 1e-9);
+  EXPECT_GT(scene.hi.x() - scene.lo.x(), 300.0);
+  // Dragged wider: clamped at 70% of the window; the view refits into what is left.
+  const double scale_before = app.view().scale;
+  app.set_panel(420.0, false);
+  EXPECT_NEAR(app.panel_width(), 420.0, 1e-9);
+  EXPECT_LT(app.view().scale, scale_before);
+  EXPECT_NEAR(app.scene_rect_window().lo.x(), 420.0, 1e-9);
+  app.set_panel(1000.0, false);
+  EXPECT_NEAR(app.panel_width(), 0.7 * 800.0, 1e-9);
+  app.set_panel(100.0, false);
+  EXPECT_NEAR(app.panel_width(), kMinPanelWidth, 1e-9);
+  // Collapsed: the scene gets the whole width (below the panel's title bar).
+  app.set_panel(300.0, true);
+  EXPECT_TRUE(app.panel_collapsed());
+  EXPECT_NEAR(app.scene_rect_window().lo.x(), 0.0, 1e-12);
+  EXPECT_GT(app.view().scale, scale_before);
+  const Rect c = app.content_rect_window();
+  EXPECT_TRUE(inside(app.scene_rect_window(), c.lo) && inside(app.scene_rect_window(), c.hi));
+  // Reopened: the width it had.
+  app.set_panel(0.0, false);
+  EXPECT_FALSE(app.panel_collapsed());
+}
+
+TEST(ViewerLogic, KeepInViewBringsAHandleDraggedUnderThePanelBack) {
+  App a(small_window());
+  AppState& app = a.app;
+  settle(app, 2);
+  ASSERT_TRUE(app.keep_in_view());
+  // Drag the left handle's center onto the panel and release it there.
+  const Vector2d from = app.world_to_window(app.handle_center(0));
+  const Vector2d to(60.0, from.y());
+  drag(app, from, to);
+  EXPECT_LT(app.handle_translation(0).x(), -0.1) << "the handle moved left";
+  settle(app, 3);
+  const Rect scene = app.scene_rect_window();
+  for (int h = 0; h < app.model().num_handles(); ++h) {
+    EXPECT_TRUE(inside(scene, app.world_to_window(app.handle_center(h)))) << "handle " << h;
+    EXPECT_TRUE(inside(scene, app.world_to_window(app.handle_tip(h)))) << "tip " << h;
+  }
+  // Off: the view stays where it is.
+  App b(small_window());
+  b.app.set_keep_in_view(false);
+  settle(b.app, 2);
+  drag(b.app, b.app.world_to_window(b.app.handle_center(0)), to);
+  settle(b.app, 3);
+  EXPECT_FALSE(inside(b.app.scene_rect_window(), b.app.world_to_window(b.app.handle_center(0))));
+  // While the user has zoomed, keep in view does not fight them.
+  App c(small_window());
+  c.app.zoom(8.0, {550.0, 250.0});
+  const View zoomed = c.app.view();
+  settle(c.app, 3);
+  EXPECT_EQ(c.app.view().scale, zoomed.scale);
+  EXPECT_EQ(c.app.view().origin, zoomed.origin);
+}
+
+TEST(ViewerLogic, LoadByNameAndAFailedLoadKeepsTheScene) {
+  App a(x11_geometry(1.0));
+  AppState& app = a.app;
+  const int nodes = app.model().num_nodes;
+  const std::string err = app.load_file("/nonexistent/scene.json");
+  EXPECT_NE(err.find("/nonexistent/scene.json"), std::string::npos) << err;
+  EXPECT_EQ(app.model().num_nodes, nodes);
+  EXPECT_EQ(app.scene_name(), "test");
+  // The name --scene-bar shows in the Files field loads that bar back.
+  EXPECT_EQ(app.load_file("bar 20x4"), "");
+  EXPECT_EQ(app.model().num_nodes, 80);
+  EXPECT_EQ(app.scene_name(), "bar 20x4");
+  EXPECT_EQ(load_named_scene("bar 250x21").mesh.num_triangles(), 2 * 249 * 20);
+  EXPECT_EQ(load_named_scene("default").mesh.num_triangles(), default_scene().mesh.num_triangles());
+  EXPECT_THROW(load_named_scene("bar 1x1"), InputError);
+}
+
+TEST(ViewerLogic, OutputPathsAreCheckedUpFront) {
+  EXPECT_EQ(check_output_path("shot.png", ".png"), "");
+  EXPECT_NE(check_output_path("/nonexistent-folder/shot.png", ".png").find("does not exist"), std::string::npos);
+  EXPECT_NE(check_output_path("shot.jpg", ".png").find("unsupported extension"), std::string::npos);
+  EXPECT_NE(check_output_path(std::filesystem::temp_directory_path().string(), "").find("is a directory"),
+            std::string::npos);
+}
+
+TEST(ViewerLogic, ObjectivePlotAxes) {
+  const ObjectivePlotAxes a = objective_plot_axes({1.0, 1e-3, 2e-7, 3e-12});
+  EXPECT_EQ(a.decade_lo, -12);
+  EXPECT_EQ(a.decade_hi, 0);
+  ASSERT_FALSE(a.y_ticks.empty());
+  EXPECT_LE(a.y_ticks.size(), 5u);
+  EXPECT_EQ(a.y_ticks.front(), -12);
+  EXPECT_EQ(a.x_max, 3);
+  EXPECT_EQ(a.x_ticks, (std::vector<int>{0, 1, 2, 3}));
+  const ObjectivePlotAxes b = objective_plot_axes(std::vector<double>(251, 0.5));
+  EXPECT_EQ(b.decade_lo, -1);
+  EXPECT_EQ(b.decade_hi, 0);
+  EXPECT_EQ(b.x_max, 250);
+  EXPECT_LE(b.x_ticks.size(), 6u);
+  EXPECT_EQ(b.x_ticks.back() % 50, 0);
+  const ObjectivePlotAxes empty = objective_plot_axes({});
+  EXPECT_LT(empty.decade_lo, empty.decade_hi);
+}
+
+TEST(ViewerLogic, GradientCheckUsesTheSharedCriterionAndSaysWhenTooSmall) {
+  // The one criterion of check-gradient and the viewer.
+  Eigen::VectorXd ref(2), g(2);
+  ref << 1.0, 0.0;
+  g << 1.0, 5e-5;
+  GradientAgreement s = gradient_agreement(g, ref, 1e-4);
+  EXPECT_NEAR(s.rel_error, 5e-5, 1e-15);
+  EXPECT_TRUE(s.passed);
+  g << 1.0, 2e-4;
+  EXPECT_FALSE(gradient_agreement(g, ref, 1e-4).passed);
+  EXPECT_TRUE(gradient_agreement(1e-9 * ref, 1e-9 * ref, 1e-4, 1e-8).too_small);
+  g << std::nan(""), 0.0;
+  EXPECT_FALSE(gradient_agreement(g, ref, 1e-4).passed);
+
+  // Away from the optimum: every path passes; at the optimum: too small to judge.
+  App a(x11_geometry(1.0));
+  AppState& app = a.app;
+  app.set_target(0, app.targets()[0] + Vector2d(0.0, 0.05));
+  settle(app, 2);
+  app.start_gradient_check();
+  app.wait_for_checks();
+  ASSERT_TRUE(app.gradient_check().has_value());
+  EXPECT_FALSE(app.gradient_check()->too_small);
+  EXPECT_TRUE(app.gradient_check()->all_passed());
+  for (size_t k = 1; k < app.gradient_check()->paths.size(); ++k)
+    EXPECT_TRUE(app.gradient_check()->paths[k].passed) << to_string(app.gradient_check()->paths[k].path);
+
+  app.set_mode(Mode::manipulate);
+  settle(app, 60);
+  ASSERT_TRUE(app.ik_status().done) << app.ik_status().message;
+  app.start_gradient_check();
+  app.wait_for_checks();
+  ASSERT_TRUE(app.gradient_check().has_value());
+  EXPECT_TRUE(app.gradient_check()->too_small) << "|dO/du| " << app.gradient_check()->reference_norm << " floor "
+                                               << app.gradient_check()->noise_floor;
 }
