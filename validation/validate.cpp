@@ -128,6 +128,7 @@ struct Options {
   bool quick = false;
   fs::path output_dir = fs::path(SOFTMANIP_SOURCE_DIR) / "docs";
   fs::path template_file = fs::path(SOFTMANIP_SOURCE_DIR) / "validation" / "report.md.in";
+  std::string pictures_of; ///< run this section only, for its pictures (no report)
 };
 
 // ─────────────────────────────────────── 1. patch tests ───────────────────────────────────────
@@ -195,8 +196,29 @@ void patch_section(Report& R, const Options& o, const fs::path& img) {
   ro.width = 900;
   ro.height = 700;
   ro.draw_handles = false;
-  ro.title = "patch test: irregular mesh at x = F X + c (rotation x stretch)";
+  ro.draw_pins = false;
+  // Ψ is the same in every triangle (that is the test), so the picture shows what varies: the
+  // error ‖x_i − (F X_i + c)‖ / max displacement (per triangle, the largest of its nodes), on a log
+  // scale, over the rest shape's outline.
+  const Eigen::Matrix2d F = picture.F;
+  Eigen::VectorXd err(static_cast<Eigen::Index>(model.triangles.size()));
+  for (size_t t = 0; t < model.triangles.size(); ++t) {
+    double e = 0.0;
+    for (int i : model.triangles[t])
+      e = std::max(e, (node(picture.x, i) - (F * node(model.rest, i) + exact.translation)).norm());
+    err[static_cast<Eigen::Index>(t)] = std::max(e / picture.max_displacement, 1e-17); // exact zeros: the floor
+  }
+  ro.field = err;
+  ro.field_label = "node error / max displ.";
+  ro.field_unit = "";
+  ro.color_scale.log = true;
+  ro.draw_rest = true;
+  ro.title = "patch test: x = F X + c (rotation x stretch), error at round-off";
   render_scene(scene, model, picture.x, picture.u, (img / "patch_deformed.png").string(), ro);
+  ro = RenderOptions{};
+  ro.width = 900;
+  ro.height = 700;
+  ro.draw_handles = false;
   ro.title = "patch test mesh at rest (pins on every boundary node)";
   ro.color_by_energy = false;
   render_scene(scene, model, model.rest, Eigen::VectorXd::Zero(model.num_controls()), (img / "patch_mesh.png").string(), ro);
@@ -690,10 +712,13 @@ int main(int argc, char** argv) {
     if (a == "--quick") o.quick = true;
     else if (a == "--output-dir" && i + 1 < argc) o.output_dir = argv[++i];
     else if (a == "--template" && i + 1 < argc) o.template_file = argv[++i];
+    else if (a == "--pictures-of" && i + 1 < argc) o.pictures_of = argv[++i];
     else if (a == "--help" || a == "-h") {
-      std::cout << "usage: softmanip_validate [--quick] [--output-dir DIR] [--template FILE]\n"
+      std::cout << "usage: softmanip_validate [--quick] [--output-dir DIR] [--template FILE] [--pictures-of SECTION]\n"
                    "Runs the physics validation and writes DIR/validation.md and DIR/validation/*.png\n"
-                   "(DIR defaults to " << o.output_dir.string() << ").\n";
+                   "(DIR defaults to " << o.output_dir.string() << ").\n"
+                   "--pictures-of SECTION: run that section only (e.g. \"patch tests\") and write its pictures,\n"
+                   "not the report.\n";
       return 0;
     } else {
       std::cerr << "softmanip_validate: unknown argument '" << a << "' (try --help)\n";
@@ -717,13 +742,21 @@ int main(int argc, char** argv) {
         {"elastica", [&] { elastica_section(R, o, img); }},
         {"dynamics", [&] { dynamics_section(R, img); }},
     };
+    bool known = o.pictures_of.empty();
     for (const auto& [name, run] : sections) {
+      if (!o.pictures_of.empty() && o.pictures_of != name) continue;
+      known = true;
       std::cout << "running " << name << "..." << std::flush;
       const auto ts = Clock::now();
       run();
       std::cout << " " << fix(since(ts), 2) << " s\n";
     }
     const double total = since(t0);
+    if (!known) throw std::runtime_error("unknown section '" + o.pictures_of + "' for --pictures-of");
+    if (!o.pictures_of.empty()) {
+      std::cout << "wrote the pictures of " << o.pictures_of << " in " << img.string() << " (no report)\n";
+      return 0;
+    }
 
     Table s{{"case", "reference", "measured", "tolerance", "status"}};
     int failures = 0;

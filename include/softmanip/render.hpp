@@ -58,6 +58,9 @@ struct EnergyColorRange {
 /// The color range of the finite Ψ under `scale`. A few highly strained triangles (a pinned corner,
 /// a hole's rim) no longer set the range alone: by default the top is the 98th percentile.
 EnergyColorRange energy_color_range(const Eigen::VectorXd& psi, const Material& material, const ColorScale& scale = {});
+/// The same rule for any per-triangle quantity: values ≤ round_off count as zero (at_rest when all
+/// are). energy_color_range is color_range(psi, scale, 1e-9 max(μ, κ, 1)).
+EnergyColorRange color_range(const Eigen::VectorXd& values, const ColorScale& scale, double round_off);
 
 /// The body's weight Σ m_i |g| under gravity g, the force scale of the pictures (cable widths) and
 /// of the viewer's actuator sliders; 10 × the mass when g = 0 (the default |g|), so it is never 0

@@ -1047,7 +1047,9 @@ void draw_scene(cairo_t* cr, const SceneContent& c, const RenderOptions& options
 
   const bool color_bar = c.psi.size() > 0;
   const EnergyColorRange range =
-      color_bar ? energy_color_range(c.psi, c.model->material, options.color_scale) : EnergyColorRange{};
+      !color_bar                 ? EnergyColorRange{}
+      : options.field.size() > 0 ? color_range(c.psi, options.color_scale, 0.0)
+                                 : energy_color_range(c.psi, c.model->material, options.color_scale);
   const std::vector<LegendEntry> legend = options.draw_legend ? legend_entries(c, options) : std::vector<LegendEntry>{};
   select_font(cr, s.px(13.0));
   double legend_w = 0.0;
@@ -1390,6 +1392,10 @@ double EnergyColorRange::fraction(double psi) const {
 }
 
 EnergyColorRange energy_color_range(const Eigen::VectorXd& psi, const Material& material, const ColorScale& scale) {
+  return color_range(psi, scale, kRoundOffFactor * std::max({material.mu, material.kappa, 1.0}));
+}
+
+EnergyColorRange color_range(const Eigen::VectorXd& psi, const ColorScale& scale, double noise) {
   EnergyColorRange r;
   r.log = scale.log;
   std::vector<double> finite, positive;
@@ -1401,7 +1407,7 @@ EnergyColorRange energy_color_range(const Eigen::VectorXd& psi, const Material& 
     finite.push_back(v);
     r.max = std::max(r.max, v);
   }
-  const double noise = kRoundOffFactor * std::max({material.mu, material.kappa, 1.0});
+  noise = std::max(noise, 0.0);
   for (double v : finite)
     if (v > noise) positive.push_back(v);
   std::sort(finite.begin(), finite.end());
@@ -1433,7 +1439,7 @@ EnergyColorRange energy_color_range(const Eigen::VectorXd& psi, const Material& 
     r.hi = percentile(finite, kDefaultHighPercentile);
     if (!(r.hi > noise)) r.hi = r.max; // a few strained triangles in a body at rest
   }
-  if (!(r.hi > r.lo)) r.hi = r.lo + std::max(noise, std::abs(r.lo) * 1e-6);
+  if (!(r.hi > r.lo)) r.hi = r.lo + std::max({noise, std::abs(r.lo) * 1e-6, std::numeric_limits<double>::min()});
   for (double v : finite) {
     r.clipped_high = r.clipped_high || v > r.hi * (1.0 + 1e-12);
     r.clipped_low = r.clipped_low || v < r.lo * (1.0 - 1e-12) - (r.log ? 0.0 : noise);
