@@ -238,6 +238,9 @@ def main():
     R.out()
     R.out("![time against size](performance/scaling.png)")
     R.out()
+    R.out("*Made from the stored results by `softmanip_plot_scaling docs/performance/bench.json docs/performance/scaling.png`")
+    R.out("(`scripts/make-figures.sh`; `scripts/bench.sh` reruns the benchmarks and then this).*")
+    R.out()
     R.out(tail.strip())
     print("\n".join(R.lines).rstrip() + "\n")
 

@@ -85,8 +85,16 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "plot_scaling: no scaling benchmarks in %s\n", argv[1]);
     return 1;
   }
-  const double lx0 = std::floor(std::log10(xmin)), lx1 = std::ceil(std::log10(xmax));
-  const double ly0 = std::floor(std::log10(ymin)), ly1 = std::ceil(std::log10(ymax));
+  // The axes span the data with a small margin (a fifteenth of the span in log units on each side),
+  // not whole decades: whole decades around 980 … 4e5 triangles would leave the first decade empty.
+  auto padded = [](double lo, double hi, double& a, double& b) {
+    a = std::log10(lo), b = std::log10(hi);
+    const double pad = std::max(b - a, 0.5) / 15.0;
+    a -= pad, b += pad;
+  };
+  double lx0, lx1, ly0, ly1;
+  padded(xmin, xmax, lx0, lx1);
+  padded(ymin, ymax, ly0, ly1);
   const int W = 900, H = 620, left = 80, right = 20, top = 40, bottom = 190;
   cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, W, H);
   cairo_t* cr = cairo_create(surface);
@@ -96,24 +104,51 @@ int main(int argc, char** argv) {
   auto py = [&](double y) { return H - bottom - (std::log10(y) - ly0) / (ly1 - ly0) * (H - top - bottom); };
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   cairo_set_font_size(cr, 12);
-  // Grid and decade labels.
+  // Ticks at 1, 2, 5 × 10^k inside the range (labeled), minor grid at the other multiples.
+  auto ticks = [](double l0, double l1, bool& labeled_major, auto&& emit) {
+    (void)labeled_major;
+    for (int d = static_cast<int>(std::floor(l0)); d <= static_cast<int>(std::ceil(l1)); ++d)
+      for (int m = 1; m <= 9; ++m) {
+        const double v = m * std::pow(10.0, d), l = std::log10(v);
+        if (l < l0 - 1e-12 || l > l1 + 1e-12) continue;
+        emit(v, m == 1, m == 1 || m == 2 || m == 5);
+      }
+  };
+  auto size_label = [](double v) {
+    char t[32];
+    if (v >= 1e6) std::snprintf(t, sizeof t, "%gM", v / 1e6);
+    else if (v >= 1e3) std::snprintf(t, sizeof t, "%gk", v / 1e3);
+    else std::snprintf(t, sizeof t, "%g", v);
+    return std::string(t);
+  };
+  bool unused = false;
   cairo_set_line_width(cr, 1);
-  for (double d = lx0; d <= lx1; ++d) {
-    cairo_set_source_rgb(cr, 0.88, 0.88, 0.88);
-    cairo_move_to(cr, px(std::pow(10, d)), top), cairo_line_to(cr, px(std::pow(10, d)), H - bottom), cairo_stroke(cr);
+  ticks(lx0, lx1, unused, [&](double v, bool major, bool label) {
+    const double g = major ? 0.84 : 0.93;
+    cairo_set_source_rgb(cr, g, g, g);
+    cairo_move_to(cr, px(v), top), cairo_line_to(cr, px(v), H - bottom), cairo_stroke(cr);
+    if (!label) return;
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    const std::string t = size_label(v);
+    cairo_text_extents_t e;
+    cairo_text_extents(cr, t.c_str(), &e);
+    cairo_move_to(cr, px(v) - 0.5 * e.x_advance, H - bottom + 18), cairo_show_text(cr, t.c_str());
+  });
+  // The time axis spans several decades: label the decades only (2 and 5 get minor lines too).
+  const bool many_decades = ly1 - ly0 > 3.0;
+  ticks(ly0, ly1, unused, [&](double v, bool major, bool label) {
+    const double g = major ? 0.84 : 0.94;
+    if (!major && many_decades && !label) return;
+    cairo_set_source_rgb(cr, g, g, g);
+    cairo_move_to(cr, left, py(v)), cairo_line_to(cr, W - right, py(v)), cairo_stroke(cr);
+    if (!(major || (label && !many_decades))) return;
     cairo_set_source_rgb(cr, 0, 0, 0);
     char t[32];
-    std::snprintf(t, sizeof t, "1e%d", int(d));
-    cairo_move_to(cr, px(std::pow(10, d)) - 12, H - bottom + 18), cairo_show_text(cr, t);
-  }
-  for (double d = ly0; d <= ly1; ++d) {
-    cairo_set_source_rgb(cr, 0.88, 0.88, 0.88);
-    cairo_move_to(cr, left, py(std::pow(10, d))), cairo_line_to(cr, W - right, py(std::pow(10, d))), cairo_stroke(cr);
-    cairo_set_source_rgb(cr, 0, 0, 0);
-    char t[32];
-    std::snprintf(t, sizeof t, "%g ms", std::pow(10, d));
-    cairo_move_to(cr, 8, py(std::pow(10, d)) + 4), cairo_show_text(cr, t);
-  }
+    std::snprintf(t, sizeof t, "%g ms", v);
+    cairo_text_extents_t e;
+    cairo_text_extents(cr, t, &e);
+    cairo_move_to(cr, left - 6 - e.x_advance, py(v) + 4), cairo_show_text(cr, t);
+  });
   cairo_set_source_rgb(cr, 0, 0, 0);
   cairo_rectangle(cr, left, top, W - left - right, H - top - bottom), cairo_stroke(cr);
   cairo_move_to(cr, left + (W - left - right) / 2 - 40, H - bottom + 38), cairo_show_text(cr, "triangles");
