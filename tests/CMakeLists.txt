@@ -61,3 +61,18 @@ target_compile_definitions(test_embedding_app_solver PRIVATE SOFTMANIP_TEST_APP_
 # Validation against physics (the fast cases; validation/ holds the shared case code and the report program).
 softmanip_test(test_validation validation/test_validation.cpp)
 target_link_libraries(test_validation PRIVATE softmanip_validation_cases)
+
+# The Python module (python/, tests/python): pytest on the built package, with the CLI for the
+# agreement tests. pytest exits non-zero when a test fails and with 5 when it collects none, and
+# ctest counts any non-zero exit as a failure. Without the module the suite fails here instead of
+# passing with no Python test run.
+if(TARGET softmanip_python AND TARGET softmanip_cli)
+  add_test(NAME python_pytest
+    COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(python_pytest PROPERTIES LABELS python TIMEOUT 900
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;SOFTMANIP_CLI=$<TARGET_FILE:softmanip_cli>;MPLBACKEND=Agg;SOFTMANIP_OUT=${CMAKE_CURRENT_BINARY_DIR}/python-out")
+else()
+  add_test(NAME python_module_missing
+    COMMAND sh -c "echo 'the Python module or the CLI was not built (SOFTMANIP_BUILD_PYTHON=OFF: pybind11-dev or python3-dev missing? run scripts/setup.sh)'; exit 1")
+endif()

@@ -1,0 +1,121 @@
+#!/usr/bin/env python3
+"""A workspace map of the cable finger (scenes/cable-finger.json) from many IK problems on Dask.
+
+Every target of an n x n grid around the finger is an IK problem (Gauss-Newton with the cable's
+tension bound [0, 30]); the problems run in chunks on Dask workers, each building its own Simulator
+once. Writes one table (Parquet if pyarrow is importable, else CSV) and a workspace plot.
+
+    PYTHONPATH=build/python python3 examples/sweep.py                  # LocalCluster, 2 workers
+    PYTHONPATH=build/python python3 examples/sweep.py --grid 20        # 400 problems
+    PYTHONPATH=build/python python3 examples/sweep.py --scheduler tcp://host:8786   # a real cluster
+
+With --scheduler, the workers need softmanip importable (PYTHONPATH or an installed package).
+"""
+
+import argparse
+import os
+import pathlib
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+try:
+    import softmanip
+except ImportError:  # run from a checkout without PYTHONPATH: use build/python (workers inherit it)
+    sys.path.insert(0, str(ROOT / "build" / "python"))
+    os.environ["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT / "build" / "python"),
+                                                             os.environ.get("PYTHONPATH")]))
+    import softmanip
+
+import numpy as np
+from softmanip import sweep
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--scene", default=str(ROOT / "scenes" / "cable-finger.json"))
+    p.add_argument("--grid", type=int, default=6, help="n: an n x n grid of targets (default 6)")
+    p.add_argument("--box", default="0.45,1.05,-0.65,0.15", help="xmin,xmax,ymin,ymax of the target grid")
+    p.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes (default 2)")
+    p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (default: a LocalCluster)")
+    p.add_argument("--chunk", type=int, default=4, help="IK problems per task")
+    p.add_argument("--method", default="gauss-newton", choices=softmanip.IK_METHODS)
+    p.add_argument("--out", default=str(ROOT / "out" / "sweep"), help="output path without extension")
+    return p.parse_args(argv)
+
+
+def main(argv=None):
+    args = parse_args(argv)
+    from dask.distributed import Client, LocalCluster
+
+    scene = softmanip.Scene.load(args.scene)
+    text = scene.to_json()
+    xmin, xmax, ymin, ymax = map(float, args.box.split(","))
+    gx, gy = np.meshgrid(np.linspace(xmin, xmax, args.grid), np.linspace(ymin, ymax, args.grid))
+    targets = [[[x, y]] for x, y in zip(gx.ravel(), gy.ravel())]
+    out = pathlib.Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+
+    cluster = None
+    if args.scheduler:
+        client = Client(args.scheduler)
+    else:
+        cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        client = Client(cluster)
+    try:
+        start = time.perf_counter()
+        tasks = sweep.chunks(targets, args.chunk)
+        futures = client.map(sweep.ik_rows, [text] * len(tasks), tasks, [{"method": args.method}] * len(tasks),
+                             pure=False)
+        sim = softmanip.Simulator(scene)
+        lo, hi = sim.lower_bounds[0], min(sim.upper_bounds[0], 1e3)
+        curve_future = client.submit(sweep.statics_rows, text, list(enumerate(np.linspace(lo, hi, 31)[:, None])),
+                                     pure=False)
+        rows = sorted((row for chunk in client.gather(futures) for row in chunk), key=lambda r: r["index"])
+        curve = curve_future.result()
+        seconds = time.perf_counter() - start
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+    table = sweep.write_table(rows, out)
+    ok = [r for r in rows if r.get("ok")]
+    reached = sum(r["reachable"] for r in ok)
+    workers = len({r["worker_pid"] for r in ok})
+    print(f"{len(rows)} IK problems on {workers} worker process(es) in {seconds:.2f} s: "
+          f"{reached} reachable, {sum(bool(r['active_bounds']) for r in ok)} with the tension at a bound")
+    print(f"wrote {table}")
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 6))
+    rest = sim.rest_positions
+    ax.triplot(rest[:, 0], rest[:, 1], sim.triangles, color="0.8", linewidth=0.3)
+    tx = np.array([r["target0_x"] for r in ok])
+    ty = np.array([r["target0_y"] for r in ok])
+    fx = np.array([r["feature0_x"] for r in ok])
+    fy = np.array([r["feature0_y"] for r in ok])
+    err = np.array([max(r["max_feature_error"], 1e-12) for r in ok])
+    for a, b, c, d in zip(tx, ty, fx, fy):
+        ax.plot([a, c], [b, d], color="0.6", linewidth=0.5)
+    sc = ax.scatter(tx, ty, c=np.log10(err), cmap="magma_r", s=30, zorder=3)
+    fig.colorbar(sc, ax=ax, label="log10 fingertip error after IK")
+    ax.plot([r["feature0_x"] for r in curve], [r["feature0_y"] for r in curve], color="tab:blue", linewidth=2,
+            label="fingertip for tension 0 … 30 (statics)")
+    ax.scatter(fx, fy, s=8, color="tab:blue", zorder=4, label="fingertip reached")
+    ax.set_aspect("equal")
+    ax.set_title(f"cable finger workspace: {len(rows)} IK problems on Dask")
+    ax.legend(loc="lower left", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(str(out) + ".png", dpi=120)
+    print(f"wrote {out}.png")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1026 @@
+// softmanip._core: the pybind11 binding of the softmanip library (docs/python.md).
+//
+// Conventions at the boundary:
+//  * positions are (N, 2) float64 arrays (node i in row i), controls 1-D float64 arrays;
+//  * every C++ exception is translated: InputError and std::invalid_argument become ValueError
+//    (same message as the CLI prints after "softmanip: error: "), a failed solve becomes
+//    softmanip.SolveError (softmanip/_errors.py) carrying the last good state;
+//  * every solve releases the GIL; a Simulator's own state is guarded by its mutex, taken only
+//    after the GIL is released (so a Simulator shared between threads serializes, never deadlocks).
+
+#include "softmanip/controls.hpp"
+#include "softmanip/derivative_check.hpp"
+#include "softmanip/dynamics.hpp"
+#include "softmanip/energy.hpp"
+#include "softmanip/ik.hpp"
+#include "softmanip/linear_solver.hpp"
+#include "softmanip/material.hpp"
+#include "softmanip/model.hpp"
+#include "softmanip/newton.hpp"
+#include "softmanip/render.hpp"
+#include "softmanip/scene.hpp"
+
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/stl_bind.h>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace py = pybind11;
+using namespace softmanip;
+
+PYBIND11_MAKE_OPAQUE(std::vector<softmanip::Handle>)
+PYBIND11_MAKE_OPAQUE(std::vector<softmanip::Cable>)
+PYBIND11_MAKE_OPAQUE(std::vector<softmanip::Cavity>)
+PYBIND11_MAKE_OPAQUE(std::vector<softmanip::Feature>)
+PYBIND11_MAKE_OPAQUE(std::vector<softmanip::Load>)
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// ---- conversions -----------------------------------------------------------------------------
+
+/// A library-owned vector handed to numpy without a copy: the array's base owns the vector.
+py::array_t<double> adopt(Eigen::VectorXd&& v, std::vector<py::ssize_t> shape) {
+  auto* owned = new Eigen::VectorXd(std::move(v));
+  py::capsule base(owned, [](void* p) { delete static_cast<Eigen::VectorXd*>(p); });
+  std::vector<py::ssize_t> strides(shape.size());
+  py::ssize_t stride = sizeof(double);
+  for (std::size_t k = shape.size(); k-- > 0;) {
+    strides[k] = stride;
+    stride *= shape[k];
+  }
+  return py::array_t<double>(shape, strides, owned->data(), base);
+}
+
+py::array_t<double> positions_array(Eigen::VectorXd&& x) {
+  const py::ssize_t n = x.size() / 2;
+  return adopt(std::move(x), {n, 2});
+}
+
+py::array_t<double> vector_array(Eigen::VectorXd&& v) {
+  const py::ssize_t n = v.size();
+  return adopt(std::move(v), {n});
+}
+
+/// A column-major matrix as a Fortran-ordered array, without a copy.
+py::array_t<double> matrix_array(Eigen::MatrixXd&& m) {
+  auto* owned = new Eigen::MatrixXd(std::move(m));
+  py::capsule base(owned, [](void* p) { delete static_cast<Eigen::MatrixXd*>(p); });
+  const py::ssize_t rows = owned->rows(), cols = owned->cols();
+  return py::array_t<double>({rows, cols}, {py::ssize_t(sizeof(double)), py::ssize_t(sizeof(double)) * rows},
+                             owned->data(), base);
+}
+
+/// Any array-like of 2N numbers ((N, 2) or flat) as a stacked configuration (copied).
+Eigen::VectorXd to_configuration(const py::handle& obj, int num_nodes, const char* what) {
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  if (!a) throw py::value_error(std::string(what) + ": expected an array of numbers");
+  const bool pairs = a.ndim() == 2 && a.shape(1) == 2 && a.shape(0) == num_nodes;
+  const bool flat = a.ndim() == 1 && a.shape(0) == 2 * num_nodes;
+  if (!pairs && !flat) {
+    std::ostringstream s;
+    s << what << ": expected shape (" << num_nodes << ", 2) or (" << 2 * num_nodes << ",), got (";
+    for (py::ssize_t k = 0; k < a.ndim(); ++k) s << (k ? ", " : "") << a.shape(k);
+    s << (a.ndim() == 1 ? ",)" : ")");
+    throw py::value_error(s.str());
+  }
+  Eigen::VectorXd x(2 * num_nodes);
+  std::copy(a.data(), a.data() + x.size(), x.data());
+  return x;
+}
+
+Eigen::VectorXd to_vector(const py::handle& obj, const char* what) {
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  if (!a || a.ndim() > 1) throw py::value_error(std::string(what) + ": expected a 1-D array of numbers");
+  Eigen::VectorXd v(a.size());
+  std::copy(a.data(), a.data() + a.size(), v.data());
+  return v;
+}
+
+py::tuple range_tuple(const Range& r) {
+  auto end = [](double v) -> py::object { return std::isfinite(v) ? py::object(py::float_(v)) : py::object(py::none()); };
+  return py::make_tuple(end(r.lower), end(r.upper));
+}
+
+Range to_range(const py::object& obj) {
+  if (obj.is_none()) return {};
+  py::sequence s = obj.cast<py::sequence>();
+  if (s.size() != 2) throw py::value_error("a range is (lower, upper); None for an infinite end");
+  Range r;
+  r.lower = s[0].is_none() ? -kInf : s[0].cast<double>();
+  r.upper = s[1].is_none() ? kInf : s[1].cast<double>();
+  return r;
+}
+
+std::vector<Eigen::Vector2d> to_points(const py::handle& obj, const char* what) {
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  if (!a) throw py::value_error(std::string(what) + ": expected an array of numbers");
+  if (!((a.ndim() == 2 && a.shape(1) == 2) || (a.ndim() == 1 && a.shape(0) % 2 == 0)))
+    throw py::value_error(std::string(what) + ": expected shape (F, 2) or (2F,)");
+  std::vector<Eigen::Vector2d> p(static_cast<std::size_t>(a.size() / 2));
+  for (std::size_t k = 0; k < p.size(); ++k) p[k] = {a.data()[2 * k], a.data()[2 * k + 1]};
+  return p;
+}
+
+py::array_t<double> points_array(const std::vector<Eigen::Vector2d>& p) {
+  py::array_t<double> a({py::ssize_t(p.size()), py::ssize_t(2)});
+  auto m = a.mutable_unchecked<2>();
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    m(k, 0) = p[k].x();
+    m(k, 1) = p[k].y();
+  }
+  return a;
+}
+
+template <typename Enum>
+Enum parse_enum(const std::string& what, std::string text, std::initializer_list<Enum> all) {
+  for (char& c : text)
+    if (c == '_') c = '-';
+  Enum e{};
+  if (from_string(text, e)) return e;
+  std::string names;
+  for (Enum v : all) names += (names.empty() ? "" : ", ") + std::string(to_string(v));
+  throw py::value_error("unknown " + what + " '" + text + "'; expected one of: " + names);
+}
+
+constexpr std::initializer_list<GradientPath> kPaths = {GradientPath::fd_objective, GradientPath::fd_pieces,
+                                                        GradientPath::analytic_dOdx, GradientPath::solve_dxdu,
+                                                        GradientPath::analytic,     GradientPath::adjoint};
+constexpr std::initializer_list<IkMethod> kMethods = {IkMethod::gauss_newton, IkMethod::gradient_descent,
+                                                      IkMethod::lbfgs};
+constexpr std::initializer_list<RegularizerKind> kKinds = {RegularizerKind::rigidity, RegularizerKind::elastic};
+
+bool all_finite(const Eigen::VectorXd& v) { return v.allFinite(); }
+
+py::dict report_dict(const NewtonReport& r) {
+  py::dict d;
+  d["converged"] = r.converged;
+  d["iterations"] = r.iterations;
+  d["gradient_norm"] = r.gradient_norm;
+  d["energy"] = r.energy;
+  d["force_scale"] = r.force_scale;
+  d["factorizations"] = r.factorizations;
+  d["last_shift"] = r.last_shift;
+  d["gradient_norms"] = r.gradient_norms;
+  d["message"] = r.message;
+  return d;
+}
+
+/// Raises softmanip.SolveError(message, positions=…, report=…, **extra). Needs the GIL.
+[[noreturn]] void raise_solve_error(const std::string& message, Eigen::VectorXd last_good, py::dict report,
+                                    py::dict extra = py::dict()) {
+  py::object cls = py::module_::import("softmanip._errors").attr("SolveError");
+  extra["positions"] = positions_array(std::move(last_good));
+  extra["report"] = report;
+  py::object e = cls(message, **extra);
+  PyErr_SetObject(cls.ptr(), e.ptr());
+  throw py::error_already_set();
+}
+
+// ---- the simulator ---------------------------------------------------------------------------
+
+Model validated_model(const Scene& scene) {
+  validate_scene(scene);
+  return build_model(scene);
+}
+
+/// Statics result: small, immutable; `positions` is a view of memory the result owns.
+struct StaticsResult {
+  py::array_t<double> positions;
+  py::array_t<double> control;
+  bool converged = false;
+  int iterations = 0;
+  double energy = 0, gradient_norm = 0, force_scale = 0;
+  int factorizations = 0;
+  std::string message;
+  py::object simulator;
+};
+
+struct Simulator {
+  explicit Simulator(const Scene& s) : scene(s), model(validated_model(scene)), ws(model), x_last(model.rest) {}
+
+  Scene scene;
+  Model model;
+  StaticsWorkspace ws;
+  Eigen::VectorXd x_last; ///< the last equilibrium (warm start)
+  NewtonSettings newton;
+  bool warm_start = true;
+  std::mutex mutex;
+
+  int n() const { return model.num_nodes; }
+
+  /// u from None (the scene's control) or an array-like; length and bounds checked like the CLI.
+  Eigen::VectorXd control(const py::object& u, const char* where = "u") const {
+    if (u.is_none()) return scene.control;
+    Eigen::VectorXd v = to_vector(u, where);
+    if (v.size() != model.num_controls()) {
+      std::string names;
+      for (const ControlSpec& s : model.controls.specs) names += (names.empty() ? "" : ", ") + s.name;
+      throw InputError(where, "expected " + std::to_string(model.num_controls()) + " values (u = [" + names +
+                                  "]), got " + std::to_string(v.size()));
+    }
+    for (int k = 0; k < model.num_controls(); ++k) {
+      if (!std::isfinite(v[k])) throw InputError(where, "value " + std::to_string(k + 1) + " is not finite");
+      if (v[k] < model.controls.lower[k] || v[k] > model.controls.upper[k]) {
+        std::ostringstream s;
+        s << "value " << k + 1 << " (" << model.controls.specs[k].name << " = " << v[k]
+          << ") lies outside its range [" << model.controls.lower[k] << ", " << model.controls.upper[k] << "]";
+        throw InputError(where, s.str());
+      }
+    }
+    return v;
+  }
+
+  IkTargets goal(const py::object& targets) const {
+    IkTargets g{scene.features, scene.targets};
+    if (!targets.is_none()) {
+      g.targets = to_points(targets, "targets");
+      if (g.targets.size() != g.features.size())
+        throw InputError("targets", "expected " + std::to_string(g.features.size()) + " targets (one per feature), got " +
+                                        std::to_string(g.targets.size()));
+      for (const auto& t : g.targets)
+        if (!t.allFinite()) throw InputError("targets", "must be finite");
+    }
+    return g;
+  }
+
+  RegularizerSettings regularizer(const py::object& regularize, const py::object& kind) const {
+    RegularizerSettings r = scene.ik.regularizer;
+    if (!kind.is_none()) r.kind = parse_enum("regularizer", kind.cast<std::string>(), kKinds);
+    if (py::isinstance<py::bool_>(regularize)) {
+      r.weight = regularize.cast<bool>() ? kDefaultRegularizerWeight : 0.0;
+    } else if (!regularize.is_none()) {
+      r.weight = regularize.cast<double>();
+      if (!(std::isfinite(r.weight) && r.weight >= 0.0))
+        throw InputError("regularize", "the weight must be a finite number >= 0");
+    }
+    return r;
+  }
+
+  Eigen::VectorXd start() const { return warm_start ? x_last : model.rest; }
+
+  /// The equilibrium at u with the factorization at x* in ws. Call with the mutex held, GIL released.
+  Equilibrium equilibrium(const Eigen::VectorXd& u) {
+    Equilibrium eq = solve_equilibrium(model, u, start(), ws, newton);
+    if (eq.ok && all_finite(eq.x)) x_last = eq.x;
+    return eq;
+  }
+};
+
+/// "statics: <why>" for a failed equilibrium (its message may already say "statics failed: ").
+std::string equilibrium_failure(const Equilibrium& eq) {
+  const std::string prefix = "statics failed: ";
+  const std::string& m = eq.message;
+  return "statics: " + (m.rfind(prefix, 0) == 0 ? m.substr(prefix.size()) : m);
+}
+
+/// Solves the equilibrium at u with the GIL released; raises SolveError if it fails.
+Equilibrium equilibrium_or_raise(Simulator& s, const Eigen::VectorXd& u) {
+  Equilibrium eq;
+  Eigen::VectorXd last;
+  {
+    py::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> lock(s.mutex);
+    last = s.start();
+    eq = s.equilibrium(u);
+  }
+  if (!eq.ok || !all_finite(eq.x)) raise_solve_error(equilibrium_failure(eq), std::move(last), report_dict(eq.report));
+  return eq;
+}
+
+py::object statics(py::object self, const py::object& u_obj, const py::object& x0, bool warm_start) {
+  Simulator& s = self.cast<Simulator&>();
+  const Eigen::VectorXd u = s.control(u_obj);
+  std::optional<Eigen::VectorXd> given;
+  if (!x0.is_none()) given = to_configuration(x0, s.n(), "x0");
+  Eigen::VectorXd x, last;
+  NewtonReport r;
+  bool ok = false;
+  {
+    py::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> lock(s.mutex);
+    x = given ? *given : (warm_start && s.warm_start ? s.x_last : s.model.rest);
+    last = x;
+    r = solve_statics(s.model, u, x, s.ws, s.newton);
+    ok = r.converged && all_finite(x) && std::isfinite(r.energy) && std::isfinite(r.gradient_norm);
+    if (ok) s.x_last = x;
+  }
+  if (!ok) {
+    std::string why = r.message.empty() ? "did not converge (after " + std::to_string(r.iterations) + " Newton iterations)"
+                                        : r.message;
+    if (r.converged) why = "the solver returned non-finite values";
+    raise_solve_error("statics: " + why, std::move(last), report_dict(r));
+  }
+  auto* result = new StaticsResult;
+  result->positions = positions_array(std::move(x));
+  result->control = vector_array(Eigen::VectorXd(u));
+  result->converged = r.converged;
+  result->iterations = r.iterations;
+  result->energy = r.energy;
+  result->gradient_norm = r.gradient_norm;
+  result->force_scale = r.force_scale;
+  result->factorizations = r.factorizations;
+  result->message = std::move(r.message);
+  result->simulator = std::move(self);
+  return py::cast(result, py::return_value_policy::take_ownership);
+}
+
+/// Implicit Euler over the rows of U (one control per step). Frames go straight into the array.
+py::dict simulate(Simulator& s, const py::object& U_obj, double h, const py::object& x0, const py::object& v0) {
+  auto U = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(U_obj);
+  if (!U || U.ndim() != 2 || U.shape(1) != s.model.num_controls())
+    throw py::value_error("controls per step: expected shape (steps, " + std::to_string(s.model.num_controls()) + ")");
+  const py::ssize_t steps = U.shape(0);
+  if (steps < 1) throw InputError("steps", "must be at least 1");
+  if (!(std::isfinite(h) && h > 0.0)) throw InputError("timestep", "must be a positive finite number");
+  std::vector<Eigen::VectorXd> controls(static_cast<std::size_t>(steps));
+  for (py::ssize_t k = 0; k < steps; ++k) {
+    py::array_t<double> row({U.shape(1)});
+    std::copy(U.data(k, 0), U.data(k, 0) + U.shape(1), row.mutable_data());
+    controls[static_cast<std::size_t>(k)] = s.control(row, "u(t)");
+  }
+  DynamicsState state = rest_state(s.model);
+  if (!x0.is_none()) state.x = to_configuration(x0, s.n(), "x0");
+  if (!v0.is_none()) state.v = to_configuration(v0, s.n(), "v0");
+  const py::ssize_t n = s.n();
+  py::array_t<double> frames({steps + 1, n, py::ssize_t(2)});
+  py::array_t<int> iterations({steps});
+  double* out = frames.mutable_data();
+  int* its = iterations.mutable_data();
+  std::copy(state.x.data(), state.x.data() + 2 * n, out);
+  NewtonReport failed;
+  py::ssize_t failed_step = 0;
+  {
+    py::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> lock(s.mutex);
+    for (py::ssize_t k = 1; k <= steps; ++k) {
+      const NewtonReport r = step_implicit_euler(s.model, controls[static_cast<std::size_t>(k - 1)], h, state, s.ws, s.newton);
+      if (!r.converged || !all_finite(state.x) || !all_finite(state.v)) {
+        failed = r;
+        failed_step = k;
+        break;
+      }
+      its[k - 1] = r.iterations;
+      std::copy(state.x.data(), state.x.data() + 2 * n, out + k * 2 * n);
+    }
+  }
+  if (failed_step) {
+    py::dict extra;
+    extra["step"] = failed_step;
+    extra["velocities"] = positions_array(Eigen::VectorXd(state.v));
+    extra["frames"] = frames[py::slice(0, failed_step, 1)];
+    raise_solve_error("step " + std::to_string(failed_step) + ": " +
+                          (failed.message.empty() ? std::string("did not converge") : failed.message),
+                      std::move(state.x), report_dict(failed), extra);
+  }
+  py::dict d;
+  d["frames"] = frames;
+  d["iterations"] = iterations;
+  d["kinetic_energy"] = kinetic_energy(s.model, state.v);
+  d["velocities"] = positions_array(std::move(state.v));
+  return d;
+}
+
+py::array_t<double> objective_gradient(Simulator& s, const py::object& u_obj, const py::object& targets,
+                                       const std::string& path_name, const py::object& regularize,
+                                       const py::object& kind, std::optional<double> fd_step) {
+  const Eigen::VectorXd u = s.control(u_obj);
+  const IkTargets goal = s.goal(targets);
+  const RegularizerSettings reg = s.regularizer(regularize, kind);
+  const GradientPath path = parse_enum("gradient path", path_name, kPaths);
+  if (!gradient_path_supported(s.model, path))
+    throw py::value_error(std::string("gradient path ") + to_string(path) +
+                          " differentiates the pin springs and is not available with exact pins");
+  const double step = fd_step ? *fd_step : s.scene.ik.fd_step;
+  if (!(std::isfinite(step) && step > 0.0)) throw InputError("fd_step", "must be a positive finite number");
+  Eigen::VectorXd g;
+  std::string failure;
+  Eigen::VectorXd last;
+  Equilibrium eq;
+  {
+    py::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> lock(s.mutex);
+    last = s.start();
+    eq = s.equilibrium(u);
+    if (eq.ok) {
+      const GradientContext ctx{s.model, goal, reg, reg.weight, eq, s.ws, s.newton, step};
+      try {
+        g = objective_gradient_u(ctx, path);
+      } catch (const std::runtime_error& e) {
+        failure = std::string("gradient ") + to_string(path) + ": " + e.what();
+      }
+    }
+  }
+  if (!eq.ok) raise_solve_error(equilibrium_failure(eq), std::move(last), report_dict(eq.report));
+  if (!failure.empty()) raise_solve_error(failure, Eigen::VectorXd(eq.x), report_dict(eq.report));
+  return vector_array(std::move(g));
+}
+
+py::tuple objective(Simulator& s, const py::object& u_obj, const py::object& targets, const py::object& regularize,
+                    const py::object& kind) {
+  const Eigen::VectorXd u = s.control(u_obj);
+  const IkTargets goal = s.goal(targets);
+  const RegularizerSettings reg = s.regularizer(regularize, kind);
+  Equilibrium eq = equilibrium_or_raise(s, u);
+  const double value = objective_value(s.model, goal, reg, reg.weight, eq.x);
+  return py::make_tuple(value, positions_array(std::move(eq.x)));
+}
+
+py::array_t<double> dxdu(Simulator& s, const py::object& u_obj) {
+  const Eigen::VectorXd u = s.control(u_obj);
+  const IkTargets goal{s.scene.features, s.scene.targets};
+  const RegularizerSettings reg;
+  Eigen::MatrixXd J;
+  Eigen::VectorXd last;
+  Equilibrium eq;
+  {
+    py::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> lock(s.mutex);
+    last = s.start();
+    eq = s.equilibrium(u);
+    if (eq.ok) {
+      const GradientContext ctx{s.model, goal, reg, 0.0, eq, s.ws, s.newton, s.scene.ik.fd_step};
+      J = equilibrium_jacobian(ctx);
+    }
+  }
+  if (!eq.ok) raise_solve_error(equilibrium_failure(eq), std::move(last), report_dict(eq.report));
+  return matrix_array(std::move(J));
+}
+
+unsigned terms_from(const py::object& terms) {
+  if (terms.is_none()) return term_elastic | term_pins | term_external | term_actuators;
+  unsigned t = 0;
+  for (const py::handle& item : terms.cast<py::iterable>()) {
+    const std::string name = item.cast<std::string>();
+    bool found = false;
+    for (EnergyTerm e : {term_elastic, term_pins, term_external, term_actuators})
+      if (name == term_name(e)) {
+        t |= e;
+        found = true;
+      }
+    if (!found)
+      throw py::value_error("unknown energy term '" + name + "'; expected some of: elastic, pins, external, actuators");
+  }
+  return t;
+}
+
+double energy_value(Simulator& s, const py::object& x_obj, const py::object& u_obj, const py::object& terms) {
+  const Eigen::VectorXd x = to_configuration(x_obj, s.n(), "x");
+  const Eigen::VectorXd u = s.control(u_obj);
+  const unsigned t = terms_from(terms);
+  py::gil_scoped_release nogil;
+  std::lock_guard<std::mutex> lock(s.mutex);
+  return Energy(s.model, s.ws.layout, u, nullptr, t).value(x);
+}
+
+py::array_t<double> energy_gradient(Simulator& s, const py::object& x_obj, const py::object& u_obj,
+                                    const py::object& terms) {
+  const Eigen::VectorXd x = to_configuration(x_obj, s.n(), "x");
+  const Eigen::VectorXd u = s.control(u_obj);
+  const unsigned t = terms_from(terms);
+  Eigen::VectorXd g;
+  {
+    py::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> lock(s.mutex);
+    Energy(s.model, s.ws.layout, u, nullptr, t).gradient(x, g);
+  }
+  return vector_array(std::move(g));
+}
+
+/// The lower triangle (CSC) as (data, indices, indptr); copied out of the assembled matrix.
+py::tuple energy_hessian(Simulator& s, const py::object& x_obj, const py::object& u_obj, bool project_psd,
+                         const py::object& terms) {
+  const Eigen::VectorXd x = to_configuration(x_obj, s.n(), "x");
+  const Eigen::VectorXd u = s.control(u_obj);
+  const unsigned t = terms_from(terms);
+  Eigen::SparseMatrix<double> H;
+  {
+    py::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> lock(s.mutex);
+    H = s.ws.layout.matrix;
+    Energy(s.model, s.ws.layout, u, nullptr, t).hessian(x, H, project_psd);
+  }
+  H.makeCompressed();
+  const py::ssize_t nnz = H.nonZeros(), cols = H.cols();
+  py::array_t<double> data(nnz);
+  py::array_t<int> indices(nnz), indptr(cols + 1);
+  std::copy(H.valuePtr(), H.valuePtr() + nnz, data.mutable_data());
+  std::copy(H.innerIndexPtr(), H.innerIndexPtr() + nnz, indices.mutable_data());
+  std::copy(H.outerIndexPtr(), H.outerIndexPtr() + cols + 1, indptr.mutable_data());
+  return py::make_tuple(data, indices, indptr);
+}
+
+py::list derivative_checks(Simulator& s, const py::object& x_obj, const py::object& u_obj, double step,
+                           double tolerance, int max_dofs, const py::object& terms) {
+  const Eigen::VectorXd x = x_obj.is_none() ? s.model.rest : to_configuration(x_obj, s.n(), "x");
+  const Eigen::VectorXd u = s.control(u_obj);
+  const unsigned t = terms_from(terms);
+  if (!(std::isfinite(step) && step > 0.0)) throw InputError("step", "must be a positive finite number");
+  if (!(std::isfinite(tolerance) && tolerance > 0.0)) throw InputError("tolerance", "must be a positive finite number");
+  if (max_dofs < 1) throw InputError("max_dofs", "must be positive");
+  DerivativeCheckSettings settings;
+  settings.step = step;
+  settings.tolerance = tolerance;
+  settings.max_dofs = max_dofs;
+  std::vector<DerivativeCheck> checks;
+  {
+    py::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> lock(s.mutex);
+    checks = check_derivatives(Energy(s.model, s.ws.layout, u, nullptr, t), x, settings);
+  }
+  py::list out;
+  for (const DerivativeCheck& c : checks) {
+    py::dict d;
+    d["term"] = c.term;
+    d["gradient_abs_error"] = c.gradient_abs_error;
+    d["gradient_rel_error"] = c.gradient_rel_error;
+    d["hessian_abs_error"] = c.hessian_abs_error;
+    d["hessian_rel_error"] = c.hessian_rel_error;
+    d["control_checked"] = c.control_checked;
+    d["control_abs_error"] = c.control_checked ? py::object(py::float_(c.control_abs_error)) : py::object(py::none());
+    d["control_rel_error"] = c.control_checked ? py::object(py::float_(c.control_rel_error)) : py::object(py::none());
+    d["passed"] = c.passed && std::isfinite(c.gradient_rel_error) && std::isfinite(c.hessian_rel_error);
+    out.append(d);
+  }
+  return out;
+}
+
+py::dict ik(Simulator& s, const py::object& targets, const py::object& method, const py::object& gradient,
+            const py::object& regularize, const py::object& kind, const py::object& max_iterations,
+            const py::object& tolerance, const py::object& u0_obj, const py::object& x0_obj,
+            const py::object& continuation) {
+  if (s.scene.features.empty()) throw InputError("features", "scene has no features to manipulate");
+  IkSettings settings = s.scene.ik;
+  if (!method.is_none()) settings.method = parse_enum("method", method.cast<std::string>(), kMethods);
+  if (!gradient.is_none()) settings.gradient = parse_enum("gradient path", gradient.cast<std::string>(), kPaths);
+  settings.regularizer = s.regularizer(regularize, kind);
+  if (!continuation.is_none()) settings.regularizer.continuation = continuation.cast<bool>();
+  if (!max_iterations.is_none()) {
+    settings.max_iterations = max_iterations.cast<int>();
+    if (settings.max_iterations < 1) throw InputError("max_iterations", "must be positive");
+  }
+  if (!tolerance.is_none()) {
+    settings.tolerance = tolerance.cast<double>();
+    if (!(std::isfinite(settings.tolerance) && settings.tolerance > 0.0))
+      throw InputError("tolerance", "must be a positive finite number");
+  }
+  if (settings.method == IkMethod::gauss_newton && settings.regularizer.kind == RegularizerKind::elastic &&
+      settings.regularizer.weight > 0.0)
+    throw InputError("regularizer", "the elastic regularizer is not a least-squares term, so gauss-newton cannot use "
+                                    "it; use method='lbfgs' or 'gradient-descent', or regularizer='rigidity'");
+  if (!gradient_path_supported(s.model, settings.gradient))
+    throw InputError("gradient", std::string("gradient path ") + to_string(settings.gradient) +
+                                     " is not available with exact pins");
+  const IkTargets goal = s.goal(targets);
+  const Eigen::VectorXd u0 = s.control(u0_obj, "u0");
+  const Eigen::VectorXd x0 = x0_obj.is_none() ? s.model.rest : to_configuration(x0_obj, s.n(), "x0");
+  IkResult r;
+  std::string invalid, failed;
+  {
+    py::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> lock(s.mutex);
+    try {
+      r = solve_ik(s.model, goal, settings, u0, x0, s.newton);
+      if (all_finite(r.x)) s.x_last = r.x;
+    } catch (const std::invalid_argument& e) {
+      invalid = e.what();
+    } catch (const InputError& e) {
+      invalid = e.what();
+    } catch (const std::runtime_error& e) {
+      failed = e.what();
+    }
+  }
+  if (!invalid.empty()) throw py::value_error(invalid);
+  if (!failed.empty()) raise_solve_error("ik: " + failed, Eigen::VectorXd(x0), py::dict());
+  py::dict d;
+  py::list history, detail;
+  for (const IkIteration& it : r.history) {
+    history.append(it.objective);
+    py::dict row;
+    row["objective"] = it.objective;
+    row["target_objective"] = it.target_objective;
+    row["step_norm"] = it.step_norm;
+    row["weight"] = it.weight;
+    row["damping"] = it.damping;
+    row["statics_solves"] = it.statics_solves;
+    row["newton_iterations"] = it.newton_iterations;
+    detail.append(row);
+  }
+  py::list bounds;
+  for (const ActiveBound& b : r.active_bounds) {
+    py::dict row;
+    row["control"] = b.control;
+    row["name"] = s.model.controls.specs[static_cast<std::size_t>(b.control)].name;
+    row["bound"] = b.side < 0 ? "lower" : "upper";
+    row["value"] = b.value;
+    bounds.append(row);
+  }
+  const RigidFit fit = rigid_fit(s.model, r.x);
+  std::vector<Eigen::Vector2d> features;
+  for (const Feature& f : goal.features) features.push_back(f.position(r.x));
+  d["control"] = vector_array(std::move(r.u));
+  d["positions"] = positions_array(std::move(r.x));
+  d["objective"] = r.objective;
+  d["max_feature_error"] = r.max_feature_error;
+  d["converged"] = r.converged;
+  d["reachable"] = r.reachable;
+  d["iterations"] = r.iterations;
+  d["history"] = history;
+  d["history_detail"] = detail;
+  d["active_bounds"] = bounds;
+  d["message"] = r.message;
+  d["method"] = to_string(settings.method);
+  d["gradient"] = to_string(settings.gradient);
+  d["regularizer"] = py::dict(py::arg("kind") = to_string(settings.regularizer.kind),
+                              py::arg("weight") = settings.regularizer.weight,
+                              py::arg("continuation") = settings.regularizer.continuation);
+  d["features"] = points_array(features);
+  d["targets"] = points_array(goal.targets);
+  d["rigid_fit"] = py::dict(py::arg("angle") = fit.angle, py::arg("rms") = std::sqrt(fit.mean_square));
+  return d;
+}
+
+void render(Simulator& s, const py::object& x_obj, const py::object& u_obj, const std::string& path,
+            const std::string& title, int width, int height) {
+  const Eigen::VectorXd x = x_obj.is_none() ? s.model.rest : to_configuration(x_obj, s.n(), "positions");
+  const Eigen::VectorXd u = s.control(u_obj);
+  if (width < 1 || width > 20000) throw InputError("width", "must be between 1 and 20000");
+  if (height < 1 || height > 20000) throw InputError("height", "must be between 1 and 20000");
+  RenderOptions ro;
+  ro.width = width;
+  ro.height = height;
+  ro.title = title;
+  py::gil_scoped_release nogil;
+  render_scene(s.scene, s.model, x, u, path, ro);
+}
+
+/// Seconds per solve_statics call, timed in C++ over `repeats` warm-started calls at u (the
+/// baseline of bench/python_overhead.py). Does not change the warm start.
+double time_statics(Simulator& s, const py::object& u_obj, int repeats) {
+  const Eigen::VectorXd u = s.control(u_obj);
+  if (repeats < 1) throw InputError("repeats", "must be positive");
+  py::gil_scoped_release nogil;
+  std::lock_guard<std::mutex> lock(s.mutex);
+  Eigen::VectorXd x = s.x_last;
+  const auto start = std::chrono::steady_clock::now();
+  for (int k = 0; k < repeats; ++k) {
+    x = s.x_last;
+    solve_statics(s.model, u, x, s.ws, s.newton);
+  }
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / repeats;
+}
+
+// ---- scene helpers ---------------------------------------------------------------------------
+
+Scene load_scene_py(const std::string& path) {
+  try {
+    return load_scene(path);
+  } catch (const InputError& e) {
+    if (!e.path.empty()) throw;
+    const std::string what = e.what(), prefix = e.path + ": ";
+    throw InputError(path, what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what);
+  }
+}
+
+Handle make_handle(const std::vector<int>& nodes, const py::object& center, bool fixed, const py::object& x_range,
+                   const py::object& y_range, const py::object& angle_range) {
+  Handle h;
+  h.nodes = nodes;
+  h.center = center.is_none() ? Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN()) : center.cast<Eigen::Vector2d>();
+  h.fixed = fixed;
+  h.x_range = to_range(x_range);
+  h.y_range = to_range(y_range);
+  h.angle_range = to_range(angle_range);
+  return h;
+}
+
+/// Fills handle centers left as NaN (Handle(nodes) without a center) with the nodes' rest centroid.
+void complete_handles(Scene& scene) {
+  for (Handle& h : scene.handles) {
+    if (h.center.allFinite() || h.nodes.empty()) continue;
+    Eigen::Vector2d c = Eigen::Vector2d::Zero();
+    for (int i : h.nodes) {
+      if (i < 0 || i >= scene.mesh.num_nodes()) return; // validate_scene names the bad index
+      c += node(scene.mesh.rest, i);
+    }
+    h.center = c / static_cast<double>(h.nodes.size());
+  }
+}
+
+Feature make_feature(const py::object& node_obj, const py::object& nodes, const py::object& weights) {
+  Feature f;
+  if (!node_obj.is_none()) {
+    const int i = node_obj.cast<int>();
+    f.nodes = {i, i, i};
+    f.weights = {1.0, 0.0, 0.0};
+  } else if (!nodes.is_none()) {
+    f.nodes = nodes.cast<std::array<int, 3>>();
+    f.weights = weights.is_none() ? Eigen::Vector3d(1.0 / 3, 1.0 / 3, 1.0 / 3) : weights.cast<Eigen::Vector3d>();
+  } else {
+    throw py::value_error("Feature: give node=i, or nodes=(a, b, c) with barycentric weights");
+  }
+  return f;
+}
+
+py::array_t<double> rest_positions(const Mesh& mesh) { return positions_array(Eigen::VectorXd(mesh.rest)); }
+
+py::array_t<int> triangle_array(const std::vector<std::array<int, 3>>& triangles) {
+  py::array_t<int> a({py::ssize_t(triangles.size()), py::ssize_t(3)});
+  auto m = a.mutable_unchecked<2>();
+  for (std::size_t t = 0; t < triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k) m(t, k) = triangles[t][k];
+  return a;
+}
+
+} // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "softmanip's C++ core (use the package softmanip, which wraps it)";
+
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const InputError& e) {
+      PyErr_SetString(PyExc_ValueError, e.what());
+    }
+  });
+
+  // ---- scene data ----------------------------------------------------------------------------
+  py::class_<Material>(m, "Material", "The elastic material: model name and moduli mu, kappa (edited in place).")
+      .def(py::init([](double mu, double kappa, const std::string& model) { return Material{mu, kappa, model}; }),
+           py::arg("mu") = 1024.0, py::arg("kappa") = 1024.0, py::arg("model") = "neo-hookean")
+      .def_readwrite("mu", &Material::mu, "shear modulus [energy/area], > 0")
+      .def_readwrite("kappa", &Material::kappa, "bulk-like modulus [energy/area], > 0")
+      .def_readwrite("model", &Material::model, "registered model name (softmanip.material_models())")
+      .def("__repr__", [](const Material& mat) {
+        std::ostringstream s;
+        s << "Material(mu=" << mat.mu << ", kappa=" << mat.kappa << ", model='" << mat.model << "')";
+        return s.str();
+      });
+
+  py::class_<Handle>(m, "Handle",
+                     "A rigid handle: pinned nodes whose anchors follow c + t + R(theta)(X - c); fixed handles "
+                     "hold their nodes at rest and own no controls. center=None: the nodes' rest centroid "
+                     "(filled in when the handle is put into a Scene's list and a Simulator is made).")
+      .def(py::init(&make_handle), py::arg("nodes"), py::arg("center") = py::none(), py::arg("fixed") = false,
+           py::arg("x_range") = py::none(), py::arg("y_range") = py::none(), py::arg("angle_range") = py::none())
+      .def_readwrite("nodes", &Handle::nodes, "pinned node indices (a copy: assign a new list to change it)")
+      .def_readwrite("center", &Handle::center, "rotation center c in rest space")
+      .def_readwrite("fixed", &Handle::fixed)
+      .def_property("x_range", [](const Handle& h) { return range_tuple(h.x_range); },
+                    [](Handle& h, const py::object& r) { h.x_range = to_range(r); }, "(lower, upper) of t_x; None = unbounded")
+      .def_property("y_range", [](const Handle& h) { return range_tuple(h.y_range); },
+                    [](Handle& h, const py::object& r) { h.y_range = to_range(r); })
+      .def_property("angle_range", [](const Handle& h) { return range_tuple(h.angle_range); },
+                    [](Handle& h, const py::object& r) { h.angle_range = to_range(r); })
+      .def("__repr__", [](const Handle& h) {
+        return "Handle(" + std::to_string(h.nodes.size()) + " nodes" + (h.fixed ? ", fixed" : "") + ")";
+      });
+
+  py::class_<Feature>(m, "Feature", "A point carried by the body: s(x) = sum_k w_k x_{n_k}.")
+      .def(py::init(&make_feature), py::arg("node") = py::none(), py::arg("nodes") = py::none(),
+           py::arg("weights") = py::none())
+      .def_readwrite("nodes", &Feature::nodes)
+      .def_readwrite("weights", &Feature::weights)
+      .def("__repr__", [](const Feature& f) {
+        std::ostringstream s;
+        s << "Feature(nodes=(" << f.nodes[0] << ", " << f.nodes[1] << ", " << f.nodes[2] << "), weights=("
+          << f.weights[0] << ", " << f.weights[1] << ", " << f.weights[2] << "))";
+        return s.str();
+      });
+  py::bind_vector<std::vector<Feature>>(m, "FeatureList");
+  py::implicitly_convertible<py::list, std::vector<Feature>>();
+
+  py::class_<Cable>(m, "Cable", "A cable through body points, optionally leaving towards a world point `pull`; "
+                                "its tension (>= 0) is a control.")
+      .def(py::init([](std::vector<Feature> points, const py::object& pull, const py::object& tension_range) {
+             Cable c;
+             c.points = std::move(points);
+             c.has_pull = !pull.is_none();
+             if (c.has_pull) c.pull = pull.cast<Eigen::Vector2d>();
+             if (!tension_range.is_none()) c.tension_range = to_range(tension_range);
+             return c;
+           }),
+           py::arg("points"), py::arg("pull") = py::none(), py::arg("tension_range") = py::none())
+      .def_readwrite("points", &Cable::points)
+      .def_property("pull", [](const Cable& c) -> py::object { return c.has_pull ? py::cast(c.pull) : py::none(); },
+                    [](Cable& c, const py::object& p) {
+                      c.has_pull = !p.is_none();
+                      if (c.has_pull) c.pull = p.cast<Eigen::Vector2d>();
+                    })
+      .def_property("tension_range", [](const Cable& c) { return range_tuple(c.tension_range); },
+                    [](Cable& c, const py::object& r) { c.tension_range = to_range(r); })
+      .def("__repr__", [](const Cable& c) { return "Cable(" + std::to_string(c.points.size()) + " points)"; });
+
+  py::class_<Cavity>(m, "Cavity", "A pressure cavity: a closed loop of nodes; its pressure is a control.")
+      .def(py::init([](std::vector<int> nodes, const py::object& pressure_range) {
+             Cavity c;
+             c.nodes = std::move(nodes);
+             c.pressure_range = to_range(pressure_range);
+             return c;
+           }),
+           py::arg("nodes"), py::arg("pressure_range") = py::none())
+      .def_readwrite("nodes", &Cavity::nodes)
+      .def_property("pressure_range", [](const Cavity& c) { return range_tuple(c.pressure_range); },
+                    [](Cavity& c, const py::object& r) { c.pressure_range = to_range(r); })
+      .def("__repr__", [](const Cavity& c) { return "Cavity(" + std::to_string(c.nodes.size()) + " nodes)"; });
+
+  py::class_<Load>(m, "Load", "A constant force on one node.")
+      .def(py::init([](int node, Eigen::Vector2d force) { return Load{node, force}; }), py::arg("node"),
+           py::arg("force"))
+      .def_readwrite("node", &Load::node)
+      .def_readwrite("force", &Load::force);
+
+  py::bind_vector<std::vector<Handle>>(m, "HandleList");
+  py::implicitly_convertible<py::list, std::vector<Handle>>();
+  py::bind_vector<std::vector<Cable>>(m, "CableList");
+  py::implicitly_convertible<py::list, std::vector<Cable>>();
+  py::bind_vector<std::vector<Cavity>>(m, "CavityList");
+  py::implicitly_convertible<py::list, std::vector<Cavity>>();
+  py::bind_vector<std::vector<Load>>(m, "LoadList");
+  py::implicitly_convertible<py::list, std::vector<Load>>();
+
+  py::class_<Scene>(m, "Scene", "A problem: mesh, material, handles, actuators, loads, features and targets.")
+      .def(py::init([] { return default_scene(); }), "The default scene (the course's 1 x 0.1 bar).")
+      .def_static("default", &default_scene, "The built-in default scene.")
+      .def_static("load", &load_scene_py, py::arg("path"),
+                  "Loads a scene file (or 'default'); ValueError with the JSON path on bad input.")
+      .def_static("from_json", &parse_scene, py::arg("text"), "Parses scene JSON text (docs/scene-format.md).")
+      .def("to_json", [](const Scene& s) {
+             Scene c(s);
+             complete_handles(c);
+             return scene_to_json(c);
+           }, "The scene as JSON text that from_json reads back into an equal scene.")
+      .def("copy", [](const Scene& s) { return Scene(s); })
+      .def("__copy__", [](const Scene& s) { return Scene(s); })
+      .def("__deepcopy__", [](const Scene& s, py::dict) { return Scene(s); })
+      .def("validate", [](Scene& s) { complete_handles(s); validate_scene(s); },
+           "Checks the scene; raises ValueError naming the JSON path of the first problem.")
+      .def_readwrite("material", &Scene::material, "the Material (edit its fields in place)")
+      .def_readwrite("density", &Scene::density)
+      .def_readwrite("gravity", &Scene::gravity, "g as a read-only (2,) view; assign a new pair to change it")
+      .def_readwrite("pin_stiffness", &Scene::pin_stiffness)
+      .def_property("pin_mode", [](const Scene& s) { return std::string(to_string(s.pin_mode)); },
+                    [](Scene& s, const std::string& v) {
+                      if (!from_string(v, s.pin_mode)) throw py::value_error("pin_mode: expected 'penalty' or 'exact'");
+                    })
+      .def_readwrite("timestep", &Scene::timestep)
+      .def_readwrite("handles", &Scene::handles, "list-like of Handle, edited in place")
+      .def_readwrite("cables", &Scene::cables, "list-like of Cable, edited in place")
+      .def_readwrite("cavities", &Scene::cavities, "list-like of Cavity, edited in place")
+      .def_readwrite("loads", &Scene::loads, "list-like of Load, edited in place")
+      .def_readwrite("features", &Scene::features, "list-like of Feature, edited in place")
+      .def_property("targets", [](const Scene& s) { return points_array(s.targets); },
+                    [](Scene& s, const py::object& t) { s.targets = to_points(t, "targets"); },
+                    "(F, 2) array, one target per feature (a copy: assign to change)")
+      .def_property("control", [](const Scene& s) { return Eigen::VectorXd(s.control); },
+                    [](Scene& s, const py::object& u) { s.control = to_vector(u, "control"); },
+                    "the initial controls u (a copy: assign to change)")
+      .def_property_readonly("num_nodes", [](const Scene& s) { return s.mesh.num_nodes(); })
+      .def_property_readonly("num_controls", &Scene::num_controls)
+      .def_property_readonly("rest_positions", [](const Scene& s) { return rest_positions(s.mesh); },
+                             "(N, 2) rest positions (a copy)")
+      .def_property_readonly("triangles", [](const Scene& s) { return triangle_array(s.mesh.triangles); },
+                             "(T, 3) node indices (a copy)")
+      .def_property_readonly("control_names", [](Scene& s) {
+        complete_handles(s);
+        const ControlLayout layout = make_control_layout(s);
+        std::vector<std::string> names;
+        for (const ControlSpec& c : layout.specs) names.push_back(c.name);
+        return names;
+      })
+      .def("__repr__", [](const Scene& s) {
+        return "Scene(" + std::to_string(s.mesh.num_nodes()) + " nodes, " + std::to_string(s.mesh.num_triangles()) +
+               " triangles, " + std::to_string(s.handles.size()) + " handles, " + std::to_string(s.cables.size()) +
+               " cables, " + std::to_string(s.cavities.size()) + " cavities, " + std::to_string(s.features.size()) +
+               " features)";
+      });
+
+  // ---- results and the simulator -------------------------------------------------------------
+  py::class_<StaticsResult>(m, "StaticsResult", "The static equilibrium x*(u) of Simulator.statics.")
+      .def_readonly("positions", &StaticsResult::positions,
+                    "(N, 2) float64 equilibrium positions: a view of memory the result owns (no copy)")
+      .def_readonly("control", &StaticsResult::control, "the controls u (1-D)")
+      .def_readonly("converged", &StaticsResult::converged)
+      .def_readonly("iterations", &StaticsResult::iterations, "Newton iterations (0 if the warm start was converged)")
+      .def_readonly("energy", &StaticsResult::energy, "E(x*; u)")
+      .def_readonly("gradient_norm", &StaticsResult::gradient_norm, "|grad E| at x*")
+      .def_readonly("force_scale", &StaticsResult::force_scale, "the scale the tolerance is relative to")
+      .def_readonly("factorizations", &StaticsResult::factorizations)
+      .def_readonly("message", &StaticsResult::message)
+      .def_readonly("simulator", &StaticsResult::simulator, "the Simulator that solved it")
+      .def("__repr__", [](const StaticsResult& r) {
+        std::ostringstream s;
+        s << "StaticsResult(converged=" << (r.converged ? "True" : "False") << ", iterations=" << r.iterations
+          << ", energy=" << r.energy << ", gradient_norm=" << r.gradient_norm << ")";
+        return s.str();
+      });
+
+  py::class_<Simulator>(m, "Simulator")
+      .def(py::init([](Scene scene) {
+             complete_handles(scene);
+             return std::make_unique<Simulator>(scene);
+           }),
+           py::arg("scene"))
+      .def("statics", &statics, py::arg("u") = py::none(), py::kw_only(), py::arg("x0") = py::none(),
+           py::arg("warm_start") = true,
+           "Static equilibrium x*(u) = argmin_x E(x; u) by Newton, warm-started from the last equilibrium.")
+      .def("_simulate", &simulate, py::arg("controls"), py::arg("timestep"), py::arg("x0") = py::none(),
+           py::arg("v0") = py::none())
+      .def("_objective_gradient", &objective_gradient, py::arg("u"), py::arg("targets"), py::arg("path"),
+           py::arg("regularize"), py::arg("regularizer"), py::arg("fd_step"))
+      .def("_objective", &objective, py::arg("u"), py::arg("targets"), py::arg("regularize"), py::arg("regularizer"))
+      .def("_dxdu", &dxdu, py::arg("u"))
+      .def("_energy", &energy_value, py::arg("x"), py::arg("u"), py::arg("terms"))
+      .def("_gradient", &energy_gradient, py::arg("x"), py::arg("u"), py::arg("terms"))
+      .def("_hessian", &energy_hessian, py::arg("x"), py::arg("u"), py::arg("project_psd"), py::arg("terms"))
+      .def("_check_derivatives", &derivative_checks, py::arg("x"), py::arg("u"), py::arg("step"), py::arg("tolerance"),
+           py::arg("max_dofs"), py::arg("terms"))
+      .def("_ik", &ik, py::arg("targets"), py::arg("method"), py::arg("gradient"), py::arg("regularize"),
+           py::arg("regularizer"), py::arg("max_iterations"), py::arg("tolerance"), py::arg("u0"), py::arg("x0"),
+           py::arg("continuation"))
+      .def("_render", &render, py::arg("positions"), py::arg("u"), py::arg("path"), py::arg("title"), py::arg("width"),
+           py::arg("height"))
+      .def("_time_statics", &time_statics, py::arg("u"), py::arg("repeats"))
+      .def("reset", [](Simulator& s) {
+             py::gil_scoped_release nogil;
+             std::lock_guard<std::mutex> lock(s.mutex);
+             s.x_last = s.model.rest;
+           }, "Forgets the warm start: the next solve starts from the rest positions.")
+      .def_readwrite("warm_start", &Simulator::warm_start,
+                     "whether solves start from the last equilibrium (True) or from rest (False)")
+      .def_property("newton_tolerance", [](const Simulator& s) { return s.newton.tolerance; },
+                    [](Simulator& s, double v) {
+                      if (!(std::isfinite(v) && v > 0)) throw py::value_error("newton_tolerance must be > 0");
+                      s.newton.tolerance = v;
+                    }, "relative tolerance of Newton's ‖∇E‖ test (default 1e-9)")
+      .def_property("newton_max_iterations", [](const Simulator& s) { return s.newton.max_iterations; },
+                    [](Simulator& s, int v) {
+                      if (v < 1) throw py::value_error("newton_max_iterations must be positive");
+                      s.newton.max_iterations = v;
+                    }, "Newton iterations per solve (default 100)")
+      .def_property("newton_polish_iterations", [](const Simulator& s) { return s.newton.polish_iterations; },
+                    [](Simulator& s, int v) {
+                      if (v < 0) throw py::value_error("newton_polish_iterations must be >= 0");
+                      s.newton.polish_iterations = v;
+                    }, "extra Newton steps after convergence, each kept only if it lowers |grad E| (default 0; "
+                       "raise it for finite differences of x*(u))")
+      .def_property_readonly("scene", [](const Simulator& s) { return Scene(s.scene); },
+                             "a copy of the scene the simulator was built from")
+      .def_property_readonly("num_nodes", [](const Simulator& s) { return s.model.num_nodes; })
+      .def_property_readonly("num_controls", [](const Simulator& s) { return s.model.num_controls(); })
+      .def_property_readonly("rest_positions", [](const Simulator& s) { return rest_positions(s.scene.mesh); })
+      .def_property_readonly("triangles", [](const Simulator& s) { return triangle_array(s.model.triangles); })
+      .def_property_readonly("last_positions", [](const Simulator& s) { return positions_array(Eigen::VectorXd(s.x_last)); },
+                             "the warm start (a copy)")
+      .def_property_readonly("control_names", [](const Simulator& s) {
+        std::vector<std::string> names;
+        for (const ControlSpec& c : s.model.controls.specs) names.push_back(c.name);
+        return names;
+      })
+      .def_property_readonly("lower_bounds", [](const Simulator& s) { return Eigen::VectorXd(s.model.controls.lower); })
+      .def_property_readonly("upper_bounds", [](const Simulator& s) { return Eigen::VectorXd(s.model.controls.upper); })
+      .def("energy_densities", [](Simulator& s, const py::object& x) {
+             return vector_array(energy_densities(s.model, to_configuration(x, s.n(), "x")));
+           }, py::arg("x"), "Psi(F_t) per triangle at x (+inf for inverted triangles)")
+      .def("actuator_polylines", [](Simulator& s, const py::object& x_obj) {
+             const Eigen::VectorXd x = to_configuration(x_obj, s.n(), "x");
+             py::list out;
+             for (const auto& a : s.model.actuators)
+               out.append(py::make_tuple(a->kind(), points_array(a->polyline(x)), a->closed()));
+             return out;
+           }, py::arg("x"), "[(kind, (K, 2) points, closed)] per cable and cavity")
+      .def("pin_anchors", [](Simulator& s, const py::object& u) {
+             Eigen::VectorXd p = pin_anchors(s.model, s.control(u));
+             return positions_array(std::move(p));
+           }, py::arg("u") = py::none(), "(P, 2) anchor positions of the pins at u")
+      .def_property_readonly("pins", [](const Simulator& s) {
+        py::list out;
+        for (const Pin& p : s.model.pins) out.append(py::make_tuple(p.node, p.handle));
+        return out;
+      }, "[(node, handle)] per pin");
+
+  m.def("set_blas_threads", &set_blas_threads, py::arg("threads"),
+        "Sets OpenBLAS's thread count for the whole process (CHOLMOD's supernodal factorizations call it). "
+        "Returns False with another BLAS. The module never calls it on its own.");
+  m.def("blas_threads", &blas_threads, "The count the last set_blas_threads applied (0: never called).");
+  m.def("material_models", [] {
+    std::vector<std::string> names;
+    for (const auto& info : material_models()) names.push_back(info.name);
+    return names;
+  });
+  m.attr("default_regularizer_weight") = kDefaultRegularizerWeight;
+}
