@@ -86,7 +86,7 @@ def plot(result, ax=None, *, color_by_energy=True, edges=True, colorbar=True, cm
             ax.scatter(targets[:, 0], targets[:, 1], marker="x", s=40, color="tab:red", zorder=5, label="targets")
         ax.scatter(s[:, 0], s[:, 1], s=30, color="tab:green", zorder=5, label="features")
 
-    ax.set_aspect("equal")
+    ax.set_aspect("equal", adjustable="datalim")  # keep the Axes' box, widen the data limits
     ax.autoscale_view()
     ax.margins(0.08)
     if title is not None:
