@@ -7,6 +7,7 @@ the answer.
     PYTHONPATH=build/python python3 examples/cable_finger_ik.py       # writes out/cable_finger_ik.png
 """
 
+import os
 import pathlib
 import sys
 
@@ -46,8 +47,8 @@ def main():
                    title=f"beyond reach: T = {far.control[0]:.0f} (upper bound)")
     softmanip.plot(tight, ax=axes[2], legend=False, title=f"bound edited to [0, 10]: T = {tight.control[0]:.0f}")
     fig.tight_layout()
-    out = ROOT / "out"
-    out.mkdir(exist_ok=True)
+    out = pathlib.Path(os.environ.get("SOFTMANIP_OUT", ROOT / "out"))  # where the figure goes
+    out.mkdir(parents=True, exist_ok=True)
     fig.savefig(out / "cable_finger_ik.png", dpi=110)
     softmanip.render(reachable, out / "cable_finger_ik_render.png", title="cable finger IK (Cairo renderer)")
     print(f"wrote {out / 'cable_finger_ik.png'} and {out / 'cable_finger_ik_render.png'}")

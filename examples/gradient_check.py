@@ -6,6 +6,7 @@ and the energy's derivative checks (softmanip.check_derivatives).
     PYTHONPATH=build/python python3 examples/gradient_check.py        # writes out/gradient_check.png
 """
 
+import os
 import pathlib
 import sys
 
@@ -67,8 +68,8 @@ def main():
     b.set_ylabel("|FD(h) - adjoint| / |adjoint|")
     b.set_title("central differences against the adjoint gradient")
     fig.tight_layout()
-    out = ROOT / "out"
-    out.mkdir(exist_ok=True)
+    out = pathlib.Path(os.environ.get("SOFTMANIP_OUT", ROOT / "out"))  # where the figure goes
+    out.mkdir(parents=True, exist_ok=True)
     fig.savefig(out / "gradient_check.png", dpi=110)
     print(f"wrote {out / 'gradient_check.png'}")
     if not all(c.passed for c in checks) or max(errors.values()) > 1e-4:

@@ -40,7 +40,8 @@ def parse_args(argv=None):
     p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (default: a LocalCluster)")
     p.add_argument("--chunk", type=int, default=4, help="IK problems per task")
     p.add_argument("--method", default="gauss-newton", choices=softmanip.IK_METHODS)
-    p.add_argument("--out", default=str(ROOT / "out" / "sweep"), help="output path without extension")
+    p.add_argument("--out", default=os.path.join(os.environ.get("SOFTMANIP_OUT", str(ROOT / "out")), "sweep"),
+                   help="output path without extension (default: out/sweep, or $SOFTMANIP_OUT/sweep)")
     return p.parse_args(argv)
 
 

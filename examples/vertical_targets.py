@@ -5,6 +5,7 @@ Gauss-Newton crumples it; the rigidity regularizer (with continuation) finds the
     PYTHONPATH=build/python python3 examples/vertical_targets.py      # writes out/vertical_targets.png
 """
 
+import os
 import pathlib
 import sys
 
@@ -48,8 +49,8 @@ def main():
     c.legend()
     c.set_title("convergence")
     fig.tight_layout()
-    out = ROOT / "out"
-    out.mkdir(exist_ok=True)
+    out = pathlib.Path(os.environ.get("SOFTMANIP_OUT", ROOT / "out"))  # where the figure goes
+    out.mkdir(parents=True, exist_ok=True)
     fig.savefig(out / "vertical_targets.png", dpi=110)
     print(f"wrote {out / 'vertical_targets.png'}")
 
