@@ -11,12 +11,7 @@ import os
 import pathlib
 import sys
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-try:
-    import softmanip
-except ImportError:
-    sys.path.insert(0, str(ROOT / "build" / "python"))
-    import softmanip
+from _checkout import ROOT, softmanip  # noqa: E402  (python3 examples/NAME.py from a checkout)
 
 import matplotlib
 

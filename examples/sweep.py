@@ -18,14 +18,7 @@ import pathlib
 import sys
 import time
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-try:
-    import softmanip
-except ImportError:  # run from a checkout without PYTHONPATH: use build/python (workers inherit it)
-    sys.path.insert(0, str(ROOT / "build" / "python"))
-    os.environ["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT / "build" / "python"),
-                                                             os.environ.get("PYTHONPATH")]))
-    import softmanip
+from _checkout import ROOT, softmanip  # noqa: E402  (python3 examples/NAME.py from a checkout)
 
 import numpy as np
 from softmanip import sweep
