@@ -1094,3 +1094,44 @@ TEST_F(Cli, IkOnTheRingDoesNotZigZag) {
   EXPECT_EQ(j.at("outcome"), "reached") << j.at("message");
   EXPECT_LE(j.at("iterations").get<int>(), 20);
 }
+
+// ---------------------------------------------------------------------------------------------
+// picture options and actuators, as a user runs them
+
+TEST_F(Cli, PictureOptionsWritePdfAndRejectBadRanges) {
+  Outcome r = run("statics default --png picture.pdf --range p2,p98 --log --rest --axes --scale-bar");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  const std::string pdf = slurp(dir_ / "picture.pdf");
+  ASSERT_GT(pdf.size(), 100u);
+  EXPECT_EQ(pdf.compare(0, 5, "%PDF-"), 0);
+  EXPECT_NE(pdf.find("%%EOF"), std::string::npos);
+  r = run("statics default --output result.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  r = run("render result.json --output again.png --range 0,5");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_TRUE(is_png("again.png"));
+  for (const char* bad : {"--range 5,1", "--range p2", "--range abc,1", "--range p2,p101"}) {
+    r = run(std::string("render result.json --output bad.png ") + bad);
+    EXPECT_EQ(r.status, 2) << bad << "\n" << describe(r);
+    EXPECT_NE(r.err.find("--range"), std::string::npos) << bad << "\n" << r.err;
+    EXPECT_FALSE(exists("bad.png")) << bad;
+  }
+}
+
+TEST_F(Cli, IkOnTheCableFingerReportsItsActiveBound) {
+  const std::string finger = std::string(SOFTMANIP_SOURCE_DIR) + "/scenes/cable-finger.json";
+  Outcome r = run("ik '" + finger + "' --targets 0.3,-0.7 --output far.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(r.out.find("cable 0 tension at its upper bound 30"), std::string::npos) << r.out;
+  const json j = read_json("far.json");
+  ASSERT_EQ(j.at("active_bounds").size(), 1u);
+  EXPECT_EQ(j.at("active_bounds")[0].at("bound"), "upper");
+  EXPECT_EQ(j.at("active_bounds")[0].at("name"), "cable 0 tension");
+  EXPECT_EQ(j.at("control")[0].get<double>(), 30.0);
+  r = run("statics '" + finger + "' --control=31");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("cable 0 tension = 31) lies outside its range [0, 30]"), std::string::npos) << r.err;
+  r = run("check-derivatives '" + finger + "' --control=12");
+  EXPECT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(r.out.find("actuators"), std::string::npos) << r.out;
+}
