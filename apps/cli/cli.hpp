@@ -91,6 +91,11 @@ enum class OutputKind {
 /// Checks an output path before any work is done: supported extension (case-insensitive), not a
 /// directory, and an existing writable parent directory. Throws InputError(option, …).
 void validate_output_path(const std::string& option, const std::string& path, OutputKind kind);
+/// Remembers an input file of this run (scene, result, keyframes): validate_output_path and
+/// OutputTransaction::stage refuse to write over it (exit 2), so a result never replaces its input.
+void note_input(const std::string& path);
+/// Throws InputError(option, …) when `path` is (or is a link to) an input noted by note_input.
+void require_not_an_input(const std::string& option, const std::string& path);
 
 /// Throws InputError(option_b, …) when two outputs name the same file.
 void require_distinct_outputs(const std::string& option_a, const std::string& a, const std::string& option_b,
@@ -111,14 +116,16 @@ public:
   OutputTransaction& operator=(const OutputTransaction&) = delete;
   ~OutputTransaction();
 
-  /// Registers `path` (written for `option`) and returns the temporary name to write instead:
-  /// "<path>.tmp", or "<path>.tmp.png" / ".tmp.svg" / ".tmp.pdf" for pictures (the renderer picks the
-  /// format from the extension).
+  /// Registers `path` (written for `option`) and returns the temporary name to write instead: a new
+  /// file "<dir>/.<name>.XXXXXX.tmp[.png|.svg|.pdf]" in the same folder, created with O_EXCL and
+  /// O_NOFOLLOW under a random name (so a planted file or symlink is never followed or reused);
+  /// the picture extension lets the renderer pick the format. Removed again unless committed.
   std::string stage(const std::string& option, const std::string& path);
   /// Writes JSON text (write_json_text) to the staged temporary file for `path`. Throws
   /// InputError(option, …).
   void write_json(const std::string& option, const std::string& path, const nlohmann::ordered_json& j);
-  /// Renames every staged file into place. Throws InputError(option, …) if a rename fails.
+  /// Flushes every staged file to disk (fsync) and renames it into place. Throws
+  /// InputError(option, …) if that fails, after undoing the renames already done.
   void commit();
 
 private:

@@ -229,6 +229,7 @@ int run_simulate(const SimulateOptions& o) {
     throw InputError("--keyframes", "give either --control (constant controls) or --keyframes, not both");
   const Eigen::VectorXd u_constant = parse_control(o.control, o.control_given, scene);
   std::vector<ControlKeyframe> keyframes;
+  note_input(o.keyframes);
   if (!o.keyframes.empty())
     keyframes = parse_control_keyframes(read_text_file(o.keyframes), make_control_layout(scene), o.keyframes);
   const bool keyframed = !keyframes.empty();
@@ -455,6 +456,7 @@ int run_check_derivatives(const CheckDerivativesOptions& o) {
 
 int run_render(const RenderCommandOptions& o) {
   if (o.output.empty()) throw InputError("--output", "required");
+  note_input(o.input);
   validate_output_path("--output", o.output, OutputKind::picture);
   if (o.width < 1 || o.width > 20000) throw InputError("--width", "must be between 1 and 20000");
   if (o.height < 1 || o.height > 20000) throw InputError("--height", "must be between 1 and 20000");

@@ -8,7 +8,11 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <fcntl.h>
+#include <filesystem>
 #include <fstream>
+#include <random>
+#include <unistd.h>
 #include <sstream>
 
 namespace softmanip::cli {
@@ -23,24 +27,77 @@ OutputTransaction::~OutputTransaction() {
   for (const Staged& s : staged_) std::remove(s.temporary.c_str());
 }
 
-std::string OutputTransaction::stage(const std::string& option, const std::string& path) {
+namespace {
+
+/// Creates a new, empty file next to `path` under a random name (O_CREAT | O_EXCL | O_NOFOLLOW:
+/// never an existing file, never through a symlink) and returns its name.
+std::string create_temporary(const std::string& option, const std::string& path) {
+  const std::filesystem::path p(path);
   const std::string ext = extension_of(path);
-  std::string temporary = path + ".tmp";
-  if (ext == ".png" || ext == ".svg" || ext == ".pdf") temporary += ext;
+  const std::string suffix = (ext == ".png" || ext == ".svg" || ext == ".pdf") ? ".tmp" + ext : ".tmp";
+  const std::filesystem::path dir = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
+  std::random_device rd;
+  static const char digits[] = "abcdefghijklmnopqrstuvwxyz0123456789";
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    std::string tag;
+    for (int k = 0; k < 8; ++k) tag += digits[rd() % 36];
+    const std::string name = (dir / ("." + p.filename().string() + "." + tag + suffix)).string();
+    const int fd = ::open(name.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0666);
+    if (fd >= 0) {
+      ::close(fd);
+      return name;
+    }
+    if (errno != EEXIST) throw InputError(option, "cannot write \"" + path + "\": " + std::strerror(errno));
+  }
+  throw InputError(option, "cannot write \"" + path + "\": no free temporary name");
+}
+
+/// Writes all of `text` to the file `name` (which this run created), then fsync.
+void write_all(const std::string& option, const std::string& path, const std::string& name, const std::string& text) {
+  const int fd = ::open(name.c_str(), O_WRONLY | O_TRUNC | O_NOFOLLOW | O_CLOEXEC);
+  if (fd < 0) throw InputError(option, "cannot write \"" + path + "\": " + std::strerror(errno));
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const std::string reason = std::strerror(errno);
+      ::close(fd);
+      throw InputError(option, "cannot write \"" + path + "\": " + reason);
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  const bool synced = ::fsync(fd) == 0;
+  const std::string reason = std::strerror(errno);
+  if (::close(fd) != 0 || !synced) throw InputError(option, "cannot write \"" + path + "\": " + reason);
+}
+
+/// fsync of a finished file (pictures are written by the renderer).
+void sync_file(const std::string& option, const std::string& path, const std::string& name) {
+  const int fd = ::open(name.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC);
+  if (fd < 0) throw InputError(option, "cannot write \"" + path + "\": " + std::strerror(errno));
+  const bool synced = ::fsync(fd) == 0;
+  const std::string reason = std::strerror(errno);
+  ::close(fd);
+  if (!synced) throw InputError(option, "cannot write \"" + path + "\": " + reason);
+}
+
+} // namespace
+
+std::string OutputTransaction::stage(const std::string& option, const std::string& path) {
+  require_not_an_input(option, path);
+  std::string temporary = create_temporary(option, path);
   staged_.push_back({option, path, temporary});
   return temporary;
 }
 
 void OutputTransaction::write_json(const std::string& option, const std::string& path, const ordered_json& j) {
   const std::string temporary = stage(option, path);
-  std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-  if (!out) throw InputError(option, "cannot write \"" + path + "\": " + std::strerror(errno));
-  out << json_text(j);
-  out.close();
-  if (!out) throw InputError(option, "cannot write \"" + path + "\": write failed");
+  write_all(option, path, temporary, json_text(j));
 }
 
 void OutputTransaction::commit() {
+  for (const Staged& s : staged_) sync_file(s.option, s.path, s.temporary);
   for (std::size_t i = 0; i < staged_.size(); ++i) {
     const Staged& s = staged_[i];
     if (std::rename(s.temporary.c_str(), s.path.c_str()) != 0) {
@@ -182,6 +239,7 @@ Eigen::VectorXd read_control(const json& j, const std::string& pointer, const Sc
 } // namespace
 
 Scene load_scene_file(const std::string& path_or_default) {
+  note_input(path_or_default);
   try {
     return load_scene(path_or_default);
   } catch (const InputError& e) {

@@ -166,8 +166,25 @@ std::string extension_of(const std::string& path) {
   return ext;
 }
 
+namespace {
+std::vector<std::string> g_inputs; // this run's input files (one CLI invocation per process)
+} // namespace
+
+void note_input(const std::string& path) {
+  if (!path.empty() && path != "default") g_inputs.push_back(path);
+}
+
+void require_not_an_input(const std::string& option, const std::string& path) {
+  std::error_code ec;
+  for (const std::string& input : g_inputs)
+    if (input == path || fs::equivalent(input, path, ec))
+      throw InputError(option, "\"" + path + "\" is an input of this run (" + input +
+                                   "); refusing to overwrite it: write the result elsewhere");
+}
+
 void validate_output_path(const std::string& option, const std::string& path, OutputKind kind) {
   if (path.empty()) throw InputError(option, "empty output path");
+  require_not_an_input(option, path);
   const std::string ext = extension_of(path);
   if (kind == OutputKind::json && ext != ".json")
     throw InputError(option, "unsupported extension \"" + ext + "\" of \"" + path + "\" (expected .json)");
@@ -184,6 +201,12 @@ void validate_output_path(const std::string& option, const std::string& path, Ou
     throw InputError(option, "cannot write \"" + path + "\": directory \"" + parent.string() + "\" is not writable");
   if (fs::exists(p, ec) && ::access(p.c_str(), W_OK) != 0)
     throw InputError(option, "cannot write \"" + path + "\": the file is not writable");
+  // access() grants root everything: a file whose write bits are all cleared was marked read-only
+  // by its owner, and is never replaced (by root either).
+  const fs::perms perms = fs::status(p, ec).permissions();
+  if (!ec && fs::exists(p, ec) &&
+      (perms & (fs::perms::owner_write | fs::perms::group_write | fs::perms::others_write)) == fs::perms::none)
+    throw InputError(option, "cannot write \"" + path + "\": the file is marked read-only (no write permission bits)");
 }
 
 void require_distinct_outputs(const std::string& option_a, const std::string& a, const std::string& option_b,

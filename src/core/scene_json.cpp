@@ -694,6 +694,10 @@ std::string without_prefix(const json::exception& e) {
 
 /// Parses JSON text; syntax errors are reported at `source` ("" or the file name).
 json parse_json(const std::string& text, const std::string& source) {
+  // nlohmann stops at a NUL byte as at the end of input, so text after one would go unread.
+  if (const auto nul = text.find('\0'); nul != std::string::npos)
+    throw InputError(source, "malformed JSON (byte " + std::to_string(nul + 1) +
+                                 "): a NUL byte; JSON text has none, and nothing may follow the value");
   ParsePathTracker tracker;
   try {
     return json::parse(

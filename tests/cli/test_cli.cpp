@@ -1135,3 +1135,54 @@ TEST_F(Cli, IkOnTheCableFingerReportsItsActiveBound) {
   EXPECT_EQ(r.status, 0) << describe(r);
   EXPECT_NE(r.out.find("actuators"), std::string::npos) << r.out;
 }
+
+// ---------------------------------------------------------------------------------------------
+// never losing a user's file
+
+TEST_F(Cli, AnOutputThatIsAnInputIsRefusedAndTheInputKept) {
+  const std::string scene = "{\"density\": 2}\n";
+  write("scene.json", scene);
+  Outcome r = run("statics scene.json --output scene.json");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("is an input of this run"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(dir_ / "scene.json"), scene);
+  // Through another spelling of the same file, and for render's input.
+  r = run("statics scene.json --output ./scene.json");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_EQ(slurp(dir_ / "scene.json"), scene);
+  ASSERT_EQ(run("statics scene.json --output result.json").status, 0);
+  const std::string result = slurp(dir_ / "result.json");
+  r = run("ik result.json --output result.json");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_EQ(slurp(dir_ / "result.json"), result);
+}
+
+TEST_F(Cli, TemporaryFilesFollowNoPlantedSymlinkAndNoneRemain) {
+  write("victim.txt", "keep me");
+  fs::create_symlink(dir_ / "victim.txt", dir_ / "result.json.tmp"); // the old fixed temporary name
+  const Outcome r = run("statics default --output result.json --png picture.png");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_EQ(slurp(dir_ / "victim.txt"), "keep me");
+  EXPECT_TRUE(read_json("result.json").at("converged").get<bool>());
+  for (const std::string& name : files_except())
+    EXPECT_TRUE(name == "victim.txt" || name == "result.json.tmp" || name == "result.json" || name == "picture.png")
+        << "left behind: " << name;
+}
+
+TEST_F(Cli, AReadOnlyOutputIsNeverReplacedEvenByRoot) {
+  write("result.json", "mine");
+  fs::permissions(dir_ / "result.json", fs::perms::owner_read | fs::perms::group_read | fs::perms::others_read);
+  const Outcome r = run("statics default --output result.json");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("read-only"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(dir_ / "result.json"), "mine");
+  fs::permissions(dir_ / "result.json", fs::perms::owner_all);
+}
+
+TEST_F(Cli, TextAfterANulByteIsRejected) {
+  write("nul.json", std::string("{\"density\": 2}\0this is not JSON {{{", 36));
+  const Outcome r = run("statics nul.json --output result.json");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("NUL byte"), std::string::npos) << r.err;
+  EXPECT_FALSE(exists("result.json"));
+}
