@@ -134,10 +134,7 @@ std::string control_length_text(const Scene& scene) {
     for (const Handle& h : scene.handles) any_fixed = any_fixed || h.fixed;
     if (!any_fixed) return "3 per handle";
   }
-  const ControlLayout layout = make_control_layout(scene);
-  std::string names;
-  for (const ControlSpec& spec : layout.specs) names += (names.empty() ? "" : ", ") + spec.name;
-  return "u = [" + names + "]";
+  return make_control_layout(scene).names_text();
 }
 
 void check_control_bounds(const std::string& where, const Eigen::VectorXd& u, const Scene& scene) {

@@ -44,6 +44,8 @@ struct ControlLayout {
   Eigen::VectorXd lower, upper;      ///< bounds per entry of u (±∞ when unbounded)
 
   int size() const { return static_cast<int>(specs.size()); }
+  /// "u = [handle 0 x, …, cable 0 tension]": what u holds, for messages about its length.
+  std::string names_text() const;
   bool bounded() const;              ///< any finite bound
   /// The nearest point of the box [lower, upper] (componentwise clamp).
   Eigen::VectorXd project(const Eigen::VectorXd& u) const;

@@ -227,10 +227,8 @@ struct Simulator {
     if (u.is_none()) return scene.control;
     Eigen::VectorXd v = to_vector(u, where);
     if (v.size() != model.num_controls()) {
-      std::string names;
-      for (const ControlSpec& s : model.controls.specs) names += (names.empty() ? "" : ", ") + s.name;
-      throw InputError(where, "expected " + std::to_string(model.num_controls()) + " values (u = [" + names +
-                                  "]), got " + std::to_string(v.size()));
+      throw InputError(where, "expected " + std::to_string(model.num_controls()) + " values (" +
+                                  model.controls.names_text() + "), got " + std::to_string(v.size()));
     }
     for (int k = 0; k < model.num_controls(); ++k) {
       if (!std::isfinite(v[k])) throw InputError(where, "value " + std::to_string(k + 1) + " is not finite");
@@ -287,8 +285,11 @@ std::string equilibrium_failure(const Equilibrium& eq) {
   return "statics: " + (m.rfind(prefix, 0) == 0 ? m.substr(prefix.size()) : m);
 }
 
-/// Solves the equilibrium at u with the GIL released; raises SolveError if it fails.
-Equilibrium equilibrium_or_raise(Simulator& s, const Eigen::VectorXd& u) {
+/// Solves the equilibrium at u and runs work(eq) on it (its factorization is in s.ws), under the
+/// Simulator's lock with the GIL released; raises SolveError, with the last good state, if statics
+/// fails. work does not run then.
+template <class Work>
+Equilibrium with_equilibrium(Simulator& s, const Eigen::VectorXd& u, const Work& work) {
   Equilibrium eq;
   Eigen::VectorXd last;
   {
@@ -296,9 +297,15 @@ Equilibrium equilibrium_or_raise(Simulator& s, const Eigen::VectorXd& u) {
     std::lock_guard<std::mutex> lock(s.mutex);
     last = s.start();
     eq = s.equilibrium(u);
+    if (eq.ok && all_finite(eq.x)) work(eq);
   }
   if (!eq.ok || !all_finite(eq.x)) raise_solve_error(equilibrium_failure(eq), std::move(last), report_dict(eq.report));
   return eq;
+}
+
+/// Solves the equilibrium at u with the GIL released; raises SolveError if it fails.
+Equilibrium equilibrium_or_raise(Simulator& s, const Eigen::VectorXd& u) {
+  return with_equilibrium(s, u, [](const Equilibrium&) {});
 }
 
 py::object statics(py::object self, const py::object& u_obj, const py::object& x0, bool warm_start) {
@@ -408,23 +415,14 @@ py::array_t<double> objective_gradient(Simulator& s, const py::object& u_obj, co
   if (!(std::isfinite(step) && step > 0.0)) throw InputError("fd_step", "must be a positive finite number");
   Eigen::VectorXd g;
   std::string failure;
-  Eigen::VectorXd last;
-  Equilibrium eq;
-  {
-    py::gil_scoped_release nogil;
-    std::lock_guard<std::mutex> lock(s.mutex);
-    last = s.start();
-    eq = s.equilibrium(u);
-    if (eq.ok) {
-      const GradientContext ctx{s.model, goal, reg, reg.weight, eq, s.ws, s.newton, step};
-      try {
-        g = objective_gradient_u(ctx, path);
-      } catch (const std::runtime_error& e) {
-        failure = std::string("gradient ") + to_string(path) + ": " + e.what();
-      }
+  const Equilibrium eq = with_equilibrium(s, u, [&](const Equilibrium& eq) {
+    const GradientContext ctx{s.model, goal, reg, reg.weight, eq, s.ws, s.newton, step};
+    try {
+      g = objective_gradient_u(ctx, path);
+    } catch (const std::runtime_error& e) {
+      failure = std::string("gradient ") + to_string(path) + ": " + e.what();
     }
-  }
-  if (!eq.ok) raise_solve_error(equilibrium_failure(eq), std::move(last), report_dict(eq.report));
+  });
   if (!failure.empty()) raise_solve_error(failure, Eigen::VectorXd(eq.x), report_dict(eq.report));
   return vector_array(std::move(g));
 }
@@ -444,19 +442,10 @@ py::array_t<double> dxdu(Simulator& s, const py::object& u_obj) {
   const IkTargets goal{s.scene.features, s.scene.targets};
   const RegularizerSettings reg;
   Eigen::MatrixXd J;
-  Eigen::VectorXd last;
-  Equilibrium eq;
-  {
-    py::gil_scoped_release nogil;
-    std::lock_guard<std::mutex> lock(s.mutex);
-    last = s.start();
-    eq = s.equilibrium(u);
-    if (eq.ok) {
-      const GradientContext ctx{s.model, goal, reg, 0.0, eq, s.ws, s.newton, s.scene.ik.fd_step};
-      J = equilibrium_jacobian(ctx);
-    }
-  }
-  if (!eq.ok) raise_solve_error(equilibrium_failure(eq), std::move(last), report_dict(eq.report));
+  with_equilibrium(s, u, [&](const Equilibrium& eq) {
+    const GradientContext ctx{s.model, goal, reg, 0.0, eq, s.ws, s.newton, s.scene.ik.fd_step};
+    J = equilibrium_jacobian(ctx);
+  });
   return matrix_array(std::move(J));
 }
 

@@ -18,6 +18,12 @@ int Scene::num_controls() const {
   return n + static_cast<int>(cables.size() + cavities.size());
 }
 
+std::string ControlLayout::names_text() const {
+  std::string names;
+  for (const ControlSpec& spec : specs) names += (names.empty() ? "" : ", ") + spec.name;
+  return "u = [" + names + "]";
+}
+
 bool ControlLayout::bounded() const {
   for (int k = 0; k < size(); ++k)
     if (std::isfinite(lower[k]) || std::isfinite(upper[k])) return true;
@@ -111,8 +117,6 @@ std::vector<ControlKeyframe> parse_control_keyframes(const std::string& json_tex
   }
   if (!doc.is_array()) throw InputError(source, "expected " + shape + ", got " + doc.type_name());
   if (doc.empty()) throw InputError(source, "expected at least one keyframe in " + shape);
-  std::string names;
-  for (const ControlSpec& spec : layout.specs) names += (names.empty() ? "" : ", ") + spec.name;
   std::vector<ControlKeyframe> keyframes;
   for (size_t k = 0; k < doc.size(); ++k) {
     const std::string here = "/" + std::to_string(k);
@@ -144,7 +148,7 @@ std::vector<ControlKeyframe> parse_control_keyframes(const std::string& json_tex
       throw InputError(at(where), "expected an array of " + std::to_string(layout.size()) + " numbers, got " +
                                       std::string(control.type_name()));
     if (static_cast<int>(control.size()) != layout.size())
-      throw InputError(at(where), "expected " + std::to_string(layout.size()) + " values (u = [" + names + "]), got " +
+      throw InputError(at(where), "expected " + std::to_string(layout.size()) + " values (" + layout.names_text() + "), got " +
                                       std::to_string(control.size()));
     f.control.resize(layout.size());
     for (int i = 0; i < layout.size(); ++i) {
