@@ -50,19 +50,13 @@ int main(int argc, char** argv) {
     // x_b − x_a carries an error ε|x| that a displacement-based code (DOLFINx: |u| ≈ 0.015) does
     // not have: the elastic forces then scatter by ≈ ε|x|·μ per node, ≈ ε μ |x| √dofs in the norm
     // (measured at 200k triangles: ‖∇E‖ stalls near 1.1e-10 = 3.4e-8 of the initial 3.2e-3).
-    // Penalty pins add k·ε·|x| per pinned dof (≈ 1e-12 of the force scale s_F at k = 1e6). So the
-    // floor is 4 ε μ |x|_∞ √dofs, plus 3e-12 s_F with penalty pins, and Newton stops at the larger
-    // of it and 1e-8 of the initial residual; the report says which was active.
+    // Newton's own test (ForceScale) stops at the larger of tolerance · loads and that floor, so
+    // the tolerance is 1e-8 of the initial residual in units of the loads.
     StaticsWorkspace ws(model);
     const Energy energy(model, ws.layout, scene.control);
     Eigen::VectorXd g;
     energy.gradient(model.rest, g);
-    const double relative = 1e-8 * g.norm() / energy.force_scale();
-    double floor = 4.0 * std::numeric_limits<double>::epsilon() * model.material.mu * model.rest.lpNorm<Eigen::Infinity>() *
-                   std::sqrt(static_cast<double>(model.num_dofs())) / energy.force_scale();
-    if (scene.pin_mode == PinMode::penalty) floor += 3e-12;
-    floor_active = relative < floor;
-    settings.tolerance = std::max(relative, floor);
+    settings.tolerance = 1e-8 * g.norm() / energy.force_scale(model.rest).loads;
   }
   double first = 0.0, best = 1e300;
   NewtonReport r;
@@ -90,6 +84,7 @@ int main(int argc, char** argv) {
       split = r.timings;
     }
   }
+  floor_active = r.roundoff_floor > settings.tolerance * r.force_scale; // at the returned x
   std::string history; // ‖∇E‖ / s_F before each Newton iteration and at the end
   for (double g : r.gradient_norms) {
     char buf[32];

@@ -13,7 +13,7 @@ endfunction()
 softmanip_test(test_core core/test_mesh_model.cpp core/test_scene.cpp)
 softmanip_test(test_energy energy/test_energy.cpp energy/test_materials.cpp)
 softmanip_test(test_solve solve/test_newton.cpp solve/test_dynamics.cpp solve/test_linear_solver.cpp
-               solve/test_exact_pins.cpp)
+               solve/test_exact_pins.cpp solve/test_convergence_scale.cpp)
 target_link_libraries(test_solve PRIVATE softmanip_cholmod ${CMAKE_DL_LIBS}) # the kernels against cholmod_solve
 softmanip_test(test_render render/test_render.cpp)
 target_link_libraries(test_render PRIVATE PkgConfig::CAIRO) # the test loads PNGs back

@@ -231,7 +231,7 @@ struct CheckDerivativesOptions {
   std::string control;
   bool control_given = false;
   bool json = false;
-  double step = 1e-6;      ///< set from DerivativeCheckSettings{} in main
+  double step = 0.0;       ///< ε [length]; 0: automatic (DerivativeCheckSettings::step)
   double tolerance = 1e-5; ///< set from DerivativeCheckSettings{} in main
   unsigned seed = 12345;
 };

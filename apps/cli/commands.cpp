@@ -189,6 +189,8 @@ int run_statics(const StaticsOptions& o) {
     j["iterations"] = stepped.iterations;
     j["gradient_norm"] = report.gradient_norm;
     j["force_scale"] = report.force_scale;
+    j["residual"] = report.residual;
+    j["roundoff_floor"] = report.roundoff_floor;
     j["message"] = report.message;
     j["tolerance"] = newton.tolerance;
     j["max_iterations"] = newton.max_iterations;
@@ -210,7 +212,8 @@ int run_statics(const StaticsOptions& o) {
                                        iterations_text(stepped.steps) + ")"
                                  : std::string())
             << "\n"
-            << "|grad E|:    " << format_sci(report.gradient_norm) << " (tolerance relative to force scale "
+            << "|grad E|:    " << format_sci(report.gradient_norm) << " (above round-off "
+            << format_sci(report.residual) << " <= " << format_sci(report.threshold) << " = tolerance x forces acting "
             << format_number(report.force_scale) << ")\n"
             << "energy:      " << format_number(report.energy, 10) << "\n"
             << "time:        " << std::fixed << std::setprecision(2) << ms << " ms\n"
@@ -371,7 +374,7 @@ ordered_json finite_or_null(double v) { return std::isfinite(v) ? ordered_json(v
 int run_check_derivatives(const CheckDerivativesOptions& o) {
   const Scene scene = load_scene_file(o.scene);
   const Eigen::VectorXd u = parse_control(o.control, o.control_given, scene);
-  if (!(std::isfinite(o.step) && o.step > 0.0))
+  if (!(std::isfinite(o.step) && o.step >= 0.0))
     throw InputError("--step", "must be a positive finite number, got " + format_number(o.step));
   if (!(std::isfinite(o.tolerance) && o.tolerance > 0.0))
     throw InputError("--tolerance", "must be a positive finite number, got " + format_number(o.tolerance));
@@ -382,6 +385,9 @@ int run_check_derivatives(const CheckDerivativesOptions& o) {
   DerivativeCheckSettings settings;
   settings.step = o.step;
   settings.tolerance = o.tolerance;
+  const double step = check_derivatives(energy.restricted(term_external), model.rest, {.step = o.step, .max_dofs = 1})
+                          .front()
+                          .step; // the ε actually used (automatic unless --step)
 
   double amplitude = 0.0;
   struct State {
@@ -402,8 +408,8 @@ int run_check_derivatives(const CheckDerivativesOptions& o) {
   bool all_passed = true;
   ordered_json out_states = ordered_json::array();
   std::ostringstream table;
-  table << "scene: " << scene_label(o.scene) << ", control " << format_vector(u) << ", step " << o.step
-        << ", tolerance " << o.tolerance << " (relative)\n";
+  table << "scene: " << scene_label(o.scene) << ", control " << format_vector(u) << ", step " << step
+        << (o.step > 0.0 ? "" : " (1e-4 x mean element size)") << ", tolerance " << o.tolerance << " (relative)\n";
   for (const State& s : states) {
     const std::vector<DerivativeCheck> checks = check_derivatives(energy, s.x, settings);
     bool state_passed = !checks.empty();
@@ -440,7 +446,7 @@ int run_check_derivatives(const CheckDerivativesOptions& o) {
   if (o.json) {
     ordered_json j;
     j["states"] = out_states;
-    j["step"] = o.step;
+    j["step"] = step;
     j["tolerance"] = o.tolerance;
     j["control"] = vector_to_json(u);
     j["passed"] = all_passed;

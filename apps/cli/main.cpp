@@ -77,7 +77,8 @@ void add_newton_options(CLI::App* cmd, NewtonOptions& newton) {
   newton.tolerance = defaults.tolerance;
   newton.max_iterations = defaults.max_iterations;
   cmd->add_option("--tolerance", newton.tolerance,
-                  "Newton converges when |grad E| <= T times the force scale (relative, > 0)")
+                  "Newton converges when |grad E| beyond its round-off is <= T times the forces acting (loads, "
+                  "pin reactions, inertia, actuators; relative, > 0)")
       ->capture_default_str();
   cmd->add_option("--max-iterations", newton.max_iterations, "Newton iteration limit per solve (> 0)")
       ->capture_default_str();
@@ -175,8 +176,9 @@ int main(int argc, char** argv) {
   cmd_check->add_flag("--json", check.json,
                       "print JSON instead of a table: {\"states\": [{\"name\", \"checks\": [{\"term\", "
                       "\"gradient_abs_error\", ..., \"passed\"}], \"passed\"}], \"passed\"}");
-  cmd_check->add_option("--step", check.step, "finite-difference step epsilon (central differences at x +- epsilon e_i)")
-      ->capture_default_str();
+  cmd_check->add_option("--step", check.step,
+                        "finite-difference step epsilon [length] (central differences at x +- epsilon e_i); "
+                        "default: 1e-4 times the mean element size");
   cmd_check->add_option("--tolerance", check.tolerance, "allowed relative error")->capture_default_str();
   cmd_check->add_option("--seed", check.seed, "seed of the random perturbation")->capture_default_str();
 

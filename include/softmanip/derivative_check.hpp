@@ -22,18 +22,27 @@ struct DerivativeCheck {
   double control_abs_error = 0;  ///< max_ik |D_ik − (∇E_i(u+δe_k) − ∇E_i(u−δe_k))/2δ|
   double control_rel_error = 0;
   bool passed = false;          ///< every relative error ≤ tolerance
+  double step = 0;               ///< the ε used [length]
+  double reference_floor = 0;    ///< the floor of the gradient's reference magnitude (check_derivatives)
 };
 
 struct DerivativeCheckSettings {
-  double step = 1e-6;       ///< ε [length units]: central differences at x ± ε e_i
+  /// ε [length units]: central differences at x ± ε e_i. 0 (the default): 10⁻⁴ ℓ, ℓ the mean
+  /// element size — small against the length over which the strain varies, large against the
+  /// spacing of doubles at x, on a millimetre part as on a 100 m one.
+  double step = 0.0;
   double tolerance = 1e-5;  ///< allowed relative error
   int max_dofs = 400;       ///< check at most this many dofs (a fixed-seed random subset on big meshes)
 };
 
 /// Checks every term selected in `energy.terms()` separately, then their sum ("total"). With exact
 /// pins only the free dofs are perturbed and the (empty) pin term is left out.
-/// Relative errors divide by max(‖exact‖_∞, 1e-4 · force_scale), so a derivative that vanishes
-/// (the elastic gradient at rest) is judged against the problem's force scale, not against zero.
+/// Relative errors divide by max(‖exact‖_∞, floor), so a derivative that vanishes (the elastic
+/// gradient at rest) is judged against the term's own force scale, not against zero: for the
+/// gradient floor = 10⁻⁴ (loads + stiffness) of the checked term at x (ForceScale, energy.hpp: the
+/// forces acting, and the force of a one-element strain with every modulus and stiffness, κ and
+/// the pins' k included), for the Hessian floor / ℓ. Each term gets the floor of its own
+/// stiffness, so stiff pins do not hide an error in a soft body's elastic term.
 std::vector<DerivativeCheck> check_derivatives(const Energy& energy, const Eigen::VectorXd& x,
                                                const DerivativeCheckSettings& settings = {});
 

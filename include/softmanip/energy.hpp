@@ -12,6 +12,7 @@
 #include "softmanip/model.hpp"
 
 #include <Eigen/Core>
+#include <cmath>
 #include <Eigen/SparseCore>
 #include <memory>
 #include <string>
@@ -33,6 +34,44 @@ const char* term_name(EnergyTerm t);
 struct Inertia {
   Eigen::VectorXd predicted; ///< x̂ = x_{k−1} + h v_{k−1}, length 2N
   double timestep = 0.01;    ///< h > 0
+};
+
+/// What ∇E(x) is compared with when deciding that x is an equilibrium (docs/model.md §7, "When
+/// Newton stops"). Forces are in energy / length.
+struct ForceScale {
+  /// The forces acting at x, ‖f_ext‖ + ‖M(x − x̂)/h²‖ + ‖f_pins‖ + ‖∇E_act(x; u)‖ (2-norms over
+  /// the dofs): the external loads, the inertial force, the pin reactions (k (x − p′) of the
+  /// springs; with exact pins the elastic, external and actuator forces on the pinned dofs, which
+  /// the constraints balance) and the actuators' forces. The equilibrium balances these, so a
+  /// residual that is small against them is small against every force that shapes x, whatever
+  /// the moduli: a stiff body under a small load is solved to that load, not to its stiffness.
+  double loads = 0.0;
+  /// Per dof, φ_i = 4 ε_mach k_i (|x_i| + ℓ): how precisely ∂E/∂x_i can be evaluated at x at all.
+  /// A coordinate is stored to ε_mach |x_i|, and the stiffness of its dof, k_i = (2μ + λ)
+  /// Σ_{t∋i} A_t |∇N_i^t|² + k_pin + m_i/h² (μ, λ the material's small-strain Lamé constants),
+  /// turns that into a force; ℓ (the mean element size) covers the stresses' own rounding,
+  /// ε_mach (2μ + λ) per unit strain; 4 covers the sum over a node's elements. Per dof, because
+  /// stiffnesses can differ by many decades (k = 10⁹ pins on a μ = 1 body): the pins' floor must
+  /// not excuse the soft body's residual. Exact pins: 0 on the pinned dofs (their residual is 0).
+  Eigen::VectorXd roundoff;
+  /// ℓ ‖k‖₂: the force that a strain of one element size exerts, the moduli and every stiffness
+  /// included (a floor for relative derivative checks at states where the loads vanish).
+  double stiffness = 0.0;
+  /// (2μ + λ) Σ_t A_t + ‖f_ext‖ ‖x‖: the size of the terms E(x) is summed from, whatever E itself
+  /// (elastic terms such as μ/2 ‖F‖² cancel to nearly 0 at small strain). E's rounding error is
+  /// a few ε_mach times this, which can exceed |E| by many decades on a stiff body.
+  double energy = 0.0;
+
+  /// ‖(|g_i| − φ_i)₊‖₂: the part of the residual g above round-off. Newton has converged when
+  /// this is ≤ tolerance · loads.
+  double residual(const Eigen::VectorXd& g) const {
+    double r2 = 0.0;
+    for (Eigen::Index i = 0; i < g.size(); ++i) {
+      const double e = std::abs(g[i]) - roundoff[i];
+      if (e > 0.0) r2 += e * e;
+    }
+    return std::sqrt(r2);
+  }
 };
 
 /// How the element loops run in parallel (src/energy/assembly.cpp): elements grouped by a greedy
@@ -88,10 +127,8 @@ public:
   const Inertia* inertia() const { return inertia_; }
   /// The same energy restricted to the terms in `terms` (for per-term checks).
   Energy restricted(unsigned terms) const;
-  /// Characteristic force for relative convergence tests: ‖f_ext‖₂ + μ·sqrt(total rest area)
-  /// (μ·length is the force an O(1) strain exerts across the body) + ‖∇E_act(X; u)‖₂ (the
-  /// actuators' forces on the rest shape).
-  double force_scale() const;
+  /// The scales a convergence test compares ‖∇E(x)‖₂ with (ForceScale; docs/model.md §7).
+  ForceScale force_scale(const Eigen::VectorXd& x) const;
 
 private:
   const Model& model_;

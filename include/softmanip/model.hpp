@@ -31,6 +31,10 @@ struct Model {
   std::vector<Eigen::Matrix2d> Dm_inv;         ///< inverse rest edge matrix [X_b − X_a, X_c − X_a]⁻¹ per triangle
   std::vector<double> area;                    ///< rest area A_t per triangle
   Eigen::VectorXd mass;                        ///< lumped mass per node, m_i = Σ_{t∋i} ρ A_t / 3 (length N)
+  /// Σ_{t∋i} A_t |∇N_i^t|² per node (N_i the linear shape function of node i on triangle t): times
+  /// 2μ + λ, the stiffness of the node's dofs at rest, up to a factor ≤ 2 (ForceScale, energy.hpp).
+  Eigen::VectorXd stiffness_weight;
+  double element_size = 0.0;                   ///< ℓ = sqrt(Σ_t A_t / #triangles), the mean element size
   Eigen::VectorXd external_force;              ///< gravity m_i g plus loads, length 2N
   Material material;
   std::shared_ptr<const MaterialModel> material_model; ///< the density of `material` (build_model)

@@ -47,7 +47,10 @@ enum class FactorState {
 const char* to_string(FactorState s);
 
 struct NewtonSettings {
-  double tolerance = 1e-9;      ///< converged when ‖∇E‖₂ ≤ tolerance · force_scale (relative, > 0)
+  /// Converged when the residual above round-off, ‖(|∇E_i| − φ_i)₊‖₂, is ≤ tolerance · loads at
+  /// the iterate (relative, > 0; ForceScale in energy.hpp: φ the per-dof precision of ∇E, loads
+  /// the forces acting there).
+  double tolerance = 1e-9;
   int max_iterations = 100;     ///< Newton iterations, > 0
   double armijo = 1e-4;         ///< sufficient-decrease constant c in E(x + αd) ≤ E(x) + cα∇E·d
   int max_backtracks = 50;      ///< halvings of α before the line search fails
@@ -77,7 +80,10 @@ struct NewtonReport {
   int iterations = 0;           ///< Newton iterations taken (0 if x was already converged)
   double gradient_norm = 0.0;   ///< ‖∇E‖₂ at the returned x
   double energy = 0.0;          ///< E at the returned x
-  double force_scale = 0.0;     ///< the scale the tolerance is relative to
+  double residual = 0.0;        ///< ‖(|∇E_i| − φ_i)₊‖₂ at the returned x: the part of ‖∇E‖ above round-off
+  double force_scale = 0.0;     ///< ForceScale::loads at the returned x: what the tolerance is relative to
+  double roundoff_floor = 0.0;  ///< ‖φ‖₂ (ForceScale::roundoff) at the returned x
+  double threshold = 0.0;       ///< the bar the residual was held to: tolerance · force_scale
   int factorizations = 0;       ///< numeric factorizations (shift retries included)
   double last_shift = 0.0;      ///< β of the last factorization (0: exact Hessian)
   int reused_factorizations = 0; ///< iterations solved by CG preconditioned with an older factorization

@@ -174,10 +174,11 @@ class Simulator(_core.Simulator):
         d["history"] = _np.asarray(d["history"], dtype=float)
         return IkResult(simulator=self, **d)
 
-    def check_derivatives(self, x=None, u=None, *, step=1e-6, tolerance=1e-5, max_dofs=400, terms=None):
+    def check_derivatives(self, x=None, u=None, *, step=None, tolerance=1e-5, max_dofs=400, terms=None):
         """Central finite differences of E against grad E, of grad E against the Hessian and
-        d(grad E)/du, per term and in total, at x (default rest). Returns [DerivativeCheck]."""
-        rows = self._check_derivatives(x, u, step, tolerance, max_dofs, _as_terms(terms))
+        d(grad E)/du, per term and in total, at x (default rest). step: the finite-difference step
+        [length]; None: 1e-4 times the mean element size. Returns [DerivativeCheck]."""
+        rows = self._check_derivatives(x, u, 0.0 if step is None else step, tolerance, max_dofs, _as_terms(terms))
         return [DerivativeCheck(**r) for r in rows]
 
     def __repr__(self):
@@ -196,7 +197,7 @@ def _resolve(obj):
     return sim, obj.positions, obj.control
 
 
-def check_derivatives(target, x=None, u=None, *, step=1e-6, tolerance=1e-5, max_dofs=400, terms=None):
+def check_derivatives(target, x=None, u=None, *, step=None, tolerance=1e-5, max_dofs=400, terms=None):
     """Derivative checks (see Simulator.check_derivatives) of a Scene, a Simulator or at a result's
     state (then x and u default to the result's positions and control)."""
     if isinstance(target, (_core.Scene, _core.Simulator)):

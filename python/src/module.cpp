@@ -517,7 +517,7 @@ py::list derivative_checks(Simulator& s, const py::object& x_obj, const py::obje
   const Eigen::VectorXd x = x_obj.is_none() ? s.model.rest : to_configuration(x_obj, s.n(), "x");
   const Eigen::VectorXd u = s.control(u_obj);
   const unsigned t = terms_from(terms);
-  if (!(std::isfinite(step) && step > 0.0)) throw InputError("step", "must be a positive finite number");
+  if (!(std::isfinite(step) && step >= 0.0)) throw InputError("step", "must be a positive finite number (or None)");
   if (!(std::isfinite(tolerance) && tolerance > 0.0)) throw InputError("tolerance", "must be a positive finite number");
   if (max_dofs < 1) throw InputError("max_dofs", "must be positive");
   DerivativeCheckSettings settings;

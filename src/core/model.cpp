@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <numeric>
 #include <vector>
 
 namespace softmanip {
@@ -21,6 +22,7 @@ Model build_model(const Scene& scene) {
   m.pin_stiffness = scene.pin_stiffness;
   m.pin_mode = scene.pin_mode;
   m.mass = Eigen::VectorXd::Zero(m.num_nodes);
+  m.stiffness_weight = Eigen::VectorXd::Zero(m.num_nodes);
   m.Dm_inv.reserve(mesh.triangles.size());
   m.area.reserve(mesh.triangles.size());
   for (const auto& t : mesh.triangles) {
@@ -32,7 +34,15 @@ Model build_model(const Scene& scene) {
     m.Dm_inv.push_back(Dm.inverse());
     m.area.push_back(A);
     for (int k = 0; k < 3; ++k) m.mass[t[k]] += scene.density * A / 3.0;
+    // ∇N_1, ∇N_2 are the rows of Dm⁻¹ and ∇N_0 = −(∇N_1 + ∇N_2) (F = Ds Dm⁻¹).
+    const Eigen::Matrix2d& Di = m.Dm_inv.back();
+    const Eigen::Vector2d g1 = Di.row(0).transpose(), g2 = Di.row(1).transpose();
+    m.stiffness_weight[t[0]] += A * (g1 + g2).squaredNorm();
+    m.stiffness_weight[t[1]] += A * g1.squaredNorm();
+    m.stiffness_weight[t[2]] += A * g2.squaredNorm();
   }
+  if (!mesh.triangles.empty())
+    m.element_size = std::sqrt(std::accumulate(m.area.begin(), m.area.end(), 0.0) / mesh.triangles.size());
   m.external_force = Eigen::VectorXd::Zero(2 * m.num_nodes);
   for (int i = 0; i < m.num_nodes; ++i) node(m.external_force, i) = m.mass[i] * scene.gravity;
   for (const Load& l : scene.loads) node(m.external_force, l.node) += l.force;

@@ -302,19 +302,64 @@ Eigen::MatrixXd Energy::gradient_control_jacobian(const Eigen::VectorXd& x) cons
   return D;
 }
 
-double Energy::force_scale() const {
-  const double total_area = std::accumulate(model_.area.begin(), model_.area.end(), 0.0);
-  double scale = model_.external_force.norm() + model_.material.mu * std::sqrt(total_area);
-  if (!model_.actuators.empty()) {
-    Eigen::VectorXd g = Eigen::VectorXd::Zero(model_.num_dofs());
-    for_each_actuator_element(model_, model_.rest, u_, true, false, false,
+ForceScale Energy::force_scale(const Eigen::VectorXd& x) const {
+  assert(x.size() == model_.num_dofs());
+  const bool exact = exact_pins();
+  const bool springs = (terms_ & term_pins) && !exact;
+  const bool inertia = (terms_ & term_inertia) && inertia_;
+  const double h2 = inertia ? inertia_->timestep * inertia_->timestep : 1.0;
+  // Forces acting at x, one 2-norm per kind.
+  double external = 0.0, inertial = 0.0, pins = 0.0, actuators = 0.0;
+  if (terms_ & term_external) external = model_.external_force.norm();
+  if (inertia)
+    for (int i = 0; i < model_.num_nodes; ++i)
+      inertial += (model_.mass[i] / h2 * (node(x, i) - node(inertia_->predicted, i))).squaredNorm();
+  if (springs)
+    for (size_t j = 0; j < model_.pins.size(); ++j)
+      pins += pin_gradient(node(x, model_.pins[j].node), anchors_.segment<2>(2 * j), model_.pin_stiffness).squaredNorm();
+  Eigen::VectorXd f_act;
+  if ((terms_ & term_actuators) && !model_.actuators.empty()) {
+    f_act = Eigen::VectorXd::Zero(model_.num_dofs());
+    for_each_actuator_element(model_, x, u_, true, false, false,
                               [&](size_t, int, const std::vector<int>& nodes, const ElementEval& ev) {
                                 for (size_t i = 0; i < nodes.size(); ++i)
-                                  g.segment<2>(2 * nodes[i]) += ev.gradient.segment<2>(2 * i);
+                                  f_act.segment<2>(2 * nodes[i]) += ev.gradient.segment<2>(2 * i);
                               });
-    scale += g.norm();
+    actuators = f_act.norm();
   }
-  return scale;
+  if (exact) {
+    // The reactions the constraints supply: every other force on the pinned dofs. Only the
+    // triangles touching pins contribute elastic force there.
+    Eigen::VectorXd f = Eigen::VectorXd::Zero(model_.num_dofs());
+    if (terms_ & term_elastic)
+      for (int e : model_.pin_triangles) add_triangle_gradient(model_, x, 1.0, e, f);
+    if (terms_ & term_external) f -= model_.external_force;
+    if (f_act.size()) f += f_act;
+    for (const Pin& pin : model_.pins)
+      if (model_.node_pin[pin.node] == &pin - model_.pins.data()) pins += node(f, pin.node).squaredNorm();
+  }
+  ForceScale s;
+  s.loads = external + std::sqrt(inertial) + std::sqrt(pins) + actuators;
+  // Per-dof stiffness k_i and the round-off of ∇E it implies.
+  const LameParameters lame = model_.material_model->small_strain();
+  const double modulus = (terms_ & term_elastic) ? 2.0 * lame.mu + lame.lambda : 0.0;
+  const double ell = model_.element_size;
+  Eigen::VectorXd k = modulus * model_.stiffness_weight;
+  if (inertia) k += model_.mass / h2;
+  if (springs)
+    for (const Pin& pin : model_.pins) k[pin.node] += model_.pin_stiffness;
+  const double eps4 = 4.0 * std::numeric_limits<double>::epsilon();
+  s.roundoff = Eigen::VectorXd::Zero(model_.num_dofs());
+  double stiffness2 = 0.0;
+  for (int i = 0; i < model_.num_nodes; ++i) {
+    if (exact && model_.node_pin[i] >= 0) continue;
+    stiffness2 += 2.0 * k[i] * k[i];
+    for (int d = 0; d < 2; ++d) s.roundoff[2 * i + d] = eps4 * k[i] * (std::abs(x[2 * i + d]) + ell);
+  }
+  s.stiffness = ell * std::sqrt(stiffness2);
+  s.energy = modulus * std::accumulate(model_.area.begin(), model_.area.end(), 0.0) +
+             ((terms_ & term_external) ? external * x.norm() : 0.0);
+  return s;
 }
 
 Eigen::VectorXd energy_densities(const Model& model, const Eigen::VectorXd& x) {

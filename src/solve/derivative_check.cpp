@@ -20,11 +20,16 @@ std::vector<int> checked_dofs(int n, int max_dofs) {
   return dofs;
 }
 
-DerivativeCheck check_one(const Energy& E, const Eigen::VectorXd& x, const std::vector<int>& dofs, double floor,
+DerivativeCheck check_one(const Energy& E, const Eigen::VectorXd& x, const std::vector<int>& dofs, double eps,
                           const DerivativeCheckSettings& s, const char* name) {
   DerivativeCheck c;
   c.term = name;
-  const double eps = s.step;
+  c.step = eps;
+  // Reference magnitudes below which errors count as absolute (see check_derivatives).
+  const ForceScale scale = E.force_scale(x);
+  const double floor = std::max(1e-4 * (scale.loads + scale.stiffness), 1e-300);
+  const double hessian_floor = floor / std::max(E.model().element_size, 1e-300);
+  c.reference_floor = floor;
   Eigen::VectorXd g, gp, gm, xp = x;
   E.gradient(x, g);
   Eigen::SparseMatrix<double> Hl = E.layout().matrix;
@@ -51,7 +56,7 @@ DerivativeCheck check_one(const Energy& E, const Eigen::VectorXd& x, const std::
     h_max = std::max(h_max, col.lpNorm<Eigen::Infinity>());
   }
   c.gradient_rel_error = c.gradient_abs_error / std::max(g_max, floor);
-  c.hessian_rel_error = c.hessian_abs_error / std::max(h_max, floor);
+  c.hessian_rel_error = c.hessian_abs_error / std::max(h_max, hessian_floor);
   c.passed = c.gradient_rel_error <= s.tolerance && c.hessian_rel_error <= s.tolerance;
   const bool depends_on_u = (E.terms() & term_actuators) || ((E.terms() & term_pins) && !E.exact_pins());
   if (depends_on_u && E.model().num_controls() > 0) {
@@ -88,13 +93,11 @@ std::vector<DerivativeCheck> check_derivatives(const Energy& energy, const Eigen
   // term, which has no energy then, is not listed.
   const bool exact = energy.exact_pins();
   if (exact) std::erase_if(dofs, [&](int i) { return energy.model().node_pin[i / 2] >= 0; });
-  // A central difference of E carries a round-off error of about ε_mach·Σ|terms|/ε, which at rest
-  // (where ∇E_FEM vanishes) is ~1e-8 of the force scale; below this floor errors count as absolute.
-  const double floor = std::max(1e-4 * energy.force_scale(), 1e-300);
+  const double step = s.step > 0.0 ? s.step : 1e-4 * (energy.model().element_size > 0 ? energy.model().element_size : 1e-2);
   std::vector<DerivativeCheck> out;
   for (EnergyTerm t : {term_elastic, term_pins, term_external, term_actuators, term_inertia})
-    if ((energy.terms() & t) && !(exact && t == term_pins)) out.push_back(check_one(energy.restricted(t), x, dofs, floor, s, term_name(t)));
-  out.push_back(check_one(energy, x, dofs, floor, s, "total"));
+    if ((energy.terms() & t) && !(exact && t == term_pins)) out.push_back(check_one(energy.restricted(t), x, dofs, step, s, term_name(t)));
+  out.push_back(check_one(energy, x, dofs, step, s, "total"));
   return out;
 }
 

@@ -176,6 +176,7 @@ LineSearchResult backtrack(const Energy& energy, const Eigen::VectorXd& x, const
 /// Everything one minimize_newton call keeps between iterations (allocated once per call).
 struct NewtonState {
   Eigen::VectorXd x, g, d, rhs, trial, g_trial;
+  ForceScale scale; ///< at x (its round-off floors also judge trial points: they vary only with |x|)
   CgWork cg;
   double E = 0.0;
   double previous_shift = 0.0;
@@ -199,8 +200,8 @@ bool newton_direction(const Energy& energy, SparseCholesky& solver, const Eigen:
     // and a line search, about as much as a CG iteration here); never tighter than needed to land
     // below the convergence threshold.
     const double gnorm = r.gradient_norm;
-    const double eta = std::min(0.01, gnorm / r.force_scale);
-    const double tolerance = std::max(eta * gnorm, 0.5 * threshold);
+    const double eta = std::min(0.01, gnorm / std::max(r.force_scale, threshold));
+    const double tolerance = std::max(eta * gnorm, 0.5 * std::max(threshold, r.roundoff_floor));
     Timer timer(r.timings.solve);
     const int k = preconditioned_cg(H, solver, st.rhs, tolerance, budget.max_iterations, st.d, st.cg);
     if (k > 0) {
@@ -216,17 +217,24 @@ bool newton_direction(const Energy& energy, SparseCholesky& solver, const Eigen:
   return true;
 }
 
+/// Whether a residual g_new is progress over g: less of it above round-off (ForceScale::residual)
+/// or, where both are at the floor, a smaller norm.
+bool lowers_residual(const ForceScale& scale, const Eigen::VectorXd& g_new, const Eigen::VectorXd& g) {
+  const double a = scale.residual(g_new), b = scale.residual(g);
+  return a < b || (a <= b && g_new.norm() < g.norm());
+}
+
 /// The round-off switch (docs/model.md §7): near the solution the predicted decrease −∇E·d falls
 /// below the round-off of E itself, and comparing energies becomes noise. There the full step is
 /// judged by the gradient norm. Returns true if it took the step.
 bool try_full_step_by_gradient(const Energy& energy, double slope, NewtonState& st, NewtonReport& r) {
-  if (std::abs(slope) > kRoundoff * (std::abs(st.E) + 1.0)) return false;
+  if (std::abs(slope) > kRoundoff * (std::abs(st.E) + 1.0 + st.scale.energy)) return false;
   Timer timer(r.timings.line_search);
   st.trial = st.x + st.d;
   const double E_trial = energy.value(st.trial);
   if (!std::isfinite(E_trial)) return false;
   energy.gradient(st.trial, st.g_trial);
-  if (!(st.g_trial.norm() < r.gradient_norm)) return false;
+  if (!lowers_residual(st.scale, st.g_trial, st.g)) return false;
   st.x.swap(st.trial);
   st.g.swap(st.g_trial);
   st.E = E_trial;
@@ -249,11 +257,13 @@ void polish(const Energy& energy, SparseCholesky& solver, Eigen::SparseMatrix<do
     st.trial = st.x - st.d;
     if (!std::isfinite(energy.value(st.trial))) break;
     energy.gradient(st.trial, st.g_trial);
-    if (!(st.g_trial.norm() < r.gradient_norm)) break;
+    if (!lowers_residual(st.scale, st.g_trial, st.g)) break;
     st.x.swap(st.trial);
     st.g.swap(st.g_trial);
     st.factor_iteration = r.iterations; // now the Hessian of the previous x
+    st.scale = energy.force_scale(st.x);
     r.gradient_norm = st.g.norm();
+    r.residual = st.scale.residual(st.g);
     r.energy = energy.value(st.x);
     r.gradient_norms.push_back(r.gradient_norm);
   }
@@ -286,8 +296,7 @@ NewtonReport minimize_from(const Energy& energy, Eigen::VectorXd& x, SparseChole
                            Eigen::SparseMatrix<double>& H, const NewtonSettings& s) {
   NewtonReport r;
   Timer total(r.timings.total);
-  r.force_scale = energy.force_scale();
-  const double threshold = s.tolerance * r.force_scale;
+  double threshold = 0.0;
   if (!x.allFinite()) {
     r.message = "start state is not finite";
     return r;
@@ -312,11 +321,22 @@ NewtonReport minimize_from(const Energy& energy, Eigen::VectorXd& x, SparseChole
       r.message = "gradient became non-finite";
       return r;
     }
-    if (r.gradient_norm <= threshold) break;
+    // The forces at this iterate set the bar (ForceScale): the loads, reactions and inertia
+    // acting now, floored at the precision ∇E can be evaluated with here.
+    st.scale = energy.force_scale(st.x);
+    r.force_scale = st.scale.loads;
+    r.roundoff_floor = st.scale.roundoff.norm();
+    r.residual = st.scale.residual(st.g);
+    r.threshold = threshold = s.tolerance * st.scale.loads;
+    // The round-off floors excuse a residual only once Newton has stepped: at the start state a
+    // residual below them may still be a coherent load on a soft mode (a stiff body on soft
+    // springs), which one Newton step resolves and no floor can tell from noise.
+    if (r.residual <= threshold && (r.iterations > 0 || r.gradient_norm <= threshold)) break;
     if (r.iterations >= s.max_iterations) {
       std::ostringstream m;
-      m << "no convergence in " << s.max_iterations << " Newton iterations (|grad E| = " << r.gradient_norm
-        << " > " << threshold << ")";
+      m << "no convergence in " << s.max_iterations << " Newton iterations (|grad E| = " << r.gradient_norm;
+      if (r.residual < r.gradient_norm) m << ", " << r.residual << " of it above round-off,";
+      m << " > " << threshold << " = tolerance x forces acting " << r.force_scale << ")";
       r.message = m.str();
       return r;
     }

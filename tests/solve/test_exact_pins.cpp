@@ -51,7 +51,7 @@ TEST(ExactPins, StaticsHoldsTheAnchorsExactlyAndAgreesWithStiffSprings) {
   const Energy energy(model, ws.layout, anchors);
   Eigen::VectorXd g;
   energy.gradient(x, g);
-  EXPECT_LE(g.norm(), 1e-12 * energy.force_scale());
+  { const ForceScale fs = energy.force_scale(x); EXPECT_LE(fs.residual(g), 1e-12 * fs.loads); }
   const Energy elastic_and_gravity = energy.restricted(term_elastic | term_external);
   Eigen::VectorXd g_full;
   elastic_and_gravity.gradient(x, g_full);
@@ -60,7 +60,7 @@ TEST(ExactPins, StaticsHoldsTheAnchorsExactlyAndAgreesWithStiffSprings) {
     reaction = std::max(reaction, node(g_full, pin.node).norm());
     node(g_full, pin.node).setZero();
   }
-  EXPECT_LE(g_full.norm(), 1e-12 * energy.force_scale());
+  { const ForceScale fs = energy.force_scale(x); EXPECT_LE(g_full.norm(), 1e-12 * fs.loads + fs.roundoff.norm()); }
   EXPECT_GT(reaction, 0.0); // the pins do carry load
 
   // Penalty pins of growing stiffness approach the exact solution as O(reaction / k).
@@ -81,7 +81,8 @@ TEST(ExactPins, StaticsHoldsTheAnchorsExactlyAndAgreesWithStiffSprings) {
 }
 
 TEST(ExactPins, ResidualReachesFarBelowThePenaltyFloor) {
-  // With k = 1e6 springs ‖∇E‖ cannot go below ≈ k·ε·|x| per pinned dof; exact pins have no such floor.
+  // With k = 1e6 springs ‖∇E‖ cannot go below ≈ k·ε·|x| per pinned dof; exact pins have no such
+  // floor. Newton knows both floors (ForceScale::roundoff) and stops at them, not before.
   const Scene scene = bar(120, 12, PinMode::exact);
   const Model model = build_model(scene);
   StaticsWorkspace ws(model);
@@ -90,16 +91,20 @@ TEST(ExactPins, ResidualReachesFarBelowThePenaltyFloor) {
   tight.tolerance = 1e-13;
   const NewtonReport exact = solve_statics(model, scene.control, x, ws, tight);
   ASSERT_TRUE(exact.converged) << exact.message << " " << exact.gradient_norm / exact.force_scale;
-  EXPECT_LE(exact.gradient_norm, 1e-13 * exact.force_scale);
+  EXPECT_LE(exact.residual, exact.threshold);
 
   Scene penalty = scene;
   penalty.pin_mode = PinMode::penalty;
   const Model pm = build_model(penalty);
   StaticsWorkspace pws(pm);
   Eigen::VectorXd xp = pm.rest;
-  tight.max_iterations = 30;
   const NewtonReport floor = solve_statics(pm, penalty.control, xp, pws, tight);
-  EXPECT_FALSE(floor.converged) << "penalty pins reached " << floor.gradient_norm / floor.force_scale;
+  ASSERT_TRUE(floor.converged) << floor.message;
+  // The springs' floor, not the tolerance, was the bar, and it is far above the exact pins' one.
+  EXPECT_GT(floor.roundoff_floor, 10.0 * tight.tolerance * floor.force_scale);
+  EXPECT_GT(floor.roundoff_floor, 5.0 * exact.roundoff_floor);
+  EXPECT_LT(exact.gradient_norm, 0.1 * floor.gradient_norm)
+      << "exact " << exact.gradient_norm << ", penalty " << floor.gradient_norm;
 }
 
 TEST(ExactPins, LargeHandleMoveIsReachedThroughSprings) {

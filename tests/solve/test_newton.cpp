@@ -24,13 +24,15 @@ TEST(Newton, DefaultSceneWithGravityConvergesQuadratically) {
   const Energy energy(model, ws.layout, scene.control);
   Eigen::VectorXd g;
   energy.gradient(x, g);
-  EXPECT_LE(g.norm(), NewtonSettings{}.tolerance * energy.force_scale());
-  EXPECT_NEAR(g.norm(), r.gradient_norm, 1e-12 * energy.force_scale());
+  const ForceScale fs = energy.force_scale(x);
+  EXPECT_LE(fs.residual(g), NewtonSettings{}.tolerance * fs.loads);
+  EXPECT_EQ(r.threshold, NewtonSettings{}.tolerance * fs.loads);
+  EXPECT_NEAR(g.norm(), r.gradient_norm, 1e-12 * fs.loads);
   // Quadratic convergence: once in the asymptotic regime, ‖g_{k+1}‖ ≤ C ‖g_k‖² — the number of
   // correct digits at least roughly doubles in the last step that starts from a small residual.
   const auto& gn = r.gradient_norms;
   ASSERT_GE(gn.size(), 3u);
-  const double scale = energy.force_scale();
+  const double scale = fs.loads;
   const double before = gn[gn.size() - 2] / scale, last = gn.back() / scale;
   EXPECT_LT(before, 1e-2);
   EXPECT_LT(std::log10(last), 1.6 * std::log10(before)) << "before " << before << ", last " << last;

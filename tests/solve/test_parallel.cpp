@@ -189,6 +189,6 @@ TEST(FactorReuse, AStaleFactorThatDoesNotConvergeFallsBackToAFreshFactorization)
   const Energy energy(model, ws.layout, u);
   Eigen::VectorXd g;
   energy.gradient(x, g);
-  EXPECT_LE(g.norm(), always.tolerance * energy.force_scale());
+  { const ForceScale fs = energy.force_scale(x); EXPECT_LE(fs.residual(g), always.tolerance * fs.loads); }
   EXPECT_NEAR(r.energy, a.energy, 1e-8 * std::abs(a.energy)) << "the same buckled equilibrium";
 }
