@@ -86,7 +86,15 @@ namespace {
 /// Throws SolveError unless the report converged to finite values.
 void require_converged(const std::string& where, const NewtonReport& r, const Eigen::VectorXd& x) {
   if (!r.converged) {
-    if (!r.message.empty()) throw SolveError(where, r.message);
+    // Far from equilibrium at the iteration limit (not a round-off floor): a hard nonlinear
+    // problem, e.g. a soft body folding under its weight. Say what usually helps.
+    const bool far = r.iterations > 0 && r.residual > 1e3 * r.threshold && r.message.rfind("no convergence", 0) == 0;
+    const std::string hint =
+        !far ? std::string()
+        : where.rfind("statics", 0) == 0 ? "; still far from equilibrium: try --load-steps N or a larger --max-iterations"
+        : where.rfind("step", 0) == 0    ? "; still far from equilibrium: try a smaller --timestep or a larger --max-iterations"
+                                         : "; still far from equilibrium";
+    if (!r.message.empty()) throw SolveError(where, r.message + hint);
     throw SolveError(where, "did not converge (after " + std::to_string(r.iterations) +
                                 " Newton iterations, |grad E| = " + format_sci(r.gradient_norm) + ")");
   }

@@ -202,6 +202,38 @@ TEST_F(Cli, StaticsFailureIsStatus3AndWritesNothing) {
   EXPECT_EQ(files_except("overload.json").size(), 0u);
 }
 
+TEST_F(Cli, LegalExtremesConvergeAndPassTheirDerivativeChecks) {
+  // Each of these was either accepted unconverged, stuck at a round-off floor or false-failed its
+  // derivative check while the stopping test and the check's floor ignored κ, the pins and inertia.
+  write("stiff.json", R"({"material": {"mu": 1e9, "kappa": 1e9}})");
+  Outcome r = run("statics stiff.json --output stiff_result.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  const json stiff = read_json("stiff_result.json");
+  EXPECT_GE(stiff.at("iterations").get<int>(), 1) << "the rest state is no equilibrium under gravity";
+  EXPECT_LE(stiff.at("residual").get<double>(), 1e-9 * stiff.at("force_scale").get<double>());
+  write("pins.json", R"({"pin_stiffness": 1e10})");
+  EXPECT_EQ(run("statics pins.json").status, 0);
+  write("small_step.json", R"({"timestep": 1e-7})");
+  r = run("simulate small_step.json --steps 3");
+  EXPECT_EQ(r.status, 0) << describe(r);
+  for (const char* text : {R"({"material": {"mu": 10}})", R"({"material": {"youngs_modulus": 3000, "poisson_ratio": 0.49}})",
+                           R"({"pin_stiffness": 1e10})", R"({"material": {"mu": 1, "kappa": 1e4}})"}) {
+    write("check.json", text);
+    r = run("check-derivatives check.json");
+    EXPECT_EQ(r.status, 0) << text << "\n" << describe(r);
+  }
+}
+
+TEST_F(Cli, StaticsFarFromEquilibriumSaysWhatHelps) {
+  // A soft, nearly incompressible bar folds under its weight: 150 Newton iterations from rest.
+  write("fold.json", R"({"material": {"mu": 1, "kappa": 1e4}})");
+  Outcome r = run("statics fold.json");
+  EXPECT_EQ(r.status, 3) << describe(r);
+  EXPECT_NE(r.err.find("try --load-steps N or a larger --max-iterations"), std::string::npos) << r.err;
+  r = run("statics fold.json --max-iterations 400");
+  EXPECT_EQ(r.status, 0) << describe(r);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Bad scenes: exit 2, the JSON path named, nothing written.
 

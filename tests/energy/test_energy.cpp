@@ -177,6 +177,83 @@ TEST(DerivativeCheck, HasTeethWhenTheDifferenceIsInaccurate) {
   EXPECT_GT(bad.back().hessian_rel_error, coarse.tolerance);
 }
 
+namespace {
+
+/// A material whose stress (or stress derivative) is off by a factor: a wrong model with a plausible
+/// look, for checking that the derivative check catches a 1 % error.
+class Miscalibrated : public MaterialModel {
+public:
+  Miscalibrated(std::shared_ptr<const MaterialModel> base, double stress_factor, double tangent_factor)
+      : base_(std::move(base)), stress_factor_(stress_factor), tangent_factor_(tangent_factor) {}
+  double psi(const Eigen::Matrix2d& F) const override { return base_->psi(F); }
+  Eigen::Matrix2d stress(const Eigen::Matrix2d& F) const override { return stress_factor_ * base_->stress(F); }
+  Eigen::Matrix4d stress_derivative(const Eigen::Matrix2d& F) const override {
+    return tangent_factor_ * base_->stress_derivative(F);
+  }
+  LameParameters small_strain() const override { return base_->small_strain(); }
+
+private:
+  std::shared_ptr<const MaterialModel> base_;
+  double stress_factor_, tangent_factor_;
+};
+
+/// Scenes on which a correct model used to fail the check: a soft body with stiff pins, a nearly
+/// incompressible one (κ ≫ μ), very stiff pins, a very stiff and a very soft material.
+std::vector<std::string> hard_scenes() {
+  return {R"({"material": {"mu": 10}})", R"({"material": {"youngs_modulus": 3000, "poisson_ratio": 0.49}})",
+          R"({"pin_stiffness": 1e10})", R"({"material": {"mu": 1e9, "kappa": 1e9}})",
+          R"({"material": {"mu": 1e-3, "kappa": 1e-3}})", R"({"material": {"mu": 1, "kappa": 1e4}})"};
+}
+
+} // namespace
+
+TEST(DerivativeCheck, CorrectModelsPassAtEveryScaleAndAOnePercentErrorFails) {
+  for (const std::string& text : hard_scenes()) {
+    const Scene scene = parse_scene(text);
+    Model model = build_model(scene);
+    const HessianLayout layout = make_hessian_layout(model);
+    const Eigen::VectorXd perturbed = test::perturbed(model.rest, 0.005);
+    const Eigen::VectorXd rest = model.rest;
+    for (const Eigen::VectorXd* x : {&rest, &perturbed}) {
+      const Energy energy(model, layout, scene.control);
+      for (const auto& c : check_derivatives(energy, *x))
+        EXPECT_TRUE(c.passed) << text << (x == &rest ? " at rest, " : " perturbed, ") << c.term
+                              << ": grad rel " << c.gradient_rel_error << ", hess rel " << c.hessian_rel_error;
+    }
+    // 1 % too much stress (a wrong gradient), then 1 % too much tangent (a wrong Hessian): the
+    // elastic term must fail at the perturbed state, whatever the stiffness of the pins.
+    const std::shared_ptr<const MaterialModel> right = model.material_model;
+    for (const auto& [stress, tangent] : {std::pair{1.01, 1.0}, std::pair{1.0, 1.01}}) {
+      model.material_model = std::make_shared<Miscalibrated>(right, stress, tangent);
+      const Energy energy(model, layout, scene.control);
+      const auto checks = check_derivatives(energy, perturbed);
+      ASSERT_EQ(checks.front().term, "elastic");
+      EXPECT_FALSE(checks.front().passed) << text << ": stress x" << stress << ", tangent x" << tangent
+                                          << ": grad rel " << checks.front().gradient_rel_error << ", hess rel "
+                                          << checks.front().hessian_rel_error;
+    }
+    model.material_model = right;
+  }
+}
+
+TEST(DerivativeCheck, StepScalesWithTheMesh) {
+  // The same bar in millimetres and in kilometres: the automatic step follows the element size,
+  // and both pass.
+  for (double scale : {1e-3, 1e3}) {
+    Scene scene = default_scene();
+    scene.mesh.rest *= scale;
+    for (Handle& h : scene.handles) h.center *= scale;
+    const Model model = build_model(scene);
+    const HessianLayout layout = make_hessian_layout(model);
+    const Energy energy(model, layout, scene.control);
+    const auto checks = check_derivatives(energy, test::perturbed(model.rest, 0.005 * scale));
+    EXPECT_NEAR(checks.front().step, 1e-4 * model.element_size, 1e-18);
+    for (const auto& c : checks)
+      EXPECT_TRUE(c.passed) << "scale " << scale << ", " << c.term << ": grad rel " << c.gradient_rel_error
+                            << ", hess rel " << c.hessian_rel_error;
+  }
+}
+
 TEST(Energy, ZeroElasticEnergyAndForceAtRestAndUnderRigidMotion) {
   const Scene scene = default_scene();
   const Model model = build_model(scene);
