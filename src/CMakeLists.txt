@@ -10,6 +10,7 @@ add_library(softmanip
   energy/stvk.cpp
   energy/triangle.cpp
   energy/assembly.cpp
+  energy/fields.cpp
   actuators/controls.cpp
   actuators/handles.cpp
   actuators/cable.cpp

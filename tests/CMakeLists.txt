@@ -11,7 +11,7 @@ function(softmanip_test name)
 endfunction()
 
 softmanip_test(test_core core/test_mesh_model.cpp core/test_scene.cpp)
-softmanip_test(test_energy energy/test_energy.cpp energy/test_materials.cpp)
+softmanip_test(test_energy energy/test_energy.cpp energy/test_materials.cpp energy/test_fields.cpp)
 softmanip_test(test_solve solve/test_newton.cpp solve/test_dynamics.cpp solve/test_linear_solver.cpp
                solve/test_exact_pins.cpp)
 target_link_libraries(test_solve PRIVATE softmanip_cholmod ${CMAKE_DL_LIBS}) # the kernels against cholmod_solve

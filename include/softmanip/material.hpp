@@ -42,6 +42,14 @@ public:
   virtual Eigen::Matrix4d stress_derivative(const Eigen::Matrix2d& F) const = 0;
   /// The Lamé constants of the linearization at F = I.
   virtual LameParameters small_strain() const = 0;
+  /// Plane strain: the Cauchy stress σ_zz normal to the plane at the in-plane F (F_zz = 1 fixed).
+  /// The 2D body is a slice of a long prism that cannot stretch along z, so σ_zz is not zero.
+  /// A model whose Ψ is the restriction Ψ(F) = Ψ̂(diag(F, 1)) of a 3D density Ψ̂ overrides this
+  /// with σ_zz = (1/J) ∂Ψ̂/∂F_zz at F_zz = 1 (neo-Hookean: κ ln J / J; StVK: κ tr E / J). The default,
+  /// for a model without a 3D form, is the linear-elastic plane-strain relation
+  /// σ_zz = ν (σ_xx + σ_yy), ν = λ / (2(λ + μ)) from small_strain(), exact at small strain only
+  /// (docs/model.md §13). Requires det F > 0.
+  virtual double out_of_plane_stress(const Eigen::Matrix2d& F) const;
 };
 
 /// One registry entry.

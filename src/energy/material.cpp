@@ -8,9 +8,19 @@
 #include "energy/neo_hookean.hpp"
 #include "energy/stvk.hpp"
 
+#include <Eigen/LU>
 #include <array>
 
 namespace softmanip {
+
+double MaterialModel::out_of_plane_stress(const Eigen::Matrix2d& F) const {
+  // σ = P Fᵀ / J in the plane; linear plane strain has ε_zz = 0, so σ_zz = λ tr ε = ν (σ_xx + σ_yy).
+  const double J = F.determinant();
+  const Eigen::Matrix2d sigma = stress(F) * F.transpose() / J;
+  const LameParameters l = small_strain();
+  const double nu = l.lambda / (2.0 * (l.lambda + l.mu));
+  return nu * sigma.trace();
+}
 
 namespace {
 const auto& registry() {

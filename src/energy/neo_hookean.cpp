@@ -54,6 +54,12 @@ public:
   Eigen::Matrix2d stress(const Eigen::Matrix2d& F) const override { return dpsi_neohookean_dF(F, mat_); }
   Eigen::Matrix4d stress_derivative(const Eigen::Matrix2d& F) const override { return d2psi_neohookean_dF2(F, mat_); }
   LameParameters small_strain() const override { return {mat_.mu, mat_.kappa}; }
+  // Ψ is Ψ̂(diag(F, 1)) of the 3D density Ψ̂ = μ/2 (tr(F̂ᵀF̂) − 3) − μ ln Ĵ + κ/2 (ln Ĵ)², whose
+  // P̂ = μ F̂ + (κ ln J − μ) F̂⁻ᵀ has P̂_zz = κ ln J; σ_zz = P̂_zz F̂_zz / J.
+  double out_of_plane_stress(const Eigen::Matrix2d& F) const override {
+    const double J = F.determinant();
+    return mat_.kappa * std::log(J) / J;
+  }
 
 private:
   Material mat_;

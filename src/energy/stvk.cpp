@@ -1,5 +1,6 @@
 #include "energy/stvk.hpp"
 
+#include <Eigen/LU>
 #include <memory>
 
 namespace softmanip {
@@ -52,6 +53,11 @@ public:
   Eigen::Matrix2d stress(const Eigen::Matrix2d& F) const override { return dpsi_stvk_dF(F, mat_); }
   Eigen::Matrix4d stress_derivative(const Eigen::Matrix2d& F) const override { return d2psi_stvk_dF2(F, mat_); }
   LameParameters small_strain() const override { return {mat_.mu, mat_.kappa}; }
+  // Ψ is Ψ̂(diag(F, 1)) of the 3D StVK density (Ê_zz = 0, tr Ê = tr E), whose Ŝ_zz = κ tr E;
+  // σ_zz = F̂_zz Ŝ_zz F̂_zz / J.
+  double out_of_plane_stress(const Eigen::Matrix2d& F) const override {
+    return mat_.kappa * green_strain(F).trace() / F.determinant();
+  }
 
 private:
   Material mat_;
