@@ -13,6 +13,7 @@
 /// On status 2, 3 or 4 no output file is written: inputs and output paths are validated before
 /// solving, and every output is staged in a temporary file and renamed into place only at the end.
 
+#include "softmanip/fields.hpp"
 #include "softmanip/model.hpp"
 #include "softmanip/newton.hpp"
 #include "softmanip/render.hpp"
@@ -86,6 +87,9 @@ void check_control_bounds(const std::string& where, const Eigen::VectorXd& u, co
 enum class OutputKind {
   json,    ///< .json
   picture, ///< .png, .svg or .pdf
+  state,   ///< .json or .vtu: one state (statics, ik)
+  frames,  ///< .json, .vtu (last frame) or .pvd (a .vtu per kept frame): simulate
+  picture_or_vtu, ///< .png, .svg, .pdf or .vtu: render
 };
 
 /// Checks an output path before any work is done: supported extension (case-insensitive), not a
@@ -107,6 +111,8 @@ std::string extension_of(const std::string& path);
 // ---------------------------------------------------------------------------------------------
 // json_io.cpp
 
+class Writer;
+
 /// Output files staged under temporary names and renamed into place together by commit(); the
 /// destructor removes whatever was staged but not committed, so a failure leaves nothing behind.
 class OutputTransaction {
@@ -121,6 +127,8 @@ public:
   /// O_NOFOLLOW under a random name (so a planted file or symlink is never followed or reused);
   /// the picture extension lets the renderer pick the format. Removed again unless committed.
   std::string stage(const std::string& option, const std::string& path);
+  /// Stages `path` and opens its temporary file for writing in pieces (streamed outputs).
+  Writer open(const std::string& option, const std::string& path);
   /// Writes JSON text (write_json_text) to the staged temporary file for `path`. Throws
   /// InputError(option, …).
   void write_json(const std::string& option, const std::string& path, const nlohmann::ordered_json& j);
@@ -135,9 +143,36 @@ private:
   std::vector<Staged> staged_;
 };
 
+/// A file being written in pieces through a buffer (a streamed output: simulate's frames, a VTU).
+/// Write errors throw InputError(option, "cannot write \"path\": reason"). close() flushes and
+/// closes; the destructor closes without throwing (the OutputTransaction removes the file).
+class Writer {
+public:
+  Writer(std::string option, std::string path, const std::string& temporary);
+  Writer(Writer&& other) noexcept;
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+  ~Writer();
+  void write(const char* data, std::size_t size);
+  void write(std::string_view text) { write(text.data(), text.size()); }
+  /// Flushes the buffer and closes the file (throws on a write or close error).
+  void close();
+
+private:
+  void flush();
+  std::string option_, path_;
+  int fd_ = -1;
+  std::vector<char> buffer_;
+  std::size_t used_ = 0;
+};
+
 /// Pretty-printed JSON with arrays of plain values on one line ("[0.5, 0.25]"), so positions stay
 /// one node per line; numbers at full (round-trip) precision; invalid UTF-8 replaced.
 std::string json_text(const nlohmann::ordered_json& j);
+
+/// json_text of a value nested `indent` spaces deep (no trailing newline), so a streamed document
+/// reads exactly as json_text of the whole would.
+std::string json_text_at(const nlohmann::ordered_json& j, int indent);
 
 /// Positions as [[x, y], …] (one pair per node).
 nlohmann::ordered_json positions_to_json(const Eigen::VectorXd& x);
@@ -179,16 +214,52 @@ std::string scene_label(const std::string& path);
 /// The picture options of `render` and of every --png: --range, --log, --rest, --axes, --scale-bar.
 struct PictureOptions {
   std::string range; ///< "LO,HI" or "pLO,pHI"; empty: automatic
+  std::string field; ///< --field NAME: the per-triangle field that colors the body; empty: energy_density
   bool log = false, rest = false, axes = false, scale_bar = false;
 };
 /// Parses them (InputError("--range", …)) into the render options every picture of this run uses.
 void set_picture_options(const PictureOptions& o);
-/// RenderOptions with the picture options set by set_picture_options.
-RenderOptions picture_render_options();
+/// RenderOptions with the picture options set by set_picture_options, coloring by the --field of
+/// the state (model, x).
+RenderOptions picture_render_options(const Model& model, const Eigen::VectorXd& x);
 
 /// Draws the scene at (x, u) into a file staged in `out` for `option`; render errors name `option`.
 void stage_picture(OutputTransaction& out, const std::string& option, const std::string& path, const Scene& scene,
                    const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& u, const std::string& title);
+
+// ---------------------------------------------------------------------------------------------
+// fields_io.cpp: cell fields in the result JSON and the VTU / PVD outputs
+
+/// The names --fields accepts: the scalar fields (softmanip/fields.hpp), "cauchy_stress" and "all".
+std::vector<std::string> json_field_names();
+/// Parses --fields "energy_density,J,von_mises" (comma list, no duplicates; "all" for every field)
+/// into field names in the order given. Throws InputError(option, …) with a did-you-mean.
+std::vector<std::string> parse_field_list(const std::string& option, const std::string& text);
+/// Throws InputError(option, …) unless `name` is a scalar field, with a did-you-mean.
+void check_scalar_field_name(const std::string& option, const std::string& name);
+/// {"energy_density": [per triangle], "cauchy_stress": [[9 numbers row-major] per triangle], …} of
+/// the requested names; non-finite values (inverted triangles) are null.
+nlohmann::ordered_json fields_to_json(const CellFields& fields, const std::vector<std::string>& names);
+
+/// Writes a VTK XML UnstructuredGrid of the state x to an open Writer: points (z = 0), point data
+/// displacement and rest_position, cell data energy_density, J, cauchy_stress (9 components),
+/// von_mises; raw binary appended data with UInt64 headers.
+void write_vtu(Writer& w, const Model& model, const Eigen::VectorXd& x, const CellFields& fields, double time = 0.0,
+               bool has_time = false);
+/// Stages `path` in `out` and writes the VTU of (model, x) there.
+void stage_vtu(OutputTransaction& out, const std::string& option, const std::string& path, const Model& model,
+               const Eigen::VectorXd& x);
+
+/// The frame files of `pvd_path` ("dir/run.pvd" → "dir/run_0000.vtu", …), `count` of them, numbered
+/// 0 … count−1 with at least 4 digits.
+std::vector<std::string> pvd_frame_paths(const std::string& pvd_path, std::size_t count);
+/// The --fields names for an output: empty without --fields; InputError("--fields", …) when the
+/// output is missing or not JSON (.vtu and .pvd always carry every field) or a name is unknown.
+std::vector<std::string> json_fields_for(const std::string& option, const std::string& output,
+                                         const std::string& fields);
+
+/// The text of a .pvd collection: one DataSet per (time, file name relative to the .pvd's folder).
+std::string pvd_text(const std::vector<std::pair<double, std::string>>& datasets);
 
 // ---------------------------------------------------------------------------------------------
 // commands.cpp
@@ -207,6 +278,7 @@ struct StaticsOptions {
   bool control_given = false;
   std::string output;
   std::string png;
+  std::string fields; ///< --fields: cell fields in the JSON result
   NewtonOptions newton;
   int load_steps = 1;
 };
@@ -222,6 +294,8 @@ struct SimulateOptions {
   std::string keyframes;     ///< --keyframes FILE.json: time-varying controls
   std::string output;
   std::string png;
+  std::string fields; ///< --fields: cell fields in every JSON frame
+  int every = 1;      ///< --every K: keep every K-th frame (the first and the last always)
   NewtonOptions newton;
 };
 int run_simulate(const SimulateOptions& o);
@@ -272,6 +346,7 @@ struct IkOptions {
   std::string output;
   std::string png;
   std::string plot;
+  std::string fields; ///< --fields: cell fields in the JSON result
   bool no_continuation = false; ///< --no-continuation: one solve at the given weight
   double max_stretch = 3.0;     ///< --max-stretch: warn when a triangle's principal stretch exceeds it
 };

@@ -16,6 +16,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <filesystem>
+#include <optional>
 #include <iomanip>
 #include <iostream>
 #include <random>
@@ -55,6 +57,15 @@ std::string scene_label(const std::string& path) { return path == "default" ? "d
 
 namespace {
 RenderOptions g_picture_options; // set once per run from the command line
+std::string g_picture_field;     // --field; empty or "energy_density": Ψ with the renderer's own rules
+bool g_picture_range_given = false;
+
+/// The color bar's heading and unit of a --field.
+std::pair<std::string, std::string> field_label(const std::string& name) {
+  if (name == "J") return {"area ratio J = det F", "[-]"};
+  if (name == "von_mises") return {"von Mises stress", "[force/length]"};
+  return {"stress " + name.substr(0, 5) + "_" + name.substr(6) + " (Cauchy)", "[force/length]"};
+}
 } // namespace
 
 void set_picture_options(const PictureOptions& o) {
@@ -64,13 +75,29 @@ void set_picture_options(const PictureOptions& o) {
   ro.draw_axes = o.axes;
   ro.draw_scale_bar = o.scale_bar;
   g_picture_options = ro;
+  if (!o.field.empty()) check_scalar_field_name("--field", o.field);
+  g_picture_field = o.field == "energy_density" ? std::string() : o.field;
+  g_picture_range_given = !o.range.empty() && o.range != "auto";
 }
 
-RenderOptions picture_render_options() { return g_picture_options; }
+RenderOptions picture_render_options(const Model& model, const Eigen::VectorXd& x) {
+  RenderOptions ro = g_picture_options;
+  if (g_picture_field.empty()) return ro;
+  ro.field = scalar_field(cell_fields(model, x), g_picture_field);
+  std::tie(ro.field_label, ro.field_unit) = field_label(g_picture_field);
+  // J sits near 1 and stress components take either sign: their automatic range is the 2nd to
+  // 98th percentile rather than Ψ's [0, 98th percentile]. von Mises is ≥ 0 like Ψ.
+  if (!g_picture_range_given && g_picture_field != "von_mises") {
+    ro.color_scale.mode = ColorScale::Mode::percentiles;
+    ro.color_scale.lo = 2.0;
+    ro.color_scale.hi = 98.0;
+  }
+  return ro;
+}
 
 void stage_picture(OutputTransaction& out, const std::string& option, const std::string& path, const Scene& scene,
                    const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& u, const std::string& title) {
-  RenderOptions ro = picture_render_options();
+  RenderOptions ro = picture_render_options(model, x);
   ro.title = title;
   const std::string temporary = out.stage(option, path);
   try {
@@ -159,7 +186,8 @@ int run_statics(const StaticsOptions& o) {
   if (o.load_steps < 1 || o.load_steps > 100000)
     throw InputError("--load-steps", "must be between 1 and 100000, got " + std::to_string(o.load_steps));
   check_statics_held(scene);
-  if (!o.output.empty()) validate_output_path("--output", o.output, OutputKind::json);
+  if (!o.output.empty()) validate_output_path("--output", o.output, OutputKind::state);
+  const std::vector<std::string> field_names = json_fields_for("--output", o.output, o.fields);
   if (!o.png.empty()) validate_output_path("--png", o.png, OutputKind::picture);
   require_distinct_outputs("--output", o.output, "--png", o.png);
 
@@ -180,10 +208,13 @@ int run_statics(const StaticsOptions& o) {
   OutputTransaction out;
   if (!o.png.empty())
     stage_picture(out, "--png", o.png, scene, model, x, u, "statics: E = " + format_number(report.energy, 8));
-  if (!o.output.empty()) {
+  if (!o.output.empty() && extension_of(o.output) == ".vtu") {
+    stage_vtu(out, "--output", o.output, model, x);
+  } else if (!o.output.empty()) {
     ordered_json j;
     j["positions"] = positions_to_json(x);
     j["control"] = vector_to_json(u);
+    if (!field_names.empty()) j["fields"] = fields_to_json(cell_fields(model, x), field_names);
     j["energy"] = report.energy;
     j["converged"] = report.converged;
     j["iterations"] = stepped.iterations;
@@ -240,19 +271,60 @@ int run_simulate(const SimulateOptions& o) {
   const NewtonSettings newton = newton_settings_from(o.newton);
   const auto control_at = [&](int k) { return keyframed ? interpolate_keyframes(keyframes, k * h) : u_constant; };
   const Eigen::VectorXd u = control_at(o.steps); // the control of the last frame
-  if (!o.output.empty()) validate_output_path("--output", o.output, OutputKind::json);
+  if (o.every < 1) throw InputError("--every", "must be at least 1, got " + std::to_string(o.every));
+  if (!o.output.empty()) validate_output_path("--output", o.output, OutputKind::frames);
   if (!o.png.empty()) validate_output_path("--png", o.png, OutputKind::picture);
   require_distinct_outputs("--output", o.output, "--png", o.png);
+  const std::vector<std::string> field_names = json_fields_for("--output", o.output, o.fields);
+  const std::string output_ext = o.output.empty() ? std::string() : extension_of(o.output);
+  const bool to_json = output_ext == ".json", to_pvd = output_ext == ".pvd", to_vtu = output_ext == ".vtu";
+
+  // Frames kept: k = 0, every, 2·every, … and always the last (k = steps).
+  const auto kept = [&](int k) { return k % o.every == 0 || k == o.steps; };
+  const std::size_t num_kept = static_cast<std::size_t>(o.steps / o.every + 1 + (o.steps % o.every != 0 ? 1 : 0));
+  std::vector<std::string> frame_paths;
+  if (to_pvd) {
+    frame_paths = pvd_frame_paths(o.output, num_kept);
+    for (const std::string& f : frame_paths) {
+      validate_output_path("--output", f, OutputKind::state);
+      require_distinct_outputs("--output", f, "--png", o.png);
+    }
+  }
 
   const Model model = build_model(scene);
   DynamicsState state = rest_state(model);
   StaticsWorkspace workspace(model);
-  ordered_json frames = ordered_json::array();
-  const bool keep_frames = !o.output.empty();
-  if (keep_frames) {
-    frames.push_back({{"time", 0.0}, {"positions", positions_to_json(state.x)}});
-    if (keyframed) frames.back()["control"] = vector_to_json(control_at(0));
+
+  // Frames are written as they are computed (memory stays flat however many steps): JSON into
+  // one staged file, PVD as one staged .vtu per frame. Everything is renamed into place by the
+  // commit at the end, the .pvd last; a failure removes every staged file.
+  OutputTransaction out;
+  std::optional<Writer> json_out;
+  std::vector<std::pair<double, std::string>> pvd_datasets;
+  std::size_t frames_written = 0;
+  const auto write_frame = [&](int k, const Eigen::VectorXd& uk) {
+    if (!kept(k)) return;
+    const double time = k * h;
+    if (to_json) {
+      ordered_json frame = {{"time", time}, {"positions", positions_to_json(state.x)}};
+      if (keyframed) frame["control"] = vector_to_json(uk);
+      if (!field_names.empty()) frame["fields"] = fields_to_json(cell_fields(model, state.x), field_names);
+      json_out->write(frames_written ? ",\n    " : "    ");
+      json_out->write(json_text_at(frame, 4));
+    } else if (to_pvd) {
+      const std::string& path = frame_paths[frames_written];
+      Writer w = out.open("--output", path);
+      write_vtu(w, model, state.x, cell_fields(model, state.x), time, true);
+      w.close();
+      pvd_datasets.emplace_back(time, std::filesystem::path(path).filename().string());
+    }
+    ++frames_written;
+  };
+  if (to_json) {
+    json_out.emplace(out.open("--output", o.output));
+    json_out->write("{\n  \"timestep\": " + json_text_at(ordered_json(h), 2) + ",\n  \"frames\": [\n");
   }
+  write_frame(0, control_at(0));
 
   int total_iterations = 0;
   int max_iterations = 0;
@@ -265,16 +337,13 @@ int run_simulate(const SimulateOptions& o) {
       try {
         require_converged("step " + std::to_string(k), report, state.x);
         if (!all_finite(state.v)) throw SolveError("step " + std::to_string(k), "non-finite velocities");
+        write_frame(k, uk);
       } catch (...) {
         progress.finish();
         throw;
       }
       total_iterations += report.iterations;
       max_iterations = std::max(max_iterations, report.iterations);
-      if (keep_frames) {
-        frames.push_back({{"time", k * h}, {"positions", positions_to_json(state.x)}});
-        if (keyframed) frames.back()["control"] = vector_to_json(uk);
-      }
       progress.update(k);
     }
   }
@@ -282,25 +351,34 @@ int run_simulate(const SimulateOptions& o) {
   const double kinetic = kinetic_energy(model, state.v);
   if (!std::isfinite(kinetic)) throw SolveError("simulate", "non-finite kinetic energy");
 
-  OutputTransaction out;
   if (!o.png.empty())
     stage_picture(out, "--png", o.png, scene, model, state.x, u,
                   "simulate: t = " + format_number(o.steps * h) + ", step " + std::to_string(o.steps));
-  if (!o.output.empty()) {
-    ordered_json j;
-    j["timestep"] = h;
-    j["frames"] = std::move(frames);
-    j["control"] = vector_to_json(u);
+  if (to_json) {
+    // The rest of the document, in the order json_text wrote it when frames were kept in memory.
+    ordered_json tail;
+    tail["control"] = vector_to_json(u);
+    if (o.every > 1) tail["every"] = o.every;
     if (keyframed) {
       ordered_json keys = ordered_json::array();
       for (const ControlKeyframe& f : keyframes)
         keys.push_back({{"time", f.time}, {"control", vector_to_json(f.control)}});
-      j["keyframes"] = std::move(keys);
+      tail["keyframes"] = std::move(keys);
     }
-    j["tolerance"] = newton.tolerance;
-    j["max_iterations"] = newton.max_iterations;
-    j["scene"] = scene_value(scene);
-    out.write_json("--output", o.output, j);
+    tail["tolerance"] = newton.tolerance;
+    tail["max_iterations"] = newton.max_iterations;
+    tail["scene"] = scene_value(scene);
+    json_out->write("\n  ]");
+    for (const auto& [key, value] : tail.items())
+      json_out->write(",\n  " + json_text_at(ordered_json(key), 2) + ": " + json_text_at(value, 2));
+    json_out->write("\n}\n");
+    json_out->close();
+  } else if (to_vtu) {
+    stage_vtu(out, "--output", o.output, model, state.x);
+  } else if (to_pvd) {
+    Writer w = out.open("--output", o.output); // staged last, so renamed last
+    w.write(pvd_text(pvd_datasets));
+    w.close();
   }
   out.commit();
 
@@ -316,7 +394,12 @@ int run_simulate(const SimulateOptions& o) {
             << "kinetic energy:    " << format_number(kinetic, 10) << " at the end\n"
             << "time:              " << std::fixed << std::setprecision(2) << ms << " ms\n"
             << std::defaultfloat;
-  if (!o.output.empty()) std::cout << "wrote:             " << o.output << "\n";
+  if (to_pvd)
+    std::cout << "wrote:             " << o.output << " (" << frames_written << " frames, "
+              << frame_paths.front() << " ... " << frame_paths.back() << ")\n";
+  else if (!o.output.empty())
+    std::cout << "wrote:             " << o.output << (to_json ? " (" + std::to_string(frames_written) + " frames)" : "")
+              << "\n";
   if (!o.png.empty()) std::cout << "wrote:             " << o.png << "\n";
   return exit_success;
 }
@@ -457,18 +540,26 @@ int run_check_derivatives(const CheckDerivativesOptions& o) {
 int run_render(const RenderCommandOptions& o) {
   if (o.output.empty()) throw InputError("--output", "required");
   note_input(o.input);
-  validate_output_path("--output", o.output, OutputKind::picture);
+  validate_output_path("--output", o.output, OutputKind::picture_or_vtu);
   if (o.width < 1 || o.width > 20000) throw InputError("--width", "must be between 1 and 20000");
   if (o.height < 1 || o.height > 20000) throw InputError("--height", "must be between 1 and 20000");
   const LoadedState loaded = load_scene_or_result(o.input);
   const Model model = build_model(loaded.scene);
   const Eigen::VectorXd x = loaded.x.size() ? loaded.x : model.rest;
 
-  RenderOptions ro = picture_render_options();
+  OutputTransaction out;
+  if (extension_of(o.output) == ".vtu") {
+    // The state the input holds (a scene at rest, a result, a simulation's last frame) as VTK.
+    stage_vtu(out, "--output", o.output, model, x);
+    out.commit();
+    std::cout << "converted " << loaded.kind << " " << (o.input == "default" ? "default scene" : o.input) << "\n"
+              << "wrote:   " << o.output << "\n";
+    return exit_success;
+  }
+  RenderOptions ro = picture_render_options(model, x);
   ro.width = o.width;
   ro.height = o.height;
   ro.title = o.title;
-  OutputTransaction out;
   const std::string temporary = out.stage("--output", o.output);
   try {
     render_scene(loaded.scene, model, x, loaded.u, temporary, ro);

@@ -277,7 +277,8 @@ int run_ik(const IkOptions& o) {
   scene.targets = targets_from(o.goal, scene);
   const IkSettings settings = ik_settings_from(o, scene);
   scene.ik = settings; // the embedded scene reproduces this run
-  if (!o.output.empty()) validate_output_path("--output", o.output, OutputKind::json);
+  if (!o.output.empty()) validate_output_path("--output", o.output, OutputKind::state);
+  const std::vector<std::string> field_names = json_fields_for("--output", o.output, o.fields);
   if (!o.png.empty()) validate_output_path("--png", o.png, OutputKind::picture);
   if (!o.plot.empty()) validate_output_path("--plot", o.plot, OutputKind::picture);
   require_distinct_outputs("--output", o.output, "--png", o.png);
@@ -320,12 +321,15 @@ int run_ik(const IkOptions& o) {
                   std::string("ik: ") + to_string(settings.method) + ", O = " + format_sci(result.objective) +
                       (result.reachable ? ", targets reached" : ", targets not reached"));
   if (!o.plot.empty()) stage_plot(out, o.plot, result, regularized, settings);
-  if (!o.output.empty()) {
+  if (!o.output.empty() && extension_of(o.output) == ".vtu") {
+    stage_vtu(out, "--output", o.output, model, result.x); // the equilibrium at the solution u
+  } else if (!o.output.empty()) {
     ordered_json history = ordered_json::array();
     for (const IkIteration& it : result.history) history.push_back(it.objective);
     ordered_json j;
     j["control"] = vector_to_json(result.u);
     j["positions"] = positions_to_json(result.x);
+    if (!field_names.empty()) j["fields"] = fields_to_json(cell_fields(model, result.x), field_names);
     j["objective"] = result.objective;
     j["max_feature_error"] = result.max_feature_error;
     j["iterations"] = result.iterations;

@@ -91,6 +91,63 @@ std::string OutputTransaction::stage(const std::string& option, const std::strin
   return temporary;
 }
 
+Writer OutputTransaction::open(const std::string& option, const std::string& path) {
+  return Writer(option, path, stage(option, path));
+}
+
+Writer::Writer(std::string option, std::string path, const std::string& temporary)
+    : option_(std::move(option)), path_(std::move(path)), buffer_(std::size_t(1) << 20) {
+  fd_ = ::open(temporary.c_str(), O_WRONLY | O_TRUNC | O_NOFOLLOW | O_CLOEXEC);
+  if (fd_ < 0) throw InputError(option_, "cannot write \"" + path_ + "\": " + std::strerror(errno));
+}
+
+Writer::Writer(Writer&& o) noexcept
+    : option_(std::move(o.option_)), path_(std::move(o.path_)), fd_(o.fd_), buffer_(std::move(o.buffer_)),
+      used_(o.used_) {
+  o.fd_ = -1;
+}
+
+Writer::~Writer() {
+  if (fd_ >= 0) ::close(fd_); // unfinished: the transaction removes the file
+}
+
+void Writer::write(const char* data, std::size_t size) {
+  if (fd_ < 0) throw InputError(option_, "cannot write \"" + path_ + "\": the file is closed");
+  if (used_ + size > buffer_.size()) flush();
+  if (size >= buffer_.size()) {
+    // Large blocks (a VTU's arrays) go straight to the file.
+    std::size_t done = 0;
+    while (done < size) {
+      const ssize_t n = ::write(fd_, data + done, size - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) throw InputError(option_, "cannot write \"" + path_ + "\": " + std::strerror(errno));
+      done += static_cast<std::size_t>(n);
+    }
+    return;
+  }
+  std::memcpy(buffer_.data() + used_, data, size);
+  used_ += size;
+}
+
+void Writer::flush() {
+  std::size_t done = 0;
+  while (done < used_) {
+    const ssize_t n = ::write(fd_, buffer_.data() + done, used_ - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) throw InputError(option_, "cannot write \"" + path_ + "\": " + std::strerror(errno));
+    done += static_cast<std::size_t>(n);
+  }
+  used_ = 0;
+}
+
+void Writer::close() {
+  if (fd_ < 0) return;
+  flush();
+  const int fd = fd_;
+  fd_ = -1;
+  if (::close(fd) != 0) throw InputError(option_, "cannot write \"" + path_ + "\": " + std::strerror(errno));
+}
+
 void OutputTransaction::write_json(const std::string& option, const std::string& path, const ordered_json& j) {
   const std::string temporary = stage(option, path);
   write_all(option, path, temporary, json_text(j));
@@ -151,6 +208,12 @@ void write_compact(std::ostream& out, const ordered_json& j, int indent) {
 }
 
 } // namespace
+
+std::string json_text_at(const ordered_json& j, int indent) {
+  std::ostringstream out;
+  write_compact(out, j, indent);
+  return out.str();
+}
 
 std::string json_text(const ordered_json& j) {
   std::ostringstream out;

@@ -24,6 +24,8 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <cstdio>
+#include <new>
 #include <exception>
 #include <functional>
 #include <iostream>
@@ -60,10 +62,13 @@ void add_goal_options(CLI::App* cmd, GoalOptions& goal, CLI::Option*& targets, C
 
 /// The picture options of `render` and of every --png (PictureOptions in cli.hpp).
 void add_picture_options(CLI::App* cmd, PictureOptions& p) {
+  cmd->add_option("--field", p.field,
+                  "color the triangles by this field: energy_density (default), J, von_mises, sigma_xx, sigma_yy, "
+                  "sigma_xy or sigma_zz (plane-strain Cauchy stress)");
   cmd->add_option("--range", p.range,
-                  "color range of the energy density: LO,HI (values) or pLO,pHI (percentiles, e.g. p2,p98); "
-                  "default: 0 to the 98th percentile");
-  cmd->add_flag("--log", p.log, "color by log10 of the energy density (default range: 2nd to 98th percentile)");
+                  "color range of the field: LO,HI (values) or pLO,pHI (percentiles, e.g. p2,p98); default: 0 to "
+                  "the 98th percentile (energy_density, von_mises), the 2nd to the 98th percentile (J, sigma_*)");
+  cmd->add_flag("--log", p.log, "color by log10 of the field (default range: 2nd to 98th percentile of the positive values)");
   cmd->add_flag("--rest", p.rest, "draw the rest shape's outline (dashed)");
   cmd->add_flag("--axes", p.axes, "draw a frame with world-coordinate ticks");
   cmd->add_flag("--scale-bar", p.scale_bar, "draw a scale bar of a round length");
@@ -82,6 +87,11 @@ void add_newton_options(CLI::App* cmd, NewtonOptions& newton) {
   cmd->add_option("--max-iterations", newton.max_iterations, "Newton iteration limit per solve (> 0)")
       ->capture_default_str();
 }
+
+constexpr const char* fields_help =
+    "add per-triangle fields to the JSON result under \"fields\": a comma list of energy_density, J, "
+    "cauchy_stress (9 numbers per triangle, row-major 3x3, plane strain), von_mises, sigma_xx, sigma_yy, sigma_xy, "
+    "sigma_zz, or all";
 
 /// Long options given in `args` that `cmd` does not know, each with a close known name:
 /// "--tolerence" -> "--tolerance".
@@ -104,7 +114,28 @@ std::string option_suggestion(const CLI::App* cmd, const std::vector<std::string
 
 } // namespace
 
+namespace {
+int run_cli(int argc, char** argv);
+} // namespace
+
 int main(int argc, char** argv) {
+  try {
+    return run_cli(argc, argv);
+  } catch (const std::bad_alloc& e) {
+    // Nothing here allocates: a second bad_alloc would terminate. The OutputTransaction of the
+    // command has already removed its staged files during unwinding.
+    std::fputs("softmanip: error: out of memory: ", stderr);
+    std::fputs(e.what(), stderr);
+    std::fputs(" (the run needs more memory than is available; a smaller mesh, fewer kept frames or a "
+               "higher memory limit may help)\n",
+               stderr);
+    return exit_internal_error;
+  }
+}
+
+namespace {
+
+int run_cli(int argc, char** argv) {
   softmanip::keep_freed_memory(); // repeated solves: no page faults for recurring buffers
   softmanip::use_application_solver_settings(1); // BLAS at 1 thread, CHOLMOD's regions serial (app_solver.hpp)
   CLI::App app{"softmanip: statics, dynamics, manipulation (inverse kinematics: move the handles, cables and "
@@ -124,8 +155,10 @@ int main(int argc, char** argv) {
   cmd_statics->add_option("scene", statics.scene, scene_help)->required();
   CLI::Option* statics_control = cmd_statics->add_option("--control", statics.control, control_help);
   cmd_statics->add_option("-o,--output", statics.output,
-                          "write the result JSON here (.json): positions, control, energy, converged, "
-                          "iterations, gradient_norm, force_scale, message and the scene");
+                          "write the result here: JSON (.json: positions, control, energy, converged, "
+                          "iterations, gradient_norm, force_scale, message and the scene) or VTK (.vtu: the mesh "
+                          "with displacement, energy density, J, Cauchy stress and von Mises, for ParaView)");
+  cmd_statics->add_option("--fields", statics.fields, fields_help);
   PictureOptions picture;
   cmd_statics->add_option("--png", statics.png, "draw the equilibrium here (.png, .svg or .pdf)");
   add_picture_options(cmd_statics, picture);
@@ -150,8 +183,15 @@ int main(int argc, char** argv) {
       cmd_simulate->add_option("--timestep", simulate.timestep, "step length h > 0; default: the scene's timestep");
   CLI::Option* simulate_control = cmd_simulate->add_option("--control", simulate.control, control_help);
   cmd_simulate->add_option("-o,--output", simulate.output,
-                           "write the frames JSON here (.json): timestep, frames [{time, positions}] with "
-                           "frame 0 the initial state, control and the scene");
+                           "write the frames here, streamed as they are computed: JSON (.json: timestep, frames "
+                           "[{time, positions}] with frame 0 the initial state, control and the scene), a ParaView "
+                           "time series (.pvd, plus NAME_0000.vtu, NAME_0001.vtu, ... beside it, one per kept frame) "
+                           "or the last frame alone (.vtu)");
+  cmd_simulate->add_option("--fields", simulate.fields, std::string(fields_help) + ", in every JSON frame");
+  cmd_simulate->add_option("--every", simulate.every,
+                           "keep every K-th frame (steps 0, K, 2K, ...; the last step is always kept) in the JSON "
+                           "or PVD output")
+      ->capture_default_str();
   cmd_simulate->add_option("--png", simulate.png, "draw the last frame here (.png, .svg or .pdf)");
   add_picture_options(cmd_simulate, picture);
   cmd_simulate->add_option("--keyframes", simulate.keyframes,
@@ -189,7 +229,9 @@ int main(int argc, char** argv) {
   cmd_render->add_option("input", render.input,
                          "scene JSON file, \"default\", or a result / frames JSON from statics / simulate")
       ->required();
-  cmd_render->add_option("-o,--output", render.output, "picture to write (.png, .svg or .pdf)")->required();
+  cmd_render->add_option("-o,--output", render.output,
+                         "picture to write (.png, .svg or .pdf), or the input's state as VTK (.vtu)")
+      ->required();
   cmd_render->add_option("--width", render.width, "width in pixels (PNG) or points (SVG)")->capture_default_str();
   cmd_render->add_option("--height", render.height, "height in pixels (PNG) or points (SVG)")
       ->capture_default_str();
@@ -219,7 +261,9 @@ int main(int argc, char** argv) {
   CLI::Option* ik_control = cmd_ik->add_option("--control", ik.control, "start controls; " + std::string(control_help));
   cmd_ik->add_option("-o,--output", ik.output,
                      "write the result JSON here (.json): control, positions, objective, converged, reachable, "
-                     "history, rigid_fit, ..., and the scene with the targets used (softmanip render reads it)");
+                     "history, rigid_fit, ..., and the scene with the targets used (softmanip render reads it); "
+                     "or the equilibrium at the solution as VTK (.vtu)");
+  cmd_ik->add_option("--fields", ik.fields, fields_help);
   cmd_ik->add_option("--png", ik.png, "draw the final equilibrium with features and targets here (.png, .svg or .pdf)");
   add_picture_options(cmd_ik, picture);
   cmd_ik->add_option("--plot", ik.plot, "plot the objective per iteration here (.png, .svg or .pdf, log scale)");
@@ -321,6 +365,8 @@ int main(int argc, char** argv) {
   } catch (const SolveError& e) {
     print_error(e.what());
     return exit_solve_failed;
+  } catch (const std::bad_alloc&) {
+    throw; // main reports it without allocating
   } catch (const std::exception& e) {
     print_error(std::string("internal error: ") + e.what());
     return exit_internal_error;
@@ -328,3 +374,5 @@ int main(int argc, char** argv) {
   print_error("command line: no subcommand");
   return exit_bad_input;
 }
+
+} // namespace

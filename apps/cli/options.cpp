@@ -183,10 +183,27 @@ void validate_output_path(const std::string& option, const std::string& path, Ou
   if (path.empty()) throw InputError(option, "empty output path");
   require_not_an_input(option, path);
   const std::string ext = extension_of(path);
-  if (kind == OutputKind::json && ext != ".json")
-    throw InputError(option, "unsupported extension \"" + ext + "\" of \"" + path + "\" (expected .json)");
-  if (kind == OutputKind::picture && ext != ".png" && ext != ".svg" && ext != ".pdf")
-    throw InputError(option, "unsupported extension \"" + ext + "\" of \"" + path + "\" (expected .png, .svg or .pdf)");
+  const bool picture = ext == ".png" || ext == ".svg" || ext == ".pdf";
+  const auto refuse = [&](const std::string& expected) {
+    return InputError(option, "unsupported extension \"" + ext + "\" of \"" + path + "\" (expected " + expected + ")");
+  };
+  switch (kind) {
+  case OutputKind::json:
+    if (ext != ".json") throw refuse(".json");
+    break;
+  case OutputKind::picture:
+    if (!picture) throw refuse(".png, .svg or .pdf");
+    break;
+  case OutputKind::state:
+    if (ext != ".json" && ext != ".vtu") throw refuse(".json or .vtu");
+    break;
+  case OutputKind::frames:
+    if (ext != ".json" && ext != ".vtu" && ext != ".pvd") throw refuse(".json, .vtu or .pvd");
+    break;
+  case OutputKind::picture_or_vtu:
+    if (!picture && ext != ".vtu") throw refuse(".png, .svg, .pdf or .vtu");
+    break;
+  }
 
   const fs::path p(path);
   std::error_code ec;
