@@ -80,6 +80,9 @@ struct RenderOptions {
   Eigen::VectorXd field;
   std::string field_label = "energy density \u03A8";
   std::string field_unit = "[energy/area]";
+  /// With `field`: values with |v| ≤ field_round_off count as 0 (all of them: "all 0"), as Ψ's
+  /// round-off does; e.g. 1e-9 max(μ, κ, 1) for a stress, so a body at rest shows no noise.
+  double field_round_off = 0.0;
   bool draw_edges = true;
   bool draw_pins = true;
   bool draw_handles = true;

@@ -1048,7 +1048,7 @@ void draw_scene(cairo_t* cr, const SceneContent& c, const RenderOptions& options
   const bool color_bar = c.psi.size() > 0;
   const EnergyColorRange range =
       !color_bar                 ? EnergyColorRange{}
-      : options.field.size() > 0 ? color_range(c.psi, options.color_scale, 0.0)
+      : options.field.size() > 0 ? color_range(c.psi, options.color_scale, options.field_round_off)
                                  : energy_color_range(c.psi, c.model->material, options.color_scale);
   const std::vector<LegendEntry> legend = options.draw_legend ? legend_entries(c, options) : std::vector<LegendEntry>{};
   select_font(cr, s.px(13.0));
@@ -1399,6 +1399,7 @@ EnergyColorRange color_range(const Eigen::VectorXd& psi, const ColorScale& scale
   EnergyColorRange r;
   r.log = scale.log;
   std::vector<double> finite, positive;
+  double max_abs = 0.0;
   for (double v : psi) {
     if (!std::isfinite(v)) {
       r.any_inverted = true;
@@ -1406,13 +1407,16 @@ EnergyColorRange color_range(const Eigen::VectorXd& psi, const ColorScale& scale
     }
     finite.push_back(v);
     r.max = std::max(r.max, v);
+    max_abs = std::max(max_abs, std::abs(v));
   }
   noise = std::max(noise, 0.0);
   for (double v : finite)
     if (v > noise) positive.push_back(v);
   std::sort(finite.begin(), finite.end());
   std::sort(positive.begin(), positive.end());
-  r.at_rest = r.max <= noise;
+  // "At rest" means every value is round-off in size: a field of negative values (a compressive
+  // stress) is not at rest, though its maximum is ≤ 0.
+  r.at_rest = max_abs <= noise;
 
   if (scale.mode == ColorScale::Mode::values) {
     r.lo = scale.lo;
@@ -1441,8 +1445,9 @@ EnergyColorRange color_range(const Eigen::VectorXd& psi, const ColorScale& scale
   }
   if (!(r.hi > r.lo)) r.hi = r.lo + std::max({noise, std::abs(r.lo) * 1e-6, std::numeric_limits<double>::min()});
   for (double v : finite) {
-    r.clipped_high = r.clipped_high || v > r.hi * (1.0 + 1e-12);
-    r.clipped_low = r.clipped_low || v < r.lo * (1.0 - 1e-12) - (r.log ? 0.0 : noise);
+    // Relative slack by |hi|, |lo|: the ends of a signed field's range may be negative.
+    r.clipped_high = r.clipped_high || v > r.hi + 1e-12 * std::abs(r.hi);
+    r.clipped_low = r.clipped_low || v < r.lo - 1e-12 * std::abs(r.lo) - (r.log ? 0.0 : noise);
   }
   if (r.at_rest) r.clipped_high = r.clipped_low = false;
   return r;

@@ -1186,3 +1186,206 @@ TEST_F(Cli, TextAfterANulByteIsRejected) {
   EXPECT_NE(r.err.find("NUL byte"), std::string::npos) << r.err;
   EXPECT_FALSE(exists("result.json"));
 }
+
+// ---------------------------------------------------------------------------------------------
+// VTU / PVD outputs, cell fields, streamed frames, out of memory
+// (tests/cli/test_vtk_readers.py reads the files back with meshio and VTK itself)
+
+namespace {
+/// The XML head of a VTU file (everything before the raw appended bytes).
+std::string vtu_head(const std::string& bytes) { return bytes.substr(0, bytes.find("<AppendedData")); }
+} // namespace
+
+TEST_F(Cli, StaticsWritesABinaryAppendedVtu) {
+  const Outcome r = run("statics default --output state.vtu");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_EQ(files_except().size(), 1u); // no temporary left
+  const std::string bytes = slurp(dir_ / "state.vtu");
+  const std::string head = vtu_head(bytes);
+  EXPECT_NE(head.find("type=\"UnstructuredGrid\""), std::string::npos) << head;
+  EXPECT_NE(head.find("header_type=\"UInt64\""), std::string::npos) << head;
+  EXPECT_NE(head.find("NumberOfPoints=\"90\" NumberOfCells=\"116\""), std::string::npos) << head;
+  for (const char* name : {"displacement", "rest_position", "energy_density", "\"J\"", "cauchy_stress", "von_mises"})
+    EXPECT_NE(head.find(name), std::string::npos) << name;
+  EXPECT_EQ(head.find("format=\"ascii\""), std::string::npos) << head;
+  EXPECT_NE(bytes.find("<AppendedData encoding=\"raw\">"), std::string::npos);
+  // 90 points × (3 arrays of 3 doubles) + 116 cells × (11 doubles + 4 int64 + 1 byte) + 10 headers.
+  const std::size_t payload = 90 * 9 * 8 + 116 * (11 * 8 + 4 * 8 + 1) + 10 * 8;
+  EXPECT_GT(bytes.size(), payload);
+  EXPECT_LT(bytes.size(), payload + 4000);
+}
+
+TEST_F(Cli, VtuFromIkRenderAndSimulateAndRefusedWhereNoState) {
+  Outcome r = run("ik default --targets 0.5,0.75,0.5,0.25 --regularize --output ik.vtu");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(vtu_head(slurp(dir_ / "ik.vtu")).find("cauchy_stress"), std::string::npos);
+  ASSERT_EQ(run("statics default --output result.json").status, 0);
+  r = run("render result.json --output result.vtu");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  r = run("simulate default --steps 3 --output last.vtu");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_TRUE(exists("last.vtu"));
+  // Outputs that hold no state, and extensions outside each command's list.
+  r = run("ik default --plot plot.vtu");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("--plot: unsupported extension \".vtu\""), std::string::npos) << r.err;
+  r = run("statics default --png p.vtu");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  r = run("statics default --output run.pvd");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("(expected .json or .vtu)"), std::string::npos) << r.err;
+  r = run("check-derivatives default --output x.vtu");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_FALSE(exists("p.vtu") || exists("run.pvd") || exists("x.vtu") || exists("plot.vtu"));
+}
+
+TEST_F(Cli, FieldsInTheJsonResult) {
+  ASSERT_EQ(run("statics default --output plain.json").status, 0);
+  EXPECT_FALSE(read_json("plain.json").contains("fields"));
+  const Outcome ok = run("statics default --output result.json --fields energy_density,J,von_mises,cauchy_stress");
+  ASSERT_EQ(ok.status, 0) << describe(ok);
+  const json f = read_json("result.json").at("fields");
+  EXPECT_EQ(f.size(), 4u);
+  // In the order asked (nlohmann::json sorts keys, so look at the text).
+  const std::string text = slurp(dir_ / "result.json");
+  const std::size_t at = text.find("\"fields\"");
+  EXPECT_LT(text.find("\"energy_density\"", at), text.find("\"J\"", at));
+  EXPECT_LT(text.find("\"J\"", at), text.find("\"von_mises\"", at));
+  EXPECT_LT(text.find("\"von_mises\"", at), text.find("\"cauchy_stress\"", at));
+  ASSERT_EQ(f.at("J").size(), 116u);
+  ASSERT_EQ(f.at("cauchy_stress").size(), 116u);
+  for (std::size_t t = 0; t < 116; ++t) {
+    const double J = f.at("J")[t].get<double>();
+    EXPECT_GT(J, 0.9);
+    EXPECT_LT(J, 1.1);
+    const json& s = f.at("cauchy_stress")[t];
+    ASSERT_EQ(s.size(), 9u);
+    EXPECT_EQ(s[1].get<double>(), s[3].get<double>()); // σ_xy = σ_yx
+    EXPECT_EQ(s[2].get<double>(), 0.0);                // plane strain: no σ_xz
+    EXPECT_GE(f.at("von_mises")[t].get<double>(), 0.0);
+    EXPECT_GE(f.at("energy_density")[t].get<double>(), 0.0);
+  }
+  // Under gravity the bar is strained: some energy density is positive.
+  double max_psi = 0.0;
+  for (const json& v : f.at("energy_density")) max_psi = std::max(max_psi, v.get<double>());
+  EXPECT_GT(max_psi, 0.0);
+  ASSERT_EQ(run("statics default --output all.json --fields all").status, 0);
+  EXPECT_EQ(read_json("all.json").at("fields").size(), 8u);
+}
+
+TEST_F(Cli, FieldOptionErrorsAreStatus2WithASuggestion) {
+  struct Case {
+    std::string args, message;
+  };
+  const Case cases[] = {
+      {"statics default --output r.json --fields J,von_mises,enrgy_density",
+       "--fields: unknown field \"enrgy_density\"; did you mean 'energy_density'?"},
+      {"statics default --output r.json --fields J,,von_mises", "--fields: item 2 is empty"},
+      {"statics default --output r.json --fields J,J", "--fields: field \"J\" is listed twice"},
+      {"statics default --output r.json --fields all,J", "--fields: \"all\" already lists every field"},
+      {"statics default --fields J", "--fields: needs a JSON --output"},
+      {"statics default --output r.vtu --fields J", "--fields: applies to JSON output; a .vtu --output"},
+      {"simulate default --steps 2 --output r.pvd --fields J", "--fields: applies to JSON output; a .pvd"},
+      {"ik default --output r.json --fields sigma", "--fields: unknown field \"sigma\""},
+      {"statics default --png p.png --field von_mses", "--field: unknown field \"von_mses\"; did you mean 'von_mises'?"},
+      {"render default --output p.png --field cauchy_stress", "--field: unknown field \"cauchy_stress\""},
+      {"simulate default --steps 2 --every 0 --output f.json", "--every: must be at least 1, got 0"},
+  };
+  for (const Case& c : cases) {
+    const Outcome r = run(c.args);
+    EXPECT_EQ(r.status, 2) << c.args << "\n" << describe(r);
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.args << "\n" << r.err;
+    EXPECT_TRUE(files_except().empty()) << c.args;
+  }
+}
+
+TEST_F(Cli, PicturesColoredByAField) {
+  write("scene.json", R"({"loads": [{"node": 89, "force": [0, -20]}]})");
+  for (const char* args : {"--field J", "--field von_mises --range p2,p98", "--field sigma_xx", "--field J --log",
+                           "--field sigma_yy --range=-50,50"}) {
+    const Outcome r = run(std::string("statics scene.json --png f.png ") + args);
+    ASSERT_EQ(r.status, 0) << args << "\n" << describe(r);
+    EXPECT_TRUE(is_png("f.png")) << args;
+  }
+  ASSERT_EQ(run("statics scene.json --output r.json").status, 0);
+  const Outcome r = run("render r.json --output r.svg --field von_mises");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(slurp(dir_ / "r.svg").find("<svg"), std::string::npos);
+}
+
+TEST_F(Cli, SimulatePvdWritesOneVtuPerKeptFrameAndTheCollectionLast) {
+  const Outcome r = run("simulate default --steps 10 --every 4 --output run.pvd");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  // Steps 0, 4, 8 and the last, 10.
+  std::vector<std::string> files = files_except();
+  std::sort(files.begin(), files.end());
+  EXPECT_EQ(files, (std::vector<std::string>{"run.pvd", "run_0000.vtu", "run_0001.vtu", "run_0002.vtu", "run_0003.vtu"}));
+  const std::string pvd = slurp(dir_ / "run.pvd");
+  std::vector<double> times;
+  for (std::size_t at = pvd.find("timestep=\""); at != std::string::npos; at = pvd.find("timestep=\"", at + 1))
+    times.push_back(std::stod(pvd.substr(at + 10)));
+  ASSERT_EQ(times.size(), 4u) << pvd;
+  EXPECT_DOUBLE_EQ(times[0], 0.0);
+  EXPECT_NEAR(times[1], 0.04, 1e-15);
+  EXPECT_NEAR(times[2], 0.08, 1e-15);
+  EXPECT_NEAR(times[3], 0.10, 1e-15);
+  EXPECT_LT(pvd.find("run_0000.vtu"), pvd.find("run_0003.vtu"));
+  // The JSON frames follow the same stride.
+  ASSERT_EQ(run("simulate default --steps 10 --every 4 --output frames.json").status, 0);
+  const json j = read_json("frames.json");
+  ASSERT_EQ(j.at("frames").size(), 4u);
+  EXPECT_NEAR(j.at("frames")[3].at("time").get<double>(), 0.10, 1e-15);
+  EXPECT_EQ(j.at("every"), 4);
+  // Every kept frame's positions equal the unstrided run's at the same time.
+  ASSERT_EQ(run("simulate default --steps 10 --output all.json").status, 0);
+  const json all = read_json("all.json");
+  ASSERT_EQ(all.at("frames").size(), 11u);
+  EXPECT_EQ(j.at("frames")[2].at("positions"), all.at("frames")[8].at("positions"));
+  EXPECT_EQ(j.at("frames")[3].at("positions"), all.at("frames")[10].at("positions"));
+  EXPECT_FALSE(all.contains("every"));
+}
+
+TEST_F(Cli, SimulateFailingMidRunLeavesNoFrameFiles) {
+  // The left handle jumps 50 units at t = 0.05: step 5 fails after frames 0…4 were staged.
+  write("jump.json", R"([{"time": 0, "control": [0, 0, 0, 0, 0, 0]}, {"time": 0.04, "control": [0, 0, 0, 0, 0, 0]},
+                         {"time": 0.05, "control": [-50, 0, 0, 0, 0, 0]}])");
+  for (const char* output : {"run.pvd", "frames.json"}) {
+    const Outcome r = run(std::string("simulate default --steps 8 --keyframes jump.json --max-iterations 5 --output ") +
+                          output + " --png last.png");
+    EXPECT_EQ(r.status, 3) << describe(r);
+    EXPECT_NE(r.err.find("step 5:"), std::string::npos) << r.err;
+    EXPECT_EQ(files_except("jump.json"), std::vector<std::string>{}) << output;
+  }
+}
+
+TEST_F(Cli, SimulateStreamsItsFramesUnderAMemoryLimit) {
+  // 3000 nodes: each frame kept in memory as JSON took about 0.5 MB, so 800 frames overran a
+  // 400 MB address space (exit 4) before frames were streamed. Now memory stays flat.
+  write("bar.json", R"({"mesh": {"bar": {"columns": 300, "rows": 10}}})");
+  const std::string command = "cd '" + dir_.string() + "' && ulimit -v 400000 && timeout 300 '" SOFTMANIP_CLI
+                              "' simulate bar.json --steps 800 --output frames.json >stdout.txt 2>stderr.txt";
+  const int raw = std::system(command.c_str());
+  const std::string err = slurp(dir_ / "stderr.txt");
+  ASSERT_TRUE(WIFEXITED(raw)) << err;
+  ASSERT_EQ(WEXITSTATUS(raw), 0) << err;
+  const json j = read_json("frames.json");
+  ASSERT_EQ(j.at("frames").size(), 801u);
+  expect_positions(j.at("frames")[800].at("positions"), 3000);
+}
+
+TEST_F(Cli, OutOfMemoryIsStatus4AndWritesNothing) {
+  // 10⁷ nodes: the model alone needs gigabytes.
+  write("huge.json", R"({"mesh": {"bar": {"columns": 5000, "rows": 2000}}})");
+  for (const char* args : {"statics huge.json --output result.json --png p.png", "simulate huge.json --steps 2 --output run.pvd"}) {
+    const std::string command = "cd '" + dir_.string() + "' && ulimit -v 400000 && timeout 120 '" SOFTMANIP_CLI "' " +
+                                args + " >stdout.txt 2>stderr.txt";
+    const int raw = std::system(command.c_str());
+    const std::string err = slurp(dir_ / "stderr.txt");
+    ASSERT_TRUE(WIFEXITED(raw)) << args << "\n" << err;
+    EXPECT_EQ(WEXITSTATUS(raw), 4) << args << "\n" << err;
+    EXPECT_EQ(err.rfind("softmanip: error: out of memory: ", 0), 0u) << args << "\n" << err;
+    fs::remove(dir_ / "stdout.txt");
+    fs::remove(dir_ / "stderr.txt");
+    EXPECT_EQ(files_except("huge.json"), std::vector<std::string>{}) << args;
+  }
+}
