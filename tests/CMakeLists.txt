@@ -24,6 +24,12 @@ if(TARGET softmanip_cli)
   target_compile_definitions(test_cli PRIVATE SOFTMANIP_CLI="$<TARGET_FILE:softmanip_cli>"
                                               SOFTMANIP_TEST_VERSION="${PROJECT_VERSION}")
   add_dependencies(test_cli softmanip_cli)
+  # The VTU / PVD outputs read back by meshio and VTK (Debian's python3-meshio, python3-vtk9,
+  # python3-pytest; the system interpreter, which has them).
+  add_test(NAME cli_vtk_readers
+    COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_vtk_readers.py)
+  set_tests_properties(cli_vtk_readers PROPERTIES LABELS cli TIMEOUT 300
+    ENVIRONMENT "SOFTMANIP_CLI=$<TARGET_FILE:softmanip_cli>")
 endif()
 softmanip_test(test_ik ik/test_ik.cpp)
 softmanip_test(test_actuators actuators/test_actuators.cpp)
