@@ -9,7 +9,7 @@
 ///   2  bad input: scene errors (InputError), bad options, command-line parse errors,
 ///      unsupported output extensions, unwritable output paths
 ///   3  a solve failed (statics not converged, a dynamics step failed, a non-finite result)
-///   4  internal error (an unexpected exception: a bug in softmanip)
+///   4  out of memory ("out of memory: …"), or an internal error (an unexpected exception: a bug)
 /// On status 2, 3 or 4 no output file is written: inputs and output paths are validated before
 /// solving, and every output is staged in a temporary file and renamed into place only at the end.
 
@@ -112,6 +112,7 @@ std::string extension_of(const std::string& path);
 // json_io.cpp
 
 class Writer;
+struct TrackedTemporary; // json_io.cpp
 
 /// Output files staged under temporary names and renamed into place together by commit(); the
 /// destructor removes whatever was staged but not committed, so a failure leaves nothing behind.
@@ -139,9 +140,15 @@ public:
 private:
   struct Staged {
     std::string option, path, temporary;
+    TrackedTemporary* tracked = nullptr; ///< its entry for remove_temporaries_on_interrupt
   };
   std::vector<Staged> staged_;
 };
+
+/// Installs SIGINT, SIGTERM and SIGHUP handlers that remove every staged, uncommitted temporary
+/// file and then end the process by the same signal (a long simulate streams its frames into
+/// temporaries; Ctrl-C must not leave them behind). Called once by main; the CLI's only handlers.
+void remove_temporaries_on_interrupt();
 
 /// A file being written in pieces through a buffer (a streamed output: simulate's frames, a VTU).
 /// Write errors throw InputError(option, "cannot write \"path\": reason"). close() flushes and

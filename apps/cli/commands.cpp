@@ -288,10 +288,7 @@ int run_simulate(const SimulateOptions& o) {
   std::vector<std::string> frame_paths;
   if (to_pvd) {
     frame_paths = pvd_frame_paths(o.output, num_kept);
-    for (const std::string& f : frame_paths) {
-      validate_output_path("--output", f, OutputKind::state);
-      require_distinct_outputs("--output", f, "--png", o.png);
-    }
+    for (const std::string& f : frame_paths) validate_output_path("--output", f, OutputKind::state);
   }
 
   const Model model = build_model(scene);

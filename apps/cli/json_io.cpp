@@ -4,6 +4,8 @@
 #include "cli.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <csignal>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -23,8 +25,51 @@ using nlohmann::ordered_json;
 // ---------------------------------------------------------------------------------------------
 // Staged output files
 
+// Every staged temporary is also on a list that a signal handler can walk: nodes are built fully
+// before they are published by one atomic store of the head, never freed (a few dozen bytes per
+// staged file, for the life of the process) and only flagged dead, so the handler never sees a
+// half-made node or a freed one, and it calls nothing but unlink (async-signal-safe).
+struct TrackedTemporary {
+  char* path;
+  std::atomic<bool> live;
+  TrackedTemporary* next;
+};
+
+namespace {
+std::atomic<TrackedTemporary*> g_temporaries{nullptr};
+
+TrackedTemporary* track_temporary(const std::string& path) {
+  char* copy = new char[path.size() + 1];
+  std::memcpy(copy, path.c_str(), path.size() + 1);
+  auto* node = new TrackedTemporary{copy, {true}, g_temporaries.load()};
+  g_temporaries.store(node);
+  return node;
+}
+
+void untrack(TrackedTemporary* node) {
+  if (node) node->live.store(false);
+}
+
+extern "C" void remove_temporaries_and_reraise(int sig) {
+  for (TrackedTemporary* t = g_temporaries.load(); t; t = t->next)
+    if (t->live.load()) ::unlink(t->path);
+  ::signal(sig, SIG_DFL);
+  ::raise(sig);
+}
+} // namespace
+
+void remove_temporaries_on_interrupt() {
+  struct sigaction action {};
+  action.sa_handler = remove_temporaries_and_reraise;
+  sigemptyset(&action.sa_mask);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) ::sigaction(sig, &action, nullptr);
+}
+
 OutputTransaction::~OutputTransaction() {
-  for (const Staged& s : staged_) std::remove(s.temporary.c_str());
+  for (const Staged& s : staged_) {
+    untrack(s.tracked);
+    std::remove(s.temporary.c_str());
+  }
 }
 
 namespace {
@@ -87,7 +132,7 @@ void sync_file(const std::string& option, const std::string& path, const std::st
 std::string OutputTransaction::stage(const std::string& option, const std::string& path) {
   require_not_an_input(option, path);
   std::string temporary = create_temporary(option, path);
-  staged_.push_back({option, path, temporary});
+  staged_.push_back({option, path, temporary, track_temporary(temporary)});
   return temporary;
 }
 
@@ -157,6 +202,7 @@ void OutputTransaction::commit() {
   for (const Staged& s : staged_) sync_file(s.option, s.path, s.temporary);
   for (std::size_t i = 0; i < staged_.size(); ++i) {
     const Staged& s = staged_[i];
+    untrack(s.tracked); // renamed or removed below: either way no longer ours to clean up
     if (std::rename(s.temporary.c_str(), s.path.c_str()) != 0) {
       const std::string reason = std::strerror(errno);
       // Undo the renames already done so that a failure leaves nothing behind.

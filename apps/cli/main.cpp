@@ -1,18 +1,20 @@
 // softmanip: the command-line front end of the softmanip library.
 //
 //   softmanip statics SCENE [--control u1,u2,…] [--load-steps N] [--tolerance T] [--max-iterations N]
-//                           [--output result.json] [--png picture.png]
+//                           [--output result.json|state.vtu] [--fields a,b,…] [--png picture.png] [--field NAME]
 //   softmanip simulate SCENE --steps N [--timestep h] [--control … | --keyframes keys.json]
-//                            [--tolerance T] [--max-iterations N] [--output frames.json] [--png last.png]
+//                            [--tolerance T] [--max-iterations N] [--every K] [--fields a,b,…]
+//                            [--output frames.json|run.pvd|last.vtu] [--png last.png]
 //   softmanip check-derivatives SCENE [--control …] [--json]
-//   softmanip render SCENE|RESULT --output picture.png|.svg|.pdf [--range LO,HI|pLO,pHI] [--log] [--rest] [--axes] [--scale-bar]
+//   softmanip render SCENE|RESULT --output picture.png|.svg|.pdf|state.vtu [--field NAME] [--range LO,HI|pLO,pHI]
+//                                 [--log] [--rest] [--axes] [--scale-bar]
 //   softmanip ik SCENE [--targets x1,y1,…] [--method …] [--gradient …] [--regularize [W]]
 //                      [--no-continuation] [--max-stretch S] [--output …]
 //   softmanip check-gradient SCENE [--control …] [--targets …] [--regularize [W]] [--json]
 //
 // Exit statuses: 0 success; 1 a check failed; 2 bad input (scene errors, bad options, command-line
 // parse errors, unsupported output extension, unwritable output path); 3 a solve failed;
-// 4 internal error. On 2, 3 and 4 nothing is written (see cli.hpp).
+// 4 out of memory or internal error. On 2, 3 and 4 nothing is written (see cli.hpp).
 
 #include "cli.hpp"
 
@@ -136,6 +138,7 @@ int main(int argc, char** argv) {
 namespace {
 
 int run_cli(int argc, char** argv) {
+  remove_temporaries_on_interrupt(); // Ctrl-C during a streamed simulate leaves no temporary behind
   softmanip::keep_freed_memory(); // repeated solves: no page faults for recurring buffers
   softmanip::use_application_solver_settings(1); // BLAS at 1 thread, CHOLMOD's regions serial (app_solver.hpp)
   CLI::App app{"softmanip: statics, dynamics, manipulation (inverse kinematics: move the handles, cables and "

@@ -24,7 +24,7 @@ const char* const exit_status_help =
     "  2  bad input: scene error, bad option, unsupported output extension, unwritable output path\n"
     "  3  a solve failed (statics did not converge, a dynamics step failed, non-finite result)\n"
     "     (ik: unreachable targets and the iteration limit are not failures; they exit 0)\n"
-    "  4  internal error (a bug in softmanip)\n"
+    "  4  out of memory, or an internal error (a bug in softmanip)\n"
     "On a status other than 0 and 1 no output file is written.\n"
     "Errors are reported on stderr as \"softmanip: error: <where>: <problem>\", where <where> is a\n"
     "JSON path in the scene (\"/handles/1/box\") or a command-line option (\"--control\").";

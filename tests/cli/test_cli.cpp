@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -1387,5 +1388,21 @@ TEST_F(Cli, OutOfMemoryIsStatus4AndWritesNothing) {
     fs::remove(dir_ / "stdout.txt");
     fs::remove(dir_ / "stderr.txt");
     EXPECT_EQ(files_except("huge.json"), std::vector<std::string>{}) << args;
+  }
+}
+
+TEST_F(Cli, InterruptedSimulateLeavesNoTemporary) {
+  // Frames stream into temporaries during the run; SIGINT and SIGTERM remove them before the
+  // process ends by the signal.
+  for (const char* spec : {"INT frames.json", "TERM run.pvd"}) {
+    const std::string sig(spec, std::string(spec).find(' '));
+    const std::string output = std::string(spec).substr(sig.size() + 1);
+    const std::string command = "cd '" + dir_.string() + "' && ('" SOFTMANIP_CLI "' simulate default --steps 10000000 "
+                                "--every 7 --output " + output + " >/dev/null 2>&1 & p=$!; sleep 1; kill -" + sig +
+                                " $p; wait $p; echo $? > status.txt)";
+    ASSERT_EQ(std::system(command.c_str()), 0);
+    const int status = std::stoi(slurp(dir_ / "status.txt"));
+    EXPECT_EQ(status, 128 + (sig == "INT" ? SIGINT : SIGTERM)) << spec;
+    EXPECT_EQ(files_except("status.txt"), std::vector<std::string>{}) << spec;
   }
 }
