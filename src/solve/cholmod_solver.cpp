@@ -19,6 +19,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#include <new>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -51,6 +52,15 @@ std::atomic<int> g_blas_threads{0}; // the last count set_blas_threads applied; 
 } // namespace
 
 namespace softmanip {
+
+namespace {
+/// A failed CHOLMOD call: std::bad_alloc when it ran out of memory (so callers see the usual C++
+/// signal for it), else a runtime_error naming the step and the status.
+[[noreturn]] void throw_cholmod_failure(const char* step, int status) {
+  if (status == CHOLMOD_OUT_OF_MEMORY) throw std::bad_alloc();
+  throw std::runtime_error(std::string("CHOLMOD ") + step + " failed (status " + std::to_string(status) + ")");
+}
+} // namespace
 
 namespace {
 /// Matrices from this many columns get the bisection ordering tried (ordering.hpp). Below, the
@@ -203,7 +213,7 @@ struct SparseCholesky::Impl {
                         : mode == Mode::simplicial ? CHOLMOD_SIMPLICIAL
                                                    : CHOLMOD_AUTO;
     cholmod_factor* first = cholmod_analyze_p(&s, part.empty() ? nullptr : bisection_perm.data(), nullptr, 0, &common);
-    if (!first) throw std::runtime_error("CHOLMOD analysis failed (status " + std::to_string(common.status) + ")");
+    if (!first) throw_cholmod_failure("analysis", common.status);
     const bool bisected = !part.empty() && common.selected == 0;
     const bool super = first->is_super;
     perm.assign(static_cast<const int*>(first->Perm), static_cast<const int*>(first->Perm) + n);
@@ -225,7 +235,7 @@ struct SparseCholesky::Impl {
     common.postorder = 0; // P is already postordered
     common.supernodal = CHOLMOD_SUPERNODAL;
     factor = cholmod_analyze(permuted, &common);
-    if (!factor) throw std::runtime_error("CHOLMOD analysis failed (status " + std::to_string(common.status) + ")");
+    if (!factor) throw_cholmod_failure("analysis", common.status);
     lnz = common.lnz;
     flops = common.fl;
     if (factor->ordering != CHOLMOD_NATURAL)
@@ -344,6 +354,8 @@ struct SparseCholesky::Impl {
                                   static_cast<const double*>(permuted->x), beta);
     double shift_pair[2] = {beta, 0.0};
     const int status_ok = cholmod_factorize_p(permuted, shift_pair, nullptr, 0, factor, &common);
+    // Out of memory is not an indefinite matrix: report it as what it is, not as a failed shift.
+    if (common.status == CHOLMOD_OUT_OF_MEMORY) throw std::bad_alloc();
     own_supernodal = supernodal_factor_unsupported(*factor) == nullptr;
     return status_ok && common.status == CHOLMOD_OK && factor->minor == factor->n;
   }
@@ -408,7 +420,7 @@ struct SparseCholesky::Impl {
     for (Eigen::Index k = 0; k < cols; ++k)
       for (Eigen::Index i = 0; i < rows; ++i) pb[k * rows + i] = in[k * rows + perm[i]];
     if (!cholmod_solve2(CHOLMOD_A, factor, w.rhs, nullptr, &w.X, nullptr, &w.Y, &w.E, &c))
-      throw std::runtime_error("CHOLMOD solve failed (status " + std::to_string(common.status) + ")");
+      throw_cholmod_failure("solve", common.status);
     const double* px = static_cast<const double*>(w.X->x);
     for (Eigen::Index k = 0; k < cols; ++k)
       for (Eigen::Index i = 0; i < rows; ++i) out[k * rows + perm[i]] = px[k * rows + i];

@@ -668,3 +668,20 @@ TEST_F(RenderTest, RestOverlayAxesAndScaleBar) {
   EXPECT_GT(best_b, b.height / 2);
   EXPECT_LT(best_a, b.height / 4);
 }
+
+TEST(ColorRange, ASignedFieldOfNegativeValuesIsNotAtRest) {
+  // A compressive stress: every value < 0. Its maximum is ≤ 0, but it is not round-off.
+  Eigen::VectorXd sigma(5);
+  sigma << -40.0, -30.0, -20.0, -10.0, -5.0;
+  const EnergyColorRange r = color_range(sigma, parse_color_range("p0,p100"), 1e-6);
+  EXPECT_FALSE(r.at_rest);
+  EXPECT_DOUBLE_EQ(r.lo, -40.0);
+  EXPECT_DOUBLE_EQ(r.hi, -5.0);
+  EXPECT_FALSE(r.clipped_low); // the ends themselves are inside the range
+  EXPECT_FALSE(r.clipped_high);
+  EXPECT_NEAR(r.fraction(-22.5), 0.5, 1e-12);
+  // Values within the round-off of zero on both sides are at rest.
+  Eigen::VectorXd noise(3);
+  noise << -1e-8, 2e-8, 0.0;
+  EXPECT_TRUE(color_range(noise, parse_color_range("p2,p98"), 1e-6).at_rest);
+}
