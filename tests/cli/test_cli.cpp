@@ -1406,3 +1406,19 @@ TEST_F(Cli, InterruptedSimulateLeavesNoTemporary) {
     EXPECT_EQ(files_except("status.txt"), std::vector<std::string>{}) << spec;
   }
 }
+
+TEST_F(Cli, PvdFrameFilesAreCheckedBeforeSolving) {
+  fs::create_directory(dir_ / "run_0002.vtu");
+  Outcome r = run("simulate default --steps 4 --output run.pvd");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("--output: \"run_0002.vtu\" is a directory"), std::string::npos) << r.err;
+  EXPECT_EQ(files_except("run_0002.vtu"), std::vector<std::string>{});
+  fs::remove(dir_ / "run_0002.vtu");
+  // A name that needs escaping in the collection's XML, and a folder of its own.
+  fs::create_directory(dir_ / "out");
+  r = run("simulate default --steps 2 --output 'out/a&b \"c\".pvd'");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  const std::string pvd = slurp(dir_ / "out" / "a&b \"c\".pvd");
+  EXPECT_NE(pvd.find("file=\"a&amp;b &quot;c&quot;_0002.vtu\""), std::string::npos) << pvd;
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "a&b \"c\"_0002.vtu"));
+}
