@@ -1363,8 +1363,10 @@ TEST_F(Cli, SimulateStreamsItsFramesUnderAMemoryLimit) {
   // 3000 nodes: each frame kept in memory as JSON took about 0.5 MB, so 800 frames overran a
   // 400 MB address space (exit 4) before frames were streamed. Now memory stays flat.
   write("bar.json", R"({"mesh": {"bar": {"columns": 300, "rows": 10}}})");
-  const std::string command = "cd '" + dir_.string() + "' && ulimit -v 400000 && timeout 300 '" SOFTMANIP_CLI
-                              "' simulate bar.json --steps 800 --output frames.json >stdout.txt 2>stderr.txt";
+  // MALLOC_ARENA_MAX: glibc reserves 64 MB of address space per thread arena, so on a machine with
+  // many cores the worker threads alone could exhaust the limit; this test is about the frames.
+  const std::string command = "cd '" + dir_.string() + "' && ulimit -v 400000 && MALLOC_ARENA_MAX=2 timeout 300 '"
+                              SOFTMANIP_CLI "' simulate bar.json --steps 800 --output frames.json >stdout.txt 2>stderr.txt";
   const int raw = std::system(command.c_str());
   const std::string err = slurp(dir_ / "stderr.txt");
   ASSERT_TRUE(WIFEXITED(raw)) << err;
@@ -1378,8 +1380,8 @@ TEST_F(Cli, OutOfMemoryIsStatus4AndWritesNothing) {
   // 10⁷ nodes: the model alone needs gigabytes.
   write("huge.json", R"({"mesh": {"bar": {"columns": 5000, "rows": 2000}}})");
   for (const char* args : {"statics huge.json --output result.json --png p.png", "simulate huge.json --steps 2 --output run.pvd"}) {
-    const std::string command = "cd '" + dir_.string() + "' && ulimit -v 400000 && timeout 120 '" SOFTMANIP_CLI "' " +
-                                args + " >stdout.txt 2>stderr.txt";
+    const std::string command = "cd '" + dir_.string() + "' && ulimit -v 400000 && MALLOC_ARENA_MAX=2 timeout 120 '"
+                                SOFTMANIP_CLI "' " + args + " >stdout.txt 2>stderr.txt";
     const int raw = std::system(command.c_str());
     const std::string err = slurp(dir_ / "stderr.txt");
     ASSERT_TRUE(WIFEXITED(raw)) << args << "\n" << err;
