@@ -65,7 +65,7 @@ bool g_picture_range_given = false;
 std::pair<std::string, std::string> field_label(const std::string& name) {
   if (name == "J") return {"area ratio J = det F", "[-]"};
   if (name == "von_mises") return {"von Mises stress", "[force/length]"};
-  return {"stress " + name.substr(0, 5) + "_" + name.substr(6) + " (Cauchy)", "[force/length]"};
+  return {"Cauchy stress \u03C3_" + name.substr(6), "[force/length]"}; // sigma_xx → σ_xx
 }
 } // namespace
 
