@@ -12,6 +12,7 @@
 #include "softmanip/derivative_check.hpp"
 #include "softmanip/dynamics.hpp"
 #include "softmanip/energy.hpp"
+#include "softmanip/fields.hpp"
 #include "softmanip/ik.hpp"
 #include "softmanip/linear_solver.hpp"
 #include "softmanip/material.hpp"
@@ -985,6 +986,22 @@ PYBIND11_MODULE(_core, m) {
       .def("energy_densities", [](Simulator& s, const py::object& x) {
              return vector_array(energy_densities(s.model, to_configuration(x, s.n(), "x")));
            }, py::arg("x"), "Psi(F_t) per triangle at x (+inf for inverted triangles)")
+      .def("cell_fields", [](Simulator& s, const py::object& x) {
+             CellFields f = cell_fields(s.model, to_configuration(x, s.n(), "x"));
+             const py::ssize_t T = f.size();
+             Eigen::VectorXd sigma(9 * T); // row-major (T, 3, 3)
+             for (py::ssize_t t = 0; t < T; ++t)
+               for (int i = 0; i < 3; ++i)
+                 for (int k = 0; k < 3; ++k) sigma[9 * t + 3 * i + k] = f.cauchy_stress[static_cast<std::size_t>(t)](i, k);
+             py::dict out;
+             out["energy_density"] = vector_array(std::move(f.energy_density));
+             out["J"] = vector_array(std::move(f.J));
+             out["cauchy_stress"] = adopt(std::move(sigma), {T, 3, 3});
+             out["von_mises"] = vector_array(std::move(f.von_mises));
+             return out;
+           }, py::arg("x"),
+           "{'energy_density', 'J', 'cauchy_stress' (T, 3, 3; plane strain), 'von_mises'} per triangle at x "
+           "(docs/model.md section 13; NaN stresses and +inf energy density for inverted triangles)")
       .def("actuator_polylines", [](Simulator& s, const py::object& x_obj) {
              const Eigen::VectorXd x = to_configuration(x_obj, s.n(), "x");
              py::list out;

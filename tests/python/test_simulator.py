@@ -24,6 +24,23 @@ def test_statics_matches_cli_default(run_cli):
     assert r.gradient_norm == pytest.approx(data["gradient_norm"], rel=1e-6, abs=1e-12)
 
 
+def test_cell_fields_match_the_cli_fields(run_cli):
+    code, _, err, data = run_cli("statics", "default", "--control=0.1,0.05,-0.1,0,0.3,-0.2", "--fields", "all")
+    assert code == 0, err
+    sim = softmanip.Simulator(softmanip.Scene.default())
+    f = sim.cell_fields(cli_positions(data))
+    t = len(sim.triangles)
+    assert f["cauchy_stress"].shape == (t, 3, 3) and f["J"].shape == (t,)
+    for name in ("energy_density", "J", "von_mises"):
+        np.testing.assert_array_equal(f[name], np.array(data["fields"][name]))
+    np.testing.assert_array_equal(f["cauchy_stress"].reshape(t, 9), np.array(data["fields"]["cauchy_stress"]))
+    np.testing.assert_array_equal(f["energy_density"], sim.energy_densities(cli_positions(data)))
+    assert np.abs(f["von_mises"]).max() > 1.0  # the controls strain the bar
+    rest = sim.cell_fields(sim.rest_positions)
+    np.testing.assert_allclose(rest["J"], 1.0, rtol=0, atol=1e-14)
+    assert np.abs(rest["cauchy_stress"]).max() < 1e-9
+
+
 def test_statics_matches_cli_explicit_mesh(run_cli, tmp_path, explicit_scene_dict):
     f = tmp_path / "plate.json"
     f.write_text(json.dumps(explicit_scene_dict))
