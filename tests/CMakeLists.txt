@@ -11,7 +11,7 @@ function(softmanip_test name)
 endfunction()
 
 softmanip_test(test_core core/test_mesh_model.cpp core/test_scene.cpp)
-softmanip_test(test_energy energy/test_energy.cpp energy/test_materials.cpp)
+softmanip_test(test_energy energy/test_energy.cpp energy/test_materials.cpp energy/test_fields.cpp)
 softmanip_test(test_solve solve/test_newton.cpp solve/test_dynamics.cpp solve/test_linear_solver.cpp
                solve/test_exact_pins.cpp solve/test_convergence_scale.cpp)
 target_link_libraries(test_solve PRIVATE softmanip_cholmod ${CMAKE_DL_LIBS}) # the kernels against cholmod_solve
@@ -24,6 +24,12 @@ if(TARGET softmanip_cli)
   target_compile_definitions(test_cli PRIVATE SOFTMANIP_CLI="$<TARGET_FILE:softmanip_cli>"
                                               SOFTMANIP_TEST_VERSION="${PROJECT_VERSION}")
   add_dependencies(test_cli softmanip_cli)
+  # The VTU / PVD outputs read back by meshio and VTK (Debian's python3-meshio, python3-vtk9,
+  # python3-pytest; the system interpreter, which has them).
+  add_test(NAME cli_vtk_readers
+    COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_vtk_readers.py)
+  set_tests_properties(cli_vtk_readers PROPERTIES LABELS cli TIMEOUT 300
+    ENVIRONMENT "SOFTMANIP_CLI=$<TARGET_FILE:softmanip_cli>")
 endif()
 softmanip_test(test_ik ik/test_ik.cpp)
 softmanip_test(test_actuators actuators/test_actuators.cpp)

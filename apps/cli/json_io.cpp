@@ -4,6 +4,8 @@
 #include "cli.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <csignal>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -23,8 +25,51 @@ using nlohmann::ordered_json;
 // ---------------------------------------------------------------------------------------------
 // Staged output files
 
+// Every staged temporary is also on a list that a signal handler can walk: nodes are built fully
+// before they are published by one atomic store of the head, never freed (a few dozen bytes per
+// staged file, for the life of the process) and only flagged dead, so the handler never sees a
+// half-made node or a freed one, and it calls nothing but unlink (async-signal-safe).
+struct TrackedTemporary {
+  char* path;
+  std::atomic<bool> live;
+  TrackedTemporary* next;
+};
+
+namespace {
+std::atomic<TrackedTemporary*> g_temporaries{nullptr};
+
+TrackedTemporary* track_temporary(const std::string& path) {
+  char* copy = new char[path.size() + 1];
+  std::memcpy(copy, path.c_str(), path.size() + 1);
+  auto* node = new TrackedTemporary{copy, {true}, g_temporaries.load()};
+  g_temporaries.store(node);
+  return node;
+}
+
+void untrack(TrackedTemporary* node) {
+  if (node) node->live.store(false);
+}
+
+extern "C" void remove_temporaries_and_reraise(int sig) {
+  for (TrackedTemporary* t = g_temporaries.load(); t; t = t->next)
+    if (t->live.load()) ::unlink(t->path);
+  ::signal(sig, SIG_DFL);
+  ::raise(sig);
+}
+} // namespace
+
+void remove_temporaries_on_interrupt() {
+  struct sigaction action {};
+  action.sa_handler = remove_temporaries_and_reraise;
+  sigemptyset(&action.sa_mask);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) ::sigaction(sig, &action, nullptr);
+}
+
 OutputTransaction::~OutputTransaction() {
-  for (const Staged& s : staged_) std::remove(s.temporary.c_str());
+  for (const Staged& s : staged_) {
+    untrack(s.tracked);
+    std::remove(s.temporary.c_str());
+  }
 }
 
 namespace {
@@ -87,8 +132,65 @@ void sync_file(const std::string& option, const std::string& path, const std::st
 std::string OutputTransaction::stage(const std::string& option, const std::string& path) {
   require_not_an_input(option, path);
   std::string temporary = create_temporary(option, path);
-  staged_.push_back({option, path, temporary});
+  staged_.push_back({option, path, temporary, track_temporary(temporary)});
   return temporary;
+}
+
+Writer OutputTransaction::open(const std::string& option, const std::string& path) {
+  return Writer(option, path, stage(option, path));
+}
+
+Writer::Writer(std::string option, std::string path, const std::string& temporary)
+    : option_(std::move(option)), path_(std::move(path)), buffer_(std::size_t(1) << 20) {
+  fd_ = ::open(temporary.c_str(), O_WRONLY | O_TRUNC | O_NOFOLLOW | O_CLOEXEC);
+  if (fd_ < 0) throw InputError(option_, "cannot write \"" + path_ + "\": " + std::strerror(errno));
+}
+
+Writer::Writer(Writer&& o) noexcept
+    : option_(std::move(o.option_)), path_(std::move(o.path_)), fd_(o.fd_), buffer_(std::move(o.buffer_)),
+      used_(o.used_) {
+  o.fd_ = -1;
+}
+
+Writer::~Writer() {
+  if (fd_ >= 0) ::close(fd_); // unfinished: the transaction removes the file
+}
+
+void Writer::write(const char* data, std::size_t size) {
+  if (fd_ < 0) throw InputError(option_, "cannot write \"" + path_ + "\": the file is closed");
+  if (used_ + size > buffer_.size()) flush();
+  if (size >= buffer_.size()) {
+    // Large blocks (a VTU's arrays) go straight to the file.
+    std::size_t done = 0;
+    while (done < size) {
+      const ssize_t n = ::write(fd_, data + done, size - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) throw InputError(option_, "cannot write \"" + path_ + "\": " + std::strerror(errno));
+      done += static_cast<std::size_t>(n);
+    }
+    return;
+  }
+  std::memcpy(buffer_.data() + used_, data, size);
+  used_ += size;
+}
+
+void Writer::flush() {
+  std::size_t done = 0;
+  while (done < used_) {
+    const ssize_t n = ::write(fd_, buffer_.data() + done, used_ - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) throw InputError(option_, "cannot write \"" + path_ + "\": " + std::strerror(errno));
+    done += static_cast<std::size_t>(n);
+  }
+  used_ = 0;
+}
+
+void Writer::close() {
+  if (fd_ < 0) return;
+  flush();
+  const int fd = fd_;
+  fd_ = -1;
+  if (::close(fd) != 0) throw InputError(option_, "cannot write \"" + path_ + "\": " + std::strerror(errno));
 }
 
 void OutputTransaction::write_json(const std::string& option, const std::string& path, const ordered_json& j) {
@@ -100,6 +202,7 @@ void OutputTransaction::commit() {
   for (const Staged& s : staged_) sync_file(s.option, s.path, s.temporary);
   for (std::size_t i = 0; i < staged_.size(); ++i) {
     const Staged& s = staged_[i];
+    untrack(s.tracked); // renamed or removed below: either way no longer ours to clean up
     if (std::rename(s.temporary.c_str(), s.path.c_str()) != 0) {
       const std::string reason = std::strerror(errno);
       // Undo the renames already done so that a failure leaves nothing behind.
@@ -151,6 +254,12 @@ void write_compact(std::ostream& out, const ordered_json& j, int indent) {
 }
 
 } // namespace
+
+std::string json_text_at(const ordered_json& j, int indent) {
+  std::ostringstream out;
+  write_compact(out, j, indent);
+  return out.str();
+}
 
 std::string json_text(const ordered_json& j) {
   std::ostringstream out;

@@ -24,7 +24,7 @@ const char* const exit_status_help =
     "  2  bad input: scene error, bad option, unsupported output extension, unwritable output path\n"
     "  3  a solve failed (statics did not converge, a dynamics step failed, non-finite result)\n"
     "     (ik: unreachable targets and the iteration limit are not failures; they exit 0)\n"
-    "  4  internal error (a bug in softmanip)\n"
+    "  4  out of memory, or an internal error (a bug in softmanip)\n"
     "On a status other than 0 and 1 no output file is written.\n"
     "Errors are reported on stderr as \"softmanip: error: <where>: <problem>\", where <where> is a\n"
     "JSON path in the scene (\"/handles/1/box\") or a command-line option (\"--control\").";
@@ -183,10 +183,27 @@ void validate_output_path(const std::string& option, const std::string& path, Ou
   if (path.empty()) throw InputError(option, "empty output path");
   require_not_an_input(option, path);
   const std::string ext = extension_of(path);
-  if (kind == OutputKind::json && ext != ".json")
-    throw InputError(option, "unsupported extension \"" + ext + "\" of \"" + path + "\" (expected .json)");
-  if (kind == OutputKind::picture && ext != ".png" && ext != ".svg" && ext != ".pdf")
-    throw InputError(option, "unsupported extension \"" + ext + "\" of \"" + path + "\" (expected .png, .svg or .pdf)");
+  const bool picture = ext == ".png" || ext == ".svg" || ext == ".pdf";
+  const auto refuse = [&](const std::string& expected) {
+    return InputError(option, "unsupported extension \"" + ext + "\" of \"" + path + "\" (expected " + expected + ")");
+  };
+  switch (kind) {
+  case OutputKind::json:
+    if (ext != ".json") throw refuse(".json");
+    break;
+  case OutputKind::picture:
+    if (!picture) throw refuse(".png, .svg or .pdf");
+    break;
+  case OutputKind::state:
+    if (ext != ".json" && ext != ".vtu") throw refuse(".json or .vtu");
+    break;
+  case OutputKind::frames:
+    if (ext != ".json" && ext != ".vtu" && ext != ".pvd") throw refuse(".json, .vtu or .pvd");
+    break;
+  case OutputKind::picture_or_vtu:
+    if (!picture && ext != ".vtu") throw refuse(".png, .svg, .pdf or .vtu");
+    break;
+  }
 
   const fs::path p(path);
   std::error_code ec;
