@@ -201,7 +201,7 @@ bool newton_direction(const Energy& energy, SparseCholesky& solver, const Eigen:
     // below the convergence threshold.
     const double gnorm = r.gradient_norm;
     const double eta = std::min(0.01, gnorm / std::max(r.force_scale, threshold));
-    const double tolerance = std::max(eta * gnorm, 0.5 * std::max(threshold, r.roundoff_floor));
+    const double tolerance = std::max(eta * gnorm, 0.5 * threshold);
     Timer timer(r.timings.solve);
     const int k = preconditioned_cg(H, solver, st.rhs, tolerance, budget.max_iterations, st.d, st.cg);
     if (k > 0) {
