@@ -5,6 +5,7 @@ add_library(softmanip
   core/scene_json.cpp
   core/model.cpp
   core/memory.cpp
+  core/memory_estimate.cpp
   energy/material.cpp
   energy/neo_hookean.cpp
   energy/stvk.cpp

@@ -5,6 +5,7 @@ add_executable(softmanip_cli
   json_io.cpp
   commands.cpp
   ik_commands.cpp
+  resources.cpp
 )
 set_target_properties(softmanip_cli PROPERTIES OUTPUT_NAME softmanip)
 target_link_libraries(softmanip_cli PRIVATE softmanip::softmanip softmanip::app_solver CLI11::CLI11)

@@ -9,7 +9,9 @@
 ///   2  bad input: scene errors (InputError), bad options, command-line parse errors,
 ///      unsupported output extensions, unwritable output paths
 ///   3  a solve failed (statics not converged, a dynamics step failed, a non-finite result)
-///   4  internal error (an unexpected exception: a bug in softmanip)
+///   4  out of memory: the run would not fit (memory_check, before allocating) or an allocation
+///      failed (std::bad_alloc, softmanip::OutOfMemoryError from the factorization); or an
+///      internal error (an unexpected exception: a bug in softmanip)
 /// On status 2, 3 or 4 no output file is written: inputs and output paths are validated before
 /// solving, and every output is staged in a temporary file and renamed into place only at the end.
 
@@ -21,6 +23,7 @@
 
 #include <Eigen/Core>
 #include <chrono>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
@@ -35,7 +38,12 @@ enum ExitStatus : int {
   exit_bad_input = 2,
   exit_solve_failed = 3,
   exit_internal_error = 4,
+  exit_out_of_memory = 4, ///< shares 4 with internal errors: neither is the input's fault
 };
+
+/// "out of memory: …" for an allocation failure: OutOfMemoryError's own text (with the memory the
+/// factorization needs), or a generic one for any other std::bad_alloc.
+std::string out_of_memory_text(const std::exception& e);
 
 /// The --help footer describing the exit statuses.
 extern const char* const exit_status_help;
@@ -163,6 +171,31 @@ struct LoadedState {
 /// simulate frames JSON (a "frames" key; the last frame is used). Throws InputError with the
 /// JSON path ("/positions/3", "/scene/material/mu", …).
 LoadedState load_scene_or_result(const std::string& path);
+
+// ---------------------------------------------------------------------------------------------
+// resources.cpp: progress, --quiet, notes, the memory check
+
+/// --quiet: no notes and no progress lines (warnings and errors still print).
+void set_quiet(bool quiet);
+bool quiet();
+/// "softmanip: note: <text>" on stderr, unless --quiet.
+void print_note(const std::string& text);
+/// Names the phase now running ("building the model: 4e+06 triangles") on a progress line on
+/// stderr: only when stderr is a terminal and without --quiet, and only once the run has lasted
+/// about a second (a fast run prints nothing); redrawn every second with the phase's elapsed time.
+void progress(const std::string& text);
+/// Clears the progress line (before a result, an error or another kind of progress output).
+void progress_done();
+/// A NewtonSettings::progress that shows "<what>: Newton iteration k of at most N, |grad E| = …"
+/// through progress(); empty (no callback) when progress lines are off.
+std::function<void(const NewtonProgress&)> newton_progress(const std::string& what);
+/// Refuses a scene whose estimated memory (estimate_memory, softmanip/memory_estimate.hpp) exceeds
+/// what this process may still use: the smaller of /proc/meminfo's MemAvailable and what RLIMIT_AS
+/// (ulimit -v) leaves. Throws OutOfMemoryError (exit 4) naming the bar's columns or rows
+/// ("/mesh/bar/columns: a 1000000 × 3 bar has 4e+06 triangles and needs about 1.6 GB …").
+void check_memory(const Scene& scene);
+/// --no-memory-check turns check_memory off.
+void set_memory_check(bool on);
 
 // ---------------------------------------------------------------------------------------------
 // commands.cpp: helpers shared by the subcommands

@@ -83,6 +83,12 @@ void stage_picture(OutputTransaction& out, const std::string& option, const std:
 
 namespace {
 
+/// The progress text of build_model.
+std::string model_phase(const Scene& scene) {
+  return "building the model: " + std::to_string(scene.mesh.num_nodes()) + " nodes, " +
+         std::to_string(scene.mesh.triangles.size()) + " triangles";
+}
+
 /// Throws SolveError unless the report converged to finite values.
 void require_converged(const std::string& where, const NewtonReport& r, const Eigen::VectorXd& x) {
   if (!r.converged) {
@@ -97,7 +103,7 @@ void require_converged(const std::string& where, const NewtonReport& r, const Ei
 /// A progress bar on stderr, drawn only when stderr is a terminal.
 class ProgressBar {
 public:
-  explicit ProgressBar(int total) : total_(total), enabled_(total > 0 && ::isatty(STDERR_FILENO) == 1) {}
+  explicit ProgressBar(int total) : total_(total), enabled_(total > 0 && !quiet() && ::isatty(STDERR_FILENO) == 1) {}
   ~ProgressBar() { finish(); }
   void update(int done) {
     if (!enabled_) return;
@@ -153,6 +159,7 @@ std::string iterations_text(const std::vector<NewtonReport>& steps) {
 } // namespace
 
 int run_statics(const StaticsOptions& o) {
+  progress("reading the scene");
   const Scene scene = load_scene_file(o.scene);
   const Eigen::VectorXd u = parse_control(o.control, o.control_given, scene);
   const NewtonSettings newton = newton_settings_from(o.newton);
@@ -162,13 +169,19 @@ int run_statics(const StaticsOptions& o) {
   if (!o.output.empty()) validate_output_path("--output", o.output, OutputKind::json);
   if (!o.png.empty()) validate_output_path("--png", o.png, OutputKind::picture);
   require_distinct_outputs("--output", o.output, "--png", o.png);
+  check_memory(scene);
 
+  progress(model_phase(scene));
   const Model model = build_model(scene);
   Eigen::VectorXd x = model.rest;
   const auto start = Clock::now();
+  progress("building the Hessian's sparsity pattern");
   StaticsWorkspace workspace(model);
-  const SteppedStatics stepped = solve_statics_in_steps(model, u, x, workspace, o.load_steps, newton);
+  NewtonSettings newton_shown = newton;
+  newton_shown.progress = newton_progress("statics");
+  const SteppedStatics stepped = solve_statics_in_steps(model, u, x, workspace, o.load_steps, newton_shown);
   const double ms = milliseconds_since(start);
+  progress("writing the outputs");
   const NewtonReport& report = stepped.steps.back();
   const int failed = static_cast<int>(stepped.steps.size());
   require_converged(o.load_steps == 1 ? std::string("statics")
@@ -200,6 +213,7 @@ int run_statics(const StaticsOptions& o) {
     out.write_json("--output", o.output, j);
   }
   out.commit();
+  progress_done();
 
   std::cout << "scene:       " << scene_label(o.scene) << " (" << model.num_nodes << " nodes, "
             << model.triangles.size() << " triangles, " << model.num_handles() << " handles)\n"
@@ -224,6 +238,7 @@ int run_statics(const StaticsOptions& o) {
 // simulate
 
 int run_simulate(const SimulateOptions& o) {
+  progress("reading the scene");
   const Scene scene = load_scene_file(o.scene);
   if (o.control_given && !o.keyframes.empty())
     throw InputError("--keyframes", "give either --control (constant controls) or --keyframes, not both");
@@ -243,10 +258,14 @@ int run_simulate(const SimulateOptions& o) {
   if (!o.output.empty()) validate_output_path("--output", o.output, OutputKind::json);
   if (!o.png.empty()) validate_output_path("--png", o.png, OutputKind::picture);
   require_distinct_outputs("--output", o.output, "--png", o.png);
+  check_memory(scene);
 
+  progress(model_phase(scene));
   const Model model = build_model(scene);
   DynamicsState state = rest_state(model);
+  progress("building the Hessian's sparsity pattern");
   StaticsWorkspace workspace(model);
+  progress_done(); // the steps have their own progress bar
   ordered_json frames = ordered_json::array();
   const bool keep_frames = !o.output.empty();
   if (keep_frames) {

@@ -283,13 +283,18 @@ int run_ik(const IkOptions& o) {
   require_distinct_outputs("--output", o.output, "--png", o.png);
   require_distinct_outputs("--output", o.output, "--plot", o.plot);
   require_distinct_outputs("--png", o.png, "--plot", o.plot);
+  check_memory(scene);
 
+  progress("building the model: " + std::to_string(scene.mesh.triangles.size()) + " triangles");
   const Model model = build_model(scene);
   const IkTargets goal{scene.features, scene.targets};
   const auto start = Clock::now();
   IkResult result;
   try {
-    result = solve_ik(model, goal, settings, u0, model.rest);
+    NewtonSettings newton;
+    newton.progress = newton_progress("ik, a statics solve");
+    result = solve_ik(model, goal, settings, u0, model.rest, newton);
+    progress_done();
   } catch (const std::invalid_argument& e) {
     throw InputError("ik", without_ik_prefix(e.what())); // settings the checks above let through
   } catch (const InputError&) {
@@ -441,6 +446,7 @@ int run_check_gradient(const CheckGradientOptions& o) {
   const RegularizerSettings reg = regularizer_from(o.goal, scene.ik.regularizer);
   if (!(std::isfinite(o.tolerance) && o.tolerance > 0.0))
     throw InputError("--tolerance", "must be a positive finite number, got " + format_number(o.tolerance));
+  check_memory(scene);
 
   const Model model = build_model(scene);
   const IkTargets goal{scene.features, scene.targets};
@@ -456,8 +462,8 @@ int run_check_gradient(const CheckGradientOptions& o) {
   std::vector<PathCheck> checks;
   for (GradientPath p : all_paths) {
     if (!gradient_path_supported(model, p)) {
-      std::cerr << "softmanip: note: gradient path " << to_string(p)
-                << " differentiates the pin springs and is skipped with exact pins\n";
+      print_note(std::string("gradient path ") + to_string(p) +
+                 " differentiates the pin springs and is skipped with exact pins");
       continue;
     }
     const auto start = Clock::now();
@@ -507,7 +513,7 @@ int run_check_gradient(const CheckGradientOptions& o) {
     j["fd_step"] = scene.ik.fd_step;
     if (weak) j["note"] = note;
     std::cout << json_text(j);
-    if (weak) std::cerr << "softmanip: note: " << note << "\n";
+    if (weak) print_note(note);
   } else {
     std::cout << "scene:       " << scene_label(o.scene) << "\n"
               << "control:     " << format_vector(u) << "\n"

@@ -12,7 +12,8 @@
 //
 // Exit statuses: 0 success; 1 a check failed; 2 bad input (scene errors, bad options, command-line
 // parse errors, unsupported output extension, unwritable output path); 3 a solve failed;
-// 4 internal error. On 2, 3 and 4 nothing is written (see cli.hpp).
+// 4 out of memory (predicted or met) or an internal error. On 2, 3 and 4 nothing is written
+// (see cli.hpp).
 
 #include "cli.hpp"
 
@@ -25,6 +26,7 @@
 
 #include <algorithm>
 #include <exception>
+#include <new>
 #include <functional>
 #include <iostream>
 
@@ -69,7 +71,10 @@ void add_picture_options(CLI::App* cmd, PictureOptions& p) {
   cmd->add_flag("--scale-bar", p.scale_bar, "draw a scale bar of a round length");
 }
 
-void print_error(const std::string& what) { std::cerr << "softmanip: error: " << what << std::endl; }
+void print_error(const std::string& what) {
+  progress_done();
+  std::cerr << "softmanip: error: " << what << std::endl;
+}
 
 /// --tolerance and --max-iterations of statics and simulate (Newton's settings).
 void add_newton_options(CLI::App* cmd, NewtonOptions& newton) {
@@ -252,6 +257,17 @@ int main(int argc, char** argv) {
                    "allowed relative error |g - g_fd| / |g_fd| of every path")
       ->capture_default_str();
 
+  // --quiet on every subcommand ------------------------------------------------------------------
+  bool quiet_flag = false, no_memory_check = false;
+  for (CLI::App* cmd : {cmd_statics, cmd_simulate, cmd_check, cmd_render, cmd_ik, cmd_check_gradient})
+    cmd->add_flag("-q,--quiet", quiet_flag,
+                  "no notes and no progress lines on stderr (progress shows only on a terminal, after about a "
+                  "second); warnings and errors still print");
+  for (CLI::App* cmd : {cmd_statics, cmd_simulate, cmd_ik, cmd_check_gradient})
+    cmd->add_flag("--no-memory-check", no_memory_check,
+                  "solve even when the memory estimate exceeds the available memory (the estimate errs on the "
+                  "high side); running out of memory still exits with status 4");
+
   // parse ----------------------------------------------------------------------------------------
   const std::vector<std::string> args = normalize_arguments(argc, argv);
   std::vector<const char*> arg_pointers;
@@ -285,6 +301,8 @@ int main(int argc, char** argv) {
   }
 
   // run ------------------------------------------------------------------------------------------
+  set_quiet(quiet_flag);
+  set_memory_check(!no_memory_check);
   try {
     set_picture_options(picture); // checks --range before any work
     if (cmd_statics->parsed()) {
@@ -321,6 +339,9 @@ int main(int argc, char** argv) {
   } catch (const SolveError& e) {
     print_error(e.what());
     return exit_solve_failed;
+  } catch (const std::bad_alloc& e) { // softmanip::OutOfMemoryError says how much was needed
+    print_error(out_of_memory_text(e));
+    return exit_out_of_memory;
   } catch (const std::exception& e) {
     print_error(std::string("internal error: ") + e.what());
     return exit_internal_error;

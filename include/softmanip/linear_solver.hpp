@@ -8,8 +8,42 @@
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 #include <memory>
+#include <new>
+#include <string>
 
 namespace softmanip {
+
+/// Memory ran out inside the sparse factorization: CHOLMOD reported CHOLMOD_OUT_OF_MEMORY (or an
+/// allocation of the solver's own kernels failed) during the symbolic analysis or a numeric
+/// factorization. A std::bad_alloc, so code that handles allocation failures handles this too;
+/// unlike a matrix that is not positive definite it is not retried with a shift (the shift would
+/// need the same memory). what() reads "out of memory: the factorization needs about N GB (...)".
+///
+/// bytes_needed() is the estimate from the symbolic analysis when it got that far: the factor's
+/// values and indices (8 + 4 bytes per nonzero of L, or CHOLMOD's supernodal sizes) plus the
+/// permuted copy of A (12 bytes per stored entry) and O(n) workspace; before the analysis, the
+/// a-priori estimate of estimate_factor_nonzeros. The process needs this on top of what it holds.
+class OutOfMemoryError : public std::bad_alloc {
+public:
+  OutOfMemoryError(std::string message, double bytes_needed)
+      : message_(std::move(message)), bytes_needed_(bytes_needed) {}
+  const char* what() const noexcept override { return message_.c_str(); }
+  double bytes_needed() const noexcept { return bytes_needed_; } ///< bytes the factorization needs (estimate)
+
+private:
+  std::string message_;
+  double bytes_needed_ = 0.0;
+};
+
+/// A-priori estimate of nnz(L), the nonzeros of the Cholesky factor of a 2D finite-element
+/// Hessian with `dofs` = 2N unknowns on N nodes, with a fill-reducing ordering:
+///   nnz(L) ≈ dofs · min(2·w + 2, 5·log₂ N),
+/// where w is the mesh's width in nodes across its narrow direction (a bar of r rows: banded
+/// ordering, ≈ 2r nonzeros per column) and 5·log₂ N is the nested-dissection bound of a planar
+/// mesh (George: O(N log N)). Pass w ≤ 0 when unknown (explicit meshes): the planar bound alone.
+/// Measured (CHOLMOD's lnz / estimate) on bars: 100000×3 0.94, 10000×11 0.92, 3000×30 0.68,
+/// 1000×100 0.78, 300×300 0.95 (an over-estimate, as a memory check wants).
+double estimate_factor_nonzeros(double dofs, double width_nodes = 0.0);
 
 class SparseCholesky {
 public:
@@ -25,7 +59,8 @@ public:
 
   /// Factorizes A + shift·I, A given by its lower triangle (CSC). Runs the symbolic analysis only
   /// when A's pattern differs from the last one analyzed. Returns false if A + shift·I is not
-  /// numerically positive definite (the factorization is then unusable).
+  /// numerically positive definite (the factorization is then unusable). Throws OutOfMemoryError
+  /// when the analysis or the factorization runs out of memory.
   bool factorize(const Eigen::SparseMatrix<double>& A_lower, double shift = 0.0);
   /// x = (A + shift I)⁻¹ b with the last successful factorization.
   Eigen::VectorXd solve(const Eigen::VectorXd& b) const;

@@ -6,6 +6,7 @@
 #include "softmanip/energy.hpp"
 #include "softmanip/linear_solver.hpp"
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,18 @@ enum class FactorState {
 };
 const char* to_string(FactorState s);
 
+/// What minimize_newton tells NewtonSettings::progress before each iteration.
+struct NewtonProgress {
+  int iteration = 0;          ///< the iteration about to run, 1-based
+  int max_iterations = 0;     ///< NewtonSettings::max_iterations
+  double gradient_norm = 0.0; ///< ‖∇E‖₂ at the current iterate (not yet ≤ threshold)
+  double threshold = 0.0;     ///< the convergence threshold tolerance · force_scale
+  double energy = 0.0;        ///< E at the current iterate
+  /// The solver has analyzed no pattern yet: this iteration's factorization includes the
+  /// symbolic analysis (ordering, elimination tree), the costly part of a first solve.
+  bool first_analysis = false;
+};
+
 struct NewtonSettings {
   double tolerance = 1e-9;      ///< converged when ‖∇E‖₂ ≤ tolerance · force_scale (relative, > 0)
   int max_iterations = 100;     ///< Newton iterations, > 0
@@ -60,6 +73,10 @@ struct NewtonSettings {
   /// x (FactorState::solution), refactorizing if the last one is of another iterate. For callers
   /// that solve with H(x*) next: solve_equilibrium sets it, so sensitivities are back-substitutions.
   bool factorize_at_solution = false;
+  /// Called before each iteration with its number and ‖∇E‖ (progress reports of long solves; the
+  /// library prints nothing itself). Empty by default. Runs on the solving thread, between
+  /// iterations; an exception it throws ends the solve and propagates (x is left unchanged).
+  std::function<void(const NewtonProgress&)> progress;
 };
 
 /// Wall-clock seconds per phase of one minimize_newton call (steady_clock; for benchmarks).

@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <limits>
 #include <stdexcept>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -102,6 +103,9 @@ struct Scene {
   Eigen::VectorXd control;
   double timestep = 0.01;                        ///< implicit-Euler step h [time], > 0
   IkSettings ik;                                 ///< manipulation settings (the scene's "ik" object)
+  /// The bar the mesh was made from (the scene's "mesh": {"bar": …}, bar_scene), so that messages
+  /// about the mesh's size can name the bar's keys; empty for an explicit mesh.
+  std::optional<BarSpec> bar;
 
   int num_handles() const { return static_cast<int>(handles.size()); }
   /// Length of u: 3 per movable handle, 1 per cable and 1 per cavity.

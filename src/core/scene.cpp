@@ -279,6 +279,7 @@ void validate_ik(const IkSettings& ik) {
 Scene bar_scene(const BarSpec& bar) {
   Scene s;
   s.mesh = make_bar(bar);
+  s.bar = bar;
   s.material = Material{1024.0, 1024.0};
   s.density = 1.0;
   s.gravity = Eigen::Vector2d(0.0, -10.0);

@@ -731,6 +731,7 @@ Scene scene_from_json(const json& doc) {
   MeshSource source{s.mesh, BarSpec{}};
   if (const json* v = member(doc, "mesh")) source = read_mesh(*v, "/mesh");
   s.mesh = source.mesh;
+  s.bar = source.bar;
   // Checked now so that a bad mesh is reported as such, not as a symptom (a point "outside" it).
   detail::validate_mesh(s.mesh);
 

@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -59,6 +60,13 @@ constexpr int kBisectionDofs = 8000;
 /// Blocks of up to this many right-hand sides are solved column by column when the solve is split.
 constexpr int kSplitColumns = 16;
 } // namespace
+
+double estimate_factor_nonzeros(double dofs, double width_nodes) {
+  const double nodes = std::max(dofs / 2.0, 2.0);
+  const double planar = 5.0 * std::log2(nodes);
+  const double per_column = width_nodes > 0.0 ? std::min(2.0 * width_nodes + 2.0, planar) : planar;
+  return dofs * std::max(per_column, 1.0);
+}
 
 bool set_blas_threads(int threads) {
   if (threads <= 0 || !openblas_set_threads()) return false;
@@ -130,6 +138,36 @@ struct SparseCholesky::Impl {
     cholmod_finish(&common);
   }
 
+  /// Bytes a factorization of A needs (OutOfMemoryError::bytes_needed): from the symbolic
+  /// analysis when there is one, else the a-priori estimate.
+  double bytes_needed(const Eigen::SparseMatrix<double>& A, double& factor_nonzeros) const {
+    const double n = static_cast<double>(A.cols()), nz = static_cast<double>(A.nonZeros());
+    double factor_bytes = 0.0;
+    if (factor && factor->is_super && factor->xsize > 0) {
+      factor_nonzeros = lnz > 0.0 ? lnz : static_cast<double>(factor->xsize);
+      factor_bytes = 8.0 * static_cast<double>(factor->xsize) + 4.0 * static_cast<double>(factor->ssize);
+    } else if (lnz > 0.0) {
+      factor_nonzeros = lnz;
+      factor_bytes = 12.0 * lnz;
+    } else {
+      factor_nonzeros = estimate_factor_nonzeros(n);
+      factor_bytes = 12.0 * factor_nonzeros;
+    }
+    return factor_bytes + 12.0 * nz + 48.0 * n; // + the permuted copy of A and CHOLMOD's O(n) workspace
+  }
+
+  /// Throws OutOfMemoryError for a failure in `stage` while factorizing A.
+  [[noreturn]] void out_of_memory(const Eigen::SparseMatrix<double>& A, const char* stage) const {
+    double nonzeros = 0.0;
+    const double bytes = bytes_needed(A, nonzeros);
+    char text[256];
+    std::snprintf(text, sizeof text,
+                  "out of memory: the factorization needs about %.2g GB (a factor of %.2g nonzeros for %ld "
+                  "unknowns; memory ran out in %s)",
+                  bytes / 1e9, nonzeros, static_cast<long>(A.cols()), stage);
+    throw OutOfMemoryError(text, bytes);
+  }
+
   void free_workspace(Workspace& w) const {
     auto& c = const_cast<cholmod_common&>(common);
     cholmod_free_dense(&w.X, &c);
@@ -175,6 +213,7 @@ struct SparseCholesky::Impl {
   /// Two analyses: the first picks the fill-reducing permutation P (AMD, postordered) and the
   /// method; the second analyzes B = P A Pᵀ in its natural order, which is what factorize uses.
   void analyze_cholmod(const Eigen::SparseMatrix<double>& A) {
+    lnz = flops = 0.0; // unknown until this analysis succeeds (bytes_needed)
     free_workspace(block);
     if (permuted) cholmod_free_sparse(&permuted, &common);
     if (factor) cholmod_free_factor(&factor, &common);
@@ -203,6 +242,7 @@ struct SparseCholesky::Impl {
                         : mode == Mode::simplicial ? CHOLMOD_SIMPLICIAL
                                                    : CHOLMOD_AUTO;
     cholmod_factor* first = cholmod_analyze_p(&s, part.empty() ? nullptr : bisection_perm.data(), nullptr, 0, &common);
+    if (!first && common.status == CHOLMOD_OUT_OF_MEMORY) out_of_memory(A, "the symbolic analysis");
     if (!first) throw std::runtime_error("CHOLMOD analysis failed (status " + std::to_string(common.status) + ")");
     const bool bisected = !part.empty() && common.selected == 0;
     const bool super = first->is_super;
@@ -225,6 +265,7 @@ struct SparseCholesky::Impl {
     common.postorder = 0; // P is already postordered
     common.supernodal = CHOLMOD_SUPERNODAL;
     factor = cholmod_analyze(permuted, &common);
+    if (!factor && common.status == CHOLMOD_OUT_OF_MEMORY) out_of_memory(A, "the symbolic analysis");
     if (!factor) throw std::runtime_error("CHOLMOD analysis failed (status " + std::to_string(common.status) + ")");
     lnz = common.lnz;
     flops = common.fl;
@@ -273,6 +314,7 @@ struct SparseCholesky::Impl {
       col = lower ? std::min(a, b) : std::max(a, b);
     };
     permuted = cholmod_allocate_sparse(n, n, nz, /*sorted=*/1, /*packed=*/1, lower ? -1 : 1, CHOLMOD_REAL, &common);
+    if (!permuted && common.status == CHOLMOD_OUT_OF_MEMORY) out_of_memory(A, "the symbolic analysis");
     if (!permuted) throw std::runtime_error("CHOLMOD could not allocate the permuted matrix");
     int* Bp = static_cast<int*>(permuted->p);
     int* Bi = static_cast<int*>(permuted->i);
@@ -344,6 +386,8 @@ struct SparseCholesky::Impl {
                                   static_cast<const double*>(permuted->x), beta);
     double shift_pair[2] = {beta, 0.0};
     const int status_ok = cholmod_factorize_p(permuted, shift_pair, nullptr, 0, factor, &common);
+    // Out of memory is not indefiniteness: report it instead of retrying with shifts.
+    if (common.status == CHOLMOD_OUT_OF_MEMORY) out_of_memory(A, "the numeric factorization");
     own_supernodal = supernodal_factor_unsupported(*factor) == nullptr;
     return status_ok && common.status == CHOLMOD_OK && factor->minor == factor->n;
   }
@@ -423,16 +467,35 @@ SparseCholesky& SparseCholesky::operator=(SparseCholesky&&) noexcept = default;
 bool SparseCholesky::factorize(const Eigen::SparseMatrix<double>& A, double shift) {
   if (!A.isCompressed()) throw std::logic_error("SparseCholesky: matrix must be compressed");
   Impl& m = *impl_;
-  if (!m.same_pattern(A)) {
-    if (m.mode == Mode::eigen_ldlt)
-      m.analyze_ldlt(A);
-    else
-      m.analyze_cholmod(A);
-    m.remember_pattern(A);
+  // Allocations of our own kernels and of the pattern copies fail with std::bad_alloc; they are
+  // reported like CHOLMOD's own out-of-memory status, with the memory the factorization needs.
+  try {
+    if (!m.same_pattern(A)) {
+      m.ok = false;
+      if (m.mode == Mode::eigen_ldlt)
+        m.analyze_ldlt(A);
+      else
+        m.analyze_cholmod(A);
+      m.remember_pattern(A);
+    }
+  } catch (const OutOfMemoryError&) {
+    m.ok = false;
+    throw;
+  } catch (const std::bad_alloc&) {
+    m.ok = false;
+    m.out_of_memory(A, "the symbolic analysis");
   }
   ++m.factorizations;
   m.single_ready = false;
-  m.ok = m.mode == Mode::eigen_ldlt ? m.factorize_ldlt(A, shift) : m.factorize_cholmod(A, shift);
+  try {
+    m.ok = m.mode == Mode::eigen_ldlt ? m.factorize_ldlt(A, shift) : m.factorize_cholmod(A, shift);
+  } catch (const OutOfMemoryError&) {
+    m.ok = false;
+    throw;
+  } catch (const std::bad_alloc&) {
+    m.ok = false;
+    m.out_of_memory(A, "the numeric factorization");
+  }
   m.shift = shift;
   return m.ok;
 }

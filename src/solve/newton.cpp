@@ -321,6 +321,16 @@ NewtonReport minimize_from(const Energy& energy, Eigen::VectorXd& x, SparseChole
       return r;
     }
     ++r.iterations;
+    if (s.progress) {
+      NewtonProgress p;
+      p.iteration = r.iterations;
+      p.max_iterations = s.max_iterations;
+      p.gradient_norm = r.gradient_norm;
+      p.threshold = threshold;
+      p.energy = st.E;
+      p.first_analysis = solver.symbolic_analyses() == 0;
+      s.progress(p);
+    }
     {
       Timer timer(r.timings.hessian);
       energy.hessian(st.x, H, s.definiteness == Definiteness::project_elements);
