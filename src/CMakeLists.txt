@@ -6,6 +6,7 @@ add_library(softmanip
   core/model.cpp
   core/memory.cpp
   core/memory_estimate.cpp
+  core/scene_scales.cpp
   energy/material.cpp
   energy/neo_hookean.cpp
   energy/stvk.cpp

@@ -181,7 +181,6 @@ int run_statics(const StaticsOptions& o) {
   newton_shown.progress = newton_progress("statics");
   const SteppedStatics stepped = solve_statics_in_steps(model, u, x, workspace, o.load_steps, newton_shown);
   const double ms = milliseconds_since(start);
-  progress("writing the outputs");
   const NewtonReport& report = stepped.steps.back();
   const int failed = static_cast<int>(stepped.steps.size());
   require_converged(o.load_steps == 1 ? std::string("statics")
@@ -190,6 +189,7 @@ int run_statics(const StaticsOptions& o) {
                                             format_number(static_cast<double>(failed) / o.load_steps) + ")",
                     report, x);
 
+  progress("writing the outputs");
   OutputTransaction out;
   if (!o.png.empty())
     stage_picture(out, "--png", o.png, scene, model, x, u, "statics: E = " + format_number(report.energy, 8));
@@ -252,6 +252,9 @@ int run_simulate(const SimulateOptions& o) {
   const double h = o.timestep_given ? o.timestep : scene.timestep;
   if (!(std::isfinite(h) && h > 0.0))
     throw InputError("--timestep", "must be a positive finite number, got " + format_number(h));
+  if (o.timestep_given) check_timestep_scales(scene, h, "--timestep"); // h² must not underflow
+  for (std::size_t i = 0; i < keyframes.size(); ++i)
+    check_control_scales(scene, keyframes[i].control, o.keyframes + "#/" + std::to_string(i) + "/control");
   const NewtonSettings newton = newton_settings_from(o.newton);
   const auto control_at = [&](int k) { return keyframed ? interpolate_keyframes(keyframes, k * h) : u_constant; };
   const Eigen::VectorXd u = control_at(o.steps); // the control of the last frame

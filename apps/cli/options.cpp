@@ -154,6 +154,7 @@ Eigen::VectorXd parse_control(const std::string& text, bool given, const Scene& 
     throw InputError("--control", "expected " + std::to_string(expected) + " values (" + control_length_text(scene) +
                                       "), got " + std::to_string(u.size()));
   check_control_bounds("--control", u, scene);
+  check_control_scales(scene, u, "--control"); // a translation beyond what the mesh's coordinates resolve
   return u;
 }
 

@@ -163,6 +163,37 @@ std::string closest_name(const std::string& word, const std::vector<std::string>
 /// settled by gravity and loads, as for a pendulum).
 void check_statics_held(const Scene& scene);
 
+/// Numbers a double holds but whose combinations do not: the scales check_scene_scales enforces.
+/// Newton forms ‖∇E‖ and ∇E·d as sums of squares, so energies, forces and stiffnesses must stay
+/// within 10^±kScaleLimitExponent (their squares then stay normal doubles, 10^±300 of DBL_MAX ≈
+/// 1.8·10³⁰⁸ and DBL_MIN ≈ 2.2·10⁻³⁰⁸). Coordinates must resolve the mesh: the smallest edge ℓ at
+/// least kMinResolution times the spacing of doubles ulp(M) at the largest coordinate M, so that
+/// strains carry round-off below 10⁻⁴ and no two nodes coincide.
+constexpr double kScaleLimitExponent = 150.0;
+constexpr double kMinResolution = 1e4;
+
+/// Throws InputError, at the key the user wrote, when the scene's numbers — each finite — combine
+/// into quantities the solver cannot represent. With A the total and A_min the smallest rest area,
+/// D the bounding box's diagonal, M the largest |coordinate|, ℓ the shortest edge, n_p the pins:
+///   * geometry: D, M ≤ 10¹⁵⁰ (D² must be a double), ℓ ≥ 10⁻¹⁵⁰, ℓ ≥ kMinResolution·ulp(M);
+///   * elastic: μ, κ and (μ + κ)·A within 10^±150, (μ + κ)·A_min ≥ 10⁻¹⁵⁰;
+///   * mass and gravity: ρ·A and ρ·A·|g|·max(M, D) ≤ 10¹⁵⁰, ρ·A_min ≥ 10⁻¹⁵⁰;
+///   * pins: k·D²·n_p ≤ 10¹⁵⁰; loads: |f|·max(M, D) ≤ 10¹⁵⁰;
+///   * time step: h ≥ 10⁻¹⁵⁰ (h² must not underflow) and the inertia scale ρ·A·D²/h² ≤ 10¹⁵⁰;
+///   * the control u (check_control_scales, at "/control/k").
+/// A product out of range is reported at the factor furthest from 1 in order of magnitude (the
+/// one most likely mistyped): "/mesh/bar/length", "/material/mu", "/timestep", …; for a bar
+/// (scene.bar) the geometry is named by the bar's keys, for an explicit mesh by "/mesh/vertices".
+/// validate_scene calls it.
+void check_scene_scales(const Scene& scene);
+/// The same for a time step h given elsewhere (the CLI's --timestep): reported at `where`.
+void check_timestep_scales(const Scene& scene, double h, const std::string& where);
+/// The same for a control u (length scene.num_controls()): translations keep the mesh resolved
+/// (ℓ ≥ kMinResolution·ulp(M + |t|)) and the pin energy k·|t|²·n_p ≤ 10¹⁵⁰; tensions T·D and
+/// pressures p·A ≤ 10¹⁵⁰. Reported at `where` + "/k" for a JSON path ("/control"), or as
+/// "<where>: entry k (handle 0 x) …" for an option ("--control").
+void check_control_scales(const Scene& scene, const Eigen::VectorXd& u, const std::string& where);
+
 /// Serializes a scene back to JSON text that parse_scene reads into an equal scene
 /// (explicit vertices/triangles, handle node lists).
 std::string scene_to_json(const Scene& scene);

@@ -18,6 +18,8 @@ namespace softmanip {
 // reported before anything that depends on it, such as a feature point's triangle search).
 namespace detail {
 
+void check_mesh_scales(const Scene& s); // scene_scales.cpp
+
 /// Middle-row node features of columns ⌊C/4⌋ and ⌊3C/4⌋ (the course setup).
 std::vector<Feature> default_bar_features(const BarSpec& bar) {
   std::vector<Feature> features;
@@ -297,6 +299,7 @@ Scene bar_scene(const BarSpec& bar) {
 Scene default_scene() { return bar_scene(BarSpec{}); } // the course bar: 1 × 0.1 at (0, 0.45), 30 × 3 nodes
 
 void validate_scene(const Scene& s) {
+  detail::check_mesh_scales(s); // a bar's geometry at its keys, before its triangles are judged
   detail::validate_mesh(s.mesh);
   require_positive(s.material.mu, "/material/mu");
   require_positive(s.material.kappa, "/material/kappa");
@@ -328,6 +331,7 @@ void validate_scene(const Scene& s) {
                                                       ", " + format_number(spec.range.upper) + "]");
   }
   validate_ik(s.ik);
+  check_scene_scales(s);
 }
 
 void check_statics_held(const Scene& s) {

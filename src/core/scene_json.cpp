@@ -90,6 +90,8 @@ namespace detail {
 std::vector<Feature> default_bar_features(const BarSpec& bar);
 std::vector<Handle> default_bar_handles(const BarSpec& bar, const Mesh& mesh);
 void validate_mesh(const Mesh& mesh);
+void check_mesh_scales(const Scene& s);                                 // scene_scales.cpp
+void check_scene_scales(const Scene& s, const std::string& material_key); // scene_scales.cpp
 } // namespace detail
 
 namespace {
@@ -345,7 +347,17 @@ Material read_material(const json& j, const std::string& path) {
     // ν ≤ 0 gives κ ≤ 0 (the energy would not be convex in ln J); ν → 0.5 makes κ blow up.
     if (!(nu > 0 && nu < 0.5))
       throw InputError(child(path, "poisson_ratio"), "must lie strictly between 0 and 0.5, got " + number_text(nu));
-    return material_from_youngs(m.model, E, nu); // each model's own small-strain (μ, κ)
+    const Material converted = material_from_youngs(m.model, E, nu); // each model's own small-strain (μ, κ)
+    // E near the largest double, or ν near 0.5, overflows the conversion; report it here, at E.
+    for (const double modulus : {converted.mu, converted.kappa})
+      if (!(std::isfinite(modulus) && modulus <= std::pow(10.0, kScaleLimitExponent) &&
+            modulus >= std::pow(10.0, -kScaleLimitExponent)))
+        throw InputError(child(path, "youngs_modulus"),
+                         "E = " + number_text(E) + " with ν = " + number_text(nu) + " gives μ = " +
+                             number_text(converted.mu) + " and κ = " + number_text(converted.kappa) +
+                             " (plane strain), outside 1e±150: the elastic forces and stiffnesses would "
+                             "overflow or underflow");
+    return converted;
   }
   if (const json* v = member(j, "mu")) m.mu = read_positive(*v, child(path, "mu"));
   if (const json* v = member(j, "kappa")) m.kappa = read_positive(*v, child(path, "kappa"));
@@ -732,7 +744,9 @@ Scene scene_from_json(const json& doc) {
   if (const json* v = member(doc, "mesh")) source = read_mesh(*v, "/mesh");
   s.mesh = source.mesh;
   s.bar = source.bar;
-  // Checked now so that a bad mesh is reported as such, not as a symptom (a point "outside" it).
+  // Checked now so that a bad mesh is reported as such, not as a symptom (a point "outside" it);
+  // a bar's unrepresentable geometry first, at the bar's own keys.
+  detail::check_mesh_scales(s);
   detail::validate_mesh(s.mesh);
 
   if (const json* v = member(doc, "material")) s.material = read_material(*v, "/material");
@@ -763,6 +777,10 @@ Scene scene_from_json(const json& doc) {
                       : make_control_layout(s).project(Eigen::VectorXd::Zero(s.num_controls()));
   if (const json* v = member(doc, "ik")) s.ik = read_ik(*v, "/ik");
 
+  const json* material = member(doc, "material");
+  const bool engineering = material && material->is_object() && material->contains("youngs_modulus");
+  // Before validate_scene (which checks the scales too, without knowing which keys were written).
+  detail::check_scene_scales(s, engineering ? "/material/youngs_modulus" : "");
   validate_scene(s);
   return s;
 }
