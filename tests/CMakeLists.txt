@@ -10,17 +10,17 @@ function(softmanip_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-softmanip_test(test_core core/test_mesh_model.cpp core/test_scene.cpp)
+softmanip_test(test_core core/test_mesh_model.cpp core/test_scene.cpp core/test_scene_scales.cpp)
 softmanip_test(test_energy energy/test_energy.cpp energy/test_materials.cpp)
 softmanip_test(test_solve solve/test_newton.cpp solve/test_dynamics.cpp solve/test_linear_solver.cpp
-               solve/test_exact_pins.cpp)
+               solve/test_exact_pins.cpp solve/test_newton_progress.cpp)
 target_link_libraries(test_solve PRIVATE softmanip_cholmod ${CMAKE_DL_LIBS}) # the kernels against cholmod_solve
 softmanip_test(test_render render/test_render.cpp)
 target_link_libraries(test_render PRIVATE PkgConfig::CAIRO) # the test loads PNGs back
 
 # The command-line tool, run as a user would: exit codes, files written (or not), messages.
 if(TARGET softmanip_cli)
-  softmanip_test(test_cli cli/test_cli.cpp)
+  softmanip_test(test_cli cli/test_cli.cpp cli/test_cli_resources.cpp)
   target_compile_definitions(test_cli PRIVATE SOFTMANIP_CLI="$<TARGET_FILE:softmanip_cli>"
                                               SOFTMANIP_TEST_VERSION="${PROJECT_VERSION}")
   add_dependencies(test_cli softmanip_cli)

@@ -24,7 +24,8 @@ const char* const exit_status_help =
     "  2  bad input: scene error, bad option, unsupported output extension, unwritable output path\n"
     "  3  a solve failed (statics did not converge, a dynamics step failed, non-finite result)\n"
     "     (ik: unreachable targets and the iteration limit are not failures; they exit 0)\n"
-    "  4  internal error (a bug in softmanip)\n"
+    "  4  out of memory (the scene would not fit, or an allocation failed), or an internal error\n"
+    "     (a bug in softmanip)\n"
     "On a status other than 0 and 1 no output file is written.\n"
     "Errors are reported on stderr as \"softmanip: error: <where>: <problem>\", where <where> is a\n"
     "JSON path in the scene (\"/handles/1/box\") or a command-line option (\"--control\").";
@@ -197,6 +198,12 @@ void validate_output_path(const std::string& option, const std::string& path, Ou
     throw InputError(option, "cannot write \"" + path + "\": directory \"" + parent.string() + "\" does not exist");
   if (::access(parent.c_str(), W_OK | X_OK) != 0)
     throw InputError(option, "cannot write \"" + path + "\": directory \"" + parent.string() + "\" is not writable");
+  // As for files below: access() grants root everything, but a folder with all write bits cleared
+  // was marked read-only by its owner, and nothing is created in it (by root either).
+  const fs::perms folder = fs::status(parent, ec).permissions();
+  if (!ec && (folder & (fs::perms::owner_write | fs::perms::group_write | fs::perms::others_write)) == fs::perms::none)
+    throw InputError(option, "cannot write \"" + path + "\": directory \"" + parent.string() +
+                                 "\" is marked read-only (no write permission bits)");
   if (fs::exists(p, ec) && ::access(p.c_str(), W_OK) != 0)
     throw InputError(option, "cannot write \"" + path + "\": the file is not writable");
   // access() grants root everything: a file whose write bits are all cleared was marked read-only

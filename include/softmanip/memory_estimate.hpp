@@ -17,7 +17,7 @@ struct MemoryEstimate {
   /// number of boundary edges of a triangulated disk (Euler's formula); exact for a bar, √N when
   /// no such rectangle exists (a compact shape), larger than the truth for meshes with holes.
   double width_nodes = 0.0;
-  double hessian_nonzeros = 0.0; ///< lower triangle: 3 per node + 4 per edge, edges ≈ N + T
+  double hessian_nonzeros = 0.0; ///< lower triangle: 3 per node + 4 per edge; edges N + T − 1 (Euler, a disk)
   double factor_nonzeros = 0.0;  ///< estimate_factor_nonzeros(n, w) (linear_solver.hpp)
   double mesh_bytes = 0.0;       ///< the scene's mesh: 16 N + 12 T
   /// The Model (rest, mass, forces, pins, triangles, Dm⁻¹, areas): 44 N + 52 T, and the Hessian

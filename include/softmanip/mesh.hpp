@@ -41,7 +41,13 @@ struct BarSpec {
 /// Index of node (row, column) in a bar mesh built from `bar`.
 inline int bar_node(const BarSpec& bar, int row, int column) { return column * bar.rows + row; }
 
-/// Builds the bar mesh: bar.columns·bar.rows nodes, 2·(columns−1)·(rows−1) triangles.
+/// The most nodes a bar may have (columns·rows): 10⁷, so that every count and index of it (2N
+/// dofs, 2·(columns−1)·(rows−1) triangles, the Hessian's ≈ 7N + 4T entries) fits in an int.
+constexpr long long kMaxBarNodes = 10'000'000;
+
+/// Builds the bar mesh: bar.columns·bar.rows nodes, 2·(columns−1)·(rows−1) triangles. Throws
+/// std::invalid_argument unless columns, rows ≥ 2 and columns·rows ≤ kMaxBarNodes (counted in
+/// 64 bits, so a product that overflows int is refused, not wrapped).
 Mesh make_bar(const BarSpec& bar);
 
 /// Signed area of triangle (a, b, c) in the rest configuration; > 0 for counter-clockwise.

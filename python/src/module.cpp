@@ -744,6 +744,8 @@ PYBIND11_MODULE(_core, m) {
       if (p) std::rethrow_exception(p);
     } catch (const InputError& e) {
       PyErr_SetString(PyExc_ValueError, e.what());
+    } catch (const OutOfMemoryError& e) { // the factorization ran out: say how much it needs
+      PyErr_SetString(PyExc_MemoryError, e.what());
     }
   });
 

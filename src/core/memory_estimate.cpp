@@ -17,7 +17,7 @@ MemoryEstimate estimate_memory(double nodes, double triangles) {
   const double disc = s * s - 4.0 * N;
   e.width_nodes = disc >= 0.0 ? std::clamp((s - std::sqrt(disc)) / 2.0, 2.0, std::sqrt(std::max(N, 4.0)))
                               : std::sqrt(N);
-  e.hessian_nonzeros = 3.0 * N + 4.0 * (N + T);
+  e.hessian_nonzeros = 3.0 * N + 4.0 * std::max(N + T - 1.0, 0.0);
   e.factor_nonzeros = estimate_factor_nonzeros(2.0 * N, e.width_nodes);
   e.mesh_bytes = 16.0 * N + 12.0 * T;
   e.model_bytes = 52.0 * N + 136.0 * T;

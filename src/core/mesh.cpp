@@ -1,11 +1,16 @@
 #include "softmanip/mesh.hpp"
 
 #include <cassert>
+#include <stdexcept>
+#include <string>
 
 namespace softmanip {
 
 Mesh make_bar(const BarSpec& bar) {
-  assert(bar.columns >= 2 && bar.rows >= 2);
+  if (bar.columns < 2 || bar.rows < 2 || static_cast<long long>(bar.columns) * bar.rows > kMaxBarNodes)
+    throw std::invalid_argument("make_bar: a bar needs 2 to " + std::to_string(kMaxBarNodes) +
+                                " nodes with at least 2 columns and 2 rows, got " + std::to_string(bar.columns) +
+                                " × " + std::to_string(bar.rows));
   Mesh mesh;
   mesh.rest.resize(2 * bar.columns * bar.rows);
   const double dx = bar.length / (bar.columns - 1);

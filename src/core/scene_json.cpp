@@ -268,11 +268,16 @@ BarSpec read_bar(const json& j, const std::string& path) {
       (std::string(key) == "columns" ? bar.columns : bar.rows) = n;
     }
   if (const json* v = member(j, "origin")) bar.origin = read_vec2(*v, child(path, "origin"));
-  // Guards against int overflow and absurd allocations from a typo such as 30000000 columns.
-  constexpr long long max_nodes = 10'000'000;
-  if (static_cast<long long>(bar.columns) * bar.rows > max_nodes)
-    throw InputError(path, "too many nodes (" + std::to_string(static_cast<long long>(bar.columns) * bar.rows) + " > " +
-                               std::to_string(max_nodes) + ")");
+  // Guards against int overflow and absurd allocations from a typo such as 30000000 columns: the
+  // counts in 64 bits, reported at the larger of the two keys.
+  const long long nodes = static_cast<long long>(bar.columns) * bar.rows;
+  if (nodes > kMaxBarNodes) {
+    const long long triangles = 2LL * (bar.columns - 1) * (bar.rows - 1);
+    throw InputError(child(path, bar.columns >= bar.rows ? "columns" : "rows"),
+                     "too many nodes: a " + std::to_string(bar.columns) + " × " + std::to_string(bar.rows) + " bar has " +
+                         std::to_string(nodes) + " nodes and " + std::to_string(triangles) +
+                         " triangles; at most " + std::to_string(kMaxBarNodes) + " nodes are allowed");
+  }
   return bar;
 }
 

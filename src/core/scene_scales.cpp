@@ -173,7 +173,7 @@ Geometry mesh_geometry(const Scene& s) {
   return g;
 }
 
-std::string material_path(const Scene& s, const std::string& material_key, bool kappa) {
+std::string material_path(const std::string& material_key, bool kappa) {
   if (!material_key.empty()) return material_key;
   return kappa ? "/material/kappa" : "/material/mu";
 }
@@ -241,10 +241,10 @@ void check_scene_scales(const Scene& s, const std::string& material_key) {
   if (mu > 0.0 && kappa > 0.0 && std::isfinite(mu) && std::isfinite(kappa)) {
     for (const auto& [value, name, is_kappa] : {std::tuple{mu, "μ", false}, std::tuple{kappa, "κ", true}})
       if (value > kHigh || value < kLow)
-        throw InputError(material_path(s, material_key, is_kappa),
+        throw InputError(material_path(material_key, is_kappa),
                          std::string(name) + " = " + sci(value) +
                              " lies outside 1e±150: the elastic forces and stiffnesses would overflow or underflow");
-    const std::string moduli = material_path(s, material_key, kappa > mu);
+    const std::string moduli = material_path(material_key, kappa > mu);
     check_product("the elastic energy scale", {{moduli, "(μ + κ)", mu + kappa}, {g.area_path, "A", g.total_area}},
                   true);
     check_product("the smallest triangle's stiffness",

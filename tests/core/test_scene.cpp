@@ -539,7 +539,7 @@ TEST(ParseErrors, Mesh) {
   expect_error(R"({"mesh": {"bar": {"columns": 1}}})", "/mesh/bar/columns", {"at least 2", "got 1"});
   expect_error(R"({"mesh": {"bar": {"rows": 2.5}}})", "/mesh/bar/rows", {"expected an integer"});
   expect_error(R"({"mesh": {"bar": {"length": 0}}})", "/mesh/bar/length", {"must be positive"});
-  expect_error(R"({"mesh": {"bar": {"columns": 100000, "rows": 100000}}})", "/mesh/bar", {"too many nodes"});
+  expect_error(R"({"mesh": {"bar": {"columns": 100000, "rows": 100000}}})", "/mesh/bar/columns", {"too many nodes", "10000000000 nodes"});
   expect_error(R"({"mesh": {"vertices": [[0, 0], [1, 0], [0, 1]], "triangles": []}})", "/mesh/triangles",
                {"at least one triangle"});
   expect_error(R"({"mesh": {"vertices": [[0, 0], [1, 0], [1, 1], [0, 1]], "triangles": [[0, 1, 2], [0, 2, 4]]}})",

@@ -106,3 +106,30 @@ def test_garbage_never_crashes(sim):
         softmanip.Scene.from_dict([1, 2, 3])
     with pytest.raises(ValueError):
         softmanip.Scene.from_json("[]")
+
+
+def test_out_of_memory_in_the_factorization_raises_memory_error(tmp_path):
+    # A 1000 x 501 bar (999000 triangles) with 600 MB of address space left: the factorization
+    # runs out of memory. The binding raises MemoryError with the memory the factorization needs, not
+    # a SolveError about definiteness. A child process, so the limit stays there.
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import resource, softmanip\n"
+        "scene = softmanip.Scene.from_dict({'mesh': {'bar': {'columns': 1000, 'rows': 501}}})\n"
+        "sim = softmanip.Simulator(scene)\n"
+        "mapped = int(open('/proc/self/statm').read().split()[0]) * resource.getpagesize()\n"
+        "limit = mapped + 600 * 2**20  # room for the analysis, not for the 1.2 GB factor\n"
+        "resource.setrlimit(resource.RLIMIT_AS, (limit, limit))\n"
+        "try:\n"
+        "    sim.statics()\n"
+        "    print('solved')\n"
+        "except MemoryError as e:\n"
+        "    print('MemoryError:', e)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300,
+                          env=dict(os.environ))
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("MemoryError: out of memory: the factorization needs about"), done.stdout

@@ -1,0 +1,82 @@
+// NewtonSettings::progress: called once before each iteration with its number and ‖∇E‖, never
+// printing anything itself; an exception it throws ends the solve and leaves x unchanged.
+// OutOfMemoryError: what the solver reports when memory runs out (a std::bad_alloc).
+
+#include "softmanip/linear_solver.hpp"
+#include "softmanip/model.hpp"
+#include "softmanip/newton.hpp"
+#include "softmanip/scene.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include <stdexcept>
+#include <vector>
+
+namespace {
+
+using namespace softmanip;
+
+TEST(NewtonProgress, CalledBeforeEachIterationWithItsGradientNorm) {
+  const Scene scene = default_scene();
+  const Model model = build_model(scene);
+  StaticsWorkspace ws(model);
+  Eigen::VectorXd x = model.rest;
+  std::vector<NewtonProgress> seen;
+  NewtonSettings s;
+  s.progress = [&](const NewtonProgress& p) { seen.push_back(p); };
+  const NewtonReport r = solve_statics(model, scene.control, x, ws, s);
+  ASSERT_TRUE(r.converged) << r.message;
+  ASSERT_EQ(static_cast<int>(seen.size()), r.iterations);
+  ASSERT_GE(r.gradient_norms.size(), seen.size());
+  const double threshold = s.tolerance * r.force_scale;
+  for (size_t k = 0; k < seen.size(); ++k) {
+    EXPECT_EQ(seen[k].iteration, static_cast<int>(k) + 1);
+    EXPECT_EQ(seen[k].max_iterations, s.max_iterations);
+    EXPECT_DOUBLE_EQ(seen[k].gradient_norm, r.gradient_norms[k]);
+    EXPECT_GT(seen[k].gradient_norm, seen[k].threshold); // only iterations that run are reported
+    EXPECT_DOUBLE_EQ(seen[k].threshold, threshold);
+    EXPECT_EQ(seen[k].first_analysis, k == 0); // the workspace analyzes its pattern once
+  }
+  // A second solve on the same workspace reuses the analysis.
+  seen.clear();
+  Eigen::VectorXd u = scene.control;
+  u[0] += 0.01;
+  ASSERT_TRUE(solve_statics(model, u, x, ws, s).converged);
+  ASSERT_FALSE(seen.empty());
+  EXPECT_FALSE(seen.front().first_analysis);
+}
+
+TEST(NewtonProgress, AnExceptionFromTheCallbackEndsTheSolveAndLeavesXUnchanged) {
+  const Scene scene = default_scene();
+  const Model model = build_model(scene);
+  StaticsWorkspace ws(model);
+  Eigen::VectorXd x = model.rest;
+  NewtonSettings s;
+  s.progress = [](const NewtonProgress& p) {
+    if (p.iteration == 2) throw std::runtime_error("cancelled");
+  };
+  EXPECT_THROW(solve_statics(model, scene.control, x, ws, s), std::runtime_error);
+  EXPECT_EQ(x, model.rest);
+}
+
+TEST(OutOfMemoryError, IsABadAllocWithItsMessageAndSize) {
+  try {
+    throw OutOfMemoryError("out of memory: the factorization needs about 2 GB", 2e9);
+  } catch (const std::bad_alloc& e) {
+    EXPECT_STREQ(e.what(), "out of memory: the factorization needs about 2 GB");
+    const auto* oom = dynamic_cast<const OutOfMemoryError*>(&e);
+    ASSERT_NE(oom, nullptr);
+    EXPECT_DOUBLE_EQ(oom->bytes_needed(), 2e9);
+  }
+}
+
+TEST(OutOfMemoryError, FactorEstimateFollowsTheBandOfThinMeshesAndTheNestedDissectionBound) {
+  // w rows: ≈ 2w + 2 per column; wide or unknown meshes: 5 log2 N.
+  EXPECT_DOUBLE_EQ(estimate_factor_nonzeros(6e5, 3), 6e5 * 8.0);
+  EXPECT_DOUBLE_EQ(estimate_factor_nonzeros(2e6, 0), 2e6 * 5.0 * std::log2(1e6));
+  EXPECT_DOUBLE_EQ(estimate_factor_nonzeros(2e6, 1000), estimate_factor_nonzeros(2e6, 0));
+}
+
+} // namespace
