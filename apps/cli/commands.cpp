@@ -159,7 +159,7 @@ std::string iterations_text(const std::vector<NewtonReport>& steps) {
 } // namespace
 
 int run_statics(const StaticsOptions& o) {
-  progress("reading the scene");
+  progress("reading the scene and building its mesh");
   const Scene scene = load_scene_file(o.scene);
   const Eigen::VectorXd u = parse_control(o.control, o.control_given, scene);
   const NewtonSettings newton = newton_settings_from(o.newton);
@@ -238,7 +238,7 @@ int run_statics(const StaticsOptions& o) {
 // simulate
 
 int run_simulate(const SimulateOptions& o) {
-  progress("reading the scene");
+  progress("reading the scene and building its mesh");
   const Scene scene = load_scene_file(o.scene);
   if (o.control_given && !o.keyframes.empty())
     throw InputError("--keyframes", "give either --control (constant controls) or --keyframes, not both");

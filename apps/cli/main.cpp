@@ -265,8 +265,8 @@ int main(int argc, char** argv) {
                   "second); warnings and errors still print");
   for (CLI::App* cmd : {cmd_statics, cmd_simulate, cmd_ik, cmd_check_gradient})
     cmd->add_flag("--no-memory-check", no_memory_check,
-                  "solve even when the memory estimate exceeds the available memory (the estimate errs on the "
-                  "high side); running out of memory still exits with status 4");
+                  "solve even when the memory estimate (mesh, model, Hessian, factor; within about 10% of the "
+                  "measured peak) exceeds the available memory; running out of memory still exits with status 4");
 
   // parse ----------------------------------------------------------------------------------------
   const std::vector<std::string> args = normalize_arguments(argc, argv);

@@ -34,9 +34,11 @@ struct MemoryEstimate {
 };
 
 /// The estimate for a mesh with `nodes` nodes and `triangles` triangles (doubles, so that a size
-/// that would overflow an int can still be estimated and refused). Calibrated against the peak
-/// resident memory of `softmanip statics` on bars (100000 × 3: estimate 0.38 GB, measured
-/// 0.41 GB including ≈ 25 MB of program and libraries).
+/// that would overflow an int can still be estimated and refused). The memory the program and its
+/// libraries hold already is not included (a caller compares with what is still available).
+/// Against the peak resident memory of a whole `softmanip statics` run on bars (/usr/bin/time,
+/// program and libraries included): 100000 × 3 0.40 GB estimated, 0.42 GB measured; 1000 × 100
+/// 0.37 / 0.36; 300 × 300 0.33 / 0.36; 3000 × 30 0.28 / 0.27 — within about 10%.
 MemoryEstimate estimate_memory(double nodes, double triangles);
 /// The estimate for this mesh.
 MemoryEstimate estimate_memory(const Mesh& mesh);

@@ -99,21 +99,26 @@ namespace detail {
 void validate_mesh(const Mesh& mesh) {
   if (mesh.rest.size() % 2 != 0) throw InputError("/mesh/vertices", "rest vector has odd length");
   const int n = mesh.num_nodes();
+  // Paths are built only for the entry that fails: a mesh of millions of triangles would otherwise
+  // spend seconds making strings for entries that are fine.
   for (int i = 0; i < n; ++i)
-    require_finite(node(mesh.rest, i), index_path("/mesh/vertices", i));
+    if (!node(mesh.rest, i).allFinite()) require_finite(node(mesh.rest, i), index_path("/mesh/vertices", i));
   if (mesh.triangles.empty()) throw InputError("/mesh/triangles", "the mesh needs at least one triangle");
 
   const double min_area = 1e-14 * bbox_diagonal_squared(mesh);
   std::vector<bool> used(n, false);
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-    const std::string path = index_path("/mesh/triangles", t);
     for (int k = 0; k < 3; ++k)
-      require_node(mesh.triangles[t][k], n, index_path(path, k));
+      if (mesh.triangles[t][k] < 0 || mesh.triangles[t][k] >= n)
+        require_node(mesh.triangles[t][k], n, index_path(index_path("/mesh/triangles", t), k));
     const double area = signed_area(mesh.rest, mesh.triangles[t]);
-    if (area < -min_area)
-      throw InputError(path, "triangle is clockwise (inverted, signed rest area " + format_number(area) +
-                                 "); list its nodes counter-clockwise");
-    if (area <= min_area) throw InputError(path, "triangle is degenerate (rest area " + format_number(area) + ")");
+    if (area < -min_area || area <= min_area) {
+      const std::string path = index_path("/mesh/triangles", t);
+      if (area < -min_area)
+        throw InputError(path, "triangle is clockwise (inverted, signed rest area " + format_number(area) +
+                                   "); list its nodes counter-clockwise");
+      throw InputError(path, "triangle is degenerate (rest area " + format_number(area) + ")");
+    }
     for (int k = 0; k < 3; ++k)
       used[mesh.triangles[t][k]] = true;
   }
