@@ -263,6 +263,12 @@ BarSpec read_bar(const json& j, const std::string& path) {
   if (const json* v = member(j, "height")) bar.height = read_positive(*v, child(path, "height"));
   for (const char* key : {"columns", "rows"})
     if (const json* v = member(j, key)) {
+      // A count beyond what a bar may hold at all (1e150 columns) is "too many nodes", not an int
+      // range problem.
+      if (v->is_number() && v->get<double>() > static_cast<double>(kMaxBarNodes))
+        throw InputError(child(path, key), "too many nodes: " + std::string(key) + " = " + number_text(v->get<double>()) +
+                                               ", but a bar has at most " + std::to_string(kMaxBarNodes) +
+                                               " nodes (columns · rows)");
       const int n = read_int(*v, child(path, key));
       if (n < 2) throw InputError(child(path, key), "must be at least 2 (it counts nodes), got " + std::to_string(n));
       (std::string(key) == "columns" ? bar.columns : bar.rows) = n;

@@ -124,6 +124,8 @@ TEST(SceneScales, BarNodeCountIsCheckedWithoutIntOverflow) {
   EXPECT_EQ(error_path(R"({"mesh": {"bar": {"columns": 100000, "rows": 100000}}})", &message), "/mesh/bar/columns");
   EXPECT_NE(message.find("10000000000"), std::string::npos) << message;
   EXPECT_EQ(error_path(R"({"mesh": {"bar": {"columns": 3, "rows": 100000000}}})"), "/mesh/bar/rows");
+  EXPECT_EQ(error_path(R"({"mesh": {"bar": {"columns": 1e150, "rows": 1e149}}})", &message), "/mesh/bar/columns");
+  EXPECT_NE(message.find("too many nodes: columns = 1e+150"), std::string::npos) << message;
 }
 
 // ---- the memory estimate ----------------------------------------------------------------------
