@@ -6,6 +6,7 @@ add_executable(softmanip_cli
   commands.cpp
   ik_commands.cpp
   fields_io.cpp
+  resources.cpp
 )
 set_target_properties(softmanip_cli PROPERTIES OUTPUT_NAME softmanip)
 target_link_libraries(softmanip_cli PRIVATE softmanip::softmanip softmanip::app_solver CLI11::CLI11)

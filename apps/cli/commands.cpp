@@ -113,6 +113,12 @@ void stage_picture(OutputTransaction& out, const std::string& option, const std:
 
 namespace {
 
+/// The progress text of build_model.
+std::string model_phase(const Scene& scene) {
+  return "building the model: " + std::to_string(scene.mesh.num_nodes()) + " nodes, " +
+         std::to_string(scene.mesh.triangles.size()) + " triangles";
+}
+
 /// Throws SolveError unless the report converged to finite values.
 void require_converged(const std::string& where, const NewtonReport& r, const Eigen::VectorXd& x) {
   if (!r.converged) {
@@ -135,7 +141,7 @@ void require_converged(const std::string& where, const NewtonReport& r, const Ei
 /// A progress bar on stderr, drawn only when stderr is a terminal.
 class ProgressBar {
 public:
-  explicit ProgressBar(int total) : total_(total), enabled_(total > 0 && ::isatty(STDERR_FILENO) == 1) {}
+  explicit ProgressBar(int total) : total_(total), enabled_(total > 0 && !quiet() && ::isatty(STDERR_FILENO) == 1) {}
   ~ProgressBar() { finish(); }
   void update(int done) {
     if (!enabled_) return;
@@ -191,6 +197,7 @@ std::string iterations_text(const std::vector<NewtonReport>& steps) {
 } // namespace
 
 int run_statics(const StaticsOptions& o) {
+  progress("reading the scene and building its mesh");
   const Scene scene = load_scene_file(o.scene);
   const Eigen::VectorXd u = parse_control(o.control, o.control_given, scene);
   const NewtonSettings newton = newton_settings_from(o.newton);
@@ -201,12 +208,17 @@ int run_statics(const StaticsOptions& o) {
   const std::vector<std::string> field_names = json_fields_for("--output", o.output, o.fields);
   if (!o.png.empty()) validate_output_path("--png", o.png, OutputKind::picture);
   require_distinct_outputs("--output", o.output, "--png", o.png);
+  check_memory(scene);
 
+  progress(model_phase(scene));
   const Model model = build_model(scene);
   Eigen::VectorXd x = model.rest;
   const auto start = Clock::now();
+  progress("building the Hessian's sparsity pattern");
   StaticsWorkspace workspace(model);
-  const SteppedStatics stepped = solve_statics_in_steps(model, u, x, workspace, o.load_steps, newton);
+  NewtonSettings newton_shown = newton;
+  newton_shown.progress = newton_progress("statics");
+  const SteppedStatics stepped = solve_statics_in_steps(model, u, x, workspace, o.load_steps, newton_shown);
   const double ms = milliseconds_since(start);
   const NewtonReport& report = stepped.steps.back();
   const int failed = static_cast<int>(stepped.steps.size());
@@ -216,6 +228,7 @@ int run_statics(const StaticsOptions& o) {
                                             format_number(static_cast<double>(failed) / o.load_steps) + ")",
                     report, x);
 
+  progress("writing the outputs");
   OutputTransaction out;
   if (!o.png.empty())
     stage_picture(out, "--png", o.png, scene, model, x, u, "statics: E = " + format_number(report.energy, 8));
@@ -244,6 +257,7 @@ int run_statics(const StaticsOptions& o) {
     out.write_json("--output", o.output, j);
   }
   out.commit();
+  progress_done();
 
   std::cout << "scene:       " << scene_label(o.scene) << " (" << model.num_nodes << " nodes, "
             << model.triangles.size() << " triangles, " << model.num_handles() << " handles)\n"
@@ -269,6 +283,7 @@ int run_statics(const StaticsOptions& o) {
 // simulate
 
 int run_simulate(const SimulateOptions& o) {
+  progress("reading the scene and building its mesh");
   const Scene scene = load_scene_file(o.scene);
   if (o.control_given && !o.keyframes.empty())
     throw InputError("--keyframes", "give either --control (constant controls) or --keyframes, not both");
@@ -282,6 +297,9 @@ int run_simulate(const SimulateOptions& o) {
   const double h = o.timestep_given ? o.timestep : scene.timestep;
   if (!(std::isfinite(h) && h > 0.0))
     throw InputError("--timestep", "must be a positive finite number, got " + format_number(h));
+  if (o.timestep_given) check_timestep_scales(scene, h, "--timestep"); // h² must not underflow
+  for (std::size_t i = 0; i < keyframes.size(); ++i)
+    check_control_scales(scene, keyframes[i].control, o.keyframes + "#/" + std::to_string(i) + "/control");
   const NewtonSettings newton = newton_settings_from(o.newton);
   const auto control_at = [&](int k) { return keyframed ? interpolate_keyframes(keyframes, k * h) : u_constant; };
   const Eigen::VectorXd u = control_at(o.steps); // the control of the last frame
@@ -289,6 +307,7 @@ int run_simulate(const SimulateOptions& o) {
   if (!o.output.empty()) validate_output_path("--output", o.output, OutputKind::frames);
   if (!o.png.empty()) validate_output_path("--png", o.png, OutputKind::picture);
   require_distinct_outputs("--output", o.output, "--png", o.png);
+  check_memory(scene);
   const std::vector<std::string> field_names = json_fields_for("--output", o.output, o.fields);
   const std::string output_ext = o.output.empty() ? std::string() : extension_of(o.output);
   const bool to_json = output_ext == ".json", to_pvd = output_ext == ".pvd", to_vtu = output_ext == ".vtu";
@@ -302,9 +321,12 @@ int run_simulate(const SimulateOptions& o) {
     for (const std::string& f : frame_paths) validate_output_path("--output", f, OutputKind::state);
   }
 
+  progress(model_phase(scene));
   const Model model = build_model(scene);
   DynamicsState state = rest_state(model);
+  progress("building the Hessian's sparsity pattern");
   StaticsWorkspace workspace(model);
+  progress_done(); // the steps have their own progress bar
 
   // Frames are written as they are computed (memory stays flat however many steps): JSON into
   // one staged file, PVD as one staged .vtu per frame. Everything is renamed into place by the

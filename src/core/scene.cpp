@@ -18,6 +18,8 @@ namespace softmanip {
 // reported before anything that depends on it, such as a feature point's triangle search).
 namespace detail {
 
+void check_mesh_scales(const Scene& s); // scene_scales.cpp
+
 /// Middle-row node features of columns ⌊C/4⌋ and ⌊3C/4⌋ (the course setup).
 std::vector<Feature> default_bar_features(const BarSpec& bar) {
   std::vector<Feature> features;
@@ -97,21 +99,26 @@ namespace detail {
 void validate_mesh(const Mesh& mesh) {
   if (mesh.rest.size() % 2 != 0) throw InputError("/mesh/vertices", "rest vector has odd length");
   const int n = mesh.num_nodes();
+  // Paths are built only for the entry that fails: a mesh of millions of triangles would otherwise
+  // spend seconds making strings for entries that are fine.
   for (int i = 0; i < n; ++i)
-    require_finite(node(mesh.rest, i), index_path("/mesh/vertices", i));
+    if (!node(mesh.rest, i).allFinite()) require_finite(node(mesh.rest, i), index_path("/mesh/vertices", i));
   if (mesh.triangles.empty()) throw InputError("/mesh/triangles", "the mesh needs at least one triangle");
 
   const double min_area = 1e-14 * bbox_diagonal_squared(mesh);
   std::vector<bool> used(n, false);
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-    const std::string path = index_path("/mesh/triangles", t);
     for (int k = 0; k < 3; ++k)
-      require_node(mesh.triangles[t][k], n, index_path(path, k));
+      if (mesh.triangles[t][k] < 0 || mesh.triangles[t][k] >= n)
+        require_node(mesh.triangles[t][k], n, index_path(index_path("/mesh/triangles", t), k));
     const double area = signed_area(mesh.rest, mesh.triangles[t]);
-    if (area < -min_area)
-      throw InputError(path, "triangle is clockwise (inverted, signed rest area " + format_number(area) +
-                                 "); list its nodes counter-clockwise");
-    if (area <= min_area) throw InputError(path, "triangle is degenerate (rest area " + format_number(area) + ")");
+    if (area < -min_area || area <= min_area) {
+      const std::string path = index_path("/mesh/triangles", t);
+      if (area < -min_area)
+        throw InputError(path, "triangle is clockwise (inverted, signed rest area " + format_number(area) +
+                                   "); list its nodes counter-clockwise");
+      throw InputError(path, "triangle is degenerate (rest area " + format_number(area) + ")");
+    }
     for (int k = 0; k < 3; ++k)
       used[mesh.triangles[t][k]] = true;
   }
@@ -279,6 +286,7 @@ void validate_ik(const IkSettings& ik) {
 Scene bar_scene(const BarSpec& bar) {
   Scene s;
   s.mesh = make_bar(bar);
+  s.bar = bar;
   s.material = Material{1024.0, 1024.0};
   s.density = 1.0;
   s.gravity = Eigen::Vector2d(0.0, -10.0);
@@ -296,6 +304,7 @@ Scene bar_scene(const BarSpec& bar) {
 Scene default_scene() { return bar_scene(BarSpec{}); } // the course bar: 1 × 0.1 at (0, 0.45), 30 × 3 nodes
 
 void validate_scene(const Scene& s) {
+  detail::check_mesh_scales(s); // a bar's geometry at its keys, before its triangles are judged
   detail::validate_mesh(s.mesh);
   require_positive(s.material.mu, "/material/mu");
   require_positive(s.material.kappa, "/material/kappa");
@@ -327,6 +336,7 @@ void validate_scene(const Scene& s) {
                                                       ", " + format_number(spec.range.upper) + "]");
   }
   validate_ik(s.ik);
+  check_scene_scales(s);
 }
 
 void check_statics_held(const Scene& s) {

@@ -90,6 +90,8 @@ namespace detail {
 std::vector<Feature> default_bar_features(const BarSpec& bar);
 std::vector<Handle> default_bar_handles(const BarSpec& bar, const Mesh& mesh);
 void validate_mesh(const Mesh& mesh);
+void check_mesh_scales(const Scene& s);                                 // scene_scales.cpp
+void check_scene_scales(const Scene& s, const std::string& material_key); // scene_scales.cpp
 } // namespace detail
 
 namespace {
@@ -261,16 +263,27 @@ BarSpec read_bar(const json& j, const std::string& path) {
   if (const json* v = member(j, "height")) bar.height = read_positive(*v, child(path, "height"));
   for (const char* key : {"columns", "rows"})
     if (const json* v = member(j, key)) {
+      // A count beyond what a bar may hold at all (1e150 columns) is "too many nodes", not an int
+      // range problem.
+      if (v->is_number() && v->get<double>() > static_cast<double>(kMaxBarNodes))
+        throw InputError(child(path, key), "too many nodes: " + std::string(key) + " = " + number_text(v->get<double>()) +
+                                               ", but a bar has at most " + std::to_string(kMaxBarNodes) +
+                                               " nodes (columns · rows)");
       const int n = read_int(*v, child(path, key));
       if (n < 2) throw InputError(child(path, key), "must be at least 2 (it counts nodes), got " + std::to_string(n));
       (std::string(key) == "columns" ? bar.columns : bar.rows) = n;
     }
   if (const json* v = member(j, "origin")) bar.origin = read_vec2(*v, child(path, "origin"));
-  // Guards against int overflow and absurd allocations from a typo such as 30000000 columns.
-  constexpr long long max_nodes = 10'000'000;
-  if (static_cast<long long>(bar.columns) * bar.rows > max_nodes)
-    throw InputError(path, "too many nodes (" + std::to_string(static_cast<long long>(bar.columns) * bar.rows) + " > " +
-                               std::to_string(max_nodes) + ")");
+  // Guards against int overflow and absurd allocations from a typo such as 30000000 columns: the
+  // counts in 64 bits, reported at the larger of the two keys.
+  const long long nodes = static_cast<long long>(bar.columns) * bar.rows;
+  if (nodes > kMaxBarNodes) {
+    const long long triangles = 2LL * (bar.columns - 1) * (bar.rows - 1);
+    throw InputError(child(path, bar.columns >= bar.rows ? "columns" : "rows"),
+                     "too many nodes: a " + std::to_string(bar.columns) + " × " + std::to_string(bar.rows) + " bar has " +
+                         std::to_string(nodes) + " nodes and " + std::to_string(triangles) +
+                         " triangles; at most " + std::to_string(kMaxBarNodes) + " nodes are allowed");
+  }
   return bar;
 }
 
@@ -345,7 +358,17 @@ Material read_material(const json& j, const std::string& path) {
     // ν ≤ 0 gives κ ≤ 0 (the energy would not be convex in ln J); ν → 0.5 makes κ blow up.
     if (!(nu > 0 && nu < 0.5))
       throw InputError(child(path, "poisson_ratio"), "must lie strictly between 0 and 0.5, got " + number_text(nu));
-    return material_from_youngs(m.model, E, nu); // each model's own small-strain (μ, κ)
+    const Material converted = material_from_youngs(m.model, E, nu); // each model's own small-strain (μ, κ)
+    // E near the largest double, or ν near 0.5, overflows the conversion; report it here, at E.
+    for (const double modulus : {converted.mu, converted.kappa})
+      if (!(std::isfinite(modulus) && modulus <= std::pow(10.0, kScaleLimitExponent) &&
+            modulus >= std::pow(10.0, -kScaleLimitExponent)))
+        throw InputError(child(path, "youngs_modulus"),
+                         "E = " + number_text(E) + " with ν = " + number_text(nu) + " gives μ = " +
+                             number_text(converted.mu) + " and κ = " + number_text(converted.kappa) +
+                             " (plane strain), outside 1e±150: the elastic forces and stiffnesses would "
+                             "overflow or underflow");
+    return converted;
   }
   if (const json* v = member(j, "mu")) m.mu = read_positive(*v, child(path, "mu"));
   if (const json* v = member(j, "kappa")) m.kappa = read_positive(*v, child(path, "kappa"));
@@ -731,7 +754,10 @@ Scene scene_from_json(const json& doc) {
   MeshSource source{s.mesh, BarSpec{}};
   if (const json* v = member(doc, "mesh")) source = read_mesh(*v, "/mesh");
   s.mesh = source.mesh;
-  // Checked now so that a bad mesh is reported as such, not as a symptom (a point "outside" it).
+  s.bar = source.bar;
+  // Checked now so that a bad mesh is reported as such, not as a symptom (a point "outside" it);
+  // a bar's unrepresentable geometry first, at the bar's own keys.
+  detail::check_mesh_scales(s);
   detail::validate_mesh(s.mesh);
 
   if (const json* v = member(doc, "material")) s.material = read_material(*v, "/material");
@@ -762,6 +788,10 @@ Scene scene_from_json(const json& doc) {
                       : make_control_layout(s).project(Eigen::VectorXd::Zero(s.num_controls()));
   if (const json* v = member(doc, "ik")) s.ik = read_ik(*v, "/ik");
 
+  const json* material = member(doc, "material");
+  const bool engineering = material && material->is_object() && material->contains("youngs_modulus");
+  // Before validate_scene (which checks the scales too, without knowing which keys were written).
+  detail::check_scene_scales(s, engineering ? "/material/youngs_modulus" : "");
   validate_scene(s);
   return s;
 }
