@@ -86,6 +86,7 @@ void check_control_bounds(const std::string& where, const Eigen::VectorXd& u, co
 enum class OutputKind {
   json,    ///< .json
   picture, ///< .png, .svg or .pdf
+  mesh,    ///< .msh (Gmsh)
 };
 
 /// Checks an output path before any work is done: supported extension (case-insensitive), not a
@@ -124,6 +125,8 @@ public:
   /// Writes JSON text (write_json_text) to the staged temporary file for `path`. Throws
   /// InputError(option, …).
   void write_json(const std::string& option, const std::string& path, const nlohmann::ordered_json& j);
+  /// Writes `text` as it is to the staged temporary file for `path`. Throws InputError(option, …).
+  void write_text(const std::string& option, const std::string& path, const std::string& text);
   /// Flushes every staged file to disk (fsync) and renames it into place. Throws
   /// InputError(option, …) if that fails, after undoing the renames already done.
   void commit();
@@ -149,6 +152,8 @@ nlohmann::ordered_json scene_value(const Scene& scene);
 bool all_finite(const Eigen::VectorXd& v);
 
 /// load_scene, with errors about the whole document (empty JSON path) reported at the file name.
+/// Notes the scene and its mesh file as inputs (note_input) and prints the scene's warnings on
+/// stderr ("softmanip: warning: …").
 Scene load_scene_file(const std::string& path_or_default);
 
 /// What `render` draws: a scene with a configuration and controls.
@@ -245,6 +250,13 @@ struct RenderCommandOptions {
   std::string title;
 };
 int run_render(const RenderCommandOptions& o);
+
+struct MeshCommandOptions {
+  std::string scene;
+  std::string output; ///< .msh
+};
+/// Writes the scene's mesh with its groups as an MSH 4.1 ASCII file (gmsh_text, mesh_io.hpp).
+int run_mesh(const MeshCommandOptions& o);
 
 // ---------------------------------------------------------------------------------------------
 // ik_commands.cpp

@@ -5,6 +5,8 @@
 
 #include "cli.hpp"
 
+#include "softmanip/mesh_io.hpp"
+
 #include "softmanip/derivative_check.hpp"
 #include "softmanip/dynamics.hpp"
 #include "softmanip/energy.hpp"
@@ -478,6 +480,24 @@ int run_render(const RenderCommandOptions& o) {
   out.commit();
   std::cout << "rendered " << loaded.kind << " " << (o.input == "default" ? "default scene" : o.input) << "\n"
             << "wrote:   " << o.output << "\n";
+  return exit_success;
+}
+
+int run_mesh(const MeshCommandOptions& o) {
+  if (o.output.empty()) throw InputError("--output", "required");
+  const Scene scene = load_scene_file(o.scene); // notes the scene and its mesh file as inputs
+  validate_output_path("--output", o.output, OutputKind::mesh);
+  OutputTransaction out;
+  out.write_text("--output", o.output, gmsh_text(scene.mesh, scene.groups));
+  out.commit();
+  std::cout << "mesh of " << scene_label(o.scene) << ": " << scene.mesh.num_nodes() << " nodes, "
+            << scene.mesh.num_triangles() << " triangles\n";
+  for (const MeshGroup& g : scene.groups) {
+    const std::size_t count = g.dim == 0 ? g.points.size() : g.dim == 1 ? g.edges.size() : g.triangles.size();
+    std::cout << "group:   " << g.name << " (dimension " << g.dim << ", " << count
+              << (g.dim == 0 ? " points" : g.dim == 1 ? " edges" : " triangles") << ")\n";
+  }
+  std::cout << "wrote:   " << o.output << " (MSH 4.1 ASCII)\n";
   return exit_success;
 }
 

@@ -11,6 +11,7 @@
 #include <fcntl.h>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <random>
 #include <unistd.h>
 #include <sstream>
@@ -94,6 +95,11 @@ std::string OutputTransaction::stage(const std::string& option, const std::strin
 void OutputTransaction::write_json(const std::string& option, const std::string& path, const ordered_json& j) {
   const std::string temporary = stage(option, path);
   write_all(option, path, temporary, json_text(j));
+}
+
+void OutputTransaction::write_text(const std::string& option, const std::string& path, const std::string& text) {
+  const std::string temporary = stage(option, path);
+  write_all(option, path, temporary, text);
 }
 
 void OutputTransaction::commit() {
@@ -240,12 +246,16 @@ Eigen::VectorXd read_control(const json& j, const std::string& pointer, const Sc
 
 Scene load_scene_file(const std::string& path_or_default) {
   note_input(path_or_default);
+  Scene scene;
   try {
-    return load_scene(path_or_default);
+    scene = load_scene(path_or_default);
   } catch (const InputError& e) {
     if (!e.path.empty()) throw;
     throw InputError(path_or_default, problem_of(e));
   }
+  note_input(scene.mesh_file); // never overwritten by an output of this run
+  for (const std::string& w : scene.warnings) std::cerr << "softmanip: warning: " << w << '\n';
+  return scene;
 }
 
 LoadedState load_scene_or_result(const std::string& path) {

@@ -6,6 +6,7 @@
 //                            [--tolerance T] [--max-iterations N] [--output frames.json] [--png last.png]
 //   softmanip check-derivatives SCENE [--control …] [--json]
 //   softmanip render SCENE|RESULT --output picture.png|.svg|.pdf [--range LO,HI|pLO,pHI] [--log] [--rest] [--axes] [--scale-bar]
+//   softmanip mesh SCENE --output part.msh
 //   softmanip ik SCENE [--targets x1,y1,…] [--method …] [--gradient …] [--regularize [W]]
 //                      [--no-continuation] [--max-stretch S] [--output …]
 //   softmanip check-gradient SCENE [--control …] [--targets …] [--regularize [W]] [--json]
@@ -196,6 +197,16 @@ int main(int argc, char** argv) {
   cmd_render->add_option("--title", render.title, "title drawn at the top left");
   add_picture_options(cmd_render, picture);
 
+  // mesh -----------------------------------------------------------------------------------------
+  MeshCommandOptions mesh;
+  CLI::App* cmd_mesh = app.add_subcommand(
+      "mesh", "Write the scene's mesh (a bar, explicit vertices, a Gmsh file or a meshed outline) with its "
+              "groups as a Gmsh MSH 4.1 ASCII file, to look at in Gmsh or to use as a scene's \"mesh\": "
+              "{\"file\": ...}.");
+  cmd_mesh->footer(exit_status_help);
+  cmd_mesh->add_option("scene", mesh.scene, scene_help)->required();
+  cmd_mesh->add_option("-o,--output", mesh.output, "the mesh file to write (.msh)")->required();
+
   // ik -------------------------------------------------------------------------------------------
   IkOptions ik;
   CLI::App* cmd_ik = app.add_subcommand(
@@ -274,7 +285,7 @@ int main(int argc, char** argv) {
       print_error("command line: unknown subcommand \"" + args[1] + "\"; did you mean '" + suggestion + "'?");
     else if (unknown_command)
       print_error("command line: unknown subcommand \"" + args[1] +
-                  "\" (expected statics, simulate, check-derivatives, render, ik or "
+                  "\" (expected statics, simulate, check-derivatives, render, mesh, ik or "
                   "check-gradient)");
     else if (!option_hint.empty())
       print_error("command line: " + option_hint);
@@ -301,6 +312,7 @@ int main(int argc, char** argv) {
       return run_check_derivatives(check);
     }
     if (cmd_render->parsed()) return run_render(render);
+    if (cmd_mesh->parsed()) return run_mesh(mesh);
     if (cmd_ik->parsed()) {
       ik.goal.targets_given = ik_targets->count() > 0;
       ik.goal.regularize_given = ik_regularize->count() > 0;

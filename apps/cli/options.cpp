@@ -185,6 +185,8 @@ void validate_output_path(const std::string& option, const std::string& path, Ou
   const std::string ext = extension_of(path);
   if (kind == OutputKind::json && ext != ".json")
     throw InputError(option, "unsupported extension \"" + ext + "\" of \"" + path + "\" (expected .json)");
+  if (kind == OutputKind::mesh && ext != ".msh")
+    throw InputError(option, "unsupported extension \"" + ext + "\" of \"" + path + "\" (expected .msh)");
   if (kind == OutputKind::picture && ext != ".png" && ext != ".svg" && ext != ".pdf")
     throw InputError(option, "unsupported extension \"" + ext + "\" of \"" + path + "\" (expected .png, .svg or .pdf)");
 

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <string>
 #include <vector>
 
 namespace softmanip {
@@ -43,6 +44,25 @@ inline int bar_node(const BarSpec& bar, int row, int column) { return column * b
 
 /// Builds the bar mesh: bar.columns·bar.rows nodes, 2·(columns−1)·(rows−1) triangles.
 Mesh make_bar(const BarSpec& bar);
+
+/// A named set of mesh entities, as a Gmsh physical group: points (dim 0), edges (dim 1) or
+/// triangles (dim 2). Scenes select nodes by group name ({"group": "top"}, docs/scene-format.md).
+struct MeshGroup {
+  std::string name;                        ///< physical name; unnamed Gmsh groups get "dim<D>_tag<N>"
+  int dim = 0;                             ///< 0, 1 or 2: which of the lists below is used
+  int tag = 0;                             ///< Gmsh physical tag (0: none; a writer assigns one)
+  std::vector<int> points;                 ///< dim 0: node indices
+  std::vector<std::array<int, 2>> edges;   ///< dim 1: node pairs (line elements), in file order
+  std::vector<int> triangles;              ///< dim 2: indices into Mesh::triangles
+};
+
+/// The nodes of a group (its points, the ends of its edges or the corners of its triangles),
+/// sorted and without repeats.
+std::vector<int> group_nodes(const MeshGroup& group, const Mesh& mesh);
+
+/// The edges of the mesh boundary: edges (a, b) of exactly one triangle, oriented as in that
+/// triangle (so the body lies to their left), sorted by (a, b).
+std::vector<std::array<int, 2>> boundary_edges(const Mesh& mesh);
 
 /// Signed area of triangle (a, b, c) in the rest configuration; > 0 for counter-clockwise.
 double signed_area(const Eigen::VectorXd& x, const std::array<int, 3>& t);

@@ -86,6 +86,15 @@ struct Cavity {
 
 struct Scene {
   Mesh mesh;
+  /// Named node sets of the mesh (Gmsh physical groups of a mesh file, "outline"/"hole<k>" of an
+  /// outline, or an explicit mesh's "groups"); selections name them ({"group": "top"}).
+  std::vector<MeshGroup> groups;
+  /// The Gmsh file the mesh was read from, as the scene named it resolved against the scene's
+  /// folder ("" when the mesh did not come from a file). Front ends treat it as an input.
+  std::string mesh_file;
+  /// Notes from parsing that are not errors (elements of a mesh file that were ignored, clockwise
+  /// triangles reoriented); front ends show them (the CLI on stderr). Not written by scene_to_json.
+  std::vector<std::string> warnings;
   Material material;
   double density = 1.0;                          ///< mass per area ρ, > 0
   Eigen::Vector2d gravity{0.0, -10.0};           ///< gravitational acceleration g [length / time²]
@@ -131,9 +140,13 @@ struct InputError : std::runtime_error {
 /// values (a scene with an explicit mesh has no handles, features or targets unless it names them).
 /// Throws InputError naming the JSON path on any problem.
 Scene parse_scene(const std::string& json_text);
+/// As parse_scene, with the relative paths inside the scene (a "mesh" "file") resolved against
+/// `base_dir` (the scene file's folder; "" is the working directory).
+Scene parse_scene(const std::string& json_text, const std::string& base_dir);
 
-/// Loads a scene file; the name "default" gives default_scene(). Throws InputError (a missing
-/// file as read_text_file reports it).
+/// Loads a scene file; the name "default" gives default_scene(). Paths inside the scene are
+/// relative to the scene file's folder. Throws InputError (a missing file as read_text_file
+/// reports it).
 Scene load_scene(const std::string& path_or_default);
 
 /// The whole text of an input file (a scene, a result, keyframes). Every input file fails with
@@ -160,7 +173,9 @@ std::string closest_name(const std::string& word, const std::vector<std::string>
 void check_statics_held(const Scene& scene);
 
 /// Serializes a scene back to JSON text that parse_scene reads into an equal scene
-/// (explicit vertices/triangles, handle node lists).
+/// (explicit vertices/triangles and the mesh's groups, whatever form the mesh came in; handle
+/// node lists; loads as nodal forces, so point loads and tractions appear as the nodal loads
+/// they resolved to).
 std::string scene_to_json(const Scene& scene);
 
 /// Checks the invariants parse_scene guarantees (indices in range, rest triangles counter-clockwise

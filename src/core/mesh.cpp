@@ -1,6 +1,8 @@
 #include "softmanip/mesh.hpp"
 
+#include <algorithm>
 #include <cassert>
+#include <map>
 
 namespace softmanip {
 
@@ -29,6 +31,35 @@ double signed_area(const Eigen::VectorXd& x, const std::array<int, 3>& t) {
   const Eigen::Vector2d e1 = node(x, t[1]) - node(x, t[0]);
   const Eigen::Vector2d e2 = node(x, t[2]) - node(x, t[0]);
   return 0.5 * (e1.x() * e2.y() - e1.y() * e2.x());
+}
+
+std::vector<int> group_nodes(const MeshGroup& group, const Mesh& mesh) {
+  std::vector<int> nodes = group.points;
+  for (const auto& e : group.edges) nodes.insert(nodes.end(), e.begin(), e.end());
+  for (int t : group.triangles) {
+    assert(t >= 0 && t < mesh.num_triangles());
+    nodes.insert(nodes.end(), mesh.triangles[t].begin(), mesh.triangles[t].end());
+  }
+  std::sort(nodes.begin(), nodes.end());
+  nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+  return nodes;
+}
+
+std::vector<std::array<int, 2>> boundary_edges(const Mesh& mesh) {
+  // An interior edge appears in two triangles, once in each direction; a boundary edge once.
+  std::map<std::array<int, 2>, std::pair<int, std::array<int, 2>>> count; // sorted key -> (uses, oriented)
+  for (const auto& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k) {
+      const std::array<int, 2> e{t[k], t[(k + 1) % 3]};
+      auto& entry = count[{std::min(e[0], e[1]), std::max(e[0], e[1])}];
+      ++entry.first;
+      entry.second = e;
+    }
+  std::vector<std::array<int, 2>> out;
+  for (const auto& [key, entry] : count)
+    if (entry.first == 1) out.push_back(entry.second);
+  std::sort(out.begin(), out.end());
+  return out;
 }
 
 } // namespace softmanip

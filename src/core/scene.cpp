@@ -227,6 +227,30 @@ void validate_cavities(const Scene& s) {
   }
 }
 
+void validate_groups(const Scene& s) {
+  const int n = s.mesh.num_nodes();
+  for (size_t g = 0; g < s.groups.size(); ++g) {
+    const MeshGroup& group = s.groups[g];
+    const std::string path = index_path("/mesh/groups", g);
+    if (group.name.empty()) throw InputError(path + "/name", "a group needs a name");
+    if (group.dim < 0 || group.dim > 2) throw InputError(path, "group dimension must be 0, 1 or 2");
+    const size_t used = group.points.size() + group.edges.size() + group.triangles.size();
+    const size_t own = group.dim == 0 ? group.points.size() : group.dim == 1 ? group.edges.size() : group.triangles.size();
+    if (own == 0 || used != own)
+      throw InputError(path, "a group of dimension " + std::to_string(group.dim) + " needs its " +
+                                 (group.dim == 0 ? "points" : group.dim == 1 ? "edges" : "triangles") + " only");
+    for (size_t k = 0; k < group.points.size(); ++k) require_node(group.points[k], n, index_path(path + "/points", k));
+    for (size_t k = 0; k < group.edges.size(); ++k)
+      for (int e = 0; e < 2; ++e)
+        require_node(group.edges[k][e], n, index_path(index_path(path + "/edges", k), e));
+    for (size_t k = 0; k < group.triangles.size(); ++k)
+      if (group.triangles[k] < 0 || group.triangles[k] >= s.mesh.num_triangles())
+        throw InputError(index_path(path + "/triangles", k),
+                         "triangle index " + std::to_string(group.triangles[k]) + " out of range [0, " +
+                             std::to_string(s.mesh.num_triangles()) + ")");
+  }
+}
+
 void validate_features(const Scene& s) {
   const int n = s.mesh.num_nodes();
   for (size_t f = 0; f < s.features.size(); ++f) {
@@ -306,6 +330,7 @@ void validate_scene(const Scene& s) {
   require_finite(s.gravity, "/gravity");
   require_positive(s.pin_stiffness, "/pin_stiffness");
   require_positive(s.timestep, "/timestep");
+  validate_groups(s);
   validate_handles(s);
   for (size_t l = 0; l < s.loads.size(); ++l) {
     require_node(s.loads[l].node, s.mesh.num_nodes(), index_path("/loads", l) + "/node");

@@ -6,6 +6,7 @@
 #include "softmanip/controls.hpp"
 #include "softmanip/ik_settings.hpp"
 #include "softmanip/material.hpp"
+#include "softmanip/mesh_io.hpp"
 #include "softmanip/scene.hpp"
 
 #include <Eigen/LU> // Matrix2d::inverse(); without it Eigen recurses forever at run time
@@ -18,6 +19,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <initializer_list>
 #include <limits>
 #include <optional>
@@ -247,10 +249,16 @@ std::vector<Eigen::Vector2d> read_vec2_list(const json& j, const std::string& pa
 // ---------------------------------------------------------------------------------------------
 // "mesh"
 
-/// The mesh and, when it came from "bar", its spec (which drives the default handles/features).
+std::vector<int> read_node_list(const json& j, const std::string& path, int num_nodes);
+
+/// The mesh and, when it came from "bar", its spec (which drives the default handles/features);
+/// its groups, the Gmsh file it was read from, and notes about the reading.
 struct MeshSource {
   Mesh mesh;
   std::optional<BarSpec> bar;
+  std::vector<MeshGroup> groups;
+  std::string file;
+  std::vector<std::string> warnings;
 };
 
 BarSpec read_bar(const json& j, const std::string& path) {
@@ -295,18 +303,131 @@ Mesh read_explicit_mesh(const json& j, const std::string& path) {
   return mesh;
 }
 
-MeshSource read_mesh(const json& j, const std::string& path) {
+/// An explicit mesh's "groups": [{"name", "tag"?, exactly one of "points" | "edges" | "triangles"}].
+std::vector<MeshGroup> read_groups(const json& j, const std::string& path, const Mesh& mesh) {
+  expect_array(j, path);
+  std::vector<MeshGroup> groups;
+  for (size_t g = 0; g < j.size(); ++g) {
+    const std::string p = child(path, g);
+    expect_object(j[g], p);
+    check_keys(j[g], p, {"name", "tag", "points", "edges", "triangles"});
+    MeshGroup group;
+    group.name = read_string(required_member(j[g], p, "name"), child(p, "name"));
+    if (group.name.empty()) throw InputError(child(p, "name"), "a group needs a non-empty name");
+    if (const json* v = member(j[g], "tag")) {
+      group.tag = read_int(*v, child(p, "tag"));
+      if (group.tag <= 0) throw InputError(child(p, "tag"), "must be positive, got " + std::to_string(group.tag));
+    }
+    const int forms = int(j[g].contains("points")) + int(j[g].contains("edges")) + int(j[g].contains("triangles"));
+    if (forms != 1) throw InputError(p, "give exactly one of 'points', 'edges' or 'triangles'");
+    if (const json* v = member(j[g], "points")) {
+      group.dim = 0;
+      group.points = read_node_list(*v, child(p, "points"), mesh.num_nodes());
+    } else if (const json* v = member(j[g], "edges")) {
+      group.dim = 1;
+      const std::string e = child(p, "edges");
+      expect_array(*v, e);
+      for (size_t k = 0; k < v->size(); ++k) {
+        expect_array_of((*v)[k], child(e, k), 2, "[a, b] (an array of 2 node indices)");
+        group.edges.push_back({read_node((*v)[k][0], child(child(e, k), 0), mesh.num_nodes()),
+                               read_node((*v)[k][1], child(child(e, k), 1), mesh.num_nodes())});
+      }
+    } else {
+      group.dim = 2;
+      const json& t = j[g]["triangles"];
+      const std::string tp = child(p, "triangles");
+      expect_array(t, tp);
+      for (size_t k = 0; k < t.size(); ++k) {
+        const int i = read_int(t[k], child(tp, k));
+        if (i < 0 || i >= mesh.num_triangles())
+          throw InputError(child(tp, k), "triangle index " + std::to_string(i) + " out of range [0, " +
+                                             std::to_string(mesh.num_triangles()) + ")");
+        group.triangles.push_back(i);
+      }
+    }
+    const size_t count = group.points.size() + group.edges.size() + group.triangles.size();
+    if (count == 0) throw InputError(p, "group '" + group.name + "' is empty");
+    groups.push_back(std::move(group));
+  }
+  return groups;
+}
+
+/// Notes about a mesh Gmsh read or generated, for Scene::warnings.
+void note_import(const ImportedMesh& m, const std::string& source, std::vector<std::string>& warnings) {
+  if (m.ignored_elements > 0)
+    warnings.push_back(source + ": ignored " + std::to_string(m.ignored_elements) +
+                       " elements that are not linear triangles, lines or points (" + m.ignored_summary + ")");
+  if (m.reoriented > 0)
+    warnings.push_back(source + ": reoriented " + std::to_string(m.reoriented) +
+                       " clockwise triangles to counter-clockwise");
+}
+
+/// "file": a Gmsh .msh file, relative to the scene's folder. Its problems are reported at
+/// /mesh/file, naming the file.
+void read_mesh_file(const json& j, const std::string& path, const std::string& base_dir, MeshSource& source) {
+  const std::string fpath = child(path, "file");
+  const std::string name = read_string(j, fpath);
+  if (name.empty()) throw InputError(fpath, "empty file name");
+  const std::filesystem::path p(name);
+  source.file = p.is_absolute() || base_dir.empty() ? name : (std::filesystem::path(base_dir) / p).string();
+  ImportedMesh m;
+  try {
+    m = read_gmsh_file(source.file);
+  } catch (const InputError& e) {
+    throw InputError(fpath, e.what()); // "<file>: <problem>"
+  }
+  note_import(m, source.file, source.warnings);
+  source.mesh = std::move(m.mesh);
+  source.groups = std::move(m.groups);
+}
+
+/// "outline" (+ "holes", "size"): a polygon meshed by Gmsh.
+void read_outline(const json& j, const std::string& path, MeshSource& source) {
+  Outline o;
+  o.outline = read_vec2_list(required_member(j, path, "outline"), child(path, "outline"));
+  if (const json* v = member(j, "holes")) {
+    const std::string hpath = child(path, "holes");
+    expect_array(*v, hpath);
+    for (size_t k = 0; k < v->size(); ++k) o.holes.push_back(read_vec2_list((*v)[k], child(hpath, k)));
+  }
+  o.size = read_positive(required_member(j, path, "size", "the target edge length of the outline's mesh"),
+                         child(path, "size"));
+  ImportedMesh m = mesh_outline(o, path);
+  note_import(m, "the outline's mesh", source.warnings);
+  source.mesh = std::move(m.mesh);
+  source.groups = std::move(m.groups);
+}
+
+MeshSource read_mesh(const json& j, const std::string& path, const std::string& base_dir) {
   expect_object(j, path);
-  check_keys(j, path, {"bar", "vertices", "triangles"});
+  check_keys(j, path, {"bar", "vertices", "triangles", "groups", "file", "outline", "holes", "size"});
   const bool has_bar = j.contains("bar"), has_explicit = j.contains("vertices") || j.contains("triangles");
-  if (has_bar && has_explicit) throw InputError(path, "give either 'bar' or 'vertices' and 'triangles', not both");
-  if (!has_bar && !has_explicit) throw InputError(path, "expected 'bar' or 'vertices' and 'triangles'");
+  const bool has_file = j.contains("file"), has_outline = j.contains("outline");
+  const int forms = int(has_bar) + int(has_explicit) + int(has_file) + int(has_outline);
+  if (forms > 1)
+    throw InputError(path, "give one of 'bar', 'vertices' and 'triangles', 'file' or 'outline', not several");
+  if (forms == 0) {
+    const char* stray = j.contains("groups") ? "groups" : j.contains("holes") ? "holes" : j.contains("size") ? "size" : nullptr;
+    if (stray) throw InputError(child(path, stray), std::string("'") + stray + "' needs " +
+                                                        (std::string(stray) == "groups" ? "'vertices' and 'triangles'" : "'outline'"));
+    throw InputError(path, "expected 'bar', 'vertices' and 'triangles', 'file' or 'outline'");
+  }
+  for (const char* key : {"holes", "size"})
+    if (j.contains(key) && !has_outline) throw InputError(child(path, key), std::string("'") + key + "' belongs to 'outline'");
+  if (j.contains("groups") && !has_explicit)
+    throw InputError(child(path, "groups"), "'groups' belongs to an explicit mesh ('vertices' and 'triangles'); "
+                                            "a file or an outline brings its own");
   MeshSource source;
   if (has_bar) {
     source.bar = read_bar(j["bar"], child(path, "bar"));
     source.mesh = make_bar(*source.bar);
+  } else if (has_file) {
+    read_mesh_file(j["file"], path, base_dir, source);
+  } else if (has_outline) {
+    read_outline(j, path, source);
   } else {
     source.mesh = read_explicit_mesh(j, path);
+    if (const json* v = member(j, "groups")) source.groups = read_groups(*v, child(path, "groups"), source.mesh);
   }
   return source;
 }
@@ -353,9 +474,16 @@ Material read_material(const json& j, const std::string& path) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// "handles", "loads"
+// Selections: the node sets handles, loads, features, cable points and cavities choose.
 
 bool read_bool(const json& j, const std::string& path);
+
+/// The mesh with its groups, as the readers below see it.
+struct Body {
+  const Mesh& mesh;
+  const std::vector<MeshGroup>& groups;
+  int num_nodes() const { return mesh.num_nodes(); }
+};
 
 std::vector<int> read_node_list(const json& j, const std::string& path, int num_nodes) {
   expect_array(j, path);
@@ -363,6 +491,43 @@ std::vector<int> read_node_list(const json& j, const std::string& path, int num_
   for (size_t k = 0; k < j.size(); ++k)
     nodes.push_back(read_node(j[k], child(path, k), num_nodes));
   return nodes;
+}
+
+/// The keys that select nodes by geometry or name; an object holding one of them is a selection.
+constexpr const char* kSelectionKeys[] = {"group", "box", "circle", "polygon", "boundary"};
+
+/// The selection key present in `obj` ("" when none); more than one is an error.
+std::string selection_key(const json& obj, const std::string& path) {
+  std::string found;
+  for (const char* key : kSelectionKeys)
+    if (obj.contains(key)) {
+      if (!found.empty()) throw InputError(path, "give one selection, not both '" + found + "' and '" + key + "'");
+      found = key;
+    }
+  return found;
+}
+
+/// The groups named `name` (several when Gmsh has groups of one name in several dimensions);
+/// an unknown name is an error suggesting a close one.
+std::vector<const MeshGroup*> find_groups(const json& j, const std::string& path, const Body& body) {
+  const std::string name = read_string(j, path);
+  std::vector<const MeshGroup*> found;
+  std::vector<std::string> names;
+  for (const MeshGroup& g : body.groups) {
+    if (g.name == name) found.push_back(&g);
+    if (std::find(names.begin(), names.end(), g.name) == names.end()) names.push_back(g.name);
+  }
+  if (!found.empty()) return found;
+  if (names.empty())
+    throw InputError(path, "unknown group '" + name + "': the mesh has no groups (a Gmsh file's physical groups, an "
+                                                      "outline's 'outline' and 'hole<k>', or an explicit mesh's 'groups')");
+  std::string message = "unknown group '" + name + "'";
+  const std::string best = closest_name(name, names);
+  if (!best.empty()) message += "; did you mean '" + best + "'?";
+  std::string list;
+  for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+  throw InputError(path, message + (best.empty() ? "; the mesh's groups are: " : " (groups: ") + list +
+                             (best.empty() ? "" : ")"));
 }
 
 /// Nodes whose rest position lies in the closed box [[xmin, ymin], [xmax, ymax]].
@@ -380,6 +545,81 @@ std::vector<int> read_box(const json& j, const std::string& path, const Mesh& me
   return nodes;
 }
 
+/// Bounding-box diagonal of the rest mesh: the scale of the selections' tolerances.
+double mesh_scale(const Mesh& mesh) {
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (int i = 0; i < mesh.num_nodes(); ++i) lo = lo.cwiseMin(node(mesh.rest, i)), hi = hi.cwiseMax(node(mesh.rest, i));
+  return (hi - lo).norm();
+}
+
+double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+/// p inside the polygon or within `tol` of its boundary.
+bool in_polygon(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p, double tol) {
+  bool in = false;
+  for (size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+    const Eigen::Vector2d a = poly[j], b = poly[i];
+    const Eigen::Vector2d ab = b - a;
+    const double t = std::clamp((p - a).dot(ab) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
+    if ((a + t * ab - p).norm() <= tol) return true;
+    if ((b.y() > p.y()) != (a.y() > p.y()) && p.x() < (a.x() - b.x()) * (p.y() - b.y()) / (a.y() - b.y()) + b.x())
+      in = !in;
+  }
+  return in;
+}
+
+/// The nodes chosen by the selection key `key` of `obj` (path: obj's path), sorted, never empty.
+std::vector<int> read_selection(const json& obj, const std::string& path, const std::string& key, const Body& body) {
+  const Mesh& mesh = body.mesh;
+  const std::string p = child(path, key);
+  const json& j = obj[key];
+  const double tol = 1e-12 * mesh_scale(mesh); // nodes exactly on a circle or polygon edge count despite round-off
+  std::vector<int> nodes;
+  if (key == "box") return read_box(j, p, mesh);
+  if (key == "group") {
+    for (const MeshGroup* g : find_groups(j, p, body)) {
+      const std::vector<int> n = group_nodes(*g, mesh);
+      nodes.insert(nodes.end(), n.begin(), n.end());
+    }
+    std::sort(nodes.begin(), nodes.end());
+    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+  } else if (key == "circle") {
+    expect_object(j, p);
+    check_keys(j, p, {"center", "radius"});
+    const Eigen::Vector2d c = read_vec2(required_member(j, p, "center"), child(p, "center"));
+    const double r = read_positive(required_member(j, p, "radius"), child(p, "radius"));
+    for (int i = 0; i < mesh.num_nodes(); ++i)
+      if ((node(mesh.rest, i) - c).norm() <= r + tol) nodes.push_back(i);
+  } else if (key == "polygon") {
+    const std::vector<Eigen::Vector2d> poly = read_vec2_list(j, p);
+    if (poly.size() < 3) throw InputError(p, "a polygon needs at least 3 vertices, got " + std::to_string(poly.size()));
+    for (int i = 0; i < mesh.num_nodes(); ++i)
+      if (in_polygon(poly, node(mesh.rest, i), tol)) nodes.push_back(i);
+  } else { // boundary
+    if (!read_bool(j, p)) throw InputError(p, "only \"boundary\": true selects (the nodes on the mesh's boundary)");
+    for (const auto& e : boundary_edges(mesh)) nodes.insert(nodes.end(), e.begin(), e.end());
+    std::sort(nodes.begin(), nodes.end());
+    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+  }
+  if (nodes.empty()) throw InputError(p, key + " selects no node");
+  return nodes;
+}
+
+/// "nodes": [i, …] or one selection key: the node set of a handle or a load.
+std::vector<int> read_node_set(const json& obj, const std::string& path, const Body& body, const char* what) {
+  const std::string key = selection_key(obj, path);
+  if (obj.contains("nodes") == !key.empty())
+    throw InputError(path, std::string("give exactly one of 'nodes', 'box', 'group', 'circle', 'polygon' or 'boundary'") +
+                               " (the " + what + "'s nodes)");
+  if (!key.empty()) return read_selection(obj, path, key, body);
+  std::vector<int> nodes = read_node_list(obj["nodes"], child(path, "nodes"), body.num_nodes());
+  if (nodes.empty()) throw InputError(child(path, "nodes"), std::string(what) + " has no nodes");
+  return nodes;
+}
+
+// ---------------------------------------------------------------------------------------------
+// "handles", "loads"
+
 /// A range [lo, hi] of one control; null stands for an infinite end ([0, null] is [0, ∞)).
 Range read_range(const json& j, const std::string& path) {
   expect_array_of(j, path, 2, "[lo, hi] (an array of 2 numbers or null)");
@@ -391,17 +631,14 @@ Range read_range(const json& j, const std::string& path) {
   return r;
 }
 
-Handle read_handle(const json& j, const std::string& path, const Mesh& mesh) {
+Handle read_handle(const json& j, const std::string& path, const Body& body) {
+  const Mesh& mesh = body.mesh;
   expect_object(j, path);
-  check_keys(j, path, {"nodes", "box", "center", "fixed", "x_range", "y_range", "angle_range"});
-  if (j.contains("nodes") == j.contains("box")) throw InputError(path, "give exactly one of 'nodes' or 'box'");
+  check_keys(j, path,
+             {"nodes", "box", "group", "circle", "polygon", "boundary", "center", "fixed", "x_range", "y_range",
+              "angle_range"});
   Handle h;
-  if (j.contains("nodes")) {
-    h.nodes = read_node_list(j["nodes"], child(path, "nodes"), mesh.num_nodes());
-    if (h.nodes.empty()) throw InputError(child(path, "nodes"), "handle has no nodes");
-  } else {
-    h.nodes = read_box(j["box"], child(path, "box"), mesh);
-  }
+  h.nodes = read_node_set(j, path, body, "handle");
   if (const json* c = member(j, "center")) {
     h.center = read_vec2(*c, child(path, "center"));
   } else {
@@ -420,25 +657,80 @@ Handle read_handle(const json& j, const std::string& path, const Mesh& mesh) {
   return h;
 }
 
-std::vector<Handle> read_handles(const json& j, const std::string& path, const Mesh& mesh) {
+std::vector<Handle> read_handles(const json& j, const std::string& path, const Body& body) {
   expect_array(j, path);
   std::vector<Handle> handles;
   for (size_t k = 0; k < j.size(); ++k)
-    handles.push_back(read_handle(j[k], child(path, k), mesh));
+    handles.push_back(read_handle(j[k], child(path, k), body));
   return handles;
 }
 
-std::vector<Load> read_loads(const json& j, const std::string& path, const Mesh& mesh) {
+Feature point_feature(const Eigen::Vector2d& p, const Mesh& mesh, const std::string& path);
+
+/// One entry of "loads", as the nodal loads it resolves to:
+///   {"node": i, "force": f}            f on node i;
+///   {"point": [x, y], "force": f}      f spread over the rest triangle holding the point, w_k f on
+///                                      its node k (barycentric weights w: the consistent load);
+///   {"nodes" | selection, "force": f}  f on each selected node;
+///   {"nodes" | selection, "traction": t}  a dead load t per unit rest length on the boundary edges
+///                                      whose two nodes are selected: t·ℓ/2 on each end of an edge
+///                                      of rest length ℓ (the consistent load of linear elements).
+std::vector<Load> read_load(const json& j, const std::string& p, const Body& body) {
+  const Mesh& mesh = body.mesh;
+  expect_object(j, p);
+  check_keys(j, p, {"node", "point", "nodes", "group", "box", "circle", "polygon", "boundary", "force", "traction"});
+  if (j.contains("force") == j.contains("traction")) throw InputError(p, "give exactly one of 'force' or 'traction'");
+  const std::string key = selection_key(j, p);
+  const bool has_set = j.contains("nodes") || !key.empty();
+  std::vector<Load> loads;
+  if (const json* t = member(j, "traction")) {
+    const Eigen::Vector2d traction = read_vec2(*t, child(p, "traction"));
+    for (const char* k : {"node", "point"})
+      if (j.contains(k))
+        throw InputError(child(p, k), "a traction acts on edges: select their nodes with 'group' (or 'nodes', 'box', …)");
+    if (!has_set) throw InputError(p, "a traction needs the nodes of its edges: 'group' (or 'nodes', 'box', …)");
+    const std::vector<int> nodes = read_node_set(j, p, body, "traction");
+    std::vector<bool> in(mesh.num_nodes(), false);
+    for (int i : nodes) in[i] = true;
+    std::map<int, Eigen::Vector2d> nodal;
+    for (const auto& e : boundary_edges(mesh)) {
+      if (!in[e[0]] || !in[e[1]]) continue;
+      const double length = (node(mesh.rest, e[1]) - node(mesh.rest, e[0])).norm();
+      for (int i : e) {
+        auto [it, fresh] = nodal.try_emplace(i, Eigen::Vector2d::Zero());
+        it->second += 0.5 * length * traction;
+      }
+    }
+    if (nodal.empty())
+      throw InputError(child(p, j.contains("nodes") ? "nodes" : key),
+                       "no boundary edge has both nodes in the selection: a traction acts on edges of the mesh's boundary");
+    for (const auto& [i, f] : nodal) loads.push_back({i, f});
+    return loads;
+  }
+  const Eigen::Vector2d force = read_vec2(j["force"], child(p, "force"));
+  const int forms = int(j.contains("node")) + int(j.contains("point")) + int(has_set);
+  if (forms != 1)
+    throw InputError(p, "give exactly one of 'node', 'point', 'nodes' or a selection ('group', 'box', 'circle', "
+                        "'polygon', 'boundary')");
+  if (const json* v = member(j, "node")) {
+    loads.push_back({read_node(*v, child(p, "node"), mesh.num_nodes()), force});
+  } else if (const json* v = member(j, "point")) {
+    const std::string pp = child(p, "point");
+    const Feature f = point_feature(read_vec2(*v, pp), mesh, pp);
+    for (int k = 0; k < 3; ++k)
+      if (f.weights[k] != 0.0) loads.push_back({f.nodes[k], f.weights[k] * force});
+  } else {
+    for (int i : read_node_set(j, p, body, "load")) loads.push_back({i, force});
+  }
+  return loads;
+}
+
+std::vector<Load> read_loads(const json& j, const std::string& path, const Body& body) {
   expect_array(j, path);
   std::vector<Load> loads;
   for (size_t k = 0; k < j.size(); ++k) {
-    const std::string p = child(path, k);
-    expect_object(j[k], p);
-    check_keys(j[k], p, {"node", "force"});
-    Load load;
-    load.node = read_node(required_member(j[k], p, "node"), child(p, "node"), mesh.num_nodes());
-    load.force = read_vec2(required_member(j[k], p, "force"), child(p, "force"));
-    loads.push_back(load);
+    const std::vector<Load> more = read_load(j[k], child(path, k), body);
+    loads.insert(loads.end(), more.begin(), more.end());
   }
   return loads;
 }
@@ -491,39 +783,53 @@ Feature weighted_feature(const json& j, const std::string& path, const Mesh& mes
   return f;
 }
 
-Feature read_feature(const json& j, const std::string& path, const Mesh& mesh) {
+/// A feature or cable point: {"node": i}, {"point": [x, y]}, {"nodes", "weights"}, or a selection
+/// of exactly one node (typically {"group": name} of a Gmsh physical point).
+Feature read_feature(const json& j, const std::string& path, const Body& body) {
+  const Mesh& mesh = body.mesh;
   expect_object(j, path);
-  check_keys(j, path, {"node", "point", "nodes", "weights"});
-  const int forms =
-      int(j.contains("node")) + int(j.contains("point")) + int(j.contains("nodes") || j.contains("weights"));
-  if (forms != 1) throw InputError(path, "give exactly one of 'node', 'point', or 'nodes' with 'weights'");
+  check_keys(j, path, {"node", "point", "nodes", "weights", "group", "box", "circle", "polygon", "boundary"});
+  const std::string key = selection_key(j, path);
+  const int forms = int(j.contains("node")) + int(j.contains("point")) +
+                    int(j.contains("nodes") || j.contains("weights")) + int(!key.empty());
+  if (forms != 1)
+    throw InputError(path, "give exactly one of 'node', 'point', 'nodes' with 'weights', or a selection of one node "
+                           "('group', 'box', 'circle', 'polygon')");
   if (const json* v = member(j, "node")) return node_feature(read_node(*v, child(path, "node"), mesh.num_nodes()));
   if (const json* v = member(j, "point")) {
     const std::string p = child(path, "point");
     return point_feature(read_vec2(*v, p), mesh, p);
   }
+  if (!key.empty()) {
+    const std::vector<int> nodes = read_selection(j, path, key, body);
+    if (nodes.size() != 1)
+      throw InputError(child(path, key), key + " selects " + std::to_string(nodes.size()) +
+                                             " nodes; a point is one node (select one, e.g. a Gmsh physical point, "
+                                             "or use 'point')");
+    return node_feature(nodes[0]);
+  }
   return weighted_feature(j, path, mesh);
 }
 
-std::vector<Feature> read_features(const json& j, const std::string& path, const Mesh& mesh) {
+std::vector<Feature> read_features(const json& j, const std::string& path, const Body& body) {
   expect_array(j, path);
   std::vector<Feature> features;
   for (size_t k = 0; k < j.size(); ++k)
-    features.push_back(read_feature(j[k], child(path, k), mesh));
+    features.push_back(read_feature(j[k], child(path, k), body));
   return features;
 }
 
 // ---------------------------------------------------------------------------------------------
 // "cables", "cavities"
 
-Cable read_cable(const json& j, const std::string& path, const Mesh& mesh) {
+Cable read_cable(const json& j, const std::string& path, const Body& body) {
   expect_object(j, path);
   check_keys(j, path, {"points", "pull", "tension_range"});
   Cable c;
   const std::string ppath = child(path, "points");
   const json& points = required_member(j, path, "points");
   expect_array(points, ppath);
-  for (size_t k = 0; k < points.size(); ++k) c.points.push_back(read_feature(points[k], child(ppath, k), mesh));
+  for (size_t k = 0; k < points.size(); ++k) c.points.push_back(read_feature(points[k], child(ppath, k), body));
   if (const json* v = member(j, "pull")) {
     c.has_pull = true;
     c.pull = read_vec2(*v, child(path, "pull"));
@@ -532,20 +838,62 @@ Cable read_cable(const json& j, const std::string& path, const Mesh& mesh) {
   return c;
 }
 
-Cavity read_cavity(const json& j, const std::string& path, const Mesh& mesh) {
+/// The nodes of the closed curve formed by the edges of the dimension-1 groups named by `j`, in
+/// order along it, counter-clockwise (positive rest area; the cavity's energy uses s = sign A(X),
+/// so either direction would do, but one is fixed for reproducibility), starting at its smallest node.
+std::vector<int> group_loop(const json& j, const std::string& path, const Body& body) {
+  const std::vector<const MeshGroup*> groups = find_groups(j, path, body);
+  const std::string name = j.get<std::string>();
+  std::set<std::pair<int, int>> edges;
+  for (const MeshGroup* g : groups)
+    for (const auto& e : g->edges)
+      if (e[0] != e[1]) edges.insert({std::min(e[0], e[1]), std::max(e[0], e[1])});
+  if (edges.empty())
+    throw InputError(path, "group '" + name + "' has no edges: a cavity is a closed curve (a group of dimension 1)");
+  std::map<int, std::vector<int>> next;
+  for (const auto& [a, b] : edges) next[a].push_back(b), next[b].push_back(a);
+  for (const auto& [i, n] : next)
+    if (n.size() != 2)
+      throw InputError(path, "group '" + name + "' is not a closed curve: node " + std::to_string(i) + " has " +
+                                 std::to_string(n.size()) + " of its edges (a closed curve has 2 at every node)");
+  std::vector<int> loop{next.begin()->first};
+  int previous = -1, current = loop[0];
+  while (true) {
+    const std::vector<int>& n = next[current];
+    const int step = n[0] != previous ? n[0] : n[1];
+    if (step == loop[0]) break;
+    previous = current, current = step;
+    loop.push_back(current);
+  }
+  if (loop.size() != next.size())
+    throw InputError(path, "group '" + name + "' is several closed curves (" + std::to_string(loop.size()) + " of its " +
+                               std::to_string(next.size()) + " nodes form one); a cavity is one");
+  double area = 0.0;
+  for (size_t k = 0; k < loop.size(); ++k)
+    area += cross2(node(body.mesh.rest, loop[k]), node(body.mesh.rest, loop[(k + 1) % loop.size()]));
+  if (area < 0) std::reverse(loop.begin() + 1, loop.end());
+  return loop;
+}
+
+Cavity read_cavity(const json& j, const std::string& path, const Body& body) {
   expect_object(j, path);
-  check_keys(j, path, {"nodes", "pressure_range"});
+  check_keys(j, path, {"nodes", "group", "pressure_range"});
+  if (j.contains("nodes") == j.contains("group"))
+    throw InputError(path, "give exactly one of 'nodes' (the loop in order) or 'group' (a closed curve)");
   Cavity c;
-  c.nodes = read_node_list(required_member(j, path, "nodes"), child(path, "nodes"), mesh.num_nodes());
+  if (const json* v = member(j, "group"))
+    c.nodes = group_loop(*v, child(path, "group"), body);
+  else
+    c.nodes = read_node_list(j["nodes"], child(path, "nodes"), body.num_nodes());
   if (const json* v = member(j, "pressure_range")) c.pressure_range = read_range(*v, child(path, "pressure_range"));
   return c;
 }
 
 template <class T, class Read>
-std::vector<T> read_list(const json& j, const std::string& path, const Mesh& mesh, const Read& read) {
+std::vector<T> read_list(const json& j, const std::string& path, const Body& body, const Read& read) {
   expect_array(j, path);
   std::vector<T> out;
-  for (size_t k = 0; k < j.size(); ++k) out.push_back(read(j[k], child(path, k), mesh));
+  for (size_t k = 0; k < j.size(); ++k) out.push_back(read(j[k], child(path, k), body));
   return out;
 }
 
@@ -719,7 +1067,7 @@ std::vector<Eigen::Vector2d> rest_positions(const std::vector<Feature>& features
   return out;
 }
 
-Scene scene_from_json(const json& doc) {
+Scene scene_from_json(const json& doc, const std::string& base_dir) {
   expect_object(doc, "");
   check_keys(doc, "",
              {"name", "description", "mesh", "material", "density", "gravity", "pin_stiffness", "pin_mode", "handles",
@@ -728,11 +1076,15 @@ Scene scene_from_json(const json& doc) {
     if (const json* v = member(doc, key)) read_string(*v, child("", key));
 
   Scene s = default_scene();
-  MeshSource source{s.mesh, BarSpec{}};
-  if (const json* v = member(doc, "mesh")) source = read_mesh(*v, "/mesh");
+  MeshSource source{s.mesh, BarSpec{}, {}, {}, {}};
+  if (const json* v = member(doc, "mesh")) source = read_mesh(*v, "/mesh", base_dir);
   s.mesh = source.mesh;
+  s.groups = source.groups;
+  s.mesh_file = source.file;
+  s.warnings = source.warnings;
   // Checked now so that a bad mesh is reported as such, not as a symptom (a point "outside" it).
   detail::validate_mesh(s.mesh);
+  const Body body{s.mesh, s.groups};
 
   if (const json* v = member(doc, "material")) s.material = read_material(*v, "/material");
   if (const json* v = member(doc, "density")) s.density = read_positive(*v, "/density");
@@ -743,15 +1095,15 @@ Scene scene_from_json(const json& doc) {
 
   // An explicit mesh has no natural "ends": it gets handles and features only if it names them.
   const json* handles = member(doc, "handles");
-  s.handles = handles      ? read_handles(*handles, "/handles", s.mesh)
+  s.handles = handles      ? read_handles(*handles, "/handles", body)
               : source.bar ? detail::default_bar_handles(*source.bar, s.mesh)
                            : std::vector<Handle>{};
-  if (const json* v = member(doc, "cables")) s.cables = read_list<Cable>(*v, "/cables", s.mesh, read_cable);
-  if (const json* v = member(doc, "cavities")) s.cavities = read_list<Cavity>(*v, "/cavities", s.mesh, read_cavity);
+  if (const json* v = member(doc, "cables")) s.cables = read_list<Cable>(*v, "/cables", body, read_cable);
+  if (const json* v = member(doc, "cavities")) s.cavities = read_list<Cavity>(*v, "/cavities", body, read_cavity);
   const json* loads = member(doc, "loads");
-  s.loads = loads ? read_loads(*loads, "/loads", s.mesh) : std::vector<Load>{};
+  s.loads = loads ? read_loads(*loads, "/loads", body) : std::vector<Load>{};
   const json* features = member(doc, "features");
-  s.features = features     ? read_features(*features, "/features", s.mesh)
+  s.features = features     ? read_features(*features, "/features", body)
                : source.bar ? detail::default_bar_features(*source.bar)
                             : std::vector<Feature>{};
   const json* targets = member(doc, "targets");
@@ -766,8 +1118,8 @@ Scene scene_from_json(const json& doc) {
   return s;
 }
 
-Scene parse_scene_from(const std::string& text, const std::string& source) {
-  return scene_from_json(parse_json(text, source));
+Scene parse_scene_from(const std::string& text, const std::string& source, const std::string& base_dir) {
+  return scene_from_json(parse_json(text, source), base_dir);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -783,6 +1135,17 @@ ordered_json scene_json(const Scene& s) {
   mesh["triangles"] = ordered_json::array();
   for (const auto& t : s.mesh.triangles)
     mesh["triangles"].push_back(t);
+  if (!s.groups.empty()) {
+    mesh["groups"] = ordered_json::array();
+    for (const MeshGroup& g : s.groups) {
+      ordered_json gj = {{"name", g.name}};
+      if (g.tag > 0) gj["tag"] = g.tag;
+      if (g.dim == 0) gj["points"] = g.points;
+      if (g.dim == 1) gj["edges"] = g.edges;
+      if (g.dim == 2) gj["triangles"] = g.triangles;
+      mesh["groups"].push_back(gj);
+    }
+  }
 
   auto range_json = [](const Range& r) {
     ordered_json j = ordered_json::array();
@@ -933,11 +1296,16 @@ std::string read_text_file(const std::string& path) {
   return text.str();
 }
 
-Scene parse_scene(const std::string& json_text) { return parse_scene_from(json_text, ""); }
+Scene parse_scene(const std::string& json_text) { return parse_scene_from(json_text, "", ""); }
+
+Scene parse_scene(const std::string& json_text, const std::string& base_dir) {
+  return parse_scene_from(json_text, "", base_dir);
+}
 
 Scene load_scene(const std::string& path_or_default) {
   if (path_or_default == "default") return default_scene();
-  return parse_scene_from(read_text_file(path_or_default), path_or_default);
+  return parse_scene_from(read_text_file(path_or_default), path_or_default,
+                          std::filesystem::path(path_or_default).parent_path().string());
 }
 
 std::string scene_to_json(const Scene& scene) {

@@ -1,0 +1,554 @@
+// Gmsh meshes in and out (include/softmanip/mesh_io.hpp): reading MSH files and meshing outlines
+// through the Gmsh C++ API, and writing MSH 4.1 ASCII text by hand (no Gmsh state needed).
+
+#include "softmanip/mesh_io.hpp"
+#include "softmanip/scene.hpp"
+
+#include <gmsh.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <dlfcn.h>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <unordered_map>
+
+namespace softmanip {
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// One Gmsh session at a time.
+
+std::mutex& gmsh_mutex() {
+  static std::mutex m; // Gmsh's state is global to the process: one user at a time
+  return m;
+}
+
+/// The calling thread's OpenMP thread count, read and set through libgomp (which libgmsh links)
+/// without making softmanip depend on OpenMP: gmsh::initialize sets it to 1, and the caller's
+/// own parallel regions must not change because a mesh was read.
+struct OmpThreads {
+  using Get = int (*)();
+  using Set = void (*)(int);
+  Get get = reinterpret_cast<Get>(dlsym(RTLD_DEFAULT, "omp_get_max_threads"));
+  Set set = reinterpret_cast<Set>(dlsym(RTLD_DEFAULT, "omp_set_num_threads"));
+  int saved = get ? get() : 0;
+  void restore() const {
+    if (get && set && saved > 0 && get() != saved) set(saved);
+  }
+};
+
+/// A Gmsh API session under the lock: initialized without configuration files, silent, one
+/// thread; finalized (and the OpenMP thread count restored) on destruction.
+class GmshSession {
+public:
+  GmshSession() : lock_(gmsh_mutex()) {
+    gmsh::initialize(0, nullptr, /*readConfigFiles=*/false);
+    gmsh::option::setNumber("General.Terminal", 0);
+    gmsh::option::setNumber("General.NumThreads", 1);
+    gmsh::option::setNumber("Mesh.MaxNumThreads2D", 1);
+  }
+  ~GmshSession() {
+    gmsh::finalize();
+    threads_.restore();
+  }
+  GmshSession(const GmshSession&) = delete;
+  GmshSession& operator=(const GmshSession&) = delete;
+
+private:
+  std::lock_guard<std::mutex> lock_;
+  OmpThreads threads_; // constructed after the lock, before gmsh::initialize
+};
+
+/// Runs f, turning whatever Gmsh throws (it throws std::string in 4.8, std::exception in later
+/// versions) into InputError(where, prefix + message).
+template <class F> void gmsh_call(const std::string& where, const std::string& prefix, F&& f) {
+  std::string message;
+  try {
+    f();
+    return;
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    message = e.what();
+  } catch (const std::string& s) {
+    message = s;
+  } catch (const char* s) {
+    message = s;
+  } catch (...) {
+    message = "unknown error";
+  }
+  if (message.empty()) gmsh::logger::getLastError(message);
+  throw InputError(where, prefix + (message.empty() ? "Gmsh failed" : message));
+}
+
+std::string number(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.17g", v);
+  return text;
+}
+
+std::string short_number(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", v);
+  return text;
+}
+
+std::string element_type_name(int type) {
+  std::string name;
+  int dim = 0, order = 0, num_nodes = 0, num_primary = 0;
+  std::vector<double> coords;
+  try {
+    gmsh::model::mesh::getElementProperties(type, name, dim, order, num_nodes, coords, num_primary);
+  } catch (...) {
+    name.clear();
+  }
+  return "type " + std::to_string(type) + (name.empty() ? "" : " (" + name + ")");
+}
+
+// ---------------------------------------------------------------------------------------------
+// The current Gmsh model as an ImportedMesh.
+
+ImportedMesh extract_model(const std::string& where) {
+  std::vector<std::size_t> node_tags;
+  std::vector<double> coord, parametric;
+  gmsh::model::mesh::getNodes(node_tags, coord, parametric, -1, -1, false, false);
+  std::unordered_map<std::size_t, std::size_t> node_at; // Gmsh node tag -> position in node_tags
+  for (std::size_t k = 0; k < node_tags.size(); ++k) node_at[node_tags[k]] = k;
+
+  struct Element {
+    std::size_t tag;
+    std::vector<std::size_t> nodes;
+  };
+  std::vector<Element> triangles;
+  std::map<std::pair<int, int>, std::vector<Element>> lines_of, points_of; // entity -> its lines / points
+  std::map<int, int> ignored;                                              // element type -> count
+  gmsh::vectorpair entities;
+  gmsh::model::getEntities(entities);
+  for (const auto& [dim, tag] : entities) {
+    std::vector<int> types;
+    std::vector<std::vector<std::size_t>> element_tags, element_nodes;
+    gmsh::model::mesh::getElements(types, element_tags, element_nodes, dim, tag);
+    for (std::size_t i = 0; i < types.size(); ++i) {
+      const std::size_t per = types[i] == 2 ? 3 : types[i] == 1 ? 2 : types[i] == 15 ? 1 : 0;
+      if (per == 0) {
+        ignored[types[i]] += static_cast<int>(element_tags[i].size());
+        continue;
+      }
+      for (std::size_t e = 0; e < element_tags[i].size(); ++e) {
+        Element el{element_tags[i][e], std::vector<std::size_t>(element_nodes[i].begin() + e * per,
+                                                                 element_nodes[i].begin() + (e + 1) * per)};
+        if (per == 3)
+          triangles.push_back(std::move(el));
+        else
+          (per == 2 ? lines_of : points_of)[{dim, tag}].push_back(std::move(el));
+      }
+    }
+  }
+
+  ImportedMesh out;
+  for (const auto& [type, count] : ignored) {
+    out.ignored_elements += count;
+    out.ignored_summary +=
+        (out.ignored_summary.empty() ? "" : ", ") + std::to_string(count) + " of " + element_type_name(type);
+  }
+  if (triangles.empty()) {
+    std::string problem = "the mesh has no linear triangles (element type 2)";
+    if (!ignored.empty()) problem += "; it has " + out.ignored_summary;
+    throw InputError(where, problem + ". softmanip needs a 2D mesh of first-order triangles (Mesh.ElementOrder = 1, "
+                                      "no recombination); with physical groups defined, Gmsh saves only the elements "
+                                      "of physical groups, so put the surface in one (Physical Surface)");
+  }
+  std::sort(triangles.begin(), triangles.end(), [](const Element& a, const Element& b) { return a.tag < b.tag; });
+
+  // Compact renumbering: the nodes of triangles, in increasing tag.
+  std::vector<std::size_t> used;
+  for (const Element& t : triangles) used.insert(used.end(), t.nodes.begin(), t.nodes.end());
+  std::sort(used.begin(), used.end());
+  used.erase(std::unique(used.begin(), used.end()), used.end());
+  std::unordered_map<std::size_t, int> index_of;
+  out.mesh.rest.resize(2 * static_cast<Eigen::Index>(used.size()));
+  double z0 = 0.0, zmax_dev = 0.0;
+  std::size_t z_tag = 0;
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = Eigen::Vector2d::Constant(-INFINITY);
+  for (std::size_t i = 0; i < used.size(); ++i) {
+    const auto it = node_at.find(used[i]);
+    if (it == node_at.end())
+      throw InputError(where, "a triangle uses node tag " + std::to_string(used[i]) + ", which the file does not define");
+    const double* p = &coord[3 * it->second];
+    index_of[used[i]] = static_cast<int>(i);
+    node(out.mesh.rest, static_cast<int>(i)) = Eigen::Vector2d(p[0], p[1]);
+    lo = lo.cwiseMin(Eigen::Vector2d(p[0], p[1]));
+    hi = hi.cwiseMax(Eigen::Vector2d(p[0], p[1]));
+    if (i == 0) z0 = p[2];
+    if (std::abs(p[2] - z0) > zmax_dev) zmax_dev = std::abs(p[2] - z0), z_tag = used[i];
+  }
+  const double diag = (hi - lo).norm();
+  for (const double v : out.mesh.rest)
+    if (!std::isfinite(v)) throw InputError(where, "a node coordinate is not finite");
+  if (zmax_dev > 1e-9 * std::max(diag, 1e-300))
+    throw InputError(where, "the mesh is not planar: node tag " + std::to_string(z_tag) + " lies " +
+                                short_number(zmax_dev) + " off the plane z = " + short_number(z0) +
+                                " of the first node; softmanip meshes are 2D (x, y)");
+
+  std::unordered_map<std::size_t, int> triangle_of; // element tag -> triangle index
+  const double min_area = 1e-14 * diag * diag;      // the tolerance of validate_scene
+  for (std::size_t t = 0; t < triangles.size(); ++t) {
+    std::array<int, 3> tri{index_of[triangles[t].nodes[0]], index_of[triangles[t].nodes[1]],
+                           index_of[triangles[t].nodes[2]]};
+    const double area = signed_area(out.mesh.rest, tri);
+    const std::string which = "triangle " + std::to_string(t) + " (element tag " + std::to_string(triangles[t].tag) + ")";
+    if (std::abs(area) <= min_area || !std::isfinite(area))
+      throw InputError(where, which + " has zero area (" + short_number(area) + ")");
+    if (area < 0) {
+      std::swap(tri[1], tri[2]); // clockwise in the file: same triangle, counter-clockwise
+      ++out.reoriented;
+    }
+    triangle_of[triangles[t].tag] = static_cast<int>(t);
+    out.mesh.triangles.push_back(tri);
+  }
+
+  // Physical groups.
+  gmsh::vectorpair groups;
+  gmsh::model::getPhysicalGroups(groups);
+  for (const auto& [dim, ptag] : groups) {
+    if (dim > 2) continue; // volumes have no place in a 2D body
+    MeshGroup g;
+    g.dim = dim;
+    g.tag = ptag;
+    gmsh::model::getPhysicalName(dim, ptag, g.name);
+    if (g.name.empty()) g.name = "dim" + std::to_string(dim) + "_tag" + std::to_string(ptag);
+    std::vector<int> group_entities;
+    gmsh::model::getEntitiesForPhysicalGroup(dim, ptag, group_entities);
+    const auto node_index = [&](std::size_t tag) {
+      const auto it = index_of.find(tag);
+      if (it == index_of.end())
+        throw InputError(where, "physical group '" + g.name + "' (dimension " + std::to_string(dim) + ") uses node tag " +
+                                    std::to_string(tag) + ", which no triangle uses");
+      return it->second;
+    };
+    std::vector<std::pair<std::size_t, std::array<int, 2>>> edges;
+    std::vector<std::pair<std::size_t, int>> items; // (element tag, point node or triangle index)
+    for (const int entity : group_entities) {
+      if (dim == 2) {
+        std::vector<int> types;
+        std::vector<std::vector<std::size_t>> element_tags, element_nodes;
+        gmsh::model::mesh::getElements(types, element_tags, element_nodes, 2, entity);
+        for (std::size_t i = 0; i < types.size(); ++i)
+          if (types[i] == 2)
+            for (const std::size_t tag : element_tags[i]) items.push_back({tag, triangle_of.at(tag)});
+      } else {
+        const auto& elements = (dim == 1 ? lines_of : points_of)[{dim, entity}];
+        for (const Element& e : elements) {
+          if (dim == 1)
+            edges.push_back({e.tag, {node_index(e.nodes[0]), node_index(e.nodes[1])}});
+          else
+            items.push_back({e.tag, node_index(e.nodes[0])});
+        }
+      }
+    }
+    std::sort(edges.begin(), edges.end());
+    std::sort(items.begin(), items.end());
+    for (const auto& e : edges) g.edges.push_back(e.second);
+    for (const auto& item : items) (dim == 0 ? g.points : g.triangles).push_back(item.second);
+    out.groups.push_back(std::move(g));
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Outline geometry checks.
+
+double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+double signed_polygon_area(const std::vector<Eigen::Vector2d>& p) {
+  double a = 0.0;
+  for (std::size_t k = 0; k < p.size(); ++k) a += cross(p[k], p[(k + 1) % p.size()]);
+  return 0.5 * a;
+}
+
+int orientation(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
+  const double v = cross(b - a, c - a);
+  return (v > 0) - (v < 0);
+}
+
+bool on_segment(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& p) {
+  return orientation(a, b, p) == 0 && p.x() >= std::min(a.x(), b.x()) && p.x() <= std::max(a.x(), b.x()) &&
+         p.y() >= std::min(a.y(), b.y()) && p.y() <= std::max(a.y(), b.y());
+}
+
+/// Closed segments [a, b] and [c, d] share a point.
+bool segments_meet(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
+                   const Eigen::Vector2d& d) {
+  const int o1 = orientation(a, b, c), o2 = orientation(a, b, d), o3 = orientation(c, d, a), o4 = orientation(c, d, b);
+  if (o1 != o2 && o3 != o4) return true; // the general case, touching included
+  return on_segment(a, b, c) || on_segment(a, b, d) || on_segment(c, d, a) || on_segment(c, d, b);
+}
+
+bool inside_polygon(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
+  bool in = false;
+  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++)
+    if ((poly[i].y() > p.y()) != (poly[j].y() > p.y()) &&
+        p.x() < (poly[j].x() - poly[i].x()) * (p.y() - poly[i].y()) / (poly[j].y() - poly[i].y()) + poly[i].x())
+      in = !in;
+  return in;
+}
+
+std::string point_text(const Eigen::Vector2d& p) { return "(" + short_number(p.x()) + ", " + short_number(p.y()) + ")"; }
+
+/// A polygon's vertices with a closing repeat of the first dropped; checks ≥ 3 vertices, finite,
+/// no repeated consecutive vertex, simple, non-zero area.
+std::vector<Eigen::Vector2d> checked_polygon(std::vector<Eigen::Vector2d> p, const std::string& path) {
+  if (p.size() >= 2 && p.front() == p.back()) p.pop_back(); // a closed ring [a, b, c, a]
+  if (p.size() < 3) throw InputError(path, "a polygon needs at least 3 vertices, got " + std::to_string(p.size()));
+  for (std::size_t k = 0; k < p.size(); ++k)
+    if (!p[k].allFinite()) throw InputError(path + "/" + std::to_string(k), "vertex is not finite");
+  const std::size_t n = p.size();
+  for (std::size_t k = 0; k < n; ++k)
+    if (p[k] == p[(k + 1) % n])
+      throw InputError(path + "/" + std::to_string((k + 1) % n),
+                       "vertex " + point_text(p[k]) + " repeats the one before it (a zero-length edge)");
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j) {
+      const Eigen::Vector2d &a = p[i], &b = p[(i + 1) % n], &c = p[j], &d = p[(j + 1) % n];
+      const bool adjacent = j == i + 1 || (i == 0 && j == n - 1);
+      bool bad;
+      if (!adjacent) {
+        bad = segments_meet(a, b, c, d);
+      } else {
+        // Adjacent edges share one vertex; they may not fold back over each other.
+        const Eigen::Vector2d &shared = j == i + 1 ? b : a, &end1 = j == i + 1 ? a : b, &end2 = j == i + 1 ? d : c;
+        bad = orientation(end1, shared, end2) == 0 && (end1 - shared).dot(end2 - shared) > 0;
+      }
+      if (bad)
+        throw InputError(path, "the polygon intersects itself: edge " + std::to_string(i) + " " + point_text(a) +
+                                   "-" + point_text(b) + " meets edge " + std::to_string(j) + " " + point_text(c) +
+                                   "-" + point_text(d));
+    }
+  if (std::abs(signed_polygon_area(p)) <= 0) throw InputError(path, "the polygon has zero area");
+  return p;
+}
+
+bool polygons_meet(const std::vector<Eigen::Vector2d>& p, const std::vector<Eigen::Vector2d>& q) {
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = 0; j < q.size(); ++j)
+      if (segments_meet(p[i], p[(i + 1) % p.size()], q[j], q[(j + 1) % q.size()])) return true;
+  return false;
+}
+
+} // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+ImportedMesh read_gmsh_file(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  if (status.type() == fs::file_type::not_found) throw InputError(path, "cannot read file: no such file");
+  if (status.type() == fs::file_type::directory) throw InputError(path, "cannot read file: it is a directory");
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (ext != ".msh") throw InputError(path, "not a Gmsh mesh file: expected the extension .msh, got \"" + ext + "\"");
+  {
+    // Gmsh falls back to its script parser for a .msh file that is not a mesh, which would run
+    // the file as a .geo script: only files that start like a mesh are handed to it.
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path, "cannot read file: it cannot be opened");
+    std::string head(64, '\0');
+    in.read(head.data(), static_cast<std::streamsize>(head.size()));
+    head.resize(static_cast<std::size_t>(in.gcount()));
+    const std::size_t start = head.find_first_not_of(" \t\r\n");
+    if (start == std::string::npos || head.compare(start, 11, "$MeshFormat") != 0)
+      throw InputError(path, "not a Gmsh MSH file (it does not start with $MeshFormat)");
+  }
+  GmshSession session;
+  ImportedMesh out;
+  gmsh_call(path, "Gmsh cannot read the mesh: ", [&] {
+    gmsh::open(path);
+    out = extract_model(path);
+  });
+  return out;
+}
+
+ImportedMesh mesh_outline(const Outline& input, const std::string& path) {
+  const std::string opath = path + "/outline", hpath = path + "/holes", spath = path + "/size";
+  constexpr std::size_t max_vertices = 20000; // the simplicity checks are quadratic
+  std::size_t total = input.outline.size();
+  for (const auto& h : input.holes) total += h.size();
+  if (total > max_vertices)
+    throw InputError(path, "too many polygon vertices (" + std::to_string(total) + " > " +
+                               std::to_string(max_vertices) + ")");
+  const std::vector<Eigen::Vector2d> outline = checked_polygon(input.outline, opath);
+  std::vector<std::vector<Eigen::Vector2d>> holes;
+  double area = std::abs(signed_polygon_area(outline));
+  for (std::size_t k = 0; k < input.holes.size(); ++k) {
+    const std::string p = hpath + "/" + std::to_string(k);
+    holes.push_back(checked_polygon(input.holes[k], p));
+    const auto& hole = holes.back();
+    if (polygons_meet(hole, outline)) throw InputError(p, "the hole touches or crosses the outline");
+    if (!inside_polygon(outline, hole[0]))
+      throw InputError(p, "the hole lies outside the outline (its vertex " + point_text(hole[0]) + " is outside)");
+    for (std::size_t m = 0; m < k; ++m)
+      if (polygons_meet(hole, holes[m]) || inside_polygon(holes[m], hole[0]) || inside_polygon(hole, holes[m][0]))
+        throw InputError(p, "the hole overlaps hole " + std::to_string(m));
+    area -= std::abs(signed_polygon_area(hole));
+  }
+  const double h = input.size;
+  if (!(h > 0) || !std::isfinite(h)) throw InputError(spath, "must be positive, got " + short_number(h));
+  const double estimate = 2.0 * area / (std::sqrt(3.0) / 4.0 * h * h);
+  if (!(estimate <= kMaxOutlineTriangles))
+    throw InputError(spath, "size " + short_number(h) + " would give about " + short_number(estimate) +
+                                " triangles (2·area/(√3/4·h²), area " + short_number(area) + "); at most " +
+                                short_number(kMaxOutlineTriangles) + " are allowed: choose a size of at least " +
+                                short_number(std::sqrt(2.0 * area / (std::sqrt(3.0) / 4.0 * kMaxOutlineTriangles))));
+
+  GmshSession session;
+  ImportedMesh out;
+  gmsh_call(path, "Gmsh could not mesh the outline: ", [&] {
+    gmsh::model::add("outline");
+    // Fixed settings: the result must not depend on anyone's gmshrc or on thread timing.
+    gmsh::option::setNumber("Mesh.Algorithm", 6); // Frontal-Delaunay
+    gmsh::option::setNumber("Mesh.RandomSeed", 1);
+    gmsh::option::setNumber("Mesh.ElementOrder", 1);
+    gmsh::option::setNumber("Mesh.RecombineAll", 0);
+    gmsh::option::setNumber("Mesh.MeshSizeFromCurvature", 0);
+    gmsh::option::setNumber("Mesh.MeshSizeExtendFromBoundary", 1);
+    gmsh::option::setNumber("Mesh.MeshSizeMax", h);
+    const auto add_loop = [&](const std::vector<Eigen::Vector2d>& poly, std::vector<int>& lines) {
+      std::vector<int> points;
+      for (const auto& p : poly) points.push_back(gmsh::model::geo::addPoint(p.x(), p.y(), 0.0, h));
+      for (std::size_t k = 0; k < points.size(); ++k)
+        lines.push_back(gmsh::model::geo::addLine(points[k], points[(k + 1) % points.size()]));
+      return gmsh::model::geo::addCurveLoop(lines);
+    };
+    std::vector<int> loops;
+    std::vector<std::vector<int>> lines(holes.size() + 1);
+    loops.push_back(add_loop(outline, lines[0]));
+    for (std::size_t k = 0; k < holes.size(); ++k) loops.push_back(add_loop(holes[k], lines[k + 1]));
+    gmsh::model::geo::addPlaneSurface(loops);
+    gmsh::model::geo::synchronize();
+    for (std::size_t k = 0; k < lines.size(); ++k) {
+      const int tag = gmsh::model::addPhysicalGroup(1, lines[k], static_cast<int>(k) + 1);
+      gmsh::model::setPhysicalName(1, tag, k == 0 ? "outline" : "hole" + std::to_string(k - 1));
+    }
+    gmsh::model::mesh::generate(2);
+    out = extract_model(path);
+  });
+  return out;
+}
+
+std::string gmsh_text(const Mesh& mesh, const std::vector<MeshGroup>& groups) {
+  // Physical tags: the group's own when positive and not yet taken in its dimension.
+  std::vector<int> ptag(groups.size());
+  for (int dim = 0; dim <= 2; ++dim) {
+    std::set<int> taken;
+    for (std::size_t g = 0; g < groups.size(); ++g)
+      if (groups[g].dim == dim && groups[g].tag > 0 && taken.insert(groups[g].tag).second) ptag[g] = groups[g].tag;
+    int next = taken.empty() ? 1 : *taken.rbegin() + 1;
+    for (std::size_t g = 0; g < groups.size(); ++g)
+      if (groups[g].dim == dim && ptag[g] == 0) ptag[g] = next++;
+  }
+  // Elements grouped into entities by the set of groups they belong to.
+  using Signature = std::vector<int>; // physical tags
+  std::map<Signature, std::vector<int>> surfaces;                   // -> triangle indices
+  std::map<Signature, std::vector<std::array<int, 2>>> curves;      // -> edges
+  std::map<int, Signature> points;                                  // node -> physical tags
+  {
+    std::vector<Signature> of_triangle(mesh.triangles.size());
+    std::map<std::array<int, 2>, Signature> of_edge;
+    std::vector<std::array<int, 2>> edge_order;
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+      const MeshGroup& G = groups[g];
+      if (G.dim == 2)
+        for (int t : G.triangles) of_triangle[t].push_back(ptag[g]);
+      if (G.dim == 1)
+        for (const auto& e : G.edges) {
+          auto [it, fresh] = of_edge.try_emplace(e);
+          if (fresh) edge_order.push_back(e);
+          it->second.push_back(ptag[g]);
+        }
+      if (G.dim == 0)
+        for (int p : G.points) points[p].push_back(ptag[g]);
+    }
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t) surfaces[of_triangle[t]].push_back(static_cast<int>(t));
+    for (const auto& e : edge_order) curves[of_edge[e]].push_back(e);
+  }
+  std::ostringstream out;
+  out << "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n";
+  if (!groups.empty()) {
+    out << "$PhysicalNames\n" << groups.size() << '\n';
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+      std::string name = groups[g].name;
+      std::replace(name.begin(), name.end(), '"', '\''); // MSH names are quoted, with no escapes
+      out << groups[g].dim << ' ' << ptag[g] << " \"" << name << "\"\n";
+    }
+    out << "$EndPhysicalNames\n";
+  }
+  const auto box = [&](const std::vector<int>& nodes) {
+    Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = Eigen::Vector2d::Constant(-INFINITY);
+    for (int i : nodes) lo = lo.cwiseMin(node(mesh.rest, i)), hi = hi.cwiseMax(node(mesh.rest, i));
+    return number(lo.x()) + ' ' + number(lo.y()) + " 0 " + number(hi.x()) + ' ' + number(hi.y()) + " 0";
+  };
+  const auto tags_text = [](const Signature& s) {
+    std::string t = std::to_string(s.size());
+    for (int p : s) t += ' ' + std::to_string(p);
+    return t;
+  };
+  out << "$Entities\n" << points.size() << ' ' << curves.size() << ' ' << surfaces.size() << " 0\n";
+  int tag = 0;
+  for (const auto& [p, sig] : points)
+    out << ++tag << ' ' << number(node(mesh.rest, p).x()) << ' ' << number(node(mesh.rest, p).y()) << " 0 "
+        << tags_text(sig) << '\n';
+  tag = 0;
+  for (const auto& [sig, edges] : curves) {
+    std::vector<int> nodes;
+    for (const auto& e : edges) nodes.insert(nodes.end(), e.begin(), e.end());
+    out << ++tag << ' ' << box(nodes) << ' ' << tags_text(sig) << " 0\n";
+  }
+  tag = 0;
+  for (const auto& [sig, tris] : surfaces) {
+    std::vector<int> nodes;
+    for (int t : tris) nodes.insert(nodes.end(), mesh.triangles[t].begin(), mesh.triangles[t].end());
+    out << ++tag << ' ' << box(nodes) << ' ' << tags_text(sig) << " 0\n";
+  }
+  out << "$EndEntities\n";
+  // All nodes in one block on the first surface: elements of any entity may use them.
+  const int n = mesh.num_nodes();
+  out << "$Nodes\n1 " << n << " 1 " << n << "\n2 1 0 " << n << '\n';
+  for (int i = 1; i <= n; ++i) out << i << '\n';
+  for (int i = 0; i < n; ++i) out << number(node(mesh.rest, i).x()) << ' ' << number(node(mesh.rest, i).y()) << " 0\n";
+  out << "$EndNodes\n";
+  std::size_t num_elements = mesh.triangles.size() + points.size();
+  for (const auto& [sig, edges] : curves) num_elements += edges.size();
+  const std::size_t blocks = surfaces.size() + curves.size() + points.size();
+  // Triangles first, in mesh order (tags 1…T), whichever surface block holds them.
+  std::vector<std::size_t> triangle_tag(mesh.triangles.size());
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) triangle_tag[t] = t + 1;
+  out << "$Elements\n" << blocks << ' ' << num_elements << " 1 " << num_elements << '\n';
+  tag = 0;
+  for (const auto& [sig, tris] : surfaces) {
+    out << "2 " << ++tag << " 2 " << tris.size() << '\n';
+    for (int t : tris) {
+      const auto& tri = mesh.triangles[t];
+      out << triangle_tag[t] << ' ' << tri[0] + 1 << ' ' << tri[1] + 1 << ' ' << tri[2] + 1 << '\n';
+    }
+  }
+  std::size_t next = mesh.triangles.size() + 1;
+  tag = 0;
+  for (const auto& [sig, edges] : curves) {
+    out << "1 " << ++tag << " 1 " << edges.size() << '\n';
+    for (const auto& e : edges) out << next++ << ' ' << e[0] + 1 << ' ' << e[1] + 1 << '\n';
+  }
+  tag = 0;
+  for (const auto& [p, sig] : points) out << "0 " << ++tag << " 15 1\n" << next++ << ' ' << p + 1 << '\n';
+  out << "$EndElements\n";
+  return out.str();
+}
+
+} // namespace softmanip
