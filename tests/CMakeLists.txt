@@ -10,7 +10,10 @@ function(softmanip_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-softmanip_test(test_core core/test_mesh_model.cpp core/test_scene.cpp)
+softmanip_test(test_core core/test_mesh_model.cpp core/test_scene.cpp core/test_mesh_io.cpp core/test_selections.cpp)
+# The mesh tests write their MSH 2.2 / 4.1, ASCII / binary fixtures through Gmsh itself.
+target_include_directories(test_core SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
+target_link_libraries(test_core PRIVATE ${GMSH_LIBRARY})
 softmanip_test(test_energy energy/test_energy.cpp energy/test_materials.cpp)
 softmanip_test(test_solve solve/test_newton.cpp solve/test_dynamics.cpp solve/test_linear_solver.cpp
                solve/test_exact_pins.cpp)
@@ -58,6 +61,8 @@ target_link_libraries(test_embedding PRIVATE OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS}
 softmanip_test(test_embedding_app_solver solve/test_embedding.cpp)
 target_link_libraries(test_embedding_app_solver PRIVATE softmanip::app_solver OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
 target_compile_definitions(test_embedding_app_solver PRIVATE SOFTMANIP_TEST_APP_SOLVER=1)
+softmanip_test(test_mesh_openmp core/test_mesh_openmp.cpp)
+target_link_libraries(test_mesh_openmp PRIVATE OpenMP::OpenMP_CXX)
 
 # Validation against physics (the fast cases; validation/ holds the shared case code and the report program).
 softmanip_test(test_validation validation/test_validation.cpp)

@@ -23,7 +23,7 @@ namespace softmanip {
 /// increasing element tag) and its physical groups.
 struct ImportedMesh {
   Mesh mesh;
-  std::vector<MeshGroup> groups;  ///< in Gmsh's order: by dimension, then by physical tag
+  std::vector<MeshGroup> groups;  ///< by dimension, then physical tag; groups of ignored elements only are dropped
   int reoriented = 0;             ///< triangles given clockwise and reoriented
   int ignored_elements = 0;       ///< elements that are neither linear triangles nor group points/lines
   std::string ignored_summary;    ///< e.g. "3 of type 3 (Quadrilateral 4)"; "" when none ignored

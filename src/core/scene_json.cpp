@@ -709,6 +709,7 @@ std::vector<Load> read_load(const json& j, const std::string& p, const Body& bod
   }
   const Eigen::Vector2d force = read_vec2(j["force"], child(p, "force"));
   const int forms = int(j.contains("node")) + int(j.contains("point")) + int(has_set);
+  if (forms == 0) throw InputError(child(p, "node"), "missing (or 'point', 'nodes' or a selection such as 'group')");
   if (forms != 1)
     throw InputError(p, "give exactly one of 'node', 'point', 'nodes' or a selection ('group', 'box', 'circle', "
                         "'polygon', 'boundary')");

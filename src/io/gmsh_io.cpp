@@ -129,6 +129,7 @@ ImportedMesh extract_model(const std::string& where) {
   std::vector<Element> triangles;
   std::map<std::pair<int, int>, std::vector<Element>> lines_of, points_of; // entity -> its lines / points
   std::map<int, int> ignored;                                              // element type -> count
+  std::map<int, int> all;                                                  // every type -> count (for messages)
   gmsh::vectorpair entities;
   gmsh::model::getEntities(entities);
   for (const auto& [dim, tag] : entities) {
@@ -136,6 +137,7 @@ ImportedMesh extract_model(const std::string& where) {
     std::vector<std::vector<std::size_t>> element_tags, element_nodes;
     gmsh::model::mesh::getElements(types, element_tags, element_nodes, dim, tag);
     for (std::size_t i = 0; i < types.size(); ++i) {
+      all[types[i]] += static_cast<int>(element_tags[i].size());
       const std::size_t per = types[i] == 2 ? 3 : types[i] == 1 ? 2 : types[i] == 15 ? 1 : 0;
       if (per == 0) {
         ignored[types[i]] += static_cast<int>(element_tags[i].size());
@@ -159,8 +161,10 @@ ImportedMesh extract_model(const std::string& where) {
         (out.ignored_summary.empty() ? "" : ", ") + std::to_string(count) + " of " + element_type_name(type);
   }
   if (triangles.empty()) {
-    std::string problem = "the mesh has no linear triangles (element type 2)";
-    if (!ignored.empty()) problem += "; it has " + out.ignored_summary;
+    std::string problem = "the mesh has no linear triangles (element type 2)", found;
+    for (const auto& [type, count] : all)
+      found += (found.empty() ? "" : ", ") + std::to_string(count) + " of " + element_type_name(type);
+    problem += found.empty() ? "; it has no elements at all" : "; it has " + found;
     throw InputError(where, problem + ". softmanip needs a 2D mesh of first-order triangles (Mesh.ElementOrder = 1, "
                                       "no recombination); with physical groups defined, Gmsh saves only the elements "
                                       "of physical groups, so put the surface in one (Physical Surface)");
@@ -257,7 +261,8 @@ ImportedMesh extract_model(const std::string& where) {
     std::sort(items.begin(), items.end());
     for (const auto& e : edges) g.edges.push_back(e.second);
     for (const auto& item : items) (dim == 0 ? g.points : g.triangles).push_back(item.second);
-    out.groups.push_back(std::move(g));
+    // A group of ignored elements only (say quadrangles) has nothing softmanip can select.
+    if (!g.points.empty() || !g.edges.empty() || !g.triangles.empty()) out.groups.push_back(std::move(g));
   }
   return out;
 }

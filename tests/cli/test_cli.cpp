@@ -1186,3 +1186,111 @@ TEST_F(Cli, TextAfterANulByteIsRejected) {
   EXPECT_NE(r.err.find("NUL byte"), std::string::npos) << r.err;
   EXPECT_FALSE(exists("result.json"));
 }
+
+// ---------------------------------------------------------------------------------------------
+// Meshes from Gmsh: `softmanip mesh`, file and outline scenes.
+
+const char* const kOutlineScene = R"({
+  "mesh": {"outline": [[0, 0], [2, 0], [2, 1], [0, 1]], "holes": [[[0.8, 0.3], [1.2, 0.3], [1.2, 0.7], [0.8, 0.7]]],
+           "size": 0.1},
+  "gravity": [0, 0],
+  "handles": [{"box": [[-0.001, -0.001], [0.001, 1.001]], "fixed": true}],
+  "loads": [{"box": [[1.999, -1], [3, 2]], "traction": [5, 0]}],
+  "cavities": [{"group": "hole0"}]
+})";
+
+TEST_F(Cli, MeshWritesMsh41ThatReadsBackToTheSameMesh) {
+  write("outline.json", kOutlineScene);
+  const Outcome a = run("mesh outline.json --output a.msh");
+  ASSERT_EQ(a.status, 0) << describe(a);
+  EXPECT_NE(a.out.find("group:   outline (dimension 1"), std::string::npos) << a.out;
+  EXPECT_NE(a.out.find("group:   hole0 (dimension 1"), std::string::npos) << a.out;
+  const std::string text = slurp(dir_ / "a.msh");
+  EXPECT_EQ(text.rfind("$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$PhysicalNames\n2\n1 1 \"outline\"\n1 2 \"hole0\"\n", 0), 0u);
+  // Meshing the outline again in another process gives the same bytes.
+  ASSERT_EQ(run("mesh outline.json -o b.msh").status, 0);
+  EXPECT_EQ(slurp(dir_ / "b.msh"), text);
+  // The written file as a scene's mesh: the same mesh, so the same file again and the same equilibrium.
+  std::string from_file = kOutlineScene;
+  const std::size_t begin = from_file.find("\"mesh\""), end = from_file.find("\"gravity\"");
+  from_file.replace(begin, end - begin, "\"mesh\": {\"file\": \"a.msh\"},\n  ");
+  write("file.json", from_file);
+  ASSERT_EQ(run("mesh file.json -o c.msh").status, 0);
+  EXPECT_EQ(slurp(dir_ / "c.msh"), text);
+  const Outcome s1 = run("statics outline.json --control 0 --output s1.json");
+  const Outcome s2 = run("statics file.json --control 0 --output s2.json");
+  ASSERT_EQ(s1.status, 0) << describe(s1);
+  ASSERT_EQ(s2.status, 0) << describe(s2);
+  EXPECT_EQ(read_json("s1.json").at("positions"), read_json("s2.json").at("positions"));
+  EXPECT_EQ(read_json("s1.json").at("scene").at("mesh"), read_json("s2.json").at("scene").at("mesh"));
+}
+
+TEST_F(Cli, MeshOfABarHasNoGroups) {
+  const Outcome r = run("mesh default --output bar.msh");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(r.out.find("90 nodes, 116 triangles"), std::string::npos) << r.out;
+  EXPECT_EQ(slurp(dir_ / "bar.msh").find("$PhysicalNames"), std::string::npos);
+}
+
+TEST_F(Cli, MeshBadInputIsStatus2AndWritesNothing) {
+  write("outline.json", kOutlineScene);
+  Outcome r = run("mesh outline.json --output a.txt");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("--output: unsupported extension \".txt\" of \"a.txt\" (expected .msh)"), std::string::npos) << r.err;
+  r = run("mesh outline.json");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  // The scene's own mesh file is an input: never overwritten.
+  ASSERT_EQ(run("mesh outline.json --output part.msh").status, 0);
+  const std::string part = slurp(dir_ / "part.msh");
+  write("file.json", R"({"mesh": {"file": "part.msh"}})");
+  r = run("mesh file.json --output part.msh");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("is an input of this run"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(dir_ / "part.msh"), part);
+  // Missing, not a mesh, too fine: named and nothing written.
+  write("missing.json", R"({"mesh": {"file": "sub/none.msh"}})");
+  r = run("mesh missing.json --output out.msh");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("softmanip: error: /mesh/file: sub/none.msh: cannot read file: no such file"), std::string::npos)
+      << r.err;
+  write("junk.msh", "hello");
+  write("junk.json", R"({"mesh": {"file": "junk.msh"}})");
+  r = run("statics junk.json --output out.json");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("/mesh/file: junk.msh: not a Gmsh MSH file"), std::string::npos) << r.err;
+  write("fine.json", R"({"mesh": {"outline": [[0, 0], [1, 0], [0, 1]], "size": 1e-6}})");
+  r = run("mesh fine.json --output out.msh");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("/mesh/size: size 1e-06 would give about"), std::string::npos) << r.err;
+  EXPECT_FALSE(exists("out.msh"));
+  EXPECT_FALSE(exists("out.json"));
+}
+
+TEST_F(Cli, IgnoredElementsAreAWarningOnStderr) {
+  write("quad.msh", "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n5\n1 0 0 0\n2 1 0 0\n3 1 1 0\n4 0 1 0\n5 2 0 0\n"
+                    "$EndNodes\n$Elements\n3\n1 2 2 1 1 1 2 3\n2 2 2 1 1 1 4 3\n3 3 2 2 2 2 5 3 3\n$EndElements\n");
+  write("quad.json", R"({"mesh": {"file": "quad.msh"}})");
+  const Outcome r = run("mesh quad.json --output out.msh");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(r.err.find("softmanip: warning: quad.msh: ignored 1 elements that are not linear triangles, lines or points "
+                       "(1 of type 3"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("softmanip: warning: quad.msh: reoriented 1 clockwise triangles"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("4 nodes, 2 triangles"), std::string::npos) << r.out;
+}
+
+TEST_F(Cli, TheGmshScenesSolve) {
+  for (const char* scene : {"plate-holes.json", "bracket-outline.json"}) {
+    SCOPED_TRACE(scene);
+    const Outcome r = run(std::string("statics '" SOFTMANIP_SOURCE_DIR "/scenes/") + scene + "' --output r.json");
+    ASSERT_EQ(r.status, 0) << describe(r);
+    EXPECT_TRUE(read_json("r.json").at("converged").get<bool>());
+    EXPECT_TRUE(r.err.empty()) << r.err; // no ignored elements, no reoriented triangles
+  }
+  // The checked-in .msh is the mesh of its scene, groups included.
+  const Outcome m = run("mesh '" SOFTMANIP_SOURCE_DIR "/scenes/plate-holes.json' --output plate.msh");
+  ASSERT_EQ(m.status, 0) << describe(m);
+  for (const char* group : {"plate", "bottom", "right", "top", "left", "hole_left", "hole_right", "tip"})
+    EXPECT_NE(m.out.find(std::string("group:   ") + group + " "), std::string::npos) << group;
+}

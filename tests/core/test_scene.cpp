@@ -533,8 +533,8 @@ TEST(ParseErrors, NodeIndices) {
 }
 
 TEST(ParseErrors, Mesh) {
-  expect_error(R"({"mesh": {}})", "/mesh", {"expected 'bar' or 'vertices' and 'triangles'"});
-  expect_error(R"({"mesh": {"bar": {}, "vertices": []}})", "/mesh", {"not both"});
+  expect_error(R"({"mesh": {}})", "/mesh", {"expected 'bar', 'vertices' and 'triangles', 'file' or 'outline'"});
+  expect_error(R"({"mesh": {"bar": {}, "vertices": []}})", "/mesh", {"not several"});
   expect_error(R"({"mesh": {"vertices": [[0, 0]]}})", "/mesh/triangles", {"missing"});
   expect_error(R"({"mesh": {"bar": {"columns": 1}}})", "/mesh/bar/columns", {"at least 2", "got 1"});
   expect_error(R"({"mesh": {"bar": {"rows": 2.5}}})", "/mesh/bar/rows", {"expected an integer"});
@@ -600,8 +600,8 @@ TEST(ParseErrors, Handles) {
   expect_error(R"({"handles": [{"box": [[1, 1], [0, 0]]}]})", "/handles/0/box", {"exceeds max corner"});
   expect_error(R"({"handles": [{"box": [0, 0, 1, 1]}]})", "/handles/0/box", {"[[xmin, ymin], [xmax, ymax]]"});
   expect_error(R"({"handles": [{"nodes": [0], "box": [[0, 0], [1, 1]]}]})", "/handles/0",
-               {"exactly one of 'nodes' or 'box'"});
-  expect_error(R"({"handles": [{"center": [0, 0]}]})", "/handles/0", {"exactly one of 'nodes' or 'box'"});
+               {"exactly one of 'nodes', 'box', 'group', 'circle', 'polygon' or 'boundary'"});
+  expect_error(R"({"handles": [{"center": [0, 0]}]})", "/handles/0", {"exactly one of 'nodes', 'box', 'group', 'circle', 'polygon' or 'boundary'"});
   expect_error(R"({"handles": [{"nodes": [0], "center": [0]}]})", "/handles/0/center", {"array of 2 numbers"});
 }
 
@@ -609,7 +609,7 @@ TEST(ParseErrors, Features) {
   expect_error(R"({"features": [{"node": 0}, {"point": [2, 0.5]}]})", "/features/1/point",
                {"point (2, 0.5) lies outside the mesh"});
   expect_error(R"({"features": [{"point": [0.5, 0.7]}]})", "/features/0/point", {"lies outside the mesh"});
-  expect_error(R"({"features": [{}]})", "/features/0", {"exactly one of 'node', 'point', or 'nodes' with 'weights'"});
+  expect_error(R"({"features": [{}]})", "/features/0", {"exactly one of 'node', 'point', 'nodes' with 'weights', or a selection of one node"});
   expect_error(R"({"features": [{"node": 0, "point": [0.5, 0.5]}]})", "/features/0", {"exactly one of"});
   expect_error(R"({"features": [{"nodes": [0, 1, 3], "weights": [0.5, 0.5, 0.5]}]})", "/features/0/weights",
                {"weights must sum to 1, got 1.5"});
