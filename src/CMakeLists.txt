@@ -32,13 +32,15 @@ target_include_directories(softmanip
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(TBB REQUIRED) # parallel assembly (Debian's libtbb-dev)
-# Gmsh (Debian's libgmsh-dev) reads .msh files and meshes outlines (io/gmsh_io.cpp); it ships no
-# CMake config, so it is found by hand. Only its C++ API is used, never its GUI.
-find_path(GMSH_INCLUDE_DIR gmsh.h REQUIRED)
-find_library(GMSH_LIBRARY gmsh REQUIRED)
 target_link_libraries(softmanip
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json TBB::tbb
-  PRIVATE softmanip_cholmod PkgConfig::CAIRO ${GMSH_LIBRARY} ${CMAKE_DL_LIBS})
+  PRIVATE softmanip_cholmod PkgConfig::CAIRO ${CMAKE_DL_LIBS})
+# Gmsh (Debian's libgmsh-dev) reads .msh files and meshes outlines (io/gmsh_io.cpp); it ships no
+# CMake config, so it is found by hand. Only its C API's declarations are compiled in: libgmsh
+# (GUI-free use, never its windows) is opened with dlopen when a mesh needs it, since linking it
+# would add ~0.1 s of start-up to every program. GMSH_LIBRARY is for tests that write fixtures.
+find_path(GMSH_INCLUDE_DIR gmshc.h REQUIRED)
+find_library(GMSH_LIBRARY gmsh REQUIRED)
 target_include_directories(softmanip SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
 target_compile_options(softmanip PRIVATE -Wall -Wextra)
 

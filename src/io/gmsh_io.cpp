@@ -1,10 +1,11 @@
 // Gmsh meshes in and out (include/softmanip/mesh_io.hpp): reading MSH files and meshing outlines
-// through the Gmsh C++ API, and writing MSH 4.1 ASCII text by hand (no Gmsh state needed).
+// through the Gmsh C API (loaded at first use), and writing MSH 4.1 ASCII text by hand (no Gmsh
+// state needed).
 
 #include "softmanip/mesh_io.hpp"
 #include "softmanip/scene.hpp"
 
-#include <gmsh.h>
+#include <gmshc.h> // declarations only: libgmsh is loaded at first use (see gm::api)
 
 #include <algorithm>
 #include <cmath>
@@ -16,11 +17,276 @@
 #include <mutex>
 #include <set>
 #include <sstream>
+#include <stdexcept>
+#include <type_traits>
 #include <unordered_map>
 
 namespace softmanip {
 
 namespace {
+
+// ---------------------------------------------------------------------------------------------
+// The Gmsh C API, loaded at first use. Linking libgmsh would cost every process that links
+// softmanip ~0.1 s at start-up (its and OpenCASCADE's static initialization), whether or not it
+// ever reads a mesh; so the library is opened with dlopen when a mesh needs it, and stays loaded.
+// `gm` mirrors the few C++ API calls used below, each throwing std::runtime_error with Gmsh's
+// last error message when the C call reports one.
+
+namespace gm {
+
+struct Api {
+  decltype(&gmshInitialize) initialize = nullptr;
+  decltype(&gmshFinalize) finalize = nullptr;
+  decltype(&gmshOptionSetNumber) option_set_number = nullptr;
+  decltype(&gmshOpen) open = nullptr;
+  decltype(&gmshModelAdd) model_add = nullptr;
+  decltype(&gmshModelGetEntities) get_entities = nullptr;
+  decltype(&gmshModelGetPhysicalGroups) get_physical_groups = nullptr;
+  decltype(&gmshModelGetPhysicalName) get_physical_name = nullptr;
+  decltype(&gmshModelGetEntitiesForPhysicalGroup) get_entities_for_physical_group = nullptr;
+  decltype(&gmshModelAddPhysicalGroup) add_physical_group = nullptr;
+  decltype(&gmshModelSetPhysicalName) set_physical_name = nullptr;
+  decltype(&gmshModelMeshGetNodes) get_nodes = nullptr;
+  decltype(&gmshModelMeshGetElements) get_elements = nullptr;
+  decltype(&gmshModelMeshGetElementProperties) get_element_properties = nullptr;
+  decltype(&gmshModelMeshGenerate) generate = nullptr;
+  decltype(&gmshModelGeoAddPoint) geo_add_point = nullptr;
+  decltype(&gmshModelGeoAddLine) geo_add_line = nullptr;
+  decltype(&gmshModelGeoAddCurveLoop) geo_add_curve_loop = nullptr;
+  decltype(&gmshModelGeoAddPlaneSurface) geo_add_plane_surface = nullptr;
+  decltype(&gmshModelGeoSynchronize) geo_synchronize = nullptr;
+  decltype(&gmshLoggerGetLastError) get_last_error = nullptr;
+  decltype(&gmshFree) free = nullptr;
+};
+
+/// The loaded API; throws std::runtime_error when libgmsh cannot be loaded. Called under the lock.
+const Api& api() {
+  static Api a;
+  static std::string failure;
+  static bool tried = false;
+  if (!tried) {
+    tried = true;
+    void* lib = nullptr;
+    for (const char* name : {"libgmsh.so.4.8", "libgmsh.so"})
+      if ((lib = dlopen(name, RTLD_LAZY | RTLD_GLOBAL))) break;
+    if (!lib) {
+      const char* e = dlerror();
+      failure = std::string("Gmsh is not available: libgmsh cannot be loaded (") + (e ? e : "?") +
+                "); install Debian's libgmsh4.8 (scripts/setup.sh)";
+    } else {
+      const auto load = [&](auto& f, const char* name) {
+        f = reinterpret_cast<std::remove_reference_t<decltype(f)>>(dlsym(lib, name));
+        if (!f && failure.empty()) failure = std::string("Gmsh is not available: libgmsh lacks ") + name;
+      };
+      load(a.initialize, "gmshInitialize");
+      load(a.finalize, "gmshFinalize");
+      load(a.option_set_number, "gmshOptionSetNumber");
+      load(a.open, "gmshOpen");
+      load(a.model_add, "gmshModelAdd");
+      load(a.get_entities, "gmshModelGetEntities");
+      load(a.get_physical_groups, "gmshModelGetPhysicalGroups");
+      load(a.get_physical_name, "gmshModelGetPhysicalName");
+      load(a.get_entities_for_physical_group, "gmshModelGetEntitiesForPhysicalGroup");
+      load(a.add_physical_group, "gmshModelAddPhysicalGroup");
+      load(a.set_physical_name, "gmshModelSetPhysicalName");
+      load(a.get_nodes, "gmshModelMeshGetNodes");
+      load(a.get_elements, "gmshModelMeshGetElements");
+      load(a.get_element_properties, "gmshModelMeshGetElementProperties");
+      load(a.generate, "gmshModelMeshGenerate");
+      load(a.geo_add_point, "gmshModelGeoAddPoint");
+      load(a.geo_add_line, "gmshModelGeoAddLine");
+      load(a.geo_add_curve_loop, "gmshModelGeoAddCurveLoop");
+      load(a.geo_add_plane_surface, "gmshModelGeoAddPlaneSurface");
+      load(a.geo_synchronize, "gmshModelGeoSynchronize");
+      load(a.get_last_error, "gmshLoggerGetLastError");
+      load(a.free, "gmshFree");
+    }
+  }
+  if (!failure.empty()) throw std::runtime_error(failure);
+  return a;
+}
+
+/// Throws Gmsh's last error when a call set ierr.
+void check(int ierr) {
+  if (ierr == 0) return;
+  std::string message = "Gmsh failed";
+  char* text = nullptr;
+  int e = 0;
+  api().get_last_error(&text, &e);
+  if (text) {
+    if (*text) message = text;
+    api().free(text);
+  }
+  throw std::runtime_error(message);
+}
+
+/// Copies a Gmsh-allocated array into a vector and frees it.
+template <class T> std::vector<T> take(T* data, std::size_t n) {
+  std::vector<T> v(data, data + n);
+  api().free(data);
+  return v;
+}
+
+using vectorpair = std::vector<std::pair<int, int>>;
+
+vectorpair take_pairs(int* data, std::size_t n) {
+  const std::vector<int> flat = take(data, n);
+  vectorpair out;
+  for (std::size_t k = 0; k + 1 < flat.size(); k += 2) out.push_back({flat[k], flat[k + 1]});
+  return out;
+}
+
+void initialize() {
+  int e = 0;
+  api().initialize(0, nullptr, /*readConfigFiles=*/0, &e);
+  check(e);
+}
+void finalize() {
+  int e = 0;
+  api().finalize(&e);
+}
+namespace option {
+void setNumber(const char* name, double value) {
+  int e = 0;
+  api().option_set_number(name, value, &e);
+  check(e);
+}
+} // namespace option
+void open(const std::string& file) {
+  int e = 0;
+  api().open(file.c_str(), &e);
+  check(e);
+}
+
+namespace model {
+void add(const char* name) {
+  int e = 0;
+  api().model_add(name, &e);
+  check(e);
+}
+void getEntities(vectorpair& dim_tags) {
+  int* p = nullptr;
+  std::size_t n = 0;
+  int e = 0;
+  api().get_entities(&p, &n, -1, &e);
+  check(e);
+  dim_tags = take_pairs(p, n);
+}
+void getPhysicalGroups(vectorpair& dim_tags) {
+  int* p = nullptr;
+  std::size_t n = 0;
+  int e = 0;
+  api().get_physical_groups(&p, &n, -1, &e);
+  check(e);
+  dim_tags = take_pairs(p, n);
+}
+void getPhysicalName(int dim, int tag, std::string& name) {
+  char* p = nullptr;
+  int e = 0;
+  api().get_physical_name(dim, tag, &p, &e);
+  check(e);
+  name = p ? p : "";
+  if (p) api().free(p);
+}
+void getEntitiesForPhysicalGroup(int dim, int tag, std::vector<int>& tags) {
+  int* p = nullptr;
+  std::size_t n = 0;
+  int e = 0;
+  api().get_entities_for_physical_group(dim, tag, &p, &n, &e);
+  check(e);
+  tags = take(p, n);
+}
+int addPhysicalGroup(int dim, std::vector<int> tags, int tag) {
+  int e = 0;
+  const int t = api().add_physical_group(dim, tags.data(), tags.size(), tag, &e);
+  check(e);
+  return t;
+}
+void setPhysicalName(int dim, int tag, const std::string& name) {
+  int e = 0;
+  api().set_physical_name(dim, tag, name.c_str(), &e);
+  check(e);
+}
+
+namespace mesh {
+void getNodes(std::vector<std::size_t>& tags, std::vector<double>& coord) {
+  std::size_t *t = nullptr, nt = 0, nc = 0, np = 0;
+  double *c = nullptr, *param = nullptr;
+  int e = 0;
+  api().get_nodes(&t, &nt, &c, &nc, &param, &np, -1, -1, 0, 0, &e);
+  check(e);
+  tags = take(t, nt);
+  coord = take(c, nc);
+  if (param) api().free(param);
+}
+void getElements(std::vector<int>& types, std::vector<std::vector<std::size_t>>& element_tags,
+                 std::vector<std::vector<std::size_t>>& node_tags, int dim, int tag) {
+  int* ty = nullptr;
+  std::size_t nty = 0, **et = nullptr, *et_n = nullptr, et_nn = 0, **nd = nullptr, *nd_n = nullptr, nd_nn = 0;
+  int e = 0;
+  api().get_elements(&ty, &nty, &et, &et_n, &et_nn, &nd, &nd_n, &nd_nn, dim, tag, &e);
+  check(e);
+  types = take(ty, nty);
+  element_tags.clear();
+  node_tags.clear();
+  for (std::size_t k = 0; k < et_nn; ++k) element_tags.push_back(take(et[k], et_n[k]));
+  for (std::size_t k = 0; k < nd_nn; ++k) node_tags.push_back(take(nd[k], nd_n[k]));
+  api().free(et);
+  api().free(et_n);
+  api().free(nd);
+  api().free(nd_n);
+}
+std::string elementName(int type) {
+  char* name = nullptr;
+  int dim = 0, order = 0, num_nodes = 0, num_primary = 0, e = 0;
+  double* local = nullptr;
+  std::size_t nlocal = 0;
+  api().get_element_properties(type, &name, &dim, &order, &num_nodes, &local, &nlocal, &num_primary, &e);
+  std::string out = e == 0 && name ? name : "";
+  if (name) api().free(name);
+  if (local) api().free(local);
+  return out;
+}
+void generate(int dim) {
+  int e = 0;
+  api().generate(dim, &e);
+  check(e);
+}
+} // namespace mesh
+
+namespace geo {
+int addPoint(double x, double y, double z, double size) {
+  int e = 0;
+  const int t = api().geo_add_point(x, y, z, size, -1, &e);
+  check(e);
+  return t;
+}
+int addLine(int a, int b) {
+  int e = 0;
+  const int t = api().geo_add_line(a, b, -1, &e);
+  check(e);
+  return t;
+}
+int addCurveLoop(std::vector<int> curves) {
+  int e = 0;
+  const int t = api().geo_add_curve_loop(curves.data(), curves.size(), -1, 0, &e);
+  check(e);
+  return t;
+}
+int addPlaneSurface(std::vector<int> loops) {
+  int e = 0;
+  const int t = api().geo_add_plane_surface(loops.data(), loops.size(), -1, &e);
+  check(e);
+  return t;
+}
+void synchronize() {
+  int e = 0;
+  api().geo_synchronize(&e);
+  check(e);
+}
+} // namespace geo
+} // namespace model
+} // namespace gm
 
 // ---------------------------------------------------------------------------------------------
 // One Gmsh session at a time.
@@ -31,14 +297,20 @@ std::mutex& gmsh_mutex() {
 }
 
 /// The calling thread's OpenMP thread count, read and set through libgomp (which libgmsh links)
-/// without making softmanip depend on OpenMP: gmsh::initialize sets it to 1, and the caller's
+/// without making softmanip depend on OpenMP: Gmsh's initialization sets it to 1, and the caller's
 /// own parallel regions must not change because a mesh was read.
 struct OmpThreads {
   using Get = int (*)();
   using Set = void (*)(int);
-  Get get = reinterpret_cast<Get>(dlsym(RTLD_DEFAULT, "omp_get_max_threads"));
-  Set set = reinterpret_cast<Set>(dlsym(RTLD_DEFAULT, "omp_set_num_threads"));
-  int saved = get ? get() : 0;
+  Get get = nullptr;
+  Set set = nullptr;
+  int saved = 0;
+  /// Reads the count; after libgmsh is loaded, so that its libgomp is found if nothing else loaded one.
+  void capture() {
+    get = reinterpret_cast<Get>(dlsym(RTLD_DEFAULT, "omp_get_max_threads"));
+    set = reinterpret_cast<Set>(dlsym(RTLD_DEFAULT, "omp_set_num_threads"));
+    saved = get ? get() : 0;
+  }
   void restore() const {
     if (get && set && saved > 0 && get() != saved) set(saved);
   }
@@ -49,13 +321,16 @@ struct OmpThreads {
 class GmshSession {
 public:
   GmshSession() : lock_(gmsh_mutex()) {
-    gmsh::initialize(0, nullptr, /*readConfigFiles=*/false);
-    gmsh::option::setNumber("General.Terminal", 0);
-    gmsh::option::setNumber("General.NumThreads", 1);
-    gmsh::option::setNumber("Mesh.MaxNumThreads2D", 1);
+    gm::api(); // loads libgmsh (and the libgomp it links) on first use
+    threads_.capture();
+    gm::initialize(); // without reading configuration files
+    initialized_ = true;
+    gm::option::setNumber("General.Terminal", 0);
+    gm::option::setNumber("General.NumThreads", 1);
+    gm::option::setNumber("Mesh.MaxNumThreads2D", 1);
   }
   ~GmshSession() {
-    gmsh::finalize();
+    if (initialized_) gm::finalize();
     threads_.restore();
   }
   GmshSession(const GmshSession&) = delete;
@@ -63,7 +338,8 @@ public:
 
 private:
   std::lock_guard<std::mutex> lock_;
-  OmpThreads threads_; // constructed after the lock, before gmsh::initialize
+  OmpThreads threads_; // captured before gm::initialize
+  bool initialized_ = false;
 };
 
 /// Runs f, turning whatever Gmsh throws (it throws std::string in 4.8, std::exception in later
@@ -84,7 +360,6 @@ template <class F> void gmsh_call(const std::string& where, const std::string& p
   } catch (...) {
     message = "unknown error";
   }
-  if (message.empty()) gmsh::logger::getLastError(message);
   throw InputError(where, prefix + (message.empty() ? "Gmsh failed" : message));
 }
 
@@ -101,14 +376,7 @@ std::string short_number(double v) {
 }
 
 std::string element_type_name(int type) {
-  std::string name;
-  int dim = 0, order = 0, num_nodes = 0, num_primary = 0;
-  std::vector<double> coords;
-  try {
-    gmsh::model::mesh::getElementProperties(type, name, dim, order, num_nodes, coords, num_primary);
-  } catch (...) {
-    name.clear();
-  }
+  const std::string name = gm::model::mesh::elementName(type);
   return "type " + std::to_string(type) + (name.empty() ? "" : " (" + name + ")");
 }
 
@@ -117,8 +385,8 @@ std::string element_type_name(int type) {
 
 ImportedMesh extract_model(const std::string& where) {
   std::vector<std::size_t> node_tags;
-  std::vector<double> coord, parametric;
-  gmsh::model::mesh::getNodes(node_tags, coord, parametric, -1, -1, false, false);
+  std::vector<double> coord;
+  gm::model::mesh::getNodes(node_tags, coord);
   std::unordered_map<std::size_t, std::size_t> node_at; // Gmsh node tag -> position in node_tags
   for (std::size_t k = 0; k < node_tags.size(); ++k) node_at[node_tags[k]] = k;
 
@@ -130,12 +398,12 @@ ImportedMesh extract_model(const std::string& where) {
   std::map<std::pair<int, int>, std::vector<Element>> lines_of, points_of; // entity -> its lines / points
   std::map<int, int> ignored;                                              // element type -> count
   std::map<int, int> all;                                                  // every type -> count (for messages)
-  gmsh::vectorpair entities;
-  gmsh::model::getEntities(entities);
+  gm::vectorpair entities;
+  gm::model::getEntities(entities);
   for (const auto& [dim, tag] : entities) {
     std::vector<int> types;
     std::vector<std::vector<std::size_t>> element_tags, element_nodes;
-    gmsh::model::mesh::getElements(types, element_tags, element_nodes, dim, tag);
+    gm::model::mesh::getElements(types, element_tags, element_nodes, dim, tag);
     for (std::size_t i = 0; i < types.size(); ++i) {
       all[types[i]] += static_cast<int>(element_tags[i].size());
       const std::size_t per = types[i] == 2 ? 3 : types[i] == 1 ? 2 : types[i] == 15 ? 1 : 0;
@@ -219,17 +487,17 @@ ImportedMesh extract_model(const std::string& where) {
   }
 
   // Physical groups.
-  gmsh::vectorpair groups;
-  gmsh::model::getPhysicalGroups(groups);
+  gm::vectorpair groups;
+  gm::model::getPhysicalGroups(groups);
   for (const auto& [dim, ptag] : groups) {
     if (dim > 2) continue; // volumes have no place in a 2D body
     MeshGroup g;
     g.dim = dim;
     g.tag = ptag;
-    gmsh::model::getPhysicalName(dim, ptag, g.name);
+    gm::model::getPhysicalName(dim, ptag, g.name);
     if (g.name.empty()) g.name = "dim" + std::to_string(dim) + "_tag" + std::to_string(ptag);
     std::vector<int> group_entities;
-    gmsh::model::getEntitiesForPhysicalGroup(dim, ptag, group_entities);
+    gm::model::getEntitiesForPhysicalGroup(dim, ptag, group_entities);
     const auto node_index = [&](std::size_t tag) {
       const auto it = index_of.find(tag);
       if (it == index_of.end())
@@ -243,7 +511,7 @@ ImportedMesh extract_model(const std::string& where) {
       if (dim == 2) {
         std::vector<int> types;
         std::vector<std::vector<std::size_t>> element_tags, element_nodes;
-        gmsh::model::mesh::getElements(types, element_tags, element_nodes, 2, entity);
+        gm::model::mesh::getElements(types, element_tags, element_nodes, 2, entity);
         for (std::size_t i = 0; i < types.size(); ++i)
           if (types[i] == 2)
             for (const std::size_t tag : element_tags[i]) items.push_back({tag, triangle_of.at(tag)});
@@ -372,10 +640,10 @@ ImportedMesh read_gmsh_file(const std::string& path) {
     if (start == std::string::npos || head.compare(start, 11, "$MeshFormat") != 0)
       throw InputError(path, "not a Gmsh MSH file (it does not start with $MeshFormat)");
   }
-  GmshSession session;
   ImportedMesh out;
   gmsh_call(path, "Gmsh cannot read the mesh: ", [&] {
-    gmsh::open(path);
+    GmshSession session;
+    gm::open(path);
     out = extract_model(path);
   });
   return out;
@@ -413,36 +681,36 @@ ImportedMesh mesh_outline(const Outline& input, const std::string& path) {
                                 short_number(kMaxOutlineTriangles) + " are allowed: choose a size of at least " +
                                 short_number(std::sqrt(2.0 * area / (std::sqrt(3.0) / 4.0 * kMaxOutlineTriangles))));
 
-  GmshSession session;
   ImportedMesh out;
   gmsh_call(path, "Gmsh could not mesh the outline: ", [&] {
-    gmsh::model::add("outline");
+    GmshSession session;
+    gm::model::add("outline");
     // Fixed settings: the result must not depend on anyone's gmshrc or on thread timing.
-    gmsh::option::setNumber("Mesh.Algorithm", 6); // Frontal-Delaunay
-    gmsh::option::setNumber("Mesh.RandomSeed", 1);
-    gmsh::option::setNumber("Mesh.ElementOrder", 1);
-    gmsh::option::setNumber("Mesh.RecombineAll", 0);
-    gmsh::option::setNumber("Mesh.MeshSizeFromCurvature", 0);
-    gmsh::option::setNumber("Mesh.MeshSizeExtendFromBoundary", 1);
-    gmsh::option::setNumber("Mesh.MeshSizeMax", h);
+    gm::option::setNumber("Mesh.Algorithm", 6); // Frontal-Delaunay
+    gm::option::setNumber("Mesh.RandomSeed", 1);
+    gm::option::setNumber("Mesh.ElementOrder", 1);
+    gm::option::setNumber("Mesh.RecombineAll", 0);
+    gm::option::setNumber("Mesh.MeshSizeFromCurvature", 0);
+    gm::option::setNumber("Mesh.MeshSizeExtendFromBoundary", 1);
+    gm::option::setNumber("Mesh.MeshSizeMax", h);
     const auto add_loop = [&](const std::vector<Eigen::Vector2d>& poly, std::vector<int>& lines) {
       std::vector<int> points;
-      for (const auto& p : poly) points.push_back(gmsh::model::geo::addPoint(p.x(), p.y(), 0.0, h));
+      for (const auto& p : poly) points.push_back(gm::model::geo::addPoint(p.x(), p.y(), 0.0, h));
       for (std::size_t k = 0; k < points.size(); ++k)
-        lines.push_back(gmsh::model::geo::addLine(points[k], points[(k + 1) % points.size()]));
-      return gmsh::model::geo::addCurveLoop(lines);
+        lines.push_back(gm::model::geo::addLine(points[k], points[(k + 1) % points.size()]));
+      return gm::model::geo::addCurveLoop(lines);
     };
     std::vector<int> loops;
     std::vector<std::vector<int>> lines(holes.size() + 1);
     loops.push_back(add_loop(outline, lines[0]));
     for (std::size_t k = 0; k < holes.size(); ++k) loops.push_back(add_loop(holes[k], lines[k + 1]));
-    gmsh::model::geo::addPlaneSurface(loops);
-    gmsh::model::geo::synchronize();
+    gm::model::geo::addPlaneSurface(loops);
+    gm::model::geo::synchronize();
     for (std::size_t k = 0; k < lines.size(); ++k) {
-      const int tag = gmsh::model::addPhysicalGroup(1, lines[k], static_cast<int>(k) + 1);
-      gmsh::model::setPhysicalName(1, tag, k == 0 ? "outline" : "hole" + std::to_string(k - 1));
+      const int tag = gm::model::addPhysicalGroup(1, lines[k], static_cast<int>(k) + 1);
+      gm::model::setPhysicalName(1, tag, k == 0 ? "outline" : "hole" + std::to_string(k - 1));
     }
-    gmsh::model::mesh::generate(2);
+    gm::model::mesh::generate(2);
     out = extract_model(path);
   });
   return out;
