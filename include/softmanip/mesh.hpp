@@ -62,7 +62,7 @@ std::vector<int> group_nodes(const MeshGroup& group, const Mesh& mesh);
 
 /// The edges of the mesh boundary: edges (a, b) of exactly one triangle, oriented as in that
 /// triangle (so the body lies to their left), sorted by (a, b).
-std::vector<std::array<int, 2>> boundary_edges(const Mesh& mesh);
+std::vector<std::array<int, 2>> mesh_boundary_edges(const Mesh& mesh);
 
 /// Signed area of triangle (a, b, c) in the rest configuration; > 0 for counter-clockwise.
 double signed_area(const Eigen::VectorXd& x, const std::array<int, 3>& t);

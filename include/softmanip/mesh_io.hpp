@@ -3,12 +3,14 @@
 /// Meshes from outside: Gmsh files (MSH 2.2 and 4.1, ASCII or binary) and polygon outlines meshed
 /// by Gmsh, with their physical groups; and the MSH 4.1 text of a mesh, for `softmanip mesh`.
 ///
-/// Gmsh keeps one global state per process. Every function here that calls Gmsh takes one lock
-/// (so concurrent callers in one process are serialized), initializes Gmsh without reading its
-/// configuration files, silences its terminal output, and finalizes it again before returning;
-/// the calling thread's OpenMP thread count, which Gmsh's initialization changes, is restored.
-/// Do not call them while the calling program itself holds an initialized Gmsh API session:
-/// they would finalize it.
+/// Gmsh (Debian's libgmsh4.8) is opened with dlopen at the first call that needs it, not linked:
+/// linking it costs every program ~0.1 s at start-up. If it cannot be loaded, those calls throw
+/// InputError saying so. Gmsh keeps one global state per process, so every function here that
+/// calls Gmsh takes one lock (concurrent callers in one process are serialized), initializes Gmsh
+/// without reading its configuration files, silences its terminal output (General.Terminal = 0),
+/// runs it on one thread, and finalizes it again before returning; the calling thread's OpenMP
+/// thread count, which Gmsh's initialization sets to 1, is restored. Do not call them while the
+/// calling program itself holds an initialized Gmsh API session: they would finalize it.
 
 #include "softmanip/mesh.hpp"
 

@@ -847,7 +847,14 @@ PYBIND11_MODULE(_core, m) {
       .def_static("default", &default_scene, "The built-in default scene.")
       .def_static("load", &load_scene_py, py::arg("path"),
                   "Loads a scene file (or 'default'); ValueError with the JSON path on bad input.")
-      .def_static("from_json", &parse_scene, py::arg("text"), "Parses scene JSON text (docs/scene-format.md).")
+      .def_static("from_json",
+                  [](const std::string& text, const std::string& base_dir) { return parse_scene(text, base_dir); },
+                  py::arg("text"), py::arg("base_dir") = "",
+                  "Parses scene JSON text (docs/scene-format.md); a mesh 'file' is relative to base_dir "
+                  "(default: the working directory).")
+      .def_readonly("warnings", &Scene::warnings,
+                    "notes from reading the scene that are not errors (ignored mesh elements, reoriented "
+                    "triangles), as a list of str")
       .def("to_json", [](const Scene& s) {
              Scene c(s);
              complete_handles(c);

@@ -45,7 +45,7 @@ std::vector<int> group_nodes(const MeshGroup& group, const Mesh& mesh) {
   return nodes;
 }
 
-std::vector<std::array<int, 2>> boundary_edges(const Mesh& mesh) {
+std::vector<std::array<int, 2>> mesh_boundary_edges(const Mesh& mesh) {
   // An interior edge appears in two triangles, once in each direction; a boundary edge once.
   std::map<std::array<int, 2>, std::pair<int, std::array<int, 2>>> count; // sorted key -> (uses, oriented)
   for (const auto& t : mesh.triangles)

@@ -597,7 +597,7 @@ std::vector<int> read_selection(const json& obj, const std::string& path, const 
       if (in_polygon(poly, node(mesh.rest, i), tol)) nodes.push_back(i);
   } else { // boundary
     if (!read_bool(j, p)) throw InputError(p, "only \"boundary\": true selects (the nodes on the mesh's boundary)");
-    for (const auto& e : boundary_edges(mesh)) nodes.insert(nodes.end(), e.begin(), e.end());
+    for (const auto& e : mesh_boundary_edges(mesh)) nodes.insert(nodes.end(), e.begin(), e.end());
     std::sort(nodes.begin(), nodes.end());
     nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
   }
@@ -693,7 +693,7 @@ std::vector<Load> read_load(const json& j, const std::string& p, const Body& bod
     std::vector<bool> in(mesh.num_nodes(), false);
     for (int i : nodes) in[i] = true;
     std::map<int, Eigen::Vector2d> nodal;
-    for (const auto& e : boundary_edges(mesh)) {
+    for (const auto& e : mesh_boundary_edges(mesh)) {
       if (!in[e[0]] || !in[e[1]]) continue;
       const double length = (node(mesh.rest, e[1]) - node(mesh.rest, e[0])).norm();
       for (int i : e) {

@@ -323,11 +323,18 @@ public:
   GmshSession() : lock_(gmsh_mutex()) {
     gm::api(); // loads libgmsh (and the libgomp it links) on first use
     threads_.capture();
-    gm::initialize(); // without reading configuration files
-    initialized_ = true;
-    gm::option::setNumber("General.Terminal", 0);
-    gm::option::setNumber("General.NumThreads", 1);
-    gm::option::setNumber("Mesh.MaxNumThreads2D", 1);
+    try {
+      gm::initialize(); // without reading configuration files
+      initialized_ = true;
+      gm::option::setNumber("General.Terminal", 0);
+      gm::option::setNumber("General.NumThreads", 1);
+      gm::option::setNumber("Mesh.MaxNumThreads2D", 1);
+    } catch (...) {
+      // No destructor runs for a constructor that throws: undo here.
+      if (initialized_) gm::finalize();
+      threads_.restore();
+      throw;
+    }
   }
   ~GmshSession() {
     if (initialized_) gm::finalize();
@@ -342,8 +349,8 @@ private:
   bool initialized_ = false;
 };
 
-/// Runs f, turning whatever Gmsh throws (it throws std::string in 4.8, std::exception in later
-/// versions) into InputError(where, prefix + message).
+/// Runs f, turning any other exception (gm's std::runtime_error with Gmsh's message, or anything
+/// else) into InputError(where, prefix + message); InputError passes through.
 template <class F> void gmsh_call(const std::string& where, const std::string& prefix, F&& f) {
   std::string message;
   try {

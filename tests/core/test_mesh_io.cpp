@@ -293,7 +293,7 @@ TEST(Outlines, MeshWithHolesHasTheRightAreaGroupsAndEdgeLength) {
   EXPECT_GT(mean_edge, 0.7 * h);
   EXPECT_LT(mean_edge, 1.05 * h);
   // Every hole edge lies on its hole's boundary: the hole groups are the mesh's inner boundary.
-  const auto boundary = boundary_edges(m.mesh);
+  const auto boundary = mesh_boundary_edges(m.mesh);
   EXPECT_EQ(boundary.size(), m.groups[0].edges.size() + m.groups[1].edges.size() + m.groups[2].edges.size());
 }
 
