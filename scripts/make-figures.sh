@@ -30,6 +30,8 @@ cd "$root"
 "$B" ik scenes/pneumatic-actuator.json --png "$F/pneumatic-actuator-ik.png" > /dev/null
 "$B" statics scenes/pneumatic-actuator.json --control=250,250,250,250,250,250 \
   --png "$F/pneumatic-actuator-250.png" > /dev/null
+# Meshes from Gmsh: a .msh file with physical groups.
+"$B" statics scenes/plate-holes.json --png "$F/plate-holes.png" > /dev/null
 echo "wrote $F"
 
 # Benchmark plot from the stored results (scripts/bench.sh reruns the benchmarks themselves).
