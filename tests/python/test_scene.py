@@ -20,7 +20,7 @@ def test_default_and_load_agree(root):
 
 
 @pytest.mark.parametrize("name", ["cable-finger", "pneumatic-actuator", "cable-cavity", "three-handles",
-                                  "tip-load", "vertical-targets"])
+                                  "tip-load", "vertical-targets", "plate-holes", "bracket-outline"])
 def test_round_trip_every_scene(root, name):
     s = softmanip.Scene.load(str(root / "scenes" / f"{name}.json"))
     d = s.to_dict()
@@ -118,3 +118,21 @@ def test_load_errors(tmp_path):
         softmanip.Scene.load(str(f))
     with pytest.raises(ValueError):
         softmanip.Scene.from_dict({"gravity": float("nan")})
+
+
+def test_gmsh_file_relative_to_base_dir_and_warnings(root, tmp_path):
+    """A mesh "file" is relative to the scene's folder (load) or to base_dir (from_json)."""
+    scenes = root / "scenes"
+    loaded = softmanip.Scene.load(str(scenes / "plate-holes.json"))
+    assert loaded.warnings == []
+    text = (scenes / "plate-holes.json").read_text()
+    parsed = softmanip.Scene.from_json(text, base_dir=str(scenes))
+    assert np.array_equal(parsed.rest_positions, loaded.rest_positions)
+    with pytest.raises(ValueError, match=r"/mesh/file: .*plate-holes.msh: cannot read file: no such file"):
+        softmanip.Scene.from_json(text, base_dir=str(tmp_path))
+    # Clockwise triangles are reoriented, with a note.
+    (tmp_path / "cw.msh").write_text("$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n3\n1 0 0 0\n2 0 1 0\n"
+                                     "3 1 0 0\n$EndNodes\n$Elements\n1\n1 2 2 1 1 1 2 3\n$EndElements\n")
+    s = softmanip.Scene.from_json('{"mesh": {"file": "cw.msh"}}', base_dir=str(tmp_path))
+    assert len(s.warnings) == 1 and "reoriented 1 clockwise" in s.warnings[0]
+    assert s.triangles.tolist() == [[0, 2, 1]]
