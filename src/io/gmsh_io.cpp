@@ -35,6 +35,7 @@ namespace {
 namespace gm {
 
 struct Api {
+  void* library = nullptr; ///< the dlopen handle of libgmsh
   decltype(&gmshInitialize) initialize = nullptr;
   decltype(&gmshFinalize) finalize = nullptr;
   decltype(&gmshOptionSetNumber) option_set_number = nullptr;
@@ -68,12 +69,14 @@ const Api& api() {
     tried = true;
     void* lib = nullptr;
     for (const char* name : {"libgmsh.so.4.8", "libgmsh.so"})
-      if ((lib = dlopen(name, RTLD_LAZY | RTLD_GLOBAL))) break;
+      // Local: the many symbols libgmsh carries must not capture those of libraries opened later.
+      if ((lib = dlopen(name, RTLD_LAZY | RTLD_LOCAL))) break;
     if (!lib) {
       const char* e = dlerror();
       failure = std::string("Gmsh is not available: libgmsh cannot be loaded (") + (e ? e : "?") +
                 "); install Debian's libgmsh4.8 (scripts/setup.sh)";
     } else {
+      a.library = lib;
       const auto load = [&](auto& f, const char* name) {
         f = reinterpret_cast<std::remove_reference_t<decltype(f)>>(dlsym(lib, name));
         if (!f && failure.empty()) failure = std::string("Gmsh is not available: libgmsh lacks ") + name;
@@ -305,10 +308,11 @@ struct OmpThreads {
   Get get = nullptr;
   Set set = nullptr;
   int saved = 0;
-  /// Reads the count; after libgmsh is loaded, so that its libgomp is found if nothing else loaded one.
-  void capture() {
-    get = reinterpret_cast<Get>(dlsym(RTLD_DEFAULT, "omp_get_max_threads"));
-    set = reinterpret_cast<Set>(dlsym(RTLD_DEFAULT, "omp_set_num_threads"));
+  /// Reads the count from the libgomp libgmsh uses (found through libgmsh's handle, which
+  /// searches its dependencies; the process's libgomp when one was loaded before, same soname).
+  void capture(void* library) {
+    get = reinterpret_cast<Get>(dlsym(library, "omp_get_max_threads"));
+    set = reinterpret_cast<Set>(dlsym(library, "omp_set_num_threads"));
     saved = get ? get() : 0;
   }
   void restore() const {
@@ -321,8 +325,7 @@ struct OmpThreads {
 class GmshSession {
 public:
   GmshSession() : lock_(gmsh_mutex()) {
-    gm::api(); // loads libgmsh (and the libgomp it links) on first use
-    threads_.capture();
+    threads_.capture(gm::api().library); // gm::api() loads libgmsh (and the libgomp it links) on first use
     try {
       gm::initialize(); // without reading configuration files
       initialized_ = true;

@@ -18,12 +18,22 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// A fresh folder for this test's files.
+fs::path test_root() { return fs::temp_directory_path() / ("softmanip-mesh-io-" + std::to_string(::getpid())); }
+
+/// A fresh folder for this test's files (all removed when the tests end).
 fs::path test_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("softmanip-mesh-io-" + std::to_string(::getpid())) / name;
+  const fs::path dir = test_root() / name;
   fs::create_directories(dir);
   return dir;
 }
+
+struct RemoveTestFiles : ::testing::Environment {
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(test_root(), ec);
+  }
+};
+[[maybe_unused]] ::testing::Environment* const remove_test_files = ::testing::AddGlobalTestEnvironment(new RemoveTestFiles);
 
 void write_file(const fs::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
