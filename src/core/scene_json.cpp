@@ -612,6 +612,15 @@ std::vector<int> read_node_set(const json& obj, const std::string& path, const B
     throw InputError(path, std::string("give exactly one of 'nodes', 'box', 'group', 'circle', 'polygon' or 'boundary'") +
                                " (the " + what + "'s nodes)");
   if (!key.empty()) return read_selection(obj, path, key, body);
+  if (obj["nodes"].is_object()) {
+    // "nodes": {"group": "left"}: the same selection, one level down.
+    const json& sel = obj["nodes"];
+    const std::string p = child(path, "nodes");
+    check_keys(sel, p, {"group", "box", "circle", "polygon", "boundary"});
+    const std::string inner = selection_key(sel, p);
+    if (inner.empty()) throw InputError(p, "expected a selection: 'group', 'box', 'circle', 'polygon' or 'boundary'");
+    return read_selection(sel, p, inner, body);
+  }
   std::vector<int> nodes = read_node_list(obj["nodes"], child(path, "nodes"), body.num_nodes());
   if (nodes.empty()) throw InputError(child(path, "nodes"), std::string(what) + " has no nodes");
   return nodes;
@@ -882,10 +891,16 @@ Cavity read_cavity(const json& j, const std::string& path, const Body& body) {
   if (j.contains("nodes") == j.contains("group"))
     throw InputError(path, "give exactly one of 'nodes' (the loop in order) or 'group' (a closed curve)");
   Cavity c;
-  if (const json* v = member(j, "group"))
+  if (const json* v = member(j, "group")) {
     c.nodes = group_loop(*v, child(path, "group"), body);
-  else
+  } else if (j["nodes"].is_object()) { // "nodes": {"group": "hole0"}
+    const std::string p = child(path, "nodes");
+    check_keys(j["nodes"], p, {"group"});
+    c.nodes = group_loop(required_member(j["nodes"], p, "group", "a cavity's loop is a group's closed curve"),
+                         child(p, "group"), body);
+  } else {
     c.nodes = read_node_list(j["nodes"], child(path, "nodes"), body.num_nodes());
+  }
   if (const json* v = member(j, "pressure_range")) c.pressure_range = read_range(*v, child(path, "pressure_range"));
   return c;
 }

@@ -60,6 +60,14 @@ TEST(Selections, EachKindSelectsTheExpectedNodes) {
   EXPECT_EQ(handle_nodes(R"("group": "top")"), (V{6, 7, 8}));
   EXPECT_EQ(handle_nodes(R"("group": "tip")"), (V{8}));
   EXPECT_EQ(handle_nodes(R"("group": "cells")"), (V{0, 1, 3, 4}));
+  // The same selections one level down, under "nodes".
+  EXPECT_EQ(handle_nodes(R"("nodes": {"group": "top"})"), (V{6, 7, 8}));
+  EXPECT_EQ(handle_nodes(R"("nodes": {"circle": {"center": [1, 1], "radius": 1}})"), (V{1, 3, 4, 5, 7}));
+  EXPECT_EQ(error_of(R"("handles": [{"nodes": {"gruop": "top"}}])"),
+            "/handles/0/nodes/gruop: unknown key 'gruop'; did you mean 'group'?");
+  EXPECT_EQ(error_of(R"("handles": [{"nodes": {}}])"),
+            "/handles/0/nodes: expected a selection: 'group', 'box', 'circle', 'polygon' or 'boundary'");
+  EXPECT_EQ(error_of(R"("handles": [{"nodes": {"group": "tpo"}}])").substr(0, 40), "/handles/0/nodes/group: unknown group 't");
   // The default center is the centroid of the selected nodes.
   const Scene s = scene_with(R"("handles": [{"group": "top"}])");
   EXPECT_EQ(s.handles[0].center, Eigen::Vector2d(1, 2));
@@ -132,6 +140,8 @@ TEST(Selections, FeaturesAndCablePointsTakeASelectionOfOneNode) {
 TEST(Selections, ACavityGroupGivesItsLoopInOrderCounterClockwise) {
   const Scene s = scene_with(R"("handles": [{"group": "left"}], "cavities": [{"group": "ring"}])");
   EXPECT_EQ(s.cavities[0].nodes, (std::vector<int>{0, 1, 2, 5, 8, 7, 6, 3}));
+  EXPECT_EQ(scene_with(R"("cavities": [{"nodes": {"group": "ring"}}])").cavities[0].nodes, s.cavities[0].nodes);
+  EXPECT_EQ(scene_with(R"("loads": [{"nodes": {"group": "top"}, "traction": [0, -2]}])").loads.size(), 3u);
   EXPECT_EQ(error_of(R"("cavities": [{"group": "top"}])"),
             "/cavities/0/group: group 'top' is not a closed curve: node 6 has 1 of its edges (a closed curve has 2 at "
             "every node)");
