@@ -4,6 +4,7 @@ add_library(softmanip
   core/scene.cpp
   core/scene_json.cpp
   core/model.cpp
+  io/gmsh_io.cpp
   core/memory.cpp
   core/memory_estimate.cpp
   core/scene_scales.cpp
@@ -37,6 +38,13 @@ find_package(TBB REQUIRED) # parallel assembly (Debian's libtbb-dev)
 target_link_libraries(softmanip
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json TBB::tbb
   PRIVATE softmanip_cholmod PkgConfig::CAIRO ${CMAKE_DL_LIBS})
+# Gmsh (Debian's libgmsh-dev) reads .msh files and meshes outlines (io/gmsh_io.cpp); it ships no
+# CMake config, so it is found by hand. Only its C API's declarations are compiled in: libgmsh
+# (GUI-free use, never its windows) is opened with dlopen when a mesh needs it, since linking it
+# would add ~0.1 s of start-up to every program. GMSH_LIBRARY is for tests that write fixtures.
+find_path(GMSH_INCLUDE_DIR gmshc.h REQUIRED)
+find_library(GMSH_LIBRARY gmsh REQUIRED)
+target_include_directories(softmanip SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
 target_compile_options(softmanip PRIVATE -Wall -Wextra)
 
 # The applications' process-wide solver settings (include/softmanip/app_solver.hpp): the BLAS's

@@ -98,6 +98,7 @@ enum class OutputKind {
   state,   ///< .json or .vtu: one state (statics, ik)
   frames,  ///< .json, .vtu (last frame) or .pvd (a .vtu per kept frame): simulate
   picture_or_vtu, ///< .png, .svg, .pdf or .vtu: render
+  mesh,    ///< .msh (Gmsh)
 };
 
 /// Checks an output path before any work is done: supported extension (case-insensitive), not a
@@ -141,6 +142,8 @@ public:
   /// Writes JSON text (write_json_text) to the staged temporary file for `path`. Throws
   /// InputError(option, …).
   void write_json(const std::string& option, const std::string& path, const nlohmann::ordered_json& j);
+  /// Writes `text` as it is to the staged temporary file for `path`. Throws InputError(option, …).
+  void write_text(const std::string& option, const std::string& path, const std::string& text);
   /// Flushes every staged file to disk (fsync) and renames it into place. Throws
   /// InputError(option, …) if that fails, after undoing the renames already done.
   void commit();
@@ -199,6 +202,8 @@ nlohmann::ordered_json scene_value(const Scene& scene);
 bool all_finite(const Eigen::VectorXd& v);
 
 /// load_scene, with errors about the whole document (empty JSON path) reported at the file name.
+/// Notes the scene and its mesh file as inputs (note_input) and prints the scene's warnings on
+/// stderr ("softmanip: warning: …").
 Scene load_scene_file(const std::string& path_or_default);
 
 /// What `render` draws: a scene with a configuration and controls.
@@ -359,6 +364,13 @@ struct RenderCommandOptions {
   std::string title;
 };
 int run_render(const RenderCommandOptions& o);
+
+struct MeshCommandOptions {
+  std::string scene;
+  std::string output; ///< .msh
+};
+/// Writes the scene's mesh with its groups as an MSH 4.1 ASCII file (gmsh_text, mesh_io.hpp).
+int run_mesh(const MeshCommandOptions& o);
 
 // ---------------------------------------------------------------------------------------------
 // ik_commands.cpp

@@ -13,6 +13,7 @@
 #include <fcntl.h>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <random>
 #include <unistd.h>
 #include <sstream>
@@ -198,6 +199,11 @@ void OutputTransaction::write_json(const std::string& option, const std::string&
   write_all(option, path, temporary, json_text(j));
 }
 
+void OutputTransaction::write_text(const std::string& option, const std::string& path, const std::string& text) {
+  const std::string temporary = stage(option, path);
+  write_all(option, path, temporary, text);
+}
+
 void OutputTransaction::commit() {
   for (const Staged& s : staged_) sync_file(s.option, s.path, s.temporary);
   for (std::size_t i = 0; i < staged_.size(); ++i) {
@@ -349,12 +355,16 @@ Eigen::VectorXd read_control(const json& j, const std::string& pointer, const Sc
 
 Scene load_scene_file(const std::string& path_or_default) {
   note_input(path_or_default);
+  Scene scene;
   try {
-    return load_scene(path_or_default);
+    scene = load_scene(path_or_default);
   } catch (const InputError& e) {
     if (!e.path.empty()) throw;
     throw InputError(path_or_default, problem_of(e));
   }
+  note_input(scene.mesh_file); // never overwritten by an output of this run
+  for (const std::string& w : scene.warnings) std::cerr << "softmanip: warning: " << w << '\n';
+  return scene;
 }
 
 LoadedState load_scene_or_result(const std::string& path) {

@@ -193,6 +193,9 @@ void validate_output_path(const std::string& option, const std::string& path, Ou
   case OutputKind::json:
     if (ext != ".json") throw refuse(".json");
     break;
+  case OutputKind::mesh:
+    if (ext != ".msh") throw refuse(".msh");
+    break;
   case OutputKind::picture:
     if (!picture) throw refuse(".png, .svg or .pdf");
     break;

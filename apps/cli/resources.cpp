@@ -179,7 +179,9 @@ void check_memory(const Scene& scene) {
 
 std::string out_of_memory_text(const std::exception& e) {
   if (dynamic_cast<const OutOfMemoryError*>(&e)) return e.what();
-  return std::string("out of memory (") + e.what() + ")";
+  return std::string("out of memory: ") + e.what() +
+         " (the run needs more memory than is available; a smaller mesh, fewer kept frames or a higher memory "
+         "limit may help)";
 }
 
 } // namespace softmanip::cli

@@ -52,7 +52,7 @@ struct NewtonProgress {
   int iteration = 0;          ///< the iteration about to run, 1-based
   int max_iterations = 0;     ///< NewtonSettings::max_iterations
   double gradient_norm = 0.0; ///< ‖∇E‖₂ at the current iterate (not yet ≤ threshold)
-  double threshold = 0.0;     ///< the convergence threshold tolerance · force_scale
+  double threshold = 0.0;     ///< tolerance × the forces acting at this iterate (NewtonReport::threshold)
   double energy = 0.0;        ///< E at the current iterate
   /// The solver has analyzed no pattern yet: this iteration's factorization includes the
   /// symbolic analysis (ordering, elimination tree), the costly part of a first solve.

@@ -30,13 +30,12 @@ TEST(NewtonProgress, CalledBeforeEachIterationWithItsGradientNorm) {
   ASSERT_TRUE(r.converged) << r.message;
   ASSERT_EQ(static_cast<int>(seen.size()), r.iterations);
   ASSERT_GE(r.gradient_norms.size(), seen.size());
-  const double threshold = s.tolerance * r.force_scale;
   for (size_t k = 0; k < seen.size(); ++k) {
     EXPECT_EQ(seen[k].iteration, static_cast<int>(k) + 1);
     EXPECT_EQ(seen[k].max_iterations, s.max_iterations);
     EXPECT_DOUBLE_EQ(seen[k].gradient_norm, r.gradient_norms[k]);
     EXPECT_GT(seen[k].gradient_norm, seen[k].threshold); // only iterations that run are reported
-    EXPECT_DOUBLE_EQ(seen[k].threshold, threshold);
+    EXPECT_GT(seen[k].threshold, 0.0); // tolerance × the forces acting at that iterate
     EXPECT_EQ(seen[k].first_analysis, k == 0); // the workspace analyzes its pattern once
   }
   // A second solve on the same workspace reuses the analysis.
