@@ -291,6 +291,7 @@ std::string equilibrium_failure(const Equilibrium& eq) {
 /// fails. work does not run then.
 template <class Work>
 Equilibrium with_equilibrium(Simulator& s, const Eigen::VectorXd& u, const Work& work) {
+  check_statics_held(s.scene); // a body nothing holds has no equilibrium: say so, as the CLI does
   Equilibrium eq;
   Eigen::VectorXd last;
   {
@@ -311,6 +312,7 @@ Equilibrium equilibrium_or_raise(Simulator& s, const Eigen::VectorXd& u) {
 
 py::object statics(py::object self, const py::object& u_obj, const py::object& x0, bool warm_start) {
   Simulator& s = self.cast<Simulator&>();
+  check_statics_held(s.scene);
   const Eigen::VectorXd u = s.control(u_obj);
   std::optional<Eigen::VectorXd> given;
   if (!x0.is_none()) given = to_configuration(x0, s.n(), "x0");
@@ -553,6 +555,7 @@ py::dict ik(Simulator& s, const py::object& targets, const py::object& method, c
             const py::object& tolerance, const py::object& u0_obj, const py::object& x0_obj,
             const py::object& continuation) {
   if (s.scene.features.empty()) throw InputError("features", "scene has no features to manipulate");
+  check_statics_held(s.scene);
   IkSettings settings = s.scene.ik;
   if (!method.is_none()) settings.method = parse_enum("method", method.cast<std::string>(), kMethods);
   if (!gradient.is_none()) settings.gradient = parse_enum("gradient path", gradient.cast<std::string>(), kPaths);

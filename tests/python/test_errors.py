@@ -55,6 +55,18 @@ def test_scene_without_features(root):
             s.ik()
 
 
+def test_a_body_nothing_holds_is_refused_as_by_the_cli(run_cli, tmp_path):
+    text = '{"mesh": {"vertices": [[0, 0], [1, 0], [0, 1]], "triangles": [[0, 1, 2]]}}'
+    s = softmanip.Simulator(softmanip.Scene.from_json(text))
+    for call in (s.statics, s.dxdu):
+        with pytest.raises(ValueError, match="/handles: the body is not held"):
+            call()
+    scene = tmp_path / "free.json"
+    scene.write_text(text)
+    code, _, err, _ = run_cli("statics", str(scene), output=False)
+    assert code == 2 and "/handles: the body is not held" in err
+
+
 def test_failed_statics_raises_solve_error_with_last_good_state(sim):
     good = sim.statics([0.01, 0, 0, 0, 0, 0])
     sim.newton_max_iterations = 1
