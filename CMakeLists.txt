@@ -8,10 +8,47 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(SOFTMANIP_BUILD_CLI "Build the softmanip command-line tool" ON)
-option(SOFTMANIP_BUILD_VIEWER "Build the interactive viewer" ON)
-option(SOFTMANIP_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
-option(SOFTMANIP_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
+# Reliability builds (docs/reliability.md). SOFTMANIP_WERROR: warnings are errors in softmanip's own
+# targets (scripts/ci-sanitize.sh and .ci/run turn it on; third-party headers come in as SYSTEM
+# includes, so only our code counts). SOFTMANIP_SANITIZE: a -fsanitize= list such as
+# "address,undefined" for every target (UBSan reports abort: -fno-sanitize-recover). SOFTMANIP_FUZZ:
+# the libFuzzer targets in fuzz/ (clang only), with the library under ASan and UBSan, and nothing else.
+option(SOFTMANIP_WERROR "Treat compiler warnings in softmanip's own targets as errors" OFF)
+set(SOFTMANIP_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. address,undefined (empty: none)")
+option(SOFTMANIP_FUZZ "Build the libFuzzer targets (fuzz/; clang only) instead of the applications and tests" OFF)
+if(SOFTMANIP_FUZZ AND NOT SOFTMANIP_SANITIZE)
+  set(SOFTMANIP_SANITIZE "address,undefined")
+endif()
+if(SOFTMANIP_SANITIZE)
+  add_compile_options(-fsanitize=${SOFTMANIP_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=${SOFTMANIP_SANITIZE})
+endif()
+if(SOFTMANIP_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link) # coverage for libFuzzer in the library too
+endif()
+
+# The warning set of every softmanip target: -Wall -Wextra -Wpedantic, errors with SOFTMANIP_WERROR.
+function(softmanip_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+  if(SOFTMANIP_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+if(SOFTMANIP_FUZZ)
+  set(_softmanip_apps OFF)
+else()
+  set(_softmanip_apps ON)
+endif()
+option(SOFTMANIP_BUILD_CLI "Build the softmanip command-line tool" ${_softmanip_apps})
+option(SOFTMANIP_BUILD_VIEWER "Build the interactive viewer" ${_softmanip_apps})
+if(PROJECT_IS_TOP_LEVEL AND NOT SOFTMANIP_FUZZ)
+  set(_softmanip_top ON)
+else()
+  set(_softmanip_top OFF)
+endif()
+option(SOFTMANIP_BUILD_TESTS "Build the test suite" ${_softmanip_top})
+option(SOFTMANIP_BUILD_BENCH "Build the benchmarks" ${_softmanip_top})
 
 # The Python module (python/, docs/python.md): on when pybind11 and Python 3's development files are
 # found. Debian's /usr/bin/python3 is preferred over another python3 on PATH (where numpy, scipy and
@@ -23,7 +60,7 @@ find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
 if(Python3_FOUND)
   find_package(pybind11 2.6 CONFIG QUIET)
 endif()
-if(Python3_FOUND AND pybind11_FOUND)
+if(Python3_FOUND AND pybind11_FOUND AND NOT SOFTMANIP_FUZZ)
   set(softmanip_python_default ON)
 else()
   set(softmanip_python_default OFF)
@@ -45,7 +82,7 @@ target_include_directories(softmanip_cholmod SYSTEM INTERFACE ${CHOLMOD_INCLUDE_
 target_link_libraries(softmanip_cholmod INTERFACE ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
 
 add_subdirectory(src)
-option(SOFTMANIP_BUILD_VALIDATION "Build the physics validation (softmanip_validate)" ${PROJECT_IS_TOP_LEVEL})
+option(SOFTMANIP_BUILD_VALIDATION "Build the physics validation (softmanip_validate)" ${_softmanip_top})
 if(SOFTMANIP_BUILD_VALIDATION OR SOFTMANIP_BUILD_TESTS)
   add_subdirectory(validation)
 endif()
@@ -70,4 +107,7 @@ if(SOFTMANIP_BUILD_BENCH)
   if(benchmark_FOUND)
     add_subdirectory(bench)
   endif()
+endif()
+if(SOFTMANIP_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -14,3 +14,6 @@ target_link_libraries(softmanip_fenics_driver PRIVATE softmanip::softmanip softm
 # The log-log plot of docs/performance/scaling.png, from the suite's JSON output.
 add_executable(softmanip_plot_scaling plot_scaling.cpp)
 target_link_libraries(softmanip_plot_scaling PRIVATE nlohmann_json::nlohmann_json PkgConfig::CAIRO)
+foreach(t softmanip_definiteness softmanip_bench softmanip_fenics_driver softmanip_plot_scaling)
+  softmanip_warnings(${t})
+endforeach()

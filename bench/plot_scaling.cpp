@@ -20,7 +20,7 @@ struct Series {
   std::string prefix, suffix, label; // benchmark name = prefix + size + suffix
   double r, g, b;
   bool dashed = false;
-  std::vector<std::pair<double, double>> points; // (triangles, ms)
+  std::vector<std::pair<double, double>> points{}; // (triangles, ms); filled from the suite's JSON
 };
 
 /// "Statics/FromRest/10k/iterations:2/repeats:3/real_time" → "Statics/FromRest/10k".

@@ -12,7 +12,7 @@ set_target_properties(softmanip PROPERTIES POSITION_INDEPENDENT_CODE ON)
 set(SOFTMANIP_PYTHON_DIR ${PROJECT_BINARY_DIR}/python/softmanip)
 pybind11_add_module(softmanip_python MODULE src/module.cpp)
 target_link_libraries(softmanip_python PRIVATE softmanip::softmanip)
-target_compile_options(softmanip_python PRIVATE -Wall -Wextra)
+softmanip_warnings(softmanip_python)
 set_target_properties(softmanip_python PROPERTIES
   OUTPUT_NAME _core
   LIBRARY_OUTPUT_DIRECTORY ${SOFTMANIP_PYTHON_DIR})

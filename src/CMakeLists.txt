@@ -34,7 +34,7 @@ find_package(TBB REQUIRED) # parallel assembly (Debian's libtbb-dev)
 target_link_libraries(softmanip
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json TBB::tbb
   PRIVATE softmanip_cholmod PkgConfig::CAIRO ${CMAKE_DL_LIBS})
-target_compile_options(softmanip PRIVATE -Wall -Wextra)
+softmanip_warnings(softmanip)
 
 # The applications' process-wide solver settings (include/softmanip/app_solver.hpp): the BLAS's
 # threads and CHOLMOD's OpenMP regions run serially (this target defines GOMP_parallel,
@@ -46,4 +46,4 @@ add_library(softmanip::app_solver ALIAS softmanip_app_solver)
 target_link_libraries(softmanip_app_solver PUBLIC softmanip::softmanip PRIVATE ${CMAKE_DL_LIBS})
 target_link_options(softmanip_app_solver INTERFACE "LINKER:--export-dynamic-symbol=GOMP_parallel"
   "LINKER:--export-dynamic-symbol=omp_get_num_threads" "LINKER:--export-dynamic-symbol=omp_get_thread_num")
-target_compile_options(softmanip_app_solver PRIVATE -Wall -Wextra)
+softmanip_warnings(softmanip_app_solver)

@@ -7,6 +7,7 @@ function(softmanip_test name)
   target_link_libraries(${name} PRIVATE softmanip::softmanip GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE SOFTMANIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  softmanip_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
@@ -24,8 +25,15 @@ if(TARGET softmanip_cli)
   target_compile_definitions(test_cli PRIVATE SOFTMANIP_CLI="$<TARGET_FILE:softmanip_cli>"
                                               SOFTMANIP_TEST_VERSION="${PROJECT_VERSION}")
   add_dependencies(test_cli softmanip_cli)
+  # Bitwise-identical outputs across runs and --threads counts (docs/reliability.md).
+  softmanip_test(test_determinism cli/test_determinism.cpp)
+  target_compile_definitions(test_determinism PRIVATE SOFTMANIP_CLI="$<TARGET_FILE:softmanip_cli>")
+  add_dependencies(test_determinism softmanip_cli)
 endif()
 softmanip_test(test_ik ik/test_ik.cpp)
+# The fuzzers' checks (fuzz/checks.hpp) replayed on the inputs they found and on the example scenes.
+softmanip_test(test_regressions regressions/test_regressions.cpp)
+target_include_directories(test_regressions PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)
 softmanip_test(test_actuators actuators/test_actuators.cpp)
 
 # The interactive viewer (apps/viewer): its logic without a window (label viewer), and GUI tests
@@ -33,11 +41,13 @@ softmanip_test(test_actuators actuators/test_actuators.cpp)
 if(TARGET softmanip_viewer)
   add_executable(test_viewer_logic gui/test_viewer_logic.cpp)
   target_link_libraries(test_viewer_logic PRIVATE softmanip_viewer_logic GTest::gtest_main)
+  softmanip_warnings(test_viewer_logic)
   gtest_discover_tests(test_viewer_logic DISCOVERY_TIMEOUT 60 PROPERTIES LABELS viewer)
 
   add_executable(viewer_png_stats gui/png_stats.cpp)
   target_include_directories(viewer_png_stats PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(viewer_png_stats PRIVATE PkgConfig::CAIRO)
+  softmanip_warnings(viewer_png_stats)
 
   find_package(Python3 COMPONENTS Interpreter REQUIRED)
   foreach(case translate rotate manipulate screenshot hidpi)

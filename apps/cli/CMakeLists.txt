@@ -8,5 +8,5 @@ add_executable(softmanip_cli
 )
 set_target_properties(softmanip_cli PROPERTIES OUTPUT_NAME softmanip)
 target_link_libraries(softmanip_cli PRIVATE softmanip::softmanip softmanip::app_solver CLI11::CLI11)
-target_compile_options(softmanip_cli PRIVATE -Wall -Wextra)
+softmanip_warnings(softmanip_cli)
 target_compile_definitions(softmanip_cli PRIVATE SOFTMANIP_VERSION="${PROJECT_VERSION}")

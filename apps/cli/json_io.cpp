@@ -41,7 +41,9 @@ std::string create_temporary(const std::string& option, const std::string& path)
   for (int attempt = 0; attempt < 100; ++attempt) {
     std::string tag;
     for (int k = 0; k < 8; ++k) tag += digits[rd() % 36];
-    const std::string name = (dir / ("." + p.filename().string() + "." + tag + suffix)).string();
+    std::string hidden = "."; // appended: GCC 12 flags "." + std::string (an insert) with a false -Wrestrict
+    hidden += p.filename().string();
+    const std::string name = (dir / (hidden + "." + tag + suffix)).string();
     const int fd = ::open(name.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0666);
     if (fd >= 0) {
       ::close(fd);

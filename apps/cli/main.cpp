@@ -22,6 +22,7 @@
 #include "softmanip/ik_settings.hpp"
 
 #include <CLI/CLI.hpp>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <exception>
@@ -67,6 +68,14 @@ void add_picture_options(CLI::App* cmd, PictureOptions& p) {
   cmd->add_flag("--rest", p.rest, "draw the rest shape's outline (dashed)");
   cmd->add_flag("--axes", p.axes, "draw a frame with world-coordinate ticks");
   cmd->add_flag("--scale-bar", p.scale_bar, "draw a scale bar of a round length");
+}
+
+/// --threads of every subcommand: the TBB threads of this run (0: TBB's default, every core).
+void add_threads_option(CLI::App* cmd, int& threads) {
+  cmd->add_option("--threads", threads,
+                  "worker threads for the parallel assembly and solves (>= 1; default: one per core); "
+                  "results are bitwise identical for every count")
+      ->type_name("N");
 }
 
 void print_error(const std::string& what) { std::cerr << "softmanip: error: " << what << std::endl; }
@@ -252,6 +261,10 @@ int main(int argc, char** argv) {
                    "allowed relative error |g - g_fd| / |g_fd| of every path")
       ->capture_default_str();
 
+  int threads = 0;
+  for (CLI::App* cmd : {cmd_statics, cmd_simulate, cmd_check, cmd_render, cmd_ik, cmd_check_gradient})
+    add_threads_option(cmd, threads);
+
   // parse ----------------------------------------------------------------------------------------
   const std::vector<std::string> args = normalize_arguments(argc, argv);
   std::vector<const char*> arg_pointers;
@@ -286,35 +299,46 @@ int main(int argc, char** argv) {
 
   // run ------------------------------------------------------------------------------------------
   try {
-    set_picture_options(picture); // checks --range before any work
-    if (cmd_statics->parsed()) {
-      statics.control_given = statics_control->count() > 0;
-      return run_statics(statics);
-    }
-    if (cmd_simulate->parsed()) {
-      simulate.control_given = simulate_control->count() > 0;
-      simulate.timestep_given = simulate_timestep->count() > 0;
-      return run_simulate(simulate);
-    }
-    if (cmd_check->parsed()) {
-      check.control_given = check_control->count() > 0;
-      return run_check_derivatives(check);
-    }
-    if (cmd_render->parsed()) return run_render(render);
-    if (cmd_ik->parsed()) {
-      ik.goal.targets_given = ik_targets->count() > 0;
-      ik.goal.regularize_given = ik_regularize->count() > 0;
-      ik.control_given = ik_control->count() > 0;
-      ik.max_iterations_given = ik_max_iterations->count() > 0;
-      ik.tolerance_given = ik_tolerance->count() > 0;
-      return run_ik(ik);
-    }
-    if (cmd_check_gradient->parsed()) {
-      check_gradient.goal.targets_given = cg_targets->count() > 0;
-      check_gradient.goal.regularize_given = cg_regularize->count() > 0;
-      check_gradient.control_given = cg_control->count() > 0;
-      return run_check_gradient(check_gradient);
-    }
+    constexpr int max_threads = 1024;
+    if (app.get_subcommands().front()->count("--threads") > 0 && (threads < 1 || threads > max_threads))
+      throw softmanip::InputError("--threads", "must be between 1 and " + std::to_string(max_threads) + ", got " +
+                                  std::to_string(threads));
+    // The run's parallel work (the library's TBB loops) happens inside an arena of this many
+    // threads: a setting of this process, not of the library. Results do not depend on it.
+    tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+    return arena.execute([&]() -> int {
+      set_picture_options(picture); // checks --range before any work
+      if (cmd_statics->parsed()) {
+        statics.control_given = statics_control->count() > 0;
+        return run_statics(statics);
+      }
+      if (cmd_simulate->parsed()) {
+        simulate.control_given = simulate_control->count() > 0;
+        simulate.timestep_given = simulate_timestep->count() > 0;
+        return run_simulate(simulate);
+      }
+      if (cmd_check->parsed()) {
+        check.control_given = check_control->count() > 0;
+        return run_check_derivatives(check);
+      }
+      if (cmd_render->parsed()) return run_render(render);
+      if (cmd_ik->parsed()) {
+        ik.goal.targets_given = ik_targets->count() > 0;
+        ik.goal.regularize_given = ik_regularize->count() > 0;
+        ik.control_given = ik_control->count() > 0;
+        ik.max_iterations_given = ik_max_iterations->count() > 0;
+        ik.tolerance_given = ik_tolerance->count() > 0;
+        return run_ik(ik);
+      }
+      if (cmd_check_gradient->parsed()) {
+        check_gradient.goal.targets_given = cg_targets->count() > 0;
+        check_gradient.goal.regularize_given = cg_regularize->count() > 0;
+        check_gradient.control_given = cg_control->count() > 0;
+        return run_check_gradient(check_gradient);
+      }
+      print_error("command line: no subcommand");
+      return exit_bad_input;
+    });
   } catch (const softmanip::InputError& e) {
     print_error(e.what());
     return exit_bad_input;
@@ -325,6 +349,4 @@ int main(int argc, char** argv) {
     print_error(std::string("internal error: ") + e.what());
     return exit_internal_error;
   }
-  print_error("command line: no subcommand");
-  return exit_bad_input;
 }

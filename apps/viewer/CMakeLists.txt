@@ -36,7 +36,7 @@ target_include_directories(softmanip_viewer_logic
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
   PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(softmanip_viewer_logic PUBLIC softmanip::softmanip)
-target_compile_options(softmanip_viewer_logic PRIVATE -Wall -Wextra)
+softmanip_warnings(softmanip_viewer_logic)
 
 # Dear ImGui's GLFW and OpenGL3 backends, from Debian's sources. The OpenGL3 backend gets its GL
 # declarations from libepoxy (instead of its bundled loader). Without the sources, the prebuilt
@@ -57,7 +57,8 @@ endif()
 add_executable(softmanip_viewer main.cpp gl_renderer.cpp ui.cpp ${_backend_sources})
 set_target_properties(softmanip_viewer PROPERTIES OUTPUT_NAME softmanip-viewer)
 # The backend sources include "imgui_impl_glfw.h" and friends from Debian's <imgui/backends/>.
-target_include_directories(softmanip_viewer PRIVATE ${PROJECT_SOURCE_DIR}/src ${IMGUI_INCLUDEDIR}/backends)
+target_include_directories(softmanip_viewer PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_include_directories(softmanip_viewer SYSTEM PRIVATE ${IMGUI_INCLUDEDIR}/backends) # third-party headers
 target_link_libraries(softmanip_viewer PRIVATE
   softmanip_viewer_logic softmanip::app_solver glfw PkgConfig::EPOXY PkgConfig::IMGUI PkgConfig::CAIRO CLI11::CLI11)
-target_compile_options(softmanip_viewer PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wall>)
+softmanip_warnings(softmanip_viewer)

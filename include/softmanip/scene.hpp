@@ -47,8 +47,8 @@ struct Handle {
   std::vector<int> nodes;  ///< pinned nodes (indices into the mesh), non-empty
   Eigen::Vector2d center;  ///< rotation center c in rest space (default: centroid of the nodes' rest positions)
   bool fixed = false;      ///< true: a clamp with no controls
-  Range x_range, y_range;  ///< bounds of t_x, t_y [length] (default unbounded)
-  Range angle_range;       ///< bounds of θ [radians] (default unbounded)
+  Range x_range{}, y_range{}; ///< bounds of t_x, t_y [length] (default unbounded)
+  Range angle_range{};     ///< bounds of θ [radians] (default unbounded)
 };
 
 /// A constant external force on one node; its energy is −f·x_i.

@@ -152,7 +152,10 @@ Enum parse_enum(const std::string& what, std::string text, std::initializer_list
   Enum e{};
   if (from_string(text, e)) return e;
   std::string names;
-  for (Enum v : all) names += (names.empty() ? "" : ", ") + std::string(to_string(v));
+  for (Enum v : all) { // appends only: GCC 12 flags "…" + std::string(…) (an insert) as an overflow
+    if (!names.empty()) names += ", ";
+    names += to_string(v);
+  }
   throw py::value_error("unknown " + what + " '" + text + "'; expected one of: " + names);
 }
 

@@ -119,7 +119,9 @@ std::vector<ControlKeyframe> parse_control_keyframes(const std::string& json_tex
   if (doc.empty()) throw InputError(source, "expected at least one keyframe in " + shape);
   std::vector<ControlKeyframe> keyframes;
   for (size_t k = 0; k < doc.size(); ++k) {
-    const std::string here = "/" + std::to_string(k);
+    // Appended, not "/" + std::to_string(k): GCC 12 flags that insert with a false -Wrestrict.
+    std::string here = "/";
+    here += std::to_string(k);
     const json& entry = doc[k];
     if (!entry.is_object())
       throw InputError(at(here), "expected a keyframe {\"time\": t, \"control\": [...]}, got " +

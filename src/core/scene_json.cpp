@@ -159,7 +159,8 @@ void expect_array(const json& j, const std::string& path) {
 
 /// Rejects keys outside `allowed`: a typo must not silently fall back to a default.
 void check_keys(const json& obj, const std::string& path, KeyList allowed) {
-  for (const auto& [key, value] : obj.items()) {
+  for (const auto& item : obj.items()) {
+    const std::string& key = item.key(); // not a structured binding: clang 14 cannot capture those
     const bool known = std::any_of(allowed.begin(), allowed.end(), [&](const char* k) { return key == k; });
     if (!known) throw InputError(child(path, key), unknown_key_message(key, allowed));
   }

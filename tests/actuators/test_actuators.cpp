@@ -78,7 +78,9 @@ TEST(ControlLayout, FixedHandleOwnsNoControlsAndHoldsItsNodesAtRest) {
   EXPECT_FALSE(m.controls.handles[0].movable());
   const Eigen::VectorXd p = pin_anchors(m, s.control);
   for (size_t j = 0; j < m.pins.size(); ++j)
-    if (m.pins[j].handle == 0) EXPECT_EQ((p.segment<2>(2 * j) - node(m.rest, m.pins[j].node)).norm(), 0.0);
+    if (m.pins[j].handle == 0) {
+      EXPECT_EQ((p.segment<2>(2 * j) - node(m.rest, m.pins[j].node)).norm(), 0.0);
+    }
   // Statics with exact pins keeps them exactly there while the cable pulls.
   const Scene exact = actuated_bar(PinMode::exact);
   const Model me = build_model(exact);

@@ -135,8 +135,22 @@ TEST(PinAnchors, JacobianMatchesCentralDifferences) {
 
 #include "softmanip/memory.hpp"
 
+// Whether this test binary is built with AddressSanitizer (GCC defines the macro, clang has the feature).
+#if defined(__SANITIZE_ADDRESS__)
+#define SOFTMANIP_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define SOFTMANIP_TEST_ASAN 1
+#endif
+#endif
+
 TEST(Memory, AllocatorSettingIsAcceptedOnGlibc) {
-#if defined(__GLIBC__)
+#if defined(SOFTMANIP_TEST_ASAN)
+  // ASan replaces glibc's malloc with its own allocator, whose mallopt accepts no setting (it
+  // returns 0): glibc's thresholds do not exist in this process, so there is nothing to test.
+  GTEST_SKIP() << "AddressSanitizer replaces glibc's malloc (its mallopt accepts nothing); "
+                  "keep_freed_memory is tested in the builds without ASan";
+#elif defined(__GLIBC__)
   EXPECT_TRUE(softmanip::keep_freed_memory()); // mallopt rejects out-of-range thresholds
 #else
   EXPECT_FALSE(softmanip::keep_freed_memory());

@@ -44,8 +44,9 @@ Eigen::SparseMatrix<double> bar_hessian(int columns, int rows, unsigned seed, bo
   for (Eigen::Index i = 0; i < x.size(); ++i) x[i] += noise(rng);
   Eigen::SparseMatrix<double> H = layout.matrix;
   energy.hessian(x, H, false);
-  if (check_dense) // (too slow beyond a few thousand dofs)
+  if (check_dense) { // (too slow beyond a few thousand dofs)
     EXPECT_EQ(Eigen::MatrixXd(H).selfadjointView<Eigen::Lower>().llt().info(), Eigen::Success) << "test matrix not SPD";
+  }
   return H;
 }
 
@@ -71,8 +72,12 @@ TEST_P(SolverModes, SolvesMatchDenseAndRefactorizationKeepsTheAnalysis) {
   const Eigen::MatrixXd A = dense_symmetric(H);
   SparseCholesky chol(c.mode);
   ASSERT_TRUE(chol.factorize(H));
-  if (c.mode == SparseCholesky::Mode::supernodal) EXPECT_TRUE(chol.supernodal());
-  if (c.mode == SparseCholesky::Mode::simplicial) EXPECT_FALSE(chol.supernodal());
+  if (c.mode == SparseCholesky::Mode::supernodal) {
+    EXPECT_TRUE(chol.supernodal());
+  }
+  if (c.mode == SparseCholesky::Mode::simplicial) {
+    EXPECT_FALSE(chol.supernodal());
+  }
 
   std::mt19937 rng(7);
   std::normal_distribution<double> normal;
@@ -179,7 +184,9 @@ TEST(SparseCholesky, BlasThreadsAreSetOnlyWhenTheApplicationAsks) {
     ASSERT_TRUE(chol.supernodal());
   }
   EXPECT_EQ(blas_threads(), 0);
-  if (get) EXPECT_EQ(get(), process_threads);
+  if (get) {
+    EXPECT_EQ(get(), process_threads);
+  }
 
   // The application's call sets it, process-wide.
   const bool applied = set_blas_threads(1);

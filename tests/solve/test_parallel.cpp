@@ -141,7 +141,9 @@ TEST(FactorReuse, WarmStartReusesTheFactorizationAndReachesTheSameEquilibrium) {
   EXPECT_LT((x1 - x2).lpNorm<Eigen::Infinity>(), 1e-7);
   EXPECT_EQ(a.factor_state, FactorState::last_iterate);
   // The factorization b holds is from the solve before: reported as such.
-  if (b.factorizations == 0) EXPECT_EQ(b.factor_state, FactorState::older);
+  if (b.factorizations == 0) {
+    EXPECT_EQ(b.factor_state, FactorState::older);
+  }
 }
 
 TEST(FactorReuse, FactorizeAtSolutionLeavesTheExactHessianOfTheResult) {

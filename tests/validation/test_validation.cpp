@@ -173,8 +173,12 @@ TEST(ValidationCantilever, ClampedCantileverApproachesTimoshenko) {
       EXPECT_LT(std::abs(r.error()), previous) << rows;
       EXPECT_LT(r.even_part, 1e-4) << rows; // the odd part is the linear response
       previous = std::abs(r.error());
-      if (rows == 9) EXPECT_LE(std::abs(r.error()), 0.06) << (load == CantileverLoad::tip ? "tip" : "gravity");
-      if (rows == 17) EXPECT_LE(std::abs(r.error()), 0.025);
+      if (rows == 9) {
+        EXPECT_LE(std::abs(r.error()), 0.06) << (load == CantileverLoad::tip ? "tip" : "gravity");
+      }
+      if (rows == 17) {
+        EXPECT_LE(std::abs(r.error()), 0.025);
+      }
     }
   }
 }
