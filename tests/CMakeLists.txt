@@ -81,8 +81,18 @@ if(TARGET softmanip_python AND TARGET softmanip_cli)
   add_test(NAME python_pytest
     COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(python_pytest PROPERTIES LABELS python TIMEOUT 900
-    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;SOFTMANIP_CLI=$<TARGET_FILE:softmanip_cli>;MPLBACKEND=Agg;SOFTMANIP_OUT=${CMAKE_CURRENT_BINARY_DIR}/python-out")
+  set(_python_env "PYTHONPATH=${PROJECT_BINARY_DIR}/python;SOFTMANIP_CLI=$<TARGET_FILE:softmanip_cli>;MPLBACKEND=Agg;SOFTMANIP_OUT=${CMAKE_CURRENT_BINARY_DIR}/python-out")
+  if(SOFTMANIP_SANITIZE MATCHES "address")
+    # The extension under ASan inside an uninstrumented CPython: the ASan runtime must be loaded
+    # first (LD_PRELOAD). Leak checking is off for this test only: CPython does not free its heap at
+    # exit, so every interpreter and numpy allocation would be reported; the C++ tests check the
+    # same library code for leaks. Memory errors and UBSan reports still fail it.
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
+                    OUTPUT_VARIABLE _libasan OUTPUT_STRIP_TRAILING_WHITESPACE)
+    list(APPEND _python_env "LD_PRELOAD=${_libasan}"
+         "ASAN_OPTIONS=detect_leaks=0:strict_string_checks=1:detect_stack_use_after_return=1")
+  endif()
+  set_tests_properties(python_pytest PROPERTIES LABELS python TIMEOUT 900 ENVIRONMENT "${_python_env}")
 else()
   add_test(NAME python_module_missing
     COMMAND sh -c "echo 'the Python module or the CLI was not built (SOFTMANIP_BUILD_PYTHON=OFF: pybind11-dev or python3-dev missing? run scripts/setup.sh)'; exit 1")
