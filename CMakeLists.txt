@@ -35,6 +35,17 @@ function(softmanip_warnings target)
   endif()
 endfunction()
 
+# GCC's -Wmaybe-uninitialized gives false positives inside third-party templates instantiated in
+# our code (libstdc++'s <regex> automaton, pybind11's Eigen type caster) when the optimizer sees
+# less (-O1) or more (sanitizer instrumentation; GCC's manual warns against -Werror with
+# sanitizers). For the targets that instantiate them, in those builds only, it stays a warning.
+function(softmanip_third_party_maybe_uninitialized target)
+  if(SOFTMANIP_WERROR AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND
+     (SOFTMANIP_SANITIZE OR CMAKE_BUILD_TYPE STREQUAL "Debug"))
+    target_compile_options(${target} PRIVATE -Wno-error=maybe-uninitialized)
+  endif()
+endfunction()
+
 if(SOFTMANIP_FUZZ)
   set(_softmanip_apps OFF)
 else()

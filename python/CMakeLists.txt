@@ -13,6 +13,7 @@ set(SOFTMANIP_PYTHON_DIR ${PROJECT_BINARY_DIR}/python/softmanip)
 pybind11_add_module(softmanip_python MODULE src/module.cpp)
 target_link_libraries(softmanip_python PRIVATE softmanip::softmanip)
 softmanip_warnings(softmanip_python)
+softmanip_third_party_maybe_uninitialized(softmanip_python) # pybind11's Eigen caster
 set_target_properties(softmanip_python PROPERTIES
   OUTPUT_NAME _core
   LIBRARY_OUTPUT_DIRECTORY ${SOFTMANIP_PYTHON_DIR})

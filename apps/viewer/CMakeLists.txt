@@ -37,6 +37,7 @@ target_include_directories(softmanip_viewer_logic
   PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(softmanip_viewer_logic PUBLIC softmanip::softmanip)
 softmanip_warnings(softmanip_viewer_logic)
+softmanip_third_party_maybe_uninitialized(softmanip_viewer_logic) # <regex>
 
 # Dear ImGui's GLFW and OpenGL3 backends, from Debian's sources. The OpenGL3 backend gets its GL
 # declarations from libepoxy (instead of its bundled loader). Without the sources, the prebuilt
