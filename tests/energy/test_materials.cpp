@@ -240,7 +240,7 @@ TEST(StvkEnergy, EveryTermPassesFiniteDifferenceChecks) {
   const Model model = build_model(scene);
   const HessianLayout layout = make_hessian_layout(model);
   const Eigen::VectorXd u = test::random_control(model.num_handles(), 4);
-  const Energy energy(model, layout, pin_anchors(model, u));
+  const Energy energy(model, layout, u); // the controls (the pins follow pin_anchors(model, u))
   const Eigen::VectorXd x = test::perturbed(model.rest, 0.005, 5);
   ASSERT_TRUE(std::isfinite(energy.value(x)));
   for (const auto& c : check_derivatives(energy, x))
@@ -251,7 +251,7 @@ TEST(StvkEnergy, InvertedTriangleGivesInfiniteEnergyAndDensity) {
   const Scene scene = stvk_bar();
   const Model model = build_model(scene);
   const HessianLayout layout = make_hessian_layout(model);
-  const Energy energy(model, layout, pin_anchors(model, scene.control));
+  const Energy energy(model, layout, scene.control);
   Eigen::VectorXd x = model.rest;
   const auto& t = model.triangles[10];
   // Reflect the apex across the opposite edge: the triangle keeps its shape, mirrored.

@@ -48,7 +48,7 @@ TEST(ExactPins, StaticsHoldsTheAnchorsExactlyAndAgreesWithStiffSprings) {
   const Eigen::VectorXd anchors = pin_anchors(model, scene.control);
   EXPECT_EQ(pin_gap(model, x, anchors), 0.0);
   // The free dofs balance: the full gradient without the pin springs vanishes off the pins.
-  const Energy energy(model, ws.layout, anchors);
+  const Energy energy(model, ws.layout, scene.control); // the controls, not the anchors they give
   Eigen::VectorXd g;
   energy.gradient(x, g);
   EXPECT_LE(g.norm(), 1e-12 * energy.force_scale());
