@@ -45,7 +45,7 @@ target_link_libraries(softmanip
 find_path(GMSH_INCLUDE_DIR gmshc.h REQUIRED)
 find_library(GMSH_LIBRARY gmsh REQUIRED)
 target_include_directories(softmanip SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
-target_compile_options(softmanip PRIVATE -Wall -Wextra)
+softmanip_warnings(softmanip)
 
 # The applications' process-wide solver settings (include/softmanip/app_solver.hpp): the BLAS's
 # threads and CHOLMOD's OpenMP regions run serially (this target defines GOMP_parallel,
@@ -57,4 +57,4 @@ add_library(softmanip::app_solver ALIAS softmanip_app_solver)
 target_link_libraries(softmanip_app_solver PUBLIC softmanip::softmanip PRIVATE ${CMAKE_DL_LIBS})
 target_link_options(softmanip_app_solver INTERFACE "LINKER:--export-dynamic-symbol=GOMP_parallel"
   "LINKER:--export-dynamic-symbol=omp_get_num_threads" "LINKER:--export-dynamic-symbol=omp_get_thread_num")
-target_compile_options(softmanip_app_solver PRIVATE -Wall -Wextra)
+softmanip_warnings(softmanip_app_solver)

@@ -7,6 +7,7 @@ function(softmanip_test name)
   target_link_libraries(${name} PRIVATE softmanip::softmanip GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE SOFTMANIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  softmanip_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
@@ -34,8 +35,15 @@ if(TARGET softmanip_cli)
     COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_vtk_readers.py)
   set_tests_properties(cli_vtk_readers PROPERTIES LABELS cli TIMEOUT 300
     ENVIRONMENT "SOFTMANIP_CLI=$<TARGET_FILE:softmanip_cli>")
+  # Bitwise-identical outputs across runs and --threads counts (docs/reliability.md).
+  softmanip_test(test_determinism cli/test_determinism.cpp)
+  target_compile_definitions(test_determinism PRIVATE SOFTMANIP_CLI="$<TARGET_FILE:softmanip_cli>")
+  add_dependencies(test_determinism softmanip_cli)
 endif()
 softmanip_test(test_ik ik/test_ik.cpp)
+# The fuzzers' checks (fuzz/checks.hpp) replayed on the inputs they found and on the example scenes.
+softmanip_test(test_regressions regressions/test_regressions.cpp)
+target_include_directories(test_regressions PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)
 softmanip_test(test_actuators actuators/test_actuators.cpp)
 
 # The interactive viewer (apps/viewer): its logic without a window (label viewer), and GUI tests
@@ -43,11 +51,13 @@ softmanip_test(test_actuators actuators/test_actuators.cpp)
 if(TARGET softmanip_viewer)
   add_executable(test_viewer_logic gui/test_viewer_logic.cpp)
   target_link_libraries(test_viewer_logic PRIVATE softmanip_viewer_logic GTest::gtest_main)
+  softmanip_warnings(test_viewer_logic)
   gtest_discover_tests(test_viewer_logic DISCOVERY_TIMEOUT 60 PROPERTIES LABELS viewer)
 
   add_executable(viewer_png_stats gui/png_stats.cpp)
   target_include_directories(viewer_png_stats PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(viewer_png_stats PRIVATE PkgConfig::CAIRO)
+  softmanip_warnings(viewer_png_stats)
 
   find_package(Python3 COMPONENTS Interpreter REQUIRED)
   foreach(case translate rotate manipulate screenshot hidpi)
@@ -83,8 +93,18 @@ if(TARGET softmanip_python AND TARGET softmanip_cli)
   add_test(NAME python_pytest
     COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(python_pytest PROPERTIES LABELS python TIMEOUT 900
-    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;SOFTMANIP_CLI=$<TARGET_FILE:softmanip_cli>;MPLBACKEND=Agg;SOFTMANIP_OUT=${CMAKE_CURRENT_BINARY_DIR}/python-out")
+  set(_python_env "PYTHONPATH=${PROJECT_BINARY_DIR}/python;SOFTMANIP_CLI=$<TARGET_FILE:softmanip_cli>;MPLBACKEND=Agg;SOFTMANIP_OUT=${CMAKE_CURRENT_BINARY_DIR}/python-out")
+  if(SOFTMANIP_SANITIZE MATCHES "address")
+    # The extension under ASan inside an uninstrumented CPython: the ASan runtime must be loaded
+    # first (LD_PRELOAD). Leak checking is off for this test only: CPython does not free its heap at
+    # exit, so every interpreter and numpy allocation would be reported; the C++ tests check the
+    # same library code for leaks. Memory errors and UBSan reports still fail it.
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
+                    OUTPUT_VARIABLE _libasan OUTPUT_STRIP_TRAILING_WHITESPACE)
+    list(APPEND _python_env "LD_PRELOAD=${_libasan}"
+         "ASAN_OPTIONS=detect_leaks=0:strict_string_checks=1:detect_stack_use_after_return=1")
+  endif()
+  set_tests_properties(python_pytest PROPERTIES LABELS python TIMEOUT 900 ENVIRONMENT "${_python_env}")
 else()
   add_test(NAME python_module_missing
     COMMAND sh -c "echo 'the Python module or the CLI was not built (SOFTMANIP_BUILD_PYTHON=OFF: pybind11-dev or python3-dev missing? run scripts/setup.sh)'; exit 1")
