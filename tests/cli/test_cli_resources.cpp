@@ -140,13 +140,15 @@ TEST_F(CliResources, ASmallScenePassesTheMemoryCheckUnderTheSameLimit) {
 
 // ---- progress and --quiet ------------------------------------------------------------------------
 
-// About two seconds of statics (60000 × 3 nodes; the iteration limit keeps it short whatever the
-// convergence test): long enough for progress lines.
-constexpr const char* kSlowStatics = R"({"mesh": {"bar": {"columns": 60000, "rows": 3}}})";
+// A few seconds of statics (150000 × 3 nodes of a soft, nearly incompressible bar that folds
+// under its weight, so Newton needs many iterations; the iteration limit keeps it short): long
+// enough for progress lines.
+constexpr const char* kSlowStatics =
+    R"({"mesh": {"bar": {"columns": 150000, "rows": 3}}, "material": {"mu": 1, "kappa": 1e4}})";
 
 TEST_F(CliResources, LongSolvesShowProgressOnATerminal) {
   write("slow.json", kSlowStatics);
-  const Outcome r = run_on_terminal("statics slow.json --max-iterations 6");
+  const Outcome r = run_on_terminal("statics slow.json --max-iterations 20");
   EXPECT_TRUE(r.status == 0 || r.status == 3) << describe(r);
   EXPECT_NE(r.err.find("Newton iteration"), std::string::npos) << describe(r);
   EXPECT_NE(r.err.find("|grad E| = "), std::string::npos) << describe(r);
@@ -156,7 +158,7 @@ TEST_F(CliResources, LongSolvesShowProgressOnATerminal) {
 
 TEST_F(CliResources, QuietSilencesProgressOnATerminal) {
   write("slow.json", kSlowStatics);
-  const Outcome r = run_on_terminal("statics slow.json --max-iterations 6 --quiet");
+  const Outcome r = run_on_terminal("statics slow.json --max-iterations 20 --quiet");
   EXPECT_TRUE(r.status == 0 || r.status == 3) << describe(r);
   EXPECT_EQ(r.err.find("Newton iteration"), std::string::npos) << describe(r);
   EXPECT_EQ(r.err.find("building the model"), std::string::npos) << describe(r);
@@ -164,7 +166,7 @@ TEST_F(CliResources, QuietSilencesProgressOnATerminal) {
 
 TEST_F(CliResources, NoProgressWithoutATerminal) {
   write("slow.json", kSlowStatics);
-  const Outcome r = run("statics slow.json --max-iterations 6");
+  const Outcome r = run("statics slow.json --max-iterations 20");
   EXPECT_TRUE(r.status == 0 || r.status == 3) << describe(r);
   EXPECT_EQ(r.err.find("Newton iteration"), std::string::npos) << describe(r);
   EXPECT_EQ(r.err.find('\r'), std::string::npos) << describe(r);

@@ -124,7 +124,9 @@ TEST(GmshFiles, AllFourEncodingsGiveTheSameMeshAndGroups) {
     // ASCII files hold 16 significant digits, binary ones every bit: equal up to the last digit,
     // and bitwise between files of one encoding.
     EXPECT_LE((meshes[k].mesh.rest - m.mesh.rest).lpNorm<Eigen::Infinity>(), 1e-15);
-    if (k >= 2) EXPECT_EQ(meshes[k].mesh.rest, meshes[k - 2].mesh.rest);
+    if (k >= 2) {
+      EXPECT_EQ(meshes[k].mesh.rest, meshes[k - 2].mesh.rest);
+    }
     EXPECT_EQ(meshes[k].mesh.triangles, m.mesh.triangles);
     ASSERT_EQ(meshes[k].groups.size(), m.groups.size());
     for (size_t g = 0; g < m.groups.size(); ++g) {
@@ -387,7 +389,9 @@ TEST(GmshWriter, ReadingTheWrittenFileGivesTheSameMeshAndGroups) {
     auto sorted = [](std::vector<std::array<int, 2>> e) { return std::sort(e.begin(), e.end()), e; };
     EXPECT_EQ(sorted(b->edges), sorted(g.edges));
     EXPECT_EQ(b->triangles, g.triangles);
-    if (g.tag > 0) EXPECT_EQ(b->tag, g.tag);
+    if (g.tag > 0) {
+      EXPECT_EQ(b->tag, g.tag);
+    }
   }
 }
 

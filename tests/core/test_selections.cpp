@@ -30,7 +30,11 @@ const char* const kMesh = R"("mesh": {
     {"name": "ring", "edges": [[5, 8], [1, 0], [2, 5], [8, 7], [3, 0], [6, 3], [1, 2], [7, 6]]}
   ]})";
 
-Scene scene_with(const std::string& rest) { return parse_scene("{" + std::string(kMesh) + ", " + rest + "}"); }
+Scene scene_with(const std::string& rest) {
+  std::string text = "{";
+  text.append(kMesh).append(", ").append(rest).append("}");
+  return parse_scene(text);
+}
 
 std::string error_of(const std::string& rest) {
   try {
