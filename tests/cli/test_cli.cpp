@@ -2,6 +2,8 @@
 // messages. Each test runs the built binary (SOFTMANIP_CLI) in a fresh temporary directory.
 
 #include <gtest/gtest.h>
+
+#include "ulimit.hpp"
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -1392,6 +1394,7 @@ TEST_F(Cli, SimulateFailingMidRunLeavesNoFrameFiles) {
 }
 
 TEST_F(Cli, SimulateStreamsItsFramesUnderAMemoryLimit) {
+  SOFTMANIP_SKIP_UNDER_ULIMIT_IF_ASAN();
   // 3000 nodes: each frame kept in memory as JSON took about 0.5 MB, so 800 frames overran a
   // 400 MB address space (exit 4) before frames were streamed. Now memory stays flat.
   write("bar.json", R"({"mesh": {"bar": {"columns": 300, "rows": 10}}})");
@@ -1409,6 +1412,7 @@ TEST_F(Cli, SimulateStreamsItsFramesUnderAMemoryLimit) {
 }
 
 TEST_F(Cli, OutOfMemoryIsStatus4AndWritesNothing) {
+  SOFTMANIP_SKIP_UNDER_ULIMIT_IF_ASAN();
   // 10⁷ nodes: the model alone needs gigabytes.
   write("huge.json", R"({"mesh": {"bar": {"columns": 5000, "rows": 2000}}})");
   for (const char* args : {"statics huge.json --output result.json --png p.png", "simulate huge.json --steps 2 --output run.pvd"}) {

@@ -4,6 +4,8 @@
 // binary (SOFTMANIP_CLI) in a fresh temporary directory.
 
 #include <gtest/gtest.h>
+
+#include "ulimit.hpp"
 #include <nlohmann/json.hpp>
 
 #include <cerrno>
@@ -114,6 +116,7 @@ constexpr const char* kMillionTriangles = R"({"mesh": {"bar": {"columns": 1000, 
 constexpr const char* kAddressSpace = "ulimit -v 1500000";
 
 TEST_F(CliResources, ASceneTooLargeForTheMachineIsRefusedBeforeAllocatingNamingTheKeyToChange) {
+  SOFTMANIP_SKIP_UNDER_ULIMIT_IF_ASAN();
   write("big.json", kMillionTriangles);
   const Outcome r = run("statics big.json --output result.json", kAddressSpace);
   EXPECT_EQ(r.status, 4) << describe(r);
@@ -125,6 +128,7 @@ TEST_F(CliResources, ASceneTooLargeForTheMachineIsRefusedBeforeAllocatingNamingT
 }
 
 TEST_F(CliResources, OutOfMemoryInsideTheFactorizationExitsFourWithTheMemoryNeeded) {
+  SOFTMANIP_SKIP_UNDER_ULIMIT_IF_ASAN();
   write("big.json", kMillionTriangles);
   const Outcome r = run("statics big.json --output result.json --no-memory-check", kAddressSpace);
   EXPECT_EQ(r.status, 4) << describe(r);
@@ -134,6 +138,7 @@ TEST_F(CliResources, OutOfMemoryInsideTheFactorizationExitsFourWithTheMemoryNeed
 }
 
 TEST_F(CliResources, ASmallScenePassesTheMemoryCheckUnderTheSameLimit) {
+  SOFTMANIP_SKIP_UNDER_ULIMIT_IF_ASAN();
   const Outcome r = run("statics default", kAddressSpace);
   EXPECT_EQ(r.status, 0) << describe(r);
 }
