@@ -317,14 +317,9 @@ ForceScale Energy::force_scale(const Eigen::VectorXd& x) const {
   if (springs)
     for (size_t j = 0; j < model_.pins.size(); ++j)
       pins += pin_gradient(node(x, model_.pins[j].node), anchors_.segment<2>(2 * j), model_.pin_stiffness).squaredNorm();
-  Eigen::VectorXd f_act;
+  Eigen::VectorXd f_act; // ∇E_act(x; u), every dof (no constraint projection)
   if ((terms_ & term_actuators) && !model_.actuators.empty()) {
-    f_act = Eigen::VectorXd::Zero(model_.num_dofs());
-    for_each_actuator_element(model_, x, u_, true, false, false,
-                              [&](size_t, int, const std::vector<int>& nodes, const ElementEval& ev) {
-                                for (size_t i = 0; i < nodes.size(); ++i)
-                                  f_act.segment<2>(2 * nodes[i]) += ev.gradient.segment<2>(2 * i);
-                              });
+    restricted(term_actuators).gradient(x, f_act);
     actuators = f_act.norm();
   }
   if (exact) {
