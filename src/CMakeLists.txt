@@ -28,6 +28,8 @@ add_library(softmanip
   ik/objective.cpp
   ik/sensitivity.cpp
   ik/optimizers.cpp
+  ik/box_steps.cpp
+  ik/live_ik.cpp
   render/render.cpp
 )
 add_library(softmanip::softmanip ALIAS softmanip)

@@ -40,7 +40,7 @@ if(TARGET softmanip_cli)
   target_compile_definitions(test_determinism PRIVATE SOFTMANIP_CLI="$<TARGET_FILE:softmanip_cli>")
   add_dependencies(test_determinism softmanip_cli)
 endif()
-softmanip_test(test_ik ik/test_ik.cpp)
+softmanip_test(test_ik ik/test_ik.cpp ik/test_live_ik.cpp)
 # The fuzzers' checks (fuzz/checks.hpp) replayed on the inputs they found and on the example scenes.
 softmanip_test(test_regressions regressions/test_regressions.cpp)
 target_include_directories(test_regressions PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)

@@ -7,6 +7,7 @@
 #include "softmanip/linear_solver.hpp"
 
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -80,6 +81,17 @@ struct NewtonSettings {
   /// library prints nothing itself). Empty by default. Runs on the solving thread, between
   /// iterations; an exception it throws ends the solve and propagates (x is left unchanged).
   std::function<void(const NewtonProgress&)> progress;
+  /// Interactive use (the viewer's frames): a solve may stop early and be resumed by calling
+  /// again from the x it returns. Before each iteration after the first, the solve stops
+  /// (NewtonReport::interrupted, x = the last accepted iterate) when it has run `iterations`
+  /// iterations in this call (0: no limit) or when the next one, taking as long as the longest so
+  /// far, would end more than `seconds` after the call began. The first iteration always runs, so
+  /// every call makes progress. The defaults never interrupt; a time budget makes the number of
+  /// iterations per call depend on the clock (not for reproducible runs).
+  struct Budget {
+    double seconds = std::numeric_limits<double>::infinity();
+    int iterations = 0;
+  } budget;
 };
 
 /// Wall-clock seconds per phase of one minimize_newton call (steady_clock; for benchmarks).
@@ -94,6 +106,9 @@ struct NewtonTimings {
 
 struct NewtonReport {
   bool converged = false;
+  /// Stopped by NewtonSettings::budget before converging: x holds the last accepted iterate (a
+  /// lower energy than the start) and a new call from it continues the solve.
+  bool interrupted = false;
   int iterations = 0;           ///< Newton iterations taken (0 if x was already converged)
   double gradient_norm = 0.0;   ///< ‖∇E‖₂ at the returned x
   double energy = 0.0;          ///< E at the returned x
@@ -112,7 +127,8 @@ struct NewtonReport {
   std::string message;          ///< why it stopped, in words
 };
 
-/// Minimizes E from x. On success x holds the minimizer; on failure x is left unchanged and the
+/// Minimizes E from x. On success x holds the minimizer; when interrupted by the budget, the last
+/// accepted iterate (report.interrupted); on failure x is left unchanged and the
 /// report says why (non-finite start, line-search failure, factorization failure, iteration limit).
 /// With exact pins (Energy::exact_pins) the pinned dofs are first put on their anchors; if that
 /// jump would invert triangles, Newton first solves with the pins as springs and jumps from there
@@ -122,6 +138,13 @@ struct NewtonReport {
 /// FactorReuse::never it is the last iterate's before convergence; with reuse it may be older.
 NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCholesky& solver,
                              Eigen::SparseMatrix<double>& hessian, const NewtonSettings& settings = {});
+
+/// Assembles H = ∇²E(x) (the lower triangle, in the energy's layout) and factorizes H, or H + βI
+/// when H is indefinite, β growing as in minimize_newton's adaptive shift. Returns β ≥ 0, or a
+/// negative value when no shift makes it definite (non-finite entries). For callers that
+/// interleave their own steps with Newton's (live_ik.hpp).
+double factorize_hessian(const Energy& energy, const Eigen::VectorXd& x, SparseCholesky& solver,
+                         Eigen::SparseMatrix<double>& hessian);
 
 /// Reusable storage for repeated statics solves on one model (pattern, factorization).
 struct StaticsWorkspace {

@@ -292,6 +292,16 @@ FactorState factor_state(const SparseCholesky& solver, const NewtonState& st, co
   return FactorState::older;
 }
 
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+/// Whether NewtonSettings::budget stops the solve before its next iteration (never the first).
+bool interrupt(const NewtonSettings& s, const NewtonReport&, int iterations_here, Clock::time_point start,
+               double longest_iteration) {
+  if (iterations_here == 0) return false;
+  if (s.budget.iterations > 0 && iterations_here >= s.budget.iterations) return true;
+  return seconds_since(start) + longest_iteration > s.budget.seconds;
+}
+
 NewtonReport minimize_from(const Energy& energy, Eigen::VectorXd& x, SparseCholesky& solver,
                            Eigen::SparseMatrix<double>& H, const NewtonSettings& s) {
   NewtonReport r;
@@ -302,6 +312,9 @@ NewtonReport minimize_from(const Energy& energy, Eigen::VectorXd& x, SparseChole
     return r;
   }
   NewtonState st;
+  const auto total_start = Clock::now();
+  int iterations_here = 0;       // this call's iterations (the budget counts these)
+  double longest_iteration = 0.0; // seconds, the budget's estimate of the next one
   st.x = x;
   st.factor_iteration = solver.factorized() ? 0 : -1; // whatever an earlier solve left
   st.E = energy.value(st.x);
@@ -340,7 +353,18 @@ NewtonReport minimize_from(const Energy& energy, Eigen::VectorXd& x, SparseChole
       r.message = m.str();
       return r;
     }
+    if (interrupt(s, r, iterations_here, total_start, longest_iteration)) {
+      r.interrupted = true;
+      std::ostringstream m;
+      m << "interrupted by its budget after " << iterations_here << " iterations (|grad E| = " << r.gradient_norm
+        << " > " << threshold << ")";
+      r.message = m.str();
+      x = st.x;
+      return r;
+    }
+    const auto iteration_start = Clock::now();
     ++r.iterations;
+    ++iterations_here;
     if (s.progress) {
       NewtonProgress p;
       p.iteration = r.iterations;
@@ -360,7 +384,10 @@ NewtonReport minimize_from(const Energy& energy, Eigen::VectorXd& x, SparseChole
       return r;
     }
     const double slope = st.g.dot(st.d);
-    if (try_full_step_by_gradient(energy, slope, st, r)) continue;
+    if (try_full_step_by_gradient(energy, slope, st, r)) {
+      longest_iteration = std::max(longest_iteration, seconds_since(iteration_start));
+      continue;
+    }
     LineSearchResult ls;
     {
       Timer timer(r.timings.line_search);
@@ -375,8 +402,11 @@ NewtonReport minimize_from(const Energy& energy, Eigen::VectorXd& x, SparseChole
     }
     st.x.swap(st.trial);
     st.E = ls.energy;
-    Timer timer(r.timings.gradient);
-    energy.gradient(st.x, st.g);
+    {
+      Timer timer(r.timings.gradient);
+      energy.gradient(st.x, st.g);
+    }
+    longest_iteration = std::max(longest_iteration, seconds_since(iteration_start));
   }
   polish(energy, solver, H, s, st, r);
   if (s.factorize_at_solution) factorize_at_solution(energy, solver, H, st, r);
@@ -404,6 +434,13 @@ NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCho
   if (approached) {
     y = x;
     approach = minimize_from(energy.with_penalty_pins(), y, solver, H, s);
+    if (approach.interrupted) {
+      // The spring iterate is a valid resumption point: the next call approaches from there.
+      approach.penalty_approach = true;
+      approach.message = "approaching the exact pins by springs: " + approach.message;
+      x = y;
+      return approach;
+    }
     if (!approach.converged) {
       approach.message = "approaching the exact pins by springs: " + approach.message;
       return approach;
@@ -415,14 +452,26 @@ NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCho
       return approach;
     }
   }
-  NewtonReport r = minimize_from(energy, y, solver, H, s);
+  NewtonSettings rest = s; // the approach spent part of the budget
+  if (approached && rest.budget.iterations > 0)
+    rest.budget.iterations = std::max(1, rest.budget.iterations - approach.iterations);
+  if (approached) rest.budget.seconds -= approach.timings.total;
+  NewtonReport r = minimize_from(energy, y, solver, H, approached ? rest : s);
   r.iterations += approach.iterations;
   r.factorizations += approach.factorizations;
   r.reused_factorizations += approach.reused_factorizations;
   r.linear_iterations += approach.linear_iterations;
   r.penalty_approach = approached;
-  if (r.converged) x = y;
+  if (r.converged || r.interrupted) x = y;
   return r;
+}
+
+double factorize_hessian(const Energy& energy, const Eigen::VectorXd& x, SparseCholesky& solver,
+                         Eigen::SparseMatrix<double>& H) {
+  energy.hessian(x, H, false);
+  NewtonReport unused;
+  double shift = 0.0;
+  return factorize_definite(H, solver, energy.layout(), shift, unused) ? unused.last_shift : -1.0;
 }
 
 StaticsWorkspace::StaticsWorkspace(const Model& model) : layout(make_hessian_layout(model)), hessian(layout.matrix) {}

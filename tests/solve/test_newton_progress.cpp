@@ -78,4 +78,75 @@ TEST(OutOfMemoryError, FactorEstimateFollowsTheBandOfThinMeshesAndTheNestedDisse
   EXPECT_DOUBLE_EQ(estimate_factor_nonzeros(2e6, 1000), estimate_factor_nonzeros(2e6, 0));
 }
 
+// NewtonSettings::budget: a solve may stop early (interrupted, x = the last accepted iterate) and
+// a call from that x continues it to the solution of an uninterrupted solve.
+
+Eigen::VectorXd solved_without_budget(const Model& model, const Eigen::VectorXd& u) {
+  StaticsWorkspace ws(model);
+  Eigen::VectorXd x = model.rest;
+  const NewtonReport r = solve_statics(model, u, x, ws);
+  EXPECT_TRUE(r.converged) << r.message;
+  return x;
+}
+
+void expect_resumable(const Model& model, const Eigen::VectorXd& u) {
+  const Eigen::VectorXd reference = solved_without_budget(model, u);
+  StaticsWorkspace ws(model);
+  const Energy energy(model, ws.layout, u);
+  Eigen::VectorXd x = model.rest;
+  NewtonSettings s;
+  s.budget.iterations = 1;
+  int calls = 0, interrupted = 0;
+  for (; calls < 60; ++calls) {
+    const Eigen::VectorXd before = x;
+    const NewtonReport r = solve_statics(model, u, x, ws, s);
+    ASSERT_TRUE(r.converged || r.interrupted) << r.message;
+    if (r.converged) break;
+    ++interrupted;
+    EXPECT_LE(r.iterations, 2); // one, plus one of the springs' approach to exact pins at most
+    EXPECT_NE(x, before);        // the accepted iterate is kept, not the start
+    EXPECT_NE(r.message.find("interrupted"), std::string::npos) << r.message;
+    EXPECT_FALSE(r.converged);
+  }
+  EXPECT_GT(interrupted, 0);
+  ASSERT_LT(calls, 60);
+  const double size = (model.rest.maxCoeff() - model.rest.minCoeff());
+  EXPECT_LT((x - reference).lpNorm<Eigen::Infinity>(), 1e-7 * size);
+}
+
+TEST(NewtonBudget, AnIterationBudgetInterruptsAndTheNextCallResumes) {
+  Scene scene = default_scene();
+  const Model model = build_model(scene);
+  Eigen::VectorXd u = scene.control;
+  u[0] += 0.1; // the handle moves: several iterations from rest
+  expect_resumable(model, u);
+}
+
+TEST(NewtonBudget, ResumesWithExactPinsThroughTheSpringApproach) {
+  Scene scene = default_scene();
+  scene.pin_mode = PinMode::exact;
+  const Model model = build_model(scene);
+  Eigen::VectorXd u = scene.control;
+  u[2] += 1.5; // a large turn of the first handle: the jump to the pins inverts triangles
+  expect_resumable(model, u);
+}
+
+TEST(NewtonBudget, AZeroTimeBudgetRunsExactlyOneIterationPerCall) {
+  const Scene scene = default_scene();
+  const Model model = build_model(scene);
+  StaticsWorkspace ws(model);
+  Eigen::VectorXd x = model.rest;
+  NewtonSettings s;
+  s.budget.seconds = 0.0;
+  const NewtonReport r = solve_statics(model, scene.control, x, ws, s);
+  ASSERT_TRUE(r.interrupted) << r.message;
+  EXPECT_EQ(r.iterations, 1);
+  // The default budget never interrupts.
+  x = model.rest;
+  const NewtonReport full = solve_statics(model, scene.control, x, ws, NewtonSettings{});
+  EXPECT_TRUE(full.converged);
+  EXPECT_FALSE(full.interrupted);
+  EXPECT_GT(full.iterations, 1);
+}
+
 } // namespace
