@@ -143,6 +143,11 @@ void AppState::rebuild_model(bool topology_changed) {
   // The Hessian pattern depends on the topology (triangles, pinned nodes) only.
   if (topology_changed || !ws_) ws_ = std::make_unique<StaticsWorkspace>(*model_);
   ik_.reset();
+  live_.reset();
+  pending_step_.resize(0);
+  benchmark_targets_.clear();
+  benchmark_x_.resize(0);
+  benchmark_path_failed_ = false;
   ik_dirty_ = true;
   invalidate_x();
 }
@@ -159,6 +164,8 @@ void AppState::reset_state() {
   targets_ = scene_.targets;
   time_accumulator_ = 0.0;
   ik_.reset();
+  live_.reset();
+  pending_step_.resize(0);
   ik_dirty_ = true;
   ik_status_ = {};
   objective_log_.clear();
@@ -564,6 +571,8 @@ void AppState::set_mode(Mode m) {
   mode_ = m;
   drag_ = {};
   ik_.reset();
+  live_.reset();
+  pending_step_.resize(0);
   ik_dirty_ = true;
   ik_status_ = {};
   objective_log_.clear();
@@ -633,14 +642,20 @@ std::vector<Vector2d> AppState::feature_positions() const {
 
 double AppState::objective() const {
   if (scene_.features.size() != targets_.size()) return 0.0;
-  const double weight = ik_ ? ik_->weight : ik_settings_.regularizer.weight;
+  const double weight = live_ ? live_->weight : ik_ ? ik_->weight : ik_settings_.regularizer.weight;
   return objective_value(*model_, goal(), ik_settings_.regularizer, weight, x_);
+}
+
+double AppState::target_objective() const {
+  if (scene_.features.size() != targets_.size()) return 0.0;
+  return 0.5 * feature_residuals(goal(), x_).squaredNorm();
 }
 
 // ───────────────────────────── the per-frame step ─────────────────────────────
 
 void AppState::update(double frame_dt) {
   poll_checks();
+  live_frame_ = {};
   ++frames_;
   status_.frame_iterations = 0;
   const auto t0 = Clock::now();
@@ -669,10 +684,22 @@ void AppState::update(double frame_dt) {
 
 void AppState::step_statics() {
   Eigen::VectorXd x = x_;
-  const NewtonReport r = solve_statics(*model_, u_, x, *ws_, newton_);
+  // Within the frame's budget: an unfinished solve shows its last iterate and goes on next frame.
+  NewtonSettings budgeted = newton_;
+  if (!single_step_) budgeted.budget.seconds = budget_;
+  const NewtonReport r = solve_statics(*model_, u_, x, *ws_, budgeted);
   status_.frame_iterations += r.iterations;
   status_.iterations = r.iterations;
   status_.message = r.message;
+  if (r.interrupted) {
+    x_ = std::move(x);
+    invalidate_x();
+    status_.ok = true;
+    status_.partial = true; // on the way to the equilibrium of u
+    status_.failure.clear();
+    status_.gradient_norm = r.gradient_norm;
+    return;
+  }
   if (r.converged) {
     if (r.iterations > 0) {
       x_ = std::move(x);
@@ -723,10 +750,14 @@ void AppState::step_dynamics(double frame_dt) {
   const auto t0 = Clock::now();
   for (int k = 0; k < steps; ++k) {
     DynamicsState st{x_, v_};
-    const NewtonReport r = step_implicit_euler(*model_, u_, h, st, *ws_, newton_);
+    // Within what is left of the frame's budget; an unfinished step resumes next frame.
+    NewtonSettings budgeted = newton_;
+    if (!single_step_) budgeted.budget.seconds = budget_ - seconds_since(t0);
+    const NewtonReport r = step_implicit_euler(*model_, u_, h, st, *ws_, budgeted, &pending_step_);
     status_.frame_iterations += r.iterations;
     status_.iterations = r.iterations;
     status_.message = r.message;
+    if (r.interrupted) return; // the accumulator keeps the owed time (capped: slow motion, not a backlog)
     if (!r.converged) {
       ++status_.failures;
       status_.ok = false;
@@ -904,7 +935,74 @@ std::unique_ptr<IkState> AppState::start_ik_from_stable_state() {
   return nullptr;
 }
 
+void AppState::step_live_ik(double seconds_left) {
+  if (ik_dirty_ || !live_ || (ik_targets_moved_ && ik_status_.error)) {
+    ik_dirty_ = false;
+    ik_targets_moved_ = false;
+    ik_.reset();
+    ++ik_status_.restarts;
+    ++ik_status_.cold_starts;
+    ik_status_.iterations = 0;
+    ik_status_.done = ik_status_.error = false;
+    try {
+      // Warm start at the current control and configuration; the viewer's workspace lends its
+      // layout and analysis (no symbolic analysis here).
+      live_ = std::make_unique<LiveIkState>(live_ik_start(*model_, ik_settings_, u_, x_, ws_.get()));
+    } catch (const std::exception& e) {
+      live_.reset();
+      ik_status_.running = false;
+      ik_status_.error = true;
+      ik_status_.message = std::string("IK could not start: ") + e.what();
+      status_.ok = false;
+      status_.failure = ik_status_.message;
+      ++status_.failures;
+      return;
+    }
+    ik_status_.running = true;
+  } else if (ik_targets_moved_) {
+    // Only the targets moved: the live state notices and restarts its continuation itself.
+    ik_targets_moved_ = false;
+    ++ik_status_.restarts;
+    ik_status_.iterations = 0;
+  }
+  if (ik_status_.error) return; // a failed step: wait for a change (targets, controls, settings)
+  LiveIkSettings live;
+  live.seconds = seconds_left;
+  if (single_step_) live.max_substeps = 1;
+  live_frame_ = live_ik_step(*model_, goal(), ik_settings_, *live_, live, newton_);
+  const LiveIkFrame& f = live_frame_;
+  status_.frame_iterations += f.newton_iterations;
+  ik_status_.iterations += f.substeps;
+  ik_status_.snaps += f.snaps;
+  if (f.substeps > 0) {
+    log_objective(live_->objective);
+    u_ = live_->u;
+    x_ = live_->x;
+    solved_u_ = u_;
+    invalidate_x();
+  }
+  ik_status_.done = live_->settled;
+  ik_status_.message = live_->message;
+  if (f.failed) {
+    ik_status_.error = true;
+    ik_status_.message = "IK step failed: " + f.message;
+    status_.ok = false;
+    status_.failure = ik_status_.message;
+    ++status_.failures;
+    return;
+  }
+  status_.ok = true;
+  status_.partial = !live_->equilibrium; // the shown state is a prediction of x*(u) until settled
+  status_.failure.clear();
+  status_.message = live_->equilibrium ? "equilibrium" : "following the targets";
+}
+
 void AppState::step_ik(double seconds_left) {
+  if (ik_settings_.method == IkMethod::gauss_newton) {
+    step_live_ik(seconds_left);
+    return;
+  }
+  live_.reset();
   if (ik_dirty_ || (ik_targets_moved_ && (!ik_ || ik_status_.error))) restart_ik();
   else if (ik_targets_moved_) retarget_ik();
   if (!ik_) return;
@@ -1164,27 +1262,63 @@ nlohmann::ordered_json AppState::state_json() const {
   return j;
 }
 
-void AppState::benchmark_drive(int frame) {
+Eigen::VectorXd AppState::benchmark_swing(int frame) const {
+  // The last movable handle swings: a translation and a turn of half a radian, period 120 frames.
+  int h = model_->num_handles() - 1;
+  while (h >= 0 && !handle_movable(h))
+    --h;
+  if (h < 0) return {};
   const double extent = arrow_length_ / kArrowLengthFraction;
   const double s = 2.0 * std::numbers::pi * frame / 120.0;
-  if (mode_ == Mode::simulate) {
-    // The last movable handle swings.
-    int h = model_->num_handles() - 1;
-    while (h >= 0 && !handle_movable(h))
-      --h;
-    if (h < 0) return;
-    const ControlLayout::HandleSlots& slots = model_->controls.handles[h];
-    const int m = model_->num_controls();
-    Eigen::VectorXd u = u_;
-    const Eigen::VectorXd u0 = scene_.control.size() == m ? scene_.control : Eigen::VectorXd(Eigen::VectorXd::Zero(m));
-    u.segment<2>(slots.translation) = u0.segment<2>(slots.translation) +
-                                      extent * Vector2d(-0.05 * (1.0 - std::cos(s)), 0.08 * std::sin(s));
-    u[slots.angle] = u0[slots.angle] + 0.5 * std::sin(s);
-    set_control(u);
-  } else {
-    if (targets_.empty()) return;
-    set_target(0, scene_.targets[0] + 0.08 * extent * Vector2d(std::sin(s), 1.0 - std::cos(s)));
+  const ControlLayout::HandleSlots& slots = model_->controls.handles[h];
+  const int m = model_->num_controls();
+  const Eigen::VectorXd u0 = model_->controls.project(
+      scene_.control.size() == m ? scene_.control : Eigen::VectorXd(Eigen::VectorXd::Zero(m)));
+  Eigen::VectorXd u = u0;
+  u.segment<2>(slots.translation) += extent * Vector2d(-0.05 * (1.0 - std::cos(s)), 0.08 * std::sin(s));
+  u[slots.angle] += 0.5 * std::sin(s);
+  return model_->controls.project(u);
+}
+
+void AppState::prepare_benchmark_path(int frames) {
+  if (static_cast<int>(benchmark_targets_.size()) >= frames || benchmark_path_failed_) return;
+  // Statics along the swing, warm-started frame to frame, in a copy of the workspace (the
+  // analysis is shared; the viewer's own factorization is left alone).
+  StaticsWorkspace ws(*ws_);
+  Eigen::VectorXd x = benchmark_x_.size() == x_.size() ? benchmark_x_ : x_;
+  for (int k = static_cast<int>(benchmark_targets_.size()); k < frames; ++k) {
+    const Eigen::VectorXd u = benchmark_swing(k);
+    if (u.size() == 0) {
+      benchmark_path_failed_ = true;
+      return;
+    }
+    NewtonSettings settings = newton_;
+    settings.budget = {};
+    const SteppedStatics r = solve_statics_in_steps(*model_, u, x, ws, k == 0 ? 4 : 1, settings);
+    if (!r.converged) { // the path ends here; its targets hold
+      benchmark_path_failed_ = true;
+      return;
+    }
+    std::vector<Vector2d> t;
+    for (const Feature& f : scene_.features) t.push_back(f.position(x));
+    benchmark_targets_.push_back(std::move(t));
+    benchmark_x_ = x;
   }
+}
+
+void AppState::benchmark_drive(int frame, int drag_frames) {
+  if (mode_ == Mode::simulate) {
+    const Eigen::VectorXd u = benchmark_swing(frame);
+    if (u.size() > 0) set_control(u);
+    return;
+  }
+  if (targets_.empty()) return;
+  const int k = std::min(frame, drag_frames - 1);
+  prepare_benchmark_path(k + 1);
+  if (benchmark_targets_.empty()) return;
+  const std::vector<Vector2d>& t = benchmark_targets_[std::min<std::size_t>(k, benchmark_targets_.size() - 1)];
+  for (std::size_t f = 0; f < t.size(); ++f)
+    if (targets_[f] != t[f]) set_target(static_cast<int>(f), t[f]);
 }
 
 const ShortcutHelp kShortcuts[8] = {

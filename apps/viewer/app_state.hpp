@@ -18,6 +18,7 @@
 #include "softmanip/derivative_check.hpp"
 #include "softmanip/dynamics.hpp"
 #include "softmanip/ik.hpp"
+#include "softmanip/live_ik.hpp"
 #include "softmanip/model.hpp"
 #include "softmanip/newton.hpp"
 #include "softmanip/render.hpp"
@@ -28,6 +29,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <future>
 #include <memory>
 #include <optional>
@@ -382,9 +384,22 @@ public:
   /// errors, window coordinates of handle centers / arrow tips / targets, cable tensions and cavity
   /// pressures (with their ranges), view, content scale.
   nlohmann::ordered_json state_json() const;
-  /// The benchmark's scripted interaction at frame k: swings the last handle (simulate mode) or
-  /// moves the first target on a circle (manipulate mode).
-  void benchmark_drive(int frame);
+  /// The benchmark's scripted interaction at frame k: swings the last handle (simulate mode), or
+  /// (manipulate mode) moves every target along the features of the equilibria of that same
+  /// swing — reachable targets, precomputed on the first call — for frames k < drag_frames, and
+  /// holds them still after that (the settle phase).
+  void benchmark_drive(int frame, int drag_frames = std::numeric_limits<int>::max());
+  /// Solves the equilibria of the scripted swing for frames 0 … frames − 1 (benchmark_drive does
+  /// it lazily; the benchmark calls it before its first frame so that no frame pays for it).
+  void prepare_benchmark_path(int frames);
+  /// The controls of the scripted swing at frame k (empty without a movable handle).
+  Eigen::VectorXd benchmark_swing(int frame) const;
+  /// ½ Σ ‖s_f(x) − t_f‖² at the shown state (no regularizer).
+  double target_objective() const;
+  /// Manipulate mode: the optimizer has settled at an equilibrium (targets reached or stationary).
+  /// What the last frame's live IK did (Gauss–Newton in manipulate mode; zero otherwise).
+  const LiveIkFrame& live_frame() const { return live_frame_; }
+  bool ik_settled() const { return mode_ == Mode::manipulate && ik_status_.done && !ik_status_.error; }
 
 private:
   void rebuild_model(bool topology_changed);
@@ -393,6 +408,8 @@ private:
   void step_statics();
   void step_dynamics(double frame_dt);
   void step_ik(double seconds_left);
+  /// Gauss–Newton in manipulate mode: live_ik_step within the frame's budget (live_ik.hpp).
+  void step_live_ik(double seconds_left);
   void restart_ik();
   void retarget_ik();
   std::unique_ptr<IkState> start_ik_from_stable_state();
@@ -426,7 +443,13 @@ private:
   double budget_ = 0.010;
   NewtonSettings newton_;
   IkSettings ik_settings_;
-  std::unique_ptr<IkState> ik_;
+  std::unique_ptr<IkState> ik_;      // gradient descent and L-BFGS: the batch optimizer, per iteration
+  std::unique_ptr<LiveIkState> live_; // Gauss–Newton: live manipulation, per sub-step
+  LiveIkFrame live_frame_;
+  Eigen::VectorXd pending_step_;      // dynamics: the unfinished Newton iterate of the next step
+  std::vector<std::vector<Vector2d>> benchmark_targets_; // the scripted drag's reachable targets
+  Eigen::VectorXd benchmark_x_;                          // the last of the path's equilibria
+  bool benchmark_path_failed_ = false;
   bool ik_dirty_ = true;          // ik_start needed (mode, settings, model or controls changed)
   bool ik_targets_moved_ = false; // only the targets moved: a warm retarget of the optimizer state
   IkStatus ik_status_;

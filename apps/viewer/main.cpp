@@ -147,10 +147,22 @@ struct FrameSample {
   double draw = 0.0;   ///< mesh vertex upload + GL draw calls (mesh and ImGui)
   double swap = 0.0;   ///< glfwSwapBuffers (a software rasterizer finishes the frame here)
   int newton = 0;      ///< Newton iterations
+  double error = 0.0;  ///< manipulate: max_f ‖s_f − t_f‖ after the frame
+  LiveIkFrame live;    ///< manipulate with Gauss–Newton: the live IK's sub-steps and phases
 };
 
-void print_benchmark(const AppState& app, const std::string& gl, const Geometry& g, std::vector<FrameSample> samples) {
+/// The settle phase of a manipulate benchmark: frames after the drag until the optimizer settled.
+constexpr int kSettleFrames = 60;
+
+void print_benchmark(const AppState& app, const std::string& gl, const Geometry& g, std::vector<FrameSample> samples,
+                     int drag_frames, int settled_after) {
   samples.pop_back(); // the last frame's length is not known
+  // The settle phase (manipulate mode) is reported apart from the drag.
+  std::vector<FrameSample> settle;
+  if (app.mode() == Mode::manipulate && static_cast<int>(samples.size()) > drag_frames) {
+    settle.assign(samples.begin() + drag_frames, samples.end());
+    samples.resize(static_cast<std::size_t>(drag_frames));
+  }
   const size_t warmup = samples.size() >= 20 ? 5 : 0;
   samples.erase(samples.begin(), samples.begin() + static_cast<long>(warmup));
   auto stats = [&](double FrameSample::*field) {
@@ -180,8 +192,40 @@ void print_benchmark(const AppState& app, const std::string& gl, const Geometry&
   std::printf("  solver share of frame time: %.0f%%\n", fs.mean > 0 ? 100.0 * ss.mean / fs.mean : 0.0);
   std::printf("  other phases, mean [ms]: ui %.2f, upload + draw calls %.2f, swap %.2f, rest %.2f\n", us.mean, ds.mean,
               ws.mean, fs.mean - ss.mean - us.mean - ds.mean - ws.mean);
-  std::printf("  Newton iterations per frame: mean %.2f, max %d; failed solves: %d\n",
-              samples.empty() ? 0.0 : it_sum / static_cast<double>(samples.size()), it_max, app.status().failures);
+  std::vector<double> its;
+  for (const FrameSample& f : samples) its.push_back(f.newton);
+  const TimingStats is = timing_stats(its);
+  std::printf("  Newton iterations per frame: mean %.2f, median %.0f, p95 %.0f, max %d; failed solves: %d\n",
+              samples.empty() ? 0.0 : it_sum / static_cast<double>(samples.size()), is.median, is.p95, it_max,
+              app.status().failures);
+  if (app.mode() != Mode::manipulate) return;
+  double sub = 0, fac = 0, tn = 0, ts = 0, tg = 0, tp = 0, err = 0;
+  for (const FrameSample& f : samples) {
+    sub += f.live.substeps;
+    fac += f.live.factorizations;
+    tn += f.live.timings.newton;
+    ts += f.live.timings.sensitivity;
+    tg += f.live.timings.gauss_newton;
+    tp += f.live.timings.predictor;
+    err = std::max(err, f.error);
+  }
+  const double n = std::max<double>(1.0, static_cast<double>(samples.size()));
+  std::printf("  live IK per frame: %.2f sub-steps, %.2f factorizations; mean [ms]: Newton %.2f, sensitivity %.2f, "
+              "Gauss-Newton %.2f, predictor %.2f\n",
+              sub / n, fac / n, 1e3 * tn / n, 1e3 * ts / n, 1e3 * tg / n, 1e3 * tp / n);
+  const double size = m.rest.maxCoeff() - m.rest.minCoeff();
+  std::printf("  tracking: largest feature-target distance after a drag frame %.3g (%.2g of the body's extent)\n", err,
+              size > 0 ? err / size : 0.0);
+  std::vector<double> settle_solver;
+  for (const FrameSample& f : settle) settle_solver.push_back(1e3 * f.solver);
+  const TimingStats st = timing_stats(settle_solver);
+  std::printf("  settle phase (targets held): %zu frames, solver time [ms]: mean %.2f  p95 %.2f  max %.2f\n",
+              settle.size(), st.mean, st.p95, st.max);
+  if (settled_after >= 0)
+    std::printf("settled: O = %.3g after %d frames\n", app.target_objective(), settled_after);
+  else
+    std::printf("not settled: O = %.3g after %d frames (%s)\n", app.target_objective(), kSettleFrames,
+                app.ik_status().message.c_str());
 }
 
 } // namespace
@@ -335,13 +379,18 @@ int main(int argc, char** argv) {
       float font_scale = 0.0f, font_ratio = 0.0f;
       bool fonts_uploaded = false;
       std::vector<FrameSample> samples;
+      const bool settle_phase = benchmark && app.mode() == Mode::manipulate;
+      if (settle_phase) app.prepare_benchmark_path(o.benchmark_frames); // before the clock runs
+      int settled_after = -1; // settle-phase frames until the optimizer settled
       double previous = glfwGetTime();
       Geometry g;
       for (int frame = 0; exit_code == 0; ++frame) {
         glfwPollEvents();
         if (g_quit_signal) glfwSetWindowShouldClose(window, GLFW_TRUE);
         const bool last = glfwWindowShouldClose(window) || ctx.quit || ui.quit_requested ||
-                          (o.frames > 0 && frame + 1 >= o.frames) || (benchmark && frame + 1 >= o.benchmark_frames);
+                          (o.frames > 0 && frame + 1 >= o.frames) ||
+                          (benchmark && !settle_phase && frame + 1 >= o.benchmark_frames) ||
+                          (settle_phase && (settled_after >= 0 || frame + 1 >= o.benchmark_frames + kSettleFrames));
         const double now = glfwGetTime();
         const double dt = frame == 0 ? 1.0 / 60.0 : now - previous;
         previous = now;
@@ -367,11 +416,19 @@ int main(int argc, char** argv) {
         ImGui::NewFrame();
         fonts_uploaded = true;
 
-        if (benchmark) app.benchmark_drive(frame);
+        if (benchmark) app.benchmark_drive(frame, o.benchmark_frames);
         app.update(std::min(dt, 0.1));
+        if (settle_phase && frame >= o.benchmark_frames && settled_after < 0 && app.ik_settled())
+          settled_after = frame - o.benchmark_frames + 1;
         FrameSample sample;
         sample.solver = app.solver_seconds();
         sample.newton = app.status().frame_iterations;
+        sample.live = app.live_frame();
+        if (app.mode() == Mode::manipulate) {
+          const std::vector<Vector2d> fp = app.feature_positions();
+          for (std::size_t f = 0; f < fp.size() && f < app.targets().size(); ++f)
+            sample.error = std::max(sample.error, (fp[f] - app.targets()[f]).norm());
+        }
         double t = glfwGetTime();
         ui.solver_ms = frame == 0 ? 1e3 * app.solver_seconds() : 0.9 * ui.solver_ms + 0.1 * 1e3 * app.solver_seconds();
 
@@ -413,7 +470,7 @@ int main(int argc, char** argv) {
         glGetIntegerv(GL_SAMPLES, &msaa_samples);
         const char* r = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
         const std::string gl = std::string("GL renderer ") + (r ? r : "?") + ", " + std::to_string(msaa_samples) + "x MSAA";
-        print_benchmark(app, gl, g, std::move(samples));
+        print_benchmark(app, gl, g, std::move(samples), o.benchmark_frames, settled_after);
       }
     }
     if (!o.state_out.empty() && !write_text_file(o.state_out, app.state_json().dump(2) + "\n")) {

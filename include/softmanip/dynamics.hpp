@@ -16,8 +16,13 @@ struct DynamicsState {
 DynamicsState rest_state(const Model& model);
 
 /// Advances one step of length h under controls u. On failure the state is unchanged.
+/// A step may span several calls (NewtonSettings::budget, for interactive frames): with `pending`
+/// given, an interrupted solve leaves the state unchanged and its last iterate in *pending, and
+/// the next call for the same state starts from there instead of the inertial prediction; a
+/// finished or failed step empties it.
 NewtonReport step_implicit_euler(const Model& model, const Eigen::VectorXd& u, double h, DynamicsState& state,
-                                 StaticsWorkspace& workspace, const NewtonSettings& settings = {});
+                                 StaticsWorkspace& workspace, const NewtonSettings& settings = {},
+                                 Eigen::VectorXd* pending = nullptr);
 
 /// Kinetic energy ½ vᵀ M v with the lumped masses.
 double kinetic_energy(const Model& model, const Eigen::VectorXd& v);

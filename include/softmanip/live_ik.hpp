@@ -11,13 +11,20 @@
 ///   3. a damped Gauss–Newton (Levenberg–Marquardt) step of O = ½‖r‖² linearized through D,
 ///        (JᵀJ + λ diag JᵀJ) Δu = −Jᵀ r,   J = (∂r/∂x) D,
 ///      on the controls not held at a bound, u + Δu projected onto the bounds;
-///   4. the predictor  u ← u + Δu,  x ← x + D Δu  (Δu halved until no triangle inverts).
-/// Each sub-step costs one Hessian assembly and factorization and m + 1 back-substitutions.
+///   4. u ← u + Δu, and with exact pins the predictor x ← x + D Δu (Δu halved until no triangle
+///      inverts); otherwise the next sub-step's Newton iteration makes that step itself.
+/// Each sub-step costs one Hessian assembly, at most one factorization (on large meshes Newton's
+/// factor reuse often solves step 1 by conjugate gradients with the held one) and m + 1
+/// back-substitutions. A sub-step that factorized ends after step 1 when steps 2–4 would overrun
+/// the budget; the next call goes on from there.
 /// A fixed point has ∇E(x; u) = 0 (x = x*(u)) and Jᵀ r = 0: the optimality condition of the
 /// batch Gauss–Newton optimizer. The state is *settled* when a sub-step finds statics converged
 /// (NewtonSettings::tolerance) before any step and either O < IkSettings::tolerance or no damped
 /// step promises a decrease above 1e-10 O (stationary: unreachable targets, or bounds); then x is
 /// an equilibrium of u, and further calls return at once until the targets change.
+///
+/// An equilibrium found to be a saddle (∇²E indefinite there) is pushed off by 1e-3 element
+/// sizes, and statics descends to a stable one: the body snaps.
 ///
 /// The regularizer and its continuation work as in the batch optimizer: a change of targets
 /// restarts at the given weight, and each settled stage moves to the next weight.
@@ -30,13 +37,16 @@
 namespace softmanip {
 
 struct LiveIkSettings {
-  /// Work per live_ik_step call [s]: sub-steps run while the next one (estimated as the longest so
-  /// far in this call) ends within it. The first sub-step always runs. +∞ with max_substeps for
+  /// Work per live_ik_step call [s]: sub-steps run while the next one (estimated by the last one of
+  /// its kind: with or without a new factorization) ends within it. The first sub-step always runs. +∞ with max_substeps for
   /// reproducible runs.
   double seconds = 0.010;
   int max_substeps = 0;      ///< at most this many sub-steps per call (0: no limit but the time)
   double damping = 1e-6;     ///< initial λ, relative to the diagonal of JᵀJ
   int max_halvings = 20;     ///< halvings of Δu when the predictor inverts a triangle
+  /// Where a factorization costs more than a quarter of `seconds`, sub-steps reuse it (chord
+  /// steps, FactorReuse::chord) up to this many times in all, or until a step is poorly predicted.
+  int max_factor_age = 6;
 };
 
 /// The live optimizer's state (plain data; the viewer keeps one across frames).
@@ -57,6 +67,16 @@ struct LiveIkState {
   // Gain-ratio bookkeeping: O before the last Gauss–Newton step and what its model predicted.
   double base_objective = 0.0, predicted_objective = 0.0;
   bool pending_ratio = false;
+  bool factor_at_x = false;  ///< the workspace holds the exact factorization at x (and u)
+  double control_seconds = 0.0; ///< duration of the last steps 2–4, to plan the budget
+  double chord_seconds = 0.0;   ///< duration of the last whole sub-step without a factorization
+  double refactorizing_seconds = 0.0; ///< … and of the last one with
+  bool deferred_controls = false; ///< the last sub-step ended after its Newton iteration
+  int factor_age = 0;        ///< sub-steps since the held factorization was made
+  double factor_seconds = 0.0; ///< duration of the last sub-step's step 1 that factorized [s]
+  bool poor_model = false;   ///< the last gain ratio was below 1/4
+  Eigen::MatrixXd adjoint;   ///< Λ = H⁻¹ Cᵀ for the held factorization (without the regularizer)
+  int adjoint_version = -1;  ///< SparseCholesky::numeric_factorizations() when Λ was computed
 };
 
 /// What one live_ik_step call did.
@@ -65,14 +85,24 @@ struct LiveIkFrame {
   int newton_iterations = 0;
   int factorizations = 0;
   int halvings = 0;          ///< predictor halvings (inverted triangles avoided)
+  int snaps = 0;             ///< unstable equilibria (saddles) pushed off to snap to a stable one
   double seconds = 0.0;      ///< wall time of the call
+  /// Wall time per phase of the call's sub-steps [s] (steady_clock).
+  struct Timings {
+    double newton = 0.0;      ///< step 1: the Newton iteration (assembly, factorization, line search)
+    double sensitivity = 0.0; ///< step 2: ∂F/∂u, a factorization when statics took no step, D = H⁻¹ ∂F/∂u
+    double gauss_newton = 0.0;///< step 3: the residuals, JᵀJ and the damped step
+    double predictor = 0.0;   ///< step 4: the predictor and its inversion test
+  } timings;
   bool failed = false;       ///< a statics step failed: the state is the last good one, `message` says why
   std::string message;
 };
 
 /// A live state at controls u0 (projected onto the bounds) and configuration x0, whose workspace
 /// is a copy of `like` when given (same layout and analysis: no new symbolic analysis) or new.
-/// No solve happens here; the first sub-step starts with statics at u0.
+/// No solve happens here; the first sub-step starts with statics at u0. Throws
+/// std::invalid_argument for u0 or x0 of the wrong length, and for the elastic regularizer
+/// (not least squares).
 LiveIkState live_ik_start(const Model& model, const IkSettings& settings, const Eigen::VectorXd& u0,
                           const Eigen::VectorXd& x0, const StaticsWorkspace* like = nullptr);
 

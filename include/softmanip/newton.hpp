@@ -37,6 +37,10 @@ enum class FactorReuse {
   automatic,
   /// Like automatic, for any problem size (tests, measurements).
   always,
+  /// Solve H d = −g with the held factorization as it is (a chord, or modified Newton, step: one
+  /// back-substitution, linear convergence), factorizing only when none is held or it was
+  /// shifted. For callers that refresh the factorization on their own schedule (live_ik.hpp).
+  chord,
 };
 
 /// What the solver's factorization holds when minimize_newton returns.

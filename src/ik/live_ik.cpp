@@ -25,6 +25,9 @@ constexpr double kMaxDamping = 1e12;
 /// λ of the stationarity test: the decrease an almost undamped step promises (a large λ after
 /// poorly predicted steps must not pass for stationarity).
 constexpr double kTestDamping = 1e-9;
+/// Relative promised decrease below which the held (possibly older) Hessian's model counts as
+/// stationary enough to be checked with the exact one.
+constexpr double kScreen = 1e-4;
 
 bool final_stage(const IkSettings& s, const LiveIkState& st) {
   return st.weight == 0.0 || !s.regularizer.continuation;
@@ -52,6 +55,7 @@ void begin_targets(const IkSettings& s, const IkTargets& goal, LiveIkState& st) 
   st.settled = false;
   st.reached = false;
   st.pending_ratio = false;
+  st.poor_model = false; // judged again once the targets hold still
 }
 
 /// The step (JᵀJ + λ diag JᵀJ) Δu = −Jᵀr on the free controls, projected onto the box.
@@ -85,53 +89,128 @@ void finish_stage(const IkSettings& s, LiveIkState& st, bool reached) {
   st.message = "next continuation stage";
 }
 
+/// Whether the next sub-step's Newton iteration makes a new factorization (live_ik.hpp).
+bool will_refactorize(const LiveIkState& st, const LiveIkSettings& live) {
+  return !st.workspace->solver.factorized() || st.factor_age + 1 >= live.max_factor_age ||
+         st.factor_seconds <= 0.25 * live.seconds || st.poor_model;
+}
+
+/// The damped Gauss–Newton model at (u, x) with the held factorization.
+struct GaussNewtonSystem {
+  bool adjoint = false;  ///< J from the adjoint Λ (no regularizer), D left empty
+  Eigen::MatrixXd G, D, J, A;
+  Eigen::VectorXd b;
+  std::vector<bool> active;
+  double objective = 0.0;
+};
+
+/// Without the regularizer, J = C H⁻¹ G = Λᵀ G with the adjoint Λ = H⁻¹ Cᵀ (C = ∂r/∂x, constant):
+/// 2F back-substitutions once per factorization instead of m per sub-step. The rigidity
+/// regularizer's residuals need D = H⁻¹ G itself.
+void gauss_newton_system(const Model& model, const IkTargets& goal, const IkSettings& s, LiveIkState& st,
+                         GaussNewtonSystem& y) {
+  const SparseCholesky& solver = st.workspace->solver;
+  y.adjoint = st.weight == 0.0;
+  y.G = model.num_controls() == 0 ? Eigen::MatrixXd(st.x.size(), 0) : force_control_jacobian(model, st.u, st.x);
+  Eigen::VectorXd res;
+  if (y.adjoint) {
+    if (st.adjoint_version != solver.numeric_factorizations() || st.adjoint.rows() != st.x.size()) {
+      const Eigen::MatrixXd Ct = feature_jacobian(goal, static_cast<int>(st.x.size())).transpose();
+      st.adjoint = Ct.cols() > 0 ? solver.solve(Ct) : Ct;
+      st.adjoint_version = solver.numeric_factorizations();
+    }
+    res = feature_residuals(goal, st.x);
+    y.J = st.adjoint.transpose() * y.G;
+    y.D.resize(0, 0);
+  } else {
+    y.D = y.G.cols() > 0 ? solver.solve(y.G) : Eigen::MatrixXd(st.x.size(), 0);
+    least_squares_system(model, goal, s.regularizer, st.weight, st.x, y.D, res, y.J);
+  }
+  y.objective = 0.5 * res.squaredNorm();
+  y.A = y.J.transpose() * y.J;
+  y.b = y.J.transpose() * res;
+  y.active = active_set(model.controls, st.u, y.b);
+}
+
+/// The decrease an almost undamped step promises (the stationarity test's measure).
+double stationary_step_decrease(const Model& model, const LiveIkState& st, const GaussNewtonSystem& y) {
+  return predicted_decrease(y.A, y.b, damped_step(model, y.A, y.b, st.u, y.active, kTestDamping));
+}
+
 /// One sub-step (live_ik.hpp, steps 1–4). Returns false when statics failed; the state is then
-/// unchanged but for the message.
+/// unchanged but for the message. `deadline` is the end of the call's budget: a sub-step whose
+/// Newton iteration made a new factorization ends after it when the rest would overrun (the
+/// next call's sub-step continues from there), so that a frame pays for one factorization at most.
 bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, LiveIkState& st,
-             const LiveIkSettings& live, const NewtonSettings& newton, LiveIkFrame& frame) {
+             const LiveIkSettings& live, const NewtonSettings& newton, LiveIkFrame& frame, double seconds_left) {
   StaticsWorkspace& ws = *st.workspace;
   const Energy energy(model, ws.layout, st.u);
+  const auto start = Clock::now();
 
-  // 1. One Newton iteration at fixed u, with a new factorization (not an older one reused by CG:
-  //    the sensitivity below needs the Hessian of this state).
+  // 1. One Newton iteration at fixed u. Where a factorization is dear (it took more than a
+  //    quarter of the budget), the held one serves for a few sub-steps: a chord step (one
+  //    back-substitution) and the sensitivity below with that older Hessian — approximations that
+  //    change the path, not the fixed point (settling factorizes at the equilibrium itself).
   NewtonSettings ns = newton;
+  const bool refresh = will_refactorize(st, live);
+  ns.factor_reuse = refresh ? FactorReuse::never : FactorReuse::chord;
   ns.budget.seconds = std::numeric_limits<double>::infinity();
   ns.budget.iterations = 1;
-  ns.factor_reuse = FactorReuse::never;
   ns.factorize_at_solution = false;
   ns.polish_iterations = 0;
   ns.progress = nullptr;
+  const int factorizations_before = ws.solver.numeric_factorizations();
   Eigen::VectorXd x = st.x;
+  auto t = Clock::now();
   const NewtonReport r = minimize_newton(energy, x, ws.solver, ws.hessian, ns);
+  frame.timings.newton += seconds_since(t);
+  t = Clock::now();
   frame.newton_iterations += r.iterations;
   frame.factorizations += r.factorizations;
   if (!r.converged && !r.interrupted) {
     st.message = "statics step failed: " + r.message;
     return false;
   }
+  if (r.iterations > 0) st.factor_at_x = false;
   st.x = std::move(x);
   const bool at_equilibrium = r.converged;
 
-  // 2. D = H⁻¹ ∂F/∂u with Newton's factorization (of the iterate before its step); statics that
-  //    was already converged took no step, so factorize at x.
-  if (r.iterations == 0 || !ws.solver.factorized()) {
+  if (!ws.solver.factorized()) { // Newton converged without a step and none is held
     ++frame.factorizations;
     if (factorize_hessian(energy, st.x, ws.solver, ws.hessian) < 0.0) {
       st.message = "the Hessian could not be factorized (non-finite entries)";
       return false;
     }
+    st.factor_at_x = true;
   }
-  const Eigen::MatrixXd D = model.num_controls() == 0 ? Eigen::MatrixXd(st.x.size(), 0)
-                                                      : ws.solver.solve(force_control_jacobian(model, st.u, st.x));
+  const bool refactorized = ws.solver.numeric_factorizations() != factorizations_before;
+  if (refactorized) {
+    st.factor_age = 0;
+    st.factor_seconds = seconds_since(start);
+  } else {
+    ++st.factor_age;
+  }
+  // Never twice in a row: if every Newton iteration refactorizes, the controls still move every
+  // other call.
+  if (refactorized && !st.deferred_controls && seconds_since(start) + st.control_seconds > seconds_left) {
+    st.deferred_controls = true;
+    st.equilibrium = false;
+    st.message = "optimizing (statics this frame, controls next)";
+    return true;
+  }
+  st.deferred_controls = false;
+  const auto control_start = Clock::now();
 
-  // 3. The damped Gauss–Newton step through D.
-  Eigen::VectorXd res;
-  Eigen::MatrixXd J;
-  least_squares_system(model, goal, s.regularizer, st.weight, st.x, D, res, J);
-  const double O = 0.5 * res.squaredNorm();
+  // 2.–3. The Gauss–Newton system through D = H⁻¹ ∂F/∂u, H the held factorization (Newton's, of
+  //    the iterate before its step, or an older one).
+  GaussNewtonSystem y;
+  gauss_newton_system(model, goal, s, st, y);
+  frame.timings.sensitivity += seconds_since(t);
+  t = Clock::now();
+  const double O = y.objective;
   st.objective = O;
   st.target_objective = 0.5 * feature_residuals(goal, st.x).squaredNorm();
-  if (!std::isfinite(O) || !D.allFinite()) {
+  if (!std::isfinite(O) || !y.J.allFinite()) {
     st.message = "the objective or the sensitivity is not finite";
     return false;
   }
@@ -143,29 +222,76 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
     const double factor = rho > 0.0 ? std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3)) : 4.0;
     st.damping = std::clamp(st.damping * factor, kMinDamping, kMaxDamping);
     st.pending_ratio = false;
+    st.poor_model = rho < 0.25; // refactorize next: an older Hessian may be what mispredicted
   }
-  const Eigen::MatrixXd A = J.transpose() * J;
-  const Eigen::VectorXd b = J.transpose() * res;
-  const std::vector<bool> active = active_set(model.controls, st.u, b);
   if (at_equilibrium) {
-    const bool reached = final_stage(s, st) && st.target_objective < s.tolerance;
-    const Eigen::VectorXd du_test = damped_step(model, A, b, st.u, active, kTestDamping);
-    if (reached || !(predicted_decrease(A, b, du_test) > stationary_decrease(s, st) * O)) {
-      finish_stage(s, st, reached);
+    if (final_stage(s, st) && st.target_objective < s.tolerance) {
+      finish_stage(s, st, true);
+      st.equilibrium = true;
+      return true;
+    }
+    // Stationary? Screened with the held Hessian, decided with the exact one at x, whose
+    // definiteness also says whether this equilibrium is stable.
+    bool stationary = !(stationary_step_decrease(model, st, y) > kScreen * O);
+      if (stationary && !st.factor_at_x) {
+      ++frame.factorizations;
+      const double shift = factorize_hessian(energy, st.x, ws.solver, ws.hessian);
+      if (shift < 0.0) {
+        st.message = "the Hessian could not be factorized (non-finite entries)";
+        return false;
+      }
+      st.factor_at_x = true;
+      st.factor_age = 0;
+      if (shift > 0.0) {
+        // ∇E = 0 where ∇²E is indefinite: a saddle, where the optimizer's steps cannot settle
+        // (an iterate walked onto a stability limit). A small push off it; the next Newton
+        // iterations descend to a stable equilibrium — the body snaps, as it physically would.
+        const double amplitude = 1e-3 * model.element_size;
+        for (Eigen::Index i = 0; i < st.x.size(); ++i)
+          st.x[i] += amplitude * std::sin(1.618 * static_cast<double>(i) + 0.5);
+        st.factor_at_x = false;
+        ++frame.snaps;
+        st.equilibrium = false;
+        st.pending_ratio = false;
+        st.message = "the equilibrium was unstable: snapping to a stable one";
+        return true;
+      }
+      gauss_newton_system(model, goal, s, st, y);
+    }
+    if (stationary && !(stationary_step_decrease(model, st, y) > stationary_decrease(s, st) * O)) {
+      finish_stage(s, st, false);
       st.equilibrium = true;
       return true;
     }
   }
+  const Eigen::MatrixXd& A = y.A;
+  const Eigen::VectorXd& b = y.b;
+  const Eigen::MatrixXd& G = y.G;
+  const Eigen::MatrixXd& D = y.D;
+  const bool adjoint = y.adjoint;
+  const std::vector<bool>& active = y.active;
   Eigen::VectorXd du = damped_step(model, A, b, st.u, active, st.damping);
+  frame.timings.gauss_newton += seconds_since(t);
+  t = Clock::now();
 
-  // 4. The predictor along the equilibrium's tangent, halved while it inverts a triangle.
+  // 4. The predictor along the equilibrium's tangent, halved while it inverts a triangle. With
+  //    exact pins only: the pinned dofs jump to their new anchors, and the free ones must follow
+  //    or triangles at the handles invert. Otherwise the next sub-step's Newton iteration at
+  //    u + Δu takes the predictor's step with its own — −H⁻¹∇E(x; u + Δu) = −H⁻¹∇E(x; u) + D Δu to
+  //    first order — so a back-substitution of its own would be spent twice.
   Eigen::VectorXd u_new, x_new;
   bool inverts = false;
+  const bool predict = energy.exact_pins() && du.squaredNorm() > 0.0;
+  const Eigen::VectorXd tangent = !predict ? Eigen::VectorXd(Eigen::VectorXd::Zero(st.x.size()))
+                                  : adjoint ? ws.solver.solve(Eigen::VectorXd(G * du))
+                                            : Eigen::VectorXd(D * du);
+  double fraction = 1.0; // of du and of its tangent
   for (int k = 0;; ++k) {
     u_new = st.u + du;
-    x_new = st.x + D * du;
+    x_new = st.x + fraction * tangent;
+    if (!predict) break; // springs, cables and cavities never invert a triangle by themselves
     const Energy moved(model, ws.layout, u_new);
-    if (moved.exact_pins()) moved.place_pinned(x_new);
+    moved.place_pinned(x_new);
     if (std::isfinite(moved.value(x_new))) break;
     if (k == live.max_halvings) {
       inverts = true;
@@ -175,15 +301,20 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
       break;
     }
     du *= 0.5;
+    fraction *= 0.5;
     ++frame.halvings;
     st.damping = std::min(st.damping * 4.0, kMaxDamping);
   }
+  frame.timings.predictor += seconds_since(t);
+  st.control_seconds = seconds_since(control_start);
+  (refactorized ? st.refactorizing_seconds : st.chord_seconds) = seconds_since(start);
   const bool moved = du.squaredNorm() > 0.0;
   st.base_objective = O;
   st.predicted_objective = O - predicted_decrease(A, b, du);
   st.pending_ratio = moved;
   st.u = std::move(u_new);
   st.x = std::move(x_new);
+  if (moved) st.factor_at_x = false;
   st.equilibrium = at_equilibrium && !moved;
   st.message = moved     ? "optimizing"
                : inverts ? "the predictor inverts triangles at every step length: statics only"
@@ -201,6 +332,8 @@ LiveIkState live_ik_start(const Model& model, const IkSettings& settings, const 
   if (x0.size() != 2 * model.num_nodes)
     throw std::invalid_argument("live_ik_start: expected " + std::to_string(2 * model.num_nodes) +
                                 " coordinates, got " + std::to_string(x0.size()));
+  if (settings.regularizer.weight > 0 && settings.regularizer.kind == RegularizerKind::elastic)
+    throw std::invalid_argument("IK: the elastic regularizer is not least squares; use lbfgs or gradient-descent");
   LiveIkState st;
   st.u = model.controls.bounded() ? model.controls.project(u0) : u0;
   st.x = x0;
@@ -220,18 +353,18 @@ LiveIkFrame live_ik_step(const Model& model, const IkTargets& goal, const IkSett
   const auto t0 = Clock::now();
   LiveIkFrame frame;
   if (!same_targets(st.targets, goal.targets)) begin_targets(settings, goal, st);
-  double longest = 0.0;
   while (!st.settled) {
-    const auto t = Clock::now();
-    const bool ok = substep(model, goal, settings, st, live, newton, frame);
+    const bool ok = substep(model, goal, settings, st, live, newton, frame, live.seconds - seconds_since(t0));
     ++frame.substeps;
-    longest = std::max(longest, seconds_since(t));
     if (!ok) {
       frame.failed = true;
       break;
     }
     if (live.max_substeps > 0 && frame.substeps >= live.max_substeps) break;
-    if (seconds_since(t0) + longest > live.seconds) break;
+    // The next sub-step, estimated by the last one of its kind (one that refactorizes, or not).
+    const double next = will_refactorize(st, live) ? std::max(st.refactorizing_seconds, st.chord_seconds)
+                                                   : st.chord_seconds;
+    if (seconds_since(t0) + next > live.seconds) break;
   }
   frame.seconds = seconds_since(t0);
   frame.message = st.message;

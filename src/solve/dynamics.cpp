@@ -9,13 +9,25 @@ DynamicsState rest_state(const Model& model) {
 }
 
 NewtonReport step_implicit_euler(const Model& model, const Eigen::VectorXd& u, double h, DynamicsState& state,
-                                 StaticsWorkspace& ws, const NewtonSettings& settings) {
+                                 StaticsWorkspace& ws, const NewtonSettings& settings, Eigen::VectorXd* pending) {
   const Inertia inertia{state.x + h * state.v, h};
   const Energy energy(model, ws.layout, u, &inertia);
-  // Warm start at the inertial prediction x̂ unless it inverts a triangle.
-  Eigen::VectorXd x = inertia.predicted;
-  if (!std::isfinite(energy.value(x))) x = state.x;
+  // Warm start at the unfinished iterate of this step, else at the inertial prediction x̂ unless
+  // it inverts a triangle.
+  Eigen::VectorXd x;
+  if (pending && pending->size() == state.x.size() && std::isfinite(energy.value(*pending))) {
+    x = *pending;
+  } else {
+    x = inertia.predicted;
+    if (!std::isfinite(energy.value(x))) x = state.x;
+  }
   NewtonReport r = minimize_newton(energy, x, ws.solver, ws.hessian, settings);
+  if (pending) {
+    if (r.interrupted)
+      *pending = x;
+    else
+      pending->resize(0);
+  }
   if (r.converged) {
     state.v = (x - state.x) / h;
     state.x = x;
