@@ -139,6 +139,7 @@ Scene AppState::physics_scene() const {
 }
 
 void AppState::rebuild_model(bool topology_changed) {
+  live_.reset(); // first: its worker may still be factorizing with the old model
   model_ = std::make_unique<Model>(build_model(physics_scene()));
   // The Hessian pattern depends on the topology (triangles, pinned nodes) only.
   if (topology_changed || !ws_) ws_ = std::make_unique<StaticsWorkspace>(*model_);
@@ -968,6 +969,7 @@ void AppState::step_live_ik(double seconds_left) {
   if (ik_status_.error) return; // a failed step: wait for a change (targets, controls, settings)
   LiveIkSettings live;
   live.seconds = seconds_left;
+  live.background = true; // refactorize on the second core while frames go on
   if (single_step_) live.max_substeps = 1;
   live_frame_ = live_ik_step(*model_, goal(), ik_settings_, *live_, live, newton_);
   const LiveIkFrame& f = live_frame_;

@@ -199,10 +199,11 @@ void print_benchmark(const AppState& app, const std::string& gl, const Geometry&
               samples.empty() ? 0.0 : it_sum / static_cast<double>(samples.size()), is.median, is.p95, it_max,
               app.status().failures);
   if (app.mode() != Mode::manipulate) return;
-  double sub = 0, fac = 0, tn = 0, ts = 0, tg = 0, tp = 0, err = 0;
+  double sub = 0, fac = 0, bg = 0, tn = 0, ts = 0, tg = 0, tp = 0, err = 0;
   for (const FrameSample& f : samples) {
     sub += f.live.substeps;
     fac += f.live.factorizations;
+    bg += f.live.background_factorizations;
     tn += f.live.timings.newton;
     ts += f.live.timings.sensitivity;
     tg += f.live.timings.gauss_newton;
@@ -210,9 +211,9 @@ void print_benchmark(const AppState& app, const std::string& gl, const Geometry&
     err = std::max(err, f.error);
   }
   const double n = std::max<double>(1.0, static_cast<double>(samples.size()));
-  std::printf("  live IK per frame: %.2f sub-steps, %.2f factorizations; mean [ms]: Newton %.2f, sensitivity %.2f, "
-              "Gauss-Newton %.2f, predictor %.2f\n",
-              sub / n, fac / n, 1e3 * tn / n, 1e3 * ts / n, 1e3 * tg / n, 1e3 * tp / n);
+  std::printf("  live IK per frame: %.2f sub-steps, %.2f factorizations in the frame, %.2f taken over from the "
+              "worker thread; mean [ms]: Newton %.2f, sensitivity %.2f, Gauss-Newton %.2f, predictor %.2f\n",
+              sub / n, fac / n, bg / n, 1e3 * tn / n, 1e3 * ts / n, 1e3 * tg / n, 1e3 * tp / n);
   const double size = m.rest.maxCoeff() - m.rest.minCoeff();
   std::printf("  tracking: largest feature-target distance after a drag frame %.3g (%.2g of the body's extent)\n", err,
               size > 0 ? err / size : 0.0);

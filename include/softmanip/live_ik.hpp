@@ -26,6 +26,9 @@
 /// An equilibrium found to be a saddle (∇²E indefinite there) is pushed off by 1e-3 element
 /// sizes, and statics descends to a stable one: the body snaps.
 ///
+/// A control step is undone, and retried with 4–10× the damping, when the objective after the
+/// following Newton iteration is more than twice the one before it, or when statics cannot follow.
+///
 /// The regularizer and its continuation work as in the batch optimizer: a change of targets
 /// restarts at the given weight, and each settled stage moves to the next weight.
 
@@ -46,8 +49,17 @@ struct LiveIkSettings {
   int max_halvings = 20;     ///< halvings of Δu when the predictor inverts a triangle
   /// Where a factorization costs more than a quarter of `seconds`, sub-steps reuse it (chord
   /// steps, FactorReuse::chord) up to this many times in all, or until a step is poorly predicted.
-  int max_factor_age = 6;
+  int max_factor_age = 20;
+  /// Make those refactorizations on a worker thread (std::async) while the sub-steps go on with
+  /// the held factorization, and take each over when it is done: no call waits for a
+  /// factorization but the first. Off by default (the library starts no thread unasked); the
+  /// viewer turns it on. The model must outlive the state; destroying the state waits for the
+  /// worker.
+  bool background = false;
 };
+
+/// A refactorization running beside the sub-steps (LiveIkSettings::background; live_ik.cpp).
+struct LiveIkBackground;
 
 /// The live optimizer's state (plain data; the viewer keeps one across frames).
 struct LiveIkState {
@@ -64,9 +76,14 @@ struct LiveIkState {
   bool settled = false;      ///< equilibrium, and the targets reached or stationary (see the file comment)
   bool reached = false;      ///< settled with target_objective < IkSettings::tolerance
   std::string message;       ///< what the last sub-step did or why it failed
-  // Gain-ratio bookkeeping: O before the last Gauss–Newton step and what its model predicted.
+  // Gain-ratio bookkeeping: O before the last control step, what its model predicted, and what
+  // it was made for; the state before it, restored when the step fails (rejected).
   double base_objective = 0.0, predicted_objective = 0.0;
   bool pending_ratio = false;
+  std::vector<Eigen::Vector2d> step_targets;
+  double step_weight = 0.0;
+  Eigen::VectorXd u_before, x_before;
+  int rejected_steps = 0;    ///< control steps undone since the start (overshoot or statics failure)
   bool factor_at_x = false;  ///< the workspace holds the exact factorization at x (and u)
   double control_seconds = 0.0; ///< duration of the last steps 2–4, to plan the budget
   double chord_seconds = 0.0;   ///< duration of the last whole sub-step without a factorization
@@ -76,7 +93,12 @@ struct LiveIkState {
   double factor_seconds = 0.0; ///< duration of the last sub-step's step 1 that factorized [s]
   bool poor_model = false;   ///< the last gain ratio was below 1/4
   Eigen::MatrixXd adjoint;   ///< Λ = H⁻¹ Cᵀ for the held factorization (without the regularizer)
-  int adjoint_version = -1;  ///< SparseCholesky::numeric_factorizations() when Λ was computed
+  int adjoint_generation = -1; ///< factor_generation when Λ was computed
+  int factor_generation = 0; ///< counts the factorizations the workspace's solver has held
+  int seen_factorizations = 0; ///< its SparseCholesky::numeric_factorizations() when last counted
+  /// The worker's refactorization (LiveIkSettings::background). Last: destroyed first, waiting
+  /// for the worker before the workspace goes.
+  std::shared_ptr<LiveIkBackground> background;
 };
 
 /// What one live_ik_step call did.
@@ -86,6 +108,7 @@ struct LiveIkFrame {
   int factorizations = 0;
   int halvings = 0;          ///< predictor halvings (inverted triangles avoided)
   int snaps = 0;             ///< unstable equilibria (saddles) pushed off to snap to a stable one
+  int background_factorizations = 0; ///< worker refactorizations taken over in this call
   double seconds = 0.0;      ///< wall time of the call
   /// Wall time per phase of the call's sub-steps [s] (steady_clock).
   struct Timings {

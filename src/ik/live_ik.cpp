@@ -8,11 +8,25 @@
 
 #include <algorithm>
 #include <chrono>
+#include <future>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 
 namespace softmanip {
+
+struct LiveIkBackground {
+  SparseCholesky solver; ///< the worker's: same analysis, factorized at (x, u)
+  Eigen::SparseMatrix<double> hessian;
+  Eigen::VectorXd x, u;
+  std::future<bool> job; ///< true: an unshifted factorization (a chord step needs one)
+  LiveIkBackground() = default;
+  LiveIkBackground(const LiveIkBackground&) = delete;
+  LiveIkBackground& operator=(const LiveIkBackground&) = delete;
+  ~LiveIkBackground() {
+    if (job.valid()) job.wait();
+  }
+};
 
 namespace {
 
@@ -28,6 +42,9 @@ constexpr double kTestDamping = 1e-9;
 /// Relative promised decrease below which the held (possibly older) Hessian's model counts as
 /// stationary enough to be checked with the exact one.
 constexpr double kScreen = 1e-4;
+/// An objective this small [length²] is round-off whatever the body's size (the overshoot test
+/// compares objectives; 1e-12 m² is IkSettings::tolerance's default).
+constexpr double kNegligibleObjective = 1e-24;
 
 bool final_stage(const IkSettings& s, const LiveIkState& st) {
   return st.weight == 0.0 || !s.regularizer.continuation;
@@ -54,8 +71,6 @@ void begin_targets(const IkSettings& s, const IkTargets& goal, LiveIkState& st) 
   st.weight = s.regularizer.weight;
   st.settled = false;
   st.reached = false;
-  st.pending_ratio = false;
-  st.poor_model = false; // judged again once the targets hold still
 }
 
 /// The step (JᵀJ + λ diag JᵀJ) Δu = −Jᵀr on the free controls, projected onto the box.
@@ -89,8 +104,67 @@ void finish_stage(const IkSettings& s, LiveIkState& st, bool reached) {
   st.message = "next continuation stage";
 }
 
+/// Undoes the last control step: the state before it, λ × growth (the step is retried shorter).
+void reject_step(LiveIkState& st, double growth, const char* why) {
+  st.u = st.u_before;
+  st.x = st.x_before;
+  st.factor_at_x = false;
+  st.pending_ratio = false;
+  st.poor_model = true;
+  st.equilibrium = false;
+  st.damping = std::min(st.damping * growth, kMaxDamping);
+  ++st.rejected_steps;
+  st.message = why;
+}
+
+/// Counts a new factorization in the workspace's solver (Λ is then recomputed).
+void count_factorizations(LiveIkState& st) {
+  const int n = st.workspace->solver.numeric_factorizations();
+  if (n != st.seen_factorizations) {
+    st.seen_factorizations = n;
+    ++st.factor_generation;
+  }
+}
+
+/// LiveIkSettings::background: takes a finished refactorization over, or starts one when due.
+void tend_background(const Model& model, LiveIkState& st, const LiveIkSettings& live, LiveIkFrame& frame) {
+  StaticsWorkspace& ws = *st.workspace;
+  if (!ws.solver.factorized() || ws.solver.shift() != 0.0) return; // made in place (Newton's own)
+  if (!st.background) {
+    st.background = std::make_shared<LiveIkBackground>();
+    st.background->solver = ws.solver.clone(); // the analysis, once
+    st.background->hessian = ws.hessian;
+  }
+  LiveIkBackground& bg = *st.background;
+  if (bg.job.valid()) {
+    if (bg.job.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
+    // Taken over unless the held one is already the exact Hessian at this state (settling).
+    if (bg.job.get() && !st.factor_at_x) {
+      std::swap(ws.solver, bg.solver); // the older one becomes the worker's next target
+      std::swap(ws.hessian, bg.hessian);
+      st.seen_factorizations = ws.solver.numeric_factorizations();
+      ++st.factor_generation;
+      st.factor_age = 0;
+      st.poor_model = false;
+      st.factor_at_x = bg.x == st.x && bg.u == st.u;
+      ++frame.background_factorizations;
+    }
+    return;
+  }
+  if (st.factor_age + 1 < live.max_factor_age && !st.poor_model) return;
+  bg.x = st.x;
+  bg.u = st.u;
+  LiveIkBackground* target = &bg;
+  const HessianLayout* layout = &ws.layout;
+  bg.job = std::async(std::launch::async, [target, &model, layout] {
+    const Energy energy(model, *layout, target->u);
+    return factorize_hessian(energy, target->x, target->solver, target->hessian) == 0.0;
+  });
+}
+
 /// Whether the next sub-step's Newton iteration makes a new factorization (live_ik.hpp).
 bool will_refactorize(const LiveIkState& st, const LiveIkSettings& live) {
+  if (live.background) return !st.workspace->solver.factorized() || st.workspace->solver.shift() != 0.0;
   return !st.workspace->solver.factorized() || st.factor_age + 1 >= live.max_factor_age ||
          st.factor_seconds <= 0.25 * live.seconds || st.poor_model;
 }
@@ -114,10 +188,10 @@ void gauss_newton_system(const Model& model, const IkTargets& goal, const IkSett
   y.G = model.num_controls() == 0 ? Eigen::MatrixXd(st.x.size(), 0) : force_control_jacobian(model, st.u, st.x);
   Eigen::VectorXd res;
   if (y.adjoint) {
-    if (st.adjoint_version != solver.numeric_factorizations() || st.adjoint.rows() != st.x.size()) {
+    if (st.adjoint_generation != st.factor_generation || st.adjoint.rows() != st.x.size()) {
       const Eigen::MatrixXd Ct = feature_jacobian(goal, static_cast<int>(st.x.size())).transpose();
       st.adjoint = Ct.cols() > 0 ? solver.solve(Ct) : Ct;
-      st.adjoint_version = solver.numeric_factorizations();
+      st.adjoint_generation = st.factor_generation;
     }
     res = feature_residuals(goal, st.x);
     y.J = st.adjoint.transpose() * y.G;
@@ -146,6 +220,7 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
   StaticsWorkspace& ws = *st.workspace;
   const Energy energy(model, ws.layout, st.u);
   const auto start = Clock::now();
+  if (live.background) tend_background(model, st, live, frame);
 
   // 1. One Newton iteration at fixed u. Where a factorization is dear (it took more than a
   //    quarter of the budget), the held one serves for a few sub-steps: a chord step (one
@@ -168,12 +243,34 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
   frame.newton_iterations += r.iterations;
   frame.factorizations += r.factorizations;
   if (!r.converged && !r.interrupted) {
+    if (st.pending_ratio) { // the last control step went too far for statics to follow
+      reject_step(st, 10.0, "statics could not follow the last control step: retrying it shorter");
+      return true;
+    }
     st.message = "statics step failed: " + r.message;
     return false;
   }
   if (r.iterations > 0) st.factor_at_x = false;
   st.x = std::move(x);
   const bool at_equilibrium = r.converged;
+  if (st.pending_ratio) {
+    // The damping follows the gain ratio ρ = actual / predicted decrease (Nielsen's update), the
+    // actual one measured after the Newton iteration that followed the step, for the targets and
+    // weight the step was made for (the targets may have moved since).
+    const IkTargets stepped{goal.features, st.step_targets};
+    const double actual = objective_value(model, stepped, s.regularizer, st.step_weight, st.x);
+    const double promised = st.base_objective - st.predicted_objective;
+    const double rho = promised > 0.0 ? (st.base_objective - actual) / promised : 0.0;
+    st.pending_ratio = false;
+    if (!(actual <= 2.0 * st.base_objective + kNegligibleObjective)) {
+      // The linearization failed badly: back to the state before the step, more damping.
+      reject_step(st, 4.0, "the last control step overshot: retrying it shorter");
+      return true;
+    }
+    const double factor = rho > 0.0 ? std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3)) : 4.0;
+    st.damping = std::clamp(st.damping * factor, kMinDamping, kMaxDamping);
+    st.poor_model = rho < 0.25; // refactorize next: an older Hessian may be what mispredicted
+  }
 
   if (!ws.solver.factorized()) { // Newton converged without a step and none is held
     ++frame.factorizations;
@@ -184,6 +281,7 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
     st.factor_at_x = true;
   }
   const bool refactorized = ws.solver.numeric_factorizations() != factorizations_before;
+  count_factorizations(st);
   if (refactorized) {
     st.factor_age = 0;
     st.factor_seconds = seconds_since(start);
@@ -214,16 +312,6 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
     st.message = "the objective or the sensitivity is not finite";
     return false;
   }
-  if (st.pending_ratio) {
-    // The damping follows the gain ratio ρ = actual / predicted decrease (Nielsen's update), the
-    // actual one measured after the Newton iteration that corrected the predictor.
-    const double promised = st.base_objective - st.predicted_objective;
-    const double rho = promised > 0.0 ? (st.base_objective - O) / promised : 0.0;
-    const double factor = rho > 0.0 ? std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3)) : 4.0;
-    st.damping = std::clamp(st.damping * factor, kMinDamping, kMaxDamping);
-    st.pending_ratio = false;
-    st.poor_model = rho < 0.25; // refactorize next: an older Hessian may be what mispredicted
-  }
   if (at_equilibrium) {
     if (final_stage(s, st) && st.target_objective < s.tolerance) {
       finish_stage(s, st, true);
@@ -242,6 +330,7 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
       }
       st.factor_at_x = true;
       st.factor_age = 0;
+      count_factorizations(st);
       if (shift > 0.0) {
         // ∇E = 0 where ∇²E is indefinite: a saddle, where the optimizer's steps cannot settle
         // (an iterate walked onto a stability limit). A small push off it; the next Newton
@@ -312,6 +401,12 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
   st.base_objective = O;
   st.predicted_objective = O - predicted_decrease(A, b, du);
   st.pending_ratio = moved;
+  if (moved) {
+    st.u_before = st.u;
+    st.x_before = st.x;
+    st.step_targets = goal.targets;
+    st.step_weight = st.weight;
+  }
   st.u = std::move(u_new);
   st.x = std::move(x_new);
   if (moved) st.factor_at_x = false;

@@ -323,6 +323,9 @@ NewtonReport minimize_from(const Energy& energy, Eigen::VectorXd& x, SparseChole
   double longest_iteration = 0.0; // seconds, the budget's estimate of the next one
   st.x = x;
   st.factor_iteration = solver.factorized() ? 0 : -1; // whatever an earlier solve left
+  // The shift an earlier solve needed is a good first guess for this one's (a drag through an
+  // indefinite region: without it every call climbs ×8 from β_min again, 8–9 factorizations).
+  st.previous_shift = solver.factorized() ? solver.shift() : 0.0;
   st.E = energy.value(st.x);
   if (!std::isfinite(st.E)) {
     r.message = "start state has an inverted triangle (energy is infinite)";
