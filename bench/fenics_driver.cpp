@@ -94,7 +94,7 @@ int main(int argc, char** argv) {
   std::printf("{\"triangles\": %zu, \"dofs\": %d, \"iterations\": %d, \"factorizations\": %d, \"cg_iterations\": %d, "
               "\"first_ms\": %.3f, \"best_ms\": %.3f, \"factorization_ms\": %.3f, "
               "\"split_ms\": {\"assembly\": %.3f, \"factorization\": %.3f, \"solve\": %.3f, \"line_search\": %.3f}, \"residual_reduction\": %.3g, "
-              "\"pins\": \"%s\", \"round_off_floor_active\": %s, \"tolerance\": %.3e, \"relative_gradient_history\": [%s]}\n",
+              "\"pins\": \"%s\", \"round_off_floor_active\": %s, \"tolerance\": %.17g, \"relative_gradient_history\": [%s]}\n",
               model.triangles.size(), model.num_dofs(), r.iterations, r.factorizations, r.linear_iterations, first, best,
               1e3 * split.factorization, 1e3 * (split.gradient + split.hessian), 1e3 * split.factorization,
               1e3 * split.solve, 1e3 * split.line_search, r.gradient_norms.back() / r.gradient_norms.front(),

@@ -198,6 +198,54 @@ nlohmann::ordered_json vector_to_json(const Eigen::VectorXd& v);
 /// The scene as a JSON value (scene_to_json parsed back), for embedding under "scene".
 nlohmann::ordered_json scene_value(const Scene& scene);
 
+/// A JSON object written member by member to a Writer in json_text's layout (two spaces per
+/// level, arrays of plain values on one line), so that a document streamed through it reads
+/// exactly as json_text of the same tree would. Big arrays go through write_positions_json /
+/// write_numbers_json / write_fields_json instead of a nlohmann tree (a 200k-triangle result
+/// would otherwise build a tree of a million nodes before writing a byte).
+class JsonObjectWriter {
+public:
+  /// Opens the object ("{") at nesting depth `indent` (spaces).
+  JsonObjectWriter(Writer& w, int indent = 0);
+  /// Writes member `key`'s separator, indentation and key; the caller then writes its value at
+  /// depth indent() (write_positions_json(w, x, o.indent()), …).
+  Writer& key(const std::string& key);
+  /// A member whose value is a (small) JSON value, written by json_text_at.
+  void member(const std::string& key, const nlohmann::ordered_json& value);
+  /// The depth of the members' values.
+  int indent() const { return indent_ + 2; }
+  /// Closes the object ("\n}", or "{}" when it has no member).
+  void close();
+
+private:
+  Writer& w_;
+  int indent_;
+  bool first_ = true;
+};
+
+/// Positions as [[x, y], …] (one pair per line) at depth `indent`, numbers by write_json_number.
+void write_positions_json(Writer& w, const Eigen::VectorXd& x, int indent);
+/// [v0, v1, …] on one line; non-finite entries are null.
+void write_numbers_json(Writer& w, const double* v, std::size_t n);
+inline void write_numbers_json(Writer& w, const Eigen::VectorXd& v) {
+  write_numbers_json(w, v.data(), static_cast<std::size_t>(v.size()));
+}
+
+/// Where a result's scene comes from. A scene file is referred to ("scene_file": its path
+/// relative to the result's folder, with "scene_file_size" and "scene_file_hash", and the same
+/// two of the mesh file it reads), so a 200k-triangle result does not carry its mesh again; with
+/// --embed-scene, and always for the built-in "default" scene (no file), the scene is embedded
+/// under "scene" (scene_value).
+struct SceneSource {
+  std::string path;   ///< the scene argument as given ("default" or a file)
+  bool embed = false; ///< --embed-scene
+};
+/// Writes the scene members (see SceneSource) of a result written to `output`.
+void write_scene_members(JsonObjectWriter& o, const Scene& scene, const SceneSource& source,
+                         const std::string& output);
+/// "fnv1a64:<16 hex digits>" of the bytes of `text` (FNV-1a, 64 bits): detects a changed file.
+std::string content_hash(std::string_view text);
+
 /// True when every entry is finite.
 bool all_finite(const Eigen::VectorXd& v);
 
@@ -205,6 +253,8 @@ bool all_finite(const Eigen::VectorXd& v);
 /// Notes the scene and its mesh file as inputs (note_input) and prints the scene's warnings on
 /// stderr ("softmanip: warning: …").
 Scene load_scene_file(const std::string& path_or_default);
+/// load_scene_file, with the time of its phases.
+Scene load_scene_file(const std::string& path_or_default, SceneLoadTimings& timings);
 
 /// What `render` draws: a scene with a configuration and controls.
 struct LoadedState {
@@ -249,6 +299,31 @@ void set_memory_check(bool on);
 
 using Clock = std::chrono::steady_clock;
 double milliseconds_since(Clock::time_point start);
+/// Called first thing in main: the start of the run for --timings.
+void note_main_start();
+Clock::time_point main_start();
+/// Milliseconds from the process's exec to main_start (dynamic loading, the libraries' own
+/// initialization such as OpenBLAS's threads), from /proc/self/stat at clock-tick resolution
+/// (10 ms); negative when unknown.
+double exec_to_main_ms();
+
+/// The --timings report: one line per phase on stderr, "softmanip: timing: <phase> <ms> ms".
+class PhaseTimer {
+public:
+  explicit PhaseTimer(bool on) : on_(on), last_(Clock::now()) {}
+  /// Ends the phase running since the last call (or construction) under `name`.
+  void phase(const std::string& name);
+  /// A phase measured elsewhere; the next phase starts now.
+  void add(const std::string& name, double ms);
+  /// Prints every phase and the total (exec to now when known, else main to now).
+  void print() const;
+  bool on() const { return on_; }
+
+private:
+  bool on_;
+  Clock::time_point last_;
+  std::vector<std::pair<std::string, double>> phases_;
+};
 std::string format_number(double v, int precision = 6);
 /// "1.23e-04"
 std::string format_sci(double v);
@@ -285,6 +360,8 @@ void check_scalar_field_name(const std::string& option, const std::string& name)
 /// {"energy_density": [per triangle], "cauchy_stress": [[9 numbers row-major] per triangle], …} of
 /// the requested names; non-finite values (inverted triangles) are null.
 nlohmann::ordered_json fields_to_json(const CellFields& fields, const std::vector<std::string>& names);
+/// fields_to_json's object written straight to `w` at depth `indent` (no JSON tree).
+void write_fields_json(Writer& w, const CellFields& fields, const std::vector<std::string>& names, int indent);
 
 /// Writes a VTK XML UnstructuredGrid of the state x to an open Writer: points (z = 0), point data
 /// displacement and rest_position, cell data energy_density, J, cauchy_stress (9 components),
@@ -326,6 +403,8 @@ struct StaticsOptions {
   std::string fields; ///< --fields: cell fields in the JSON result
   NewtonOptions newton;
   int load_steps = 1;
+  bool embed_scene = false; ///< --embed-scene: the scene in the result instead of a reference to its file
+  bool timings = false;     ///< --timings: the run's phases on stderr
 };
 int run_statics(const StaticsOptions& o);
 

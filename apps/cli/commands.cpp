@@ -14,12 +14,17 @@
 #include "softmanip/newton.hpp"
 #include "softmanip/render.hpp"
 
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <optional>
 #include <iomanip>
 #include <iostream>
@@ -34,6 +39,57 @@ using nlohmann::ordered_json;
 
 double milliseconds_since(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+namespace {
+Clock::time_point g_main_start = Clock::now(); // set again by note_main_start
+} // namespace
+
+void note_main_start() { g_main_start = Clock::now(); }
+Clock::time_point main_start() { return g_main_start; }
+
+double exec_to_main_ms() {
+  // Field 22 of /proc/self/stat: the start time in clock ticks since boot; /proc/uptime: now.
+  std::ifstream stat("/proc/self/stat"), uptime("/proc/uptime");
+  std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+  double up = 0.0;
+  const std::size_t close = text.rfind(')'); // the command name may hold spaces
+  if (close == std::string::npos || !(uptime >> up)) return -1.0;
+  std::istringstream fields(text.substr(close + 2));
+  std::string field;
+  for (int k = 3; k < 22 && fields >> field; ++k) {}
+  unsigned long long start_ticks = 0;
+  if (!(fields >> start_ticks)) return -1.0;
+  const long ticks = ::sysconf(_SC_CLK_TCK);
+  if (ticks <= 0) return -1.0;
+  const double since_exec_ms = 1e3 * (up - static_cast<double>(start_ticks) / static_cast<double>(ticks));
+  return std::max(0.0, since_exec_ms - milliseconds_since(g_main_start));
+}
+
+void PhaseTimer::phase(const std::string& name) {
+  const Clock::time_point now = Clock::now();
+  phases_.emplace_back(name, std::chrono::duration<double, std::milli>(now - last_).count());
+  last_ = now;
+}
+
+void PhaseTimer::add(const std::string& name, double ms) {
+  phases_.emplace_back(name, ms);
+  last_ = Clock::now();
+}
+
+void PhaseTimer::print() const {
+  if (!on_) return;
+  const double exec = exec_to_main_ms();
+  std::ostringstream s;
+  const auto line = [&](const std::string& name, double ms) {
+    s << "softmanip: timing: " << std::left << std::setw(44) << name << std::right << std::fixed
+      << std::setprecision(1) << std::setw(9) << ms << " ms\n";
+  };
+  if (exec >= 0.0) line("start (exec to main)", exec);
+  for (const auto& [name, ms] : phases_) line(name, ms);
+  line(exec >= 0.0 ? "total (from exec)" : "total (from main)",
+       milliseconds_since(g_main_start) + std::max(exec, 0.0));
+  std::cerr << s.str() << std::flush;
 }
 
 std::string format_number(double v, int precision) {
@@ -199,8 +255,13 @@ std::string iterations_text(const std::vector<NewtonReport>& steps) {
 } // namespace
 
 int run_statics(const StaticsOptions& o) {
+  PhaseTimer timer(o.timings);
+  timer.phase("arguments");
   progress("reading the scene and building its mesh");
-  const Scene scene = load_scene_file(o.scene);
+  SceneLoadTimings load;
+  const Scene scene = load_scene_file(o.scene, load);
+  timer.add("parse (read " + format_number(load.read_ms, 2) + " ms)", load.read_ms + load.parse_ms);
+  timer.add("mesh generation", load.mesh_ms);
   const Eigen::VectorXd u = parse_control(o.control, o.control_given, scene);
   const NewtonSettings newton = newton_settings_from(o.newton);
   if (o.load_steps < 1 || o.load_steps > 100000)
@@ -211,17 +272,36 @@ int run_statics(const StaticsOptions& o) {
   if (!o.png.empty()) validate_output_path("--png", o.png, OutputKind::picture);
   require_distinct_outputs("--output", o.output, "--png", o.png);
   check_memory(scene);
+  timer.phase("checks");
 
   progress(model_phase(scene));
   const Model model = build_model(scene);
+  timer.phase("model");
+  if (timer.on()) {
+    // TBB starts its worker threads on first use: done here so the solve's time is the solve's.
+    // (OpenBLAS starts its threads when it is loaded, before main: in "start".)
+    const int workers = tbb::this_task_arena::max_concurrency();
+    tbb::parallel_for(0, workers, [](int) {});
+    timer.phase("TBB init (" + std::to_string(workers) + " threads)");
+  }
   Eigen::VectorXd x = model.rest;
   const auto start = Clock::now();
   progress("building the Hessian's sparsity pattern");
   StaticsWorkspace workspace(model);
+  timer.phase("layout");
+  progress("analyzing the Hessian's sparsity pattern");
+  workspace.solver.analyze(workspace.hessian);
+  timer.phase("analysis");
   NewtonSettings newton_shown = newton;
   newton_shown.progress = newton_progress("statics");
   const SteppedStatics stepped = solve_statics_in_steps(model, u, x, workspace, o.load_steps, newton_shown);
   const double ms = milliseconds_since(start);
+  {
+    int factorizations = 0;
+    for (const NewtonReport& r : stepped.steps) factorizations += r.factorizations;
+    timer.phase("solve (" + std::to_string(stepped.iterations) + " iterations, " + std::to_string(factorizations) +
+                " factorizations)");
+  }
   const NewtonReport& report = stepped.steps.back();
   const int failed = static_cast<int>(stepped.steps.size());
   require_converged(o.load_steps == 1 ? std::string("statics")
@@ -237,29 +317,34 @@ int run_statics(const StaticsOptions& o) {
   if (!o.output.empty() && extension_of(o.output) == ".vtu") {
     stage_vtu(out, "--output", o.output, model, x);
   } else if (!o.output.empty()) {
-    ordered_json j;
-    j["positions"] = positions_to_json(x);
-    j["control"] = vector_to_json(u);
-    if (!field_names.empty()) j["fields"] = fields_to_json(cell_fields(model, x), field_names);
-    j["energy"] = report.energy;
-    j["converged"] = report.converged;
-    j["iterations"] = stepped.iterations;
-    j["gradient_norm"] = report.gradient_norm;
-    j["force_scale"] = report.force_scale;
-    j["residual"] = report.residual;
-    j["roundoff_floor"] = report.roundoff_floor;
-    j["message"] = report.message;
-    j["tolerance"] = newton.tolerance;
-    j["max_iterations"] = newton.max_iterations;
-    j["load_steps"] = o.load_steps;
+    // Streamed: the arrays go straight to the file, only the small members through nlohmann.
+    Writer w = out.open("--output", o.output);
+    JsonObjectWriter j(w);
+    write_positions_json(j.key("positions"), x, j.indent());
+    write_numbers_json(j.key("control"), u);
+    if (!field_names.empty()) write_fields_json(j.key("fields"), cell_fields(model, x), field_names, j.indent());
+    j.member("energy", report.energy);
+    j.member("converged", report.converged);
+    j.member("iterations", stepped.iterations);
+    j.member("gradient_norm", report.gradient_norm);
+    j.member("force_scale", report.force_scale);
+    j.member("residual", report.residual);
+    j.member("roundoff_floor", report.roundoff_floor);
+    j.member("message", report.message);
+    j.member("tolerance", newton.tolerance);
+    j.member("max_iterations", newton.max_iterations);
+    j.member("load_steps", o.load_steps);
     ordered_json per_step = ordered_json::array();
     for (const NewtonReport& r : stepped.steps) per_step.push_back(r.iterations);
-    j["load_step_iterations"] = std::move(per_step);
-    j["scene"] = scene_value(scene);
-    out.write_json("--output", o.output, j);
+    j.member("load_step_iterations", per_step);
+    write_scene_members(j, scene, {o.scene, o.embed_scene}, o.output);
+    j.close();
+    w.write("\n");
+    w.close();
   }
   out.commit();
   progress_done();
+  timer.phase("result writing");
 
   std::cout << "scene:       " << scene_label(o.scene) << " (" << model.num_nodes << " nodes, "
             << model.triangles.size() << " triangles, " << model.num_handles() << " handles)\n"
@@ -278,6 +363,8 @@ int run_statics(const StaticsOptions& o) {
             << std::defaultfloat;
   if (!o.output.empty()) std::cout << "wrote:       " << o.output << "\n";
   if (!o.png.empty()) std::cout << "wrote:       " << o.png << "\n";
+  std::cout << std::flush;
+  timer.print();
   return exit_success;
 }
 

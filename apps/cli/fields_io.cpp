@@ -100,6 +100,36 @@ ordered_json fields_to_json(const CellFields& fields, const std::vector<std::str
   return j;
 }
 
+void write_fields_json(Writer& w, const CellFields& fields, const std::vector<std::string>& names, int indent) {
+  JsonObjectWriter o(w, indent);
+  for (const std::string& name : names) {
+    Writer& out = o.key(name);
+    if (name != "cauchy_stress") {
+      write_numbers_json(out, scalar_field(fields, name));
+      continue;
+    }
+    // One row of 9 numbers (row-major) per triangle, one per line, as json_text lays it out.
+    if (fields.cauchy_stress.empty()) {
+      out.write("[]");
+      continue;
+    }
+    const std::string pad(static_cast<std::size_t>(o.indent() + 2), ' ');
+    out.write("[\n");
+    double row[9];
+    for (std::size_t t = 0; t < fields.cauchy_stress.size(); ++t) {
+      if (t) out.write(",\n");
+      out.write(pad);
+      for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) row[3 * i + k] = fields.cauchy_stress[t](i, k);
+      write_numbers_json(out, row, 9);
+    }
+    out.write("\n");
+    out.write(std::string(static_cast<std::size_t>(o.indent()), ' '));
+    out.write("]");
+  }
+  o.close();
+}
+
 // ---------------------------------------------------------------------------------------------
 // VTU
 

@@ -2,6 +2,7 @@
 // JSON, and reading a scene, a statics result or a simulate frames file back for `render`.
 
 #include "cli.hpp"
+#include "json_numbers.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -290,6 +291,120 @@ ordered_json vector_to_json(const Eigen::VectorXd& v) {
 
 ordered_json scene_value(const Scene& scene) { return ordered_json::parse(scene_to_json(scene)); }
 
+JsonObjectWriter::JsonObjectWriter(Writer& w, int indent) : w_(w), indent_(indent) { w_.write("{"); }
+
+Writer& JsonObjectWriter::key(const std::string& key) {
+  w_.write(first_ ? "\n" : ",\n");
+  first_ = false;
+  w_.write(std::string(static_cast<std::size_t>(indent_ + 2), ' '));
+  w_.write(json_text_at(ordered_json(key), 0));
+  w_.write(": ");
+  return w_;
+}
+
+void JsonObjectWriter::member(const std::string& k, const ordered_json& value) {
+  key(k).write(json_text_at(value, indent()));
+}
+
+void JsonObjectWriter::close() {
+  if (first_) {
+    w_.write("}");
+    return;
+  }
+  w_.write("\n");
+  w_.write(std::string(static_cast<std::size_t>(indent_), ' '));
+  w_.write("}");
+}
+
+void write_positions_json(Writer& w, const Eigen::VectorXd& x, int indent) {
+  if (x.size() < 2) {
+    w.write("[]");
+    return;
+  }
+  const std::string pad(static_cast<std::size_t>(indent + 2), ' ');
+  char line[2 * kJsonNumberChars + 64];
+  w.write("[\n");
+  for (Eigen::Index i = 0; i + 1 < x.size(); i += 2) {
+    char* p = line;
+    if (i > 0) {
+      *p++ = ',';
+      *p++ = '\n';
+    }
+    w.write(line, static_cast<std::size_t>(p - line));
+    w.write(pad);
+    p = line;
+    *p++ = '[';
+    p = write_json_number(p, x[i]);
+    *p++ = ',';
+    *p++ = ' ';
+    p = write_json_number(p, x[i + 1]);
+    *p++ = ']';
+    w.write(line, static_cast<std::size_t>(p - line));
+  }
+  w.write("\n");
+  w.write(std::string(static_cast<std::size_t>(indent), ' '));
+  w.write("]");
+}
+
+void write_numbers_json(Writer& w, const double* v, std::size_t n) {
+  char item[kJsonNumberChars + 2];
+  w.write("[");
+  for (std::size_t i = 0; i < n; ++i) {
+    char* p = item;
+    if (i > 0) {
+      *p++ = ',';
+      *p++ = ' ';
+    }
+    p = write_json_number(p, v[i]);
+    w.write(item, static_cast<std::size_t>(p - item));
+  }
+  w.write("]");
+}
+
+std::string content_hash(std::string_view text) {
+  std::uint64_t h = 14695981039346656037ull; // FNV-1a offset basis and prime (64 bits)
+  for (const char c : text) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 1099511628211ull;
+  }
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  return std::string("fnv1a64:") + hex;
+}
+
+namespace {
+/// `target` relative to the folder of `from_file` when both are relative or both absolute (so a
+/// result and its scene can move together); otherwise `target` as it is.
+std::string path_relative_to_file(const std::string& target, const std::string& from_file) {
+  namespace fs = std::filesystem;
+  const fs::path t(target), from(from_file);
+  std::error_code ec;
+  const fs::path base = fs::absolute(from, ec).parent_path();
+  if (ec) return target;
+  const fs::path absolute_target = fs::absolute(t, ec);
+  if (ec) return target;
+  const fs::path rel = absolute_target.lexically_normal().lexically_relative(base.lexically_normal());
+  if (rel.empty()) return target;
+  return t.is_absolute() ? absolute_target.lexically_normal().string() : rel.string();
+}
+} // namespace
+
+void write_scene_members(JsonObjectWriter& o, const Scene& scene, const SceneSource& source, const std::string& output) {
+  if (source.embed || source.path == "default") {
+    o.member("scene", scene_value(scene));
+    return;
+  }
+  const std::string text = read_text_file(source.path);
+  o.member("scene_file", path_relative_to_file(source.path, output));
+  o.member("scene_file_size", text.size());
+  o.member("scene_file_hash", content_hash(text));
+  if (!scene.mesh_file.empty()) {
+    const std::string mesh = read_text_file(scene.mesh_file);
+    o.member("mesh_file_size", mesh.size());
+    o.member("mesh_file_hash", content_hash(mesh));
+  }
+}
+
 bool all_finite(const Eigen::VectorXd& v) { return v.allFinite(); }
 
 // ---------------------------------------------------------------------------------------------
@@ -312,6 +427,49 @@ Scene embedded_scene(const json& j, const std::string& pointer) {
     const std::string inner = e.path == "/" || e.path.empty() ? "" : e.path;
     throw InputError("/scene" + inner, problem_of(e));
   }
+}
+
+/// Checks that the file at `path` still has the size and hash a result recorded at
+/// /<size_key> and /<hash_key>; returns its text. `what` names the file in messages.
+std::string check_unchanged(const json& j, const std::string& size_key, const std::string& hash_key,
+                            const std::string& path, const std::string& what) {
+  std::string text;
+  try {
+    text = read_text_file(path);
+  } catch (const InputError& e) {
+    throw InputError("/scene_file", what + " \"" + path + "\" that this result refers to cannot be read (" +
+                                        problem_of(e) + "); results written with --embed-scene carry their scene");
+  }
+  for (const std::string& key : {size_key, hash_key})
+    if (!j.contains(key)) throw InputError("/" + key, "missing (a result that refers to its scene file records its size and hash)");
+  const json& size = j.at(size_key);
+  const json& hash = j.at(hash_key);
+  if (!size.is_number_unsigned()) throw InputError("/" + size_key, "expected a file size in bytes");
+  if (!hash.is_string()) throw InputError("/" + hash_key, "expected a string \"fnv1a64:…\"");
+  if (size.get<std::uint64_t>() != text.size() || hash.get<std::string>() != content_hash(text))
+    throw InputError("/" + hash_key, what + " \"" + path + "\" has changed since this result was written (" +
+                                         std::to_string(text.size()) + " bytes, " + content_hash(text) +
+                                         "; the result recorded " + size.dump() + " bytes, " + hash.dump() +
+                                         "): solve again, or write results with --embed-scene");
+  return text;
+}
+
+/// The scene a result refers to by "scene_file" (relative to the result's folder), checked
+/// against the size and hash the result recorded, and the same for the mesh file it reads.
+Scene referenced_scene(const json& j, const std::string& result_path) {
+  const json& file = j.at("scene_file");
+  if (!file.is_string() || file.get<std::string>().empty()) throw InputError("/scene_file", "expected a file path");
+  std::filesystem::path p(file.get<std::string>());
+  if (p.is_relative()) p = std::filesystem::path(result_path).parent_path() / p;
+  const std::string path = p.lexically_normal().string();
+  check_unchanged(j, "scene_file_size", "scene_file_hash", path, "the scene file");
+  Scene scene = load_scene_file(path);
+  if (j.contains("mesh_file_hash") || !scene.mesh_file.empty()) {
+    if (scene.mesh_file.empty() || !j.contains("mesh_file_hash"))
+      throw InputError("/scene_file", "the scene file \"" + path + "\" and this result disagree about a mesh file");
+    check_unchanged(j, "mesh_file_size", "mesh_file_hash", scene.mesh_file, "the mesh file");
+  }
+  return scene;
 }
 
 Eigen::VectorXd read_positions(const json& a, const std::string& pointer, int num_nodes) {
@@ -356,10 +514,15 @@ Eigen::VectorXd read_control(const json& j, const std::string& pointer, const Sc
 } // namespace
 
 Scene load_scene_file(const std::string& path_or_default) {
+  SceneLoadTimings timings;
+  return load_scene_file(path_or_default, timings);
+}
+
+Scene load_scene_file(const std::string& path_or_default, SceneLoadTimings& timings) {
   note_input(path_or_default);
   Scene scene;
   try {
-    scene = load_scene(path_or_default);
+    scene = load_scene(path_or_default, timings);
   } catch (const InputError& e) {
     if (!e.path.empty()) throw;
     throw InputError(path_or_default, problem_of(e));
@@ -388,7 +551,7 @@ LoadedState load_scene_or_result(const std::string& path) {
     s.kind = "scene";
     return s;
   }
-  s.scene = embedded_scene(j, "");
+  s.scene = j.contains("scene") || !j.contains("scene_file") ? embedded_scene(j, "") : referenced_scene(j, path);
   const int n = s.scene.mesh.num_nodes();
   if (is_result) {
     s.x = read_positions(j.at("positions"), "/positions", n);

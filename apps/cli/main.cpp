@@ -137,6 +137,7 @@ int run_cli(int argc, char** argv);
 } // namespace
 
 int main(int argc, char** argv) {
+  softmanip::cli::note_main_start();
   try {
     return run_cli(argc, argv);
   } catch (const std::bad_alloc& e) {
@@ -175,9 +176,16 @@ int run_cli(int argc, char** argv) {
   CLI::Option* statics_control = cmd_statics->add_option("--control", statics.control, control_help);
   cmd_statics->add_option("-o,--output", statics.output,
                           "write the result here: JSON (.json: positions, control, energy, converged, "
-                          "iterations, gradient_norm, force_scale, message and the scene) or VTK (.vtu: the mesh "
-                          "with displacement, energy density, J, Cauchy stress and von Mises, for ParaView)");
+                          "iterations, gradient_norm, force_scale, message and a reference to the scene file) or "
+                          "VTK (.vtu: the mesh with displacement, energy density, J, Cauchy stress and von Mises, "
+                          "for ParaView; the smaller and faster one for large meshes)");
   cmd_statics->add_option("--fields", statics.fields, fields_help);
+  cmd_statics->add_flag("--embed-scene", statics.embed_scene,
+                        "put the whole scene (mesh included) into the JSON result instead of referring to the "
+                        "scene file by its path, size and hash (the built-in default scene is always embedded)");
+  cmd_statics->add_flag("--timings", statics.timings,
+                        "print how long each phase took on stderr: parse, mesh, model, TBB/BLAS init, layout, "
+                        "analysis, solve, output, total (one line each)");
   PictureOptions picture;
   cmd_statics->add_option("--png", statics.png, "draw the equilibrium here (.png, .svg or .pdf)");
   add_picture_options(cmd_statics, picture);

@@ -62,6 +62,11 @@ public:
   /// numerically positive definite (the factorization is then unusable). Throws OutOfMemoryError
   /// when the analysis or the factorization runs out of memory.
   bool factorize(const Eigen::SparseMatrix<double>& A_lower, double shift = 0.0);
+  /// Runs the symbolic analysis of A's pattern (fill-reducing ordering, elimination tree) now,
+  /// unless that pattern is the one last analyzed; factorize then reuses it. Only A's pattern is
+  /// read. Lets a caller time the analysis apart from the factorizations. Throws OutOfMemoryError
+  /// as factorize does. The last factorization is no longer usable if the pattern changed.
+  void analyze(const Eigen::SparseMatrix<double>& A_lower);
   /// x = (A + shift I)⁻¹ b with the last successful factorization.
   Eigen::VectorXd solve(const Eigen::VectorXd& b) const;
   /// X = (A + shift I)⁻¹ B for many right-hand sides at once.

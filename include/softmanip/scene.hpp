@@ -153,6 +153,16 @@ Scene parse_scene(const std::string& json_text, const std::string& base_dir);
 /// reports it).
 Scene load_scene(const std::string& path_or_default);
 
+/// Wall-clock time of load_scene's phases [ms], for front ends that report where a run's time
+/// goes (the CLI's --timings).
+struct SceneLoadTimings {
+  double read_ms = 0.0;  ///< reading the scene file
+  double parse_ms = 0.0; ///< parsing its JSON and reading every key but the mesh
+  double mesh_ms = 0.0;  ///< building the mesh ("bar", "outline" meshing, a "file" read)
+};
+/// load_scene, recording the time of its phases in `timings`.
+Scene load_scene(const std::string& path_or_default, SceneLoadTimings& timings);
+
 /// The whole text of an input file (a scene, a result, keyframes). Every input file fails with
 /// the same wording, InputError(path, …): "cannot read file: no such file", "cannot read file:
 /// it is a directory", or "cannot read file: <reason>" (such as "permission denied").

@@ -9,6 +9,7 @@
 #include "softmanip/mesh_io.hpp"
 #include "softmanip/scene.hpp"
 
+#include <chrono>
 #include <Eigen/LU> // Matrix2d::inverse(); without it Eigen recurses forever at run time
 #include <nlohmann/json.hpp>
 
@@ -1107,7 +1108,7 @@ std::vector<Eigen::Vector2d> rest_positions(const std::vector<Feature>& features
   return out;
 }
 
-Scene scene_from_json(const json& doc, const std::string& base_dir) {
+Scene scene_from_json(const json& doc, const std::string& base_dir, SceneLoadTimings* timings = nullptr) {
   expect_object(doc, "");
   check_keys(doc, "",
              {"name", "description", "mesh", "material", "density", "gravity", "pin_stiffness", "pin_mode", "handles",
@@ -1117,7 +1118,10 @@ Scene scene_from_json(const json& doc, const std::string& base_dir) {
 
   Scene s = default_scene();
   MeshSource source{s.mesh, BarSpec{}, {}, {}, {}};
+  const auto mesh_start = std::chrono::steady_clock::now();
   if (const json* v = member(doc, "mesh")) source = read_mesh(*v, "/mesh", base_dir);
+  if (timings)
+    timings->mesh_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - mesh_start).count();
   s.mesh = source.mesh;
   s.bar = source.bar;
   s.groups = source.groups;
@@ -1353,6 +1357,27 @@ Scene load_scene(const std::string& path_or_default) {
   if (path_or_default == "default") return default_scene();
   return parse_scene_from(read_text_file(path_or_default), path_or_default,
                           std::filesystem::path(path_or_default).parent_path().string());
+}
+
+Scene load_scene(const std::string& path_or_default, SceneLoadTimings& timings) {
+  using clock = std::chrono::steady_clock;
+  const auto ms_since = [](clock::time_point t) {
+    return std::chrono::duration<double, std::milli>(clock::now() - t).count();
+  };
+  timings = SceneLoadTimings{};
+  auto start = clock::now();
+  if (path_or_default == "default") {
+    Scene s = default_scene();
+    timings.mesh_ms = ms_since(start);
+    return s;
+  }
+  const std::string text = read_text_file(path_or_default);
+  timings.read_ms = ms_since(start);
+  start = clock::now();
+  Scene s = scene_from_json(parse_json(text, path_or_default),
+                            std::filesystem::path(path_or_default).parent_path().string(), &timings);
+  timings.parse_ms = ms_since(start) - timings.mesh_ms;
+  return s;
 }
 
 std::string scene_to_json(const Scene& scene) {

@@ -9,6 +9,8 @@
 #include "softmanip/linear_solver.hpp"
 
 #include "solve/ordering.hpp"
+
+#include <tbb/task_group.h>
 #include "solve/sparse_kernels.hpp"
 
 #include <Eigen/SparseCholesky>
@@ -220,6 +222,19 @@ struct SparseCholesky::Impl {
     ++analyses;
   }
 
+  /// CHOLMOD's simplicial analysis of A in the given order `p` (postordered): the permutation and
+  /// the exact nnz(L) and flops in common.lnz / common.fl. Never null (throws on failure).
+  cholmod_factor* analyze_given(cholmod_sparse& s, int* p) {
+    common.nmethods = 1;
+    common.method[0].ordering = CHOLMOD_GIVEN;
+    common.postorder = 1;
+    common.supernodal = CHOLMOD_SIMPLICIAL;
+    cholmod_factor* f = cholmod_analyze_p(&s, p, nullptr, 0, &common);
+    if (!f && common.status == CHOLMOD_OUT_OF_MEMORY) throw std::bad_alloc();
+    if (!f) throw_cholmod_failure("analysis", common.status);
+    return f;
+  }
+
   /// Two analyses: the first picks the fill-reducing permutation P (AMD, postordered) and the
   /// method; the second analyzes B = P A Pᵀ in its natural order, which is what factorize uses.
   void analyze_cholmod(const Eigen::SparseMatrix<double>& A) {
@@ -234,30 +249,79 @@ struct SparseCholesky::Impl {
     const int n = static_cast<int>(A.cols());
     cholmod_sparse s = view(A);
     // Large matrices: a bisection by level sets, the halves then the separator ordered by CAMD,
-    // against plain AMD; CHOLMOD keeps the one with the smaller factor (on the bars the bisection,
-    // and its two subtrees make the solves parallel). Not METIS: on these meshes it gives no
-    // smaller factor (measured: +3% nnz(L) on the bars) and makes the analysis 5–10× slower.
+    // against plain AMD; the one with the smaller factor is kept, as CHOLMOD's own choice among
+    // methods would (on the bars the bisection, and its two subtrees make the solves parallel;
+    // on squares and very thin strips AMD, by 3–11% of nnz(L)). Neither wins everywhere and no
+    // cheap estimate told them apart, so both are computed, at once: AMD (with CHOLMOD's
+    // estimate of nnz(L)) as a TBB task in the caller's arena with a cholmod_common of its own,
+    // the bisection, CAMD and the column counts of its ordering here. Not METIS: on these meshes
+    // it gives no smaller factor (measured: +3% nnz(L) on the bars) and makes the analysis 5–10×
+    // slower. This first analysis is simplicial only: it is wanted for the permutation (and
+    // whether to go supernodal, CHOLMOD's rule fl/lnz ≥ supernodal_switch, decided here); the
+    // supernodal analysis is done once, on B, below.
+    bool bisected = false, super = false;
     std::vector<int> part, bisection_perm;
-    if (n >= kBisectionDofs) part = level_set_bisection(n, A.outerIndexPtr(), A.innerIndexPtr());
-    if (!part.empty()) {
-      std::vector<int> members = part;
-      bisection_perm.resize(n);
-      if (!cholmod_camd(&s, nullptr, 0, members.data(), bisection_perm.data(), &common)) part.clear();
+    if (n >= kBisectionDofs) {
+      std::vector<int> amd_perm(n);
+      double amd_lnz = 0.0;
+      bool amd_ok = false, amd_out_of_memory = false;
+      tbb::task_group amd_task;
+      amd_task.run([&] {
+        cholmod_common c;
+        cholmod_start(&c);
+        c.print = 0;
+        c.error_handler = nullptr;
+        c.current = 0; // AMD's settings (dense rows, aggressive absorption): CHOLMOD's defaults
+        amd_ok = cholmod_amd(&s, nullptr, 0, amd_perm.data(), &c) != 0;
+        amd_lnz = c.lnz;
+        amd_out_of_memory = c.status == CHOLMOD_OUT_OF_MEMORY;
+        cholmod_finish(&c);
+      });
+      cholmod_factor* given = nullptr;
+      try {
+        part = level_set_bisection(n, A.outerIndexPtr(), A.innerIndexPtr());
+        if (!part.empty()) {
+          std::vector<int> members = part;
+          bisection_perm.resize(n);
+          if (!cholmod_camd(&s, nullptr, 0, members.data(), bisection_perm.data(), &common)) part.clear();
+        }
+        if (!part.empty()) given = analyze_given(s, bisection_perm.data());
+      } catch (...) {
+        amd_task.wait(); // the task reads A and writes amd_perm: never left running
+        throw;
+      }
+      amd_task.wait();
+      if (amd_out_of_memory) {
+        if (given) cholmod_free_factor(&given, &common);
+        out_of_memory(A, "the symbolic analysis");
+      }
+      // CHOLMOD's rule: the bisection (tried first) unless AMD's factor is strictly smaller.
+      if (given && !(amd_ok && amd_lnz < common.lnz)) {
+        bisected = true;
+      } else {
+        if (given) cholmod_free_factor(&given, &common);
+        if (!amd_ok) throw_cholmod_failure("analysis", CHOLMOD_INVALID);
+        given = analyze_given(s, amd_perm.data());
+      }
+      super = mode == Mode::supernodal   ? true
+              : mode == Mode::simplicial ? false
+                                         : common.lnz > 0 && common.fl / common.lnz >= common.supernodal_switch;
+      perm.assign(static_cast<const int*>(given->Perm), static_cast<const int*>(given->Perm) + n);
+      cholmod_free_factor(&given, &common);
+    } else {
+      common.nmethods = 1;
+      common.method[0].ordering = CHOLMOD_AMD;
+      common.postorder = 1;
+      common.supernodal = mode == Mode::supernodal   ? CHOLMOD_SUPERNODAL
+                          : mode == Mode::simplicial ? CHOLMOD_SIMPLICIAL
+                                                     : CHOLMOD_AUTO;
+      cholmod_factor* first = cholmod_analyze(&s, &common);
+      if (!first && common.status == CHOLMOD_OUT_OF_MEMORY) out_of_memory(A, "the symbolic analysis");
+      if (!first) throw_cholmod_failure("analysis", common.status);
+      super = first->is_super;
+      perm.assign(static_cast<const int*>(first->Perm), static_cast<const int*>(first->Perm) + n);
+      cholmod_free_factor(&first, &common);
     }
-    common.nmethods = part.empty() ? 1 : 2;
-    common.method[0].ordering = part.empty() ? CHOLMOD_AMD : CHOLMOD_GIVEN;
-    common.method[1].ordering = CHOLMOD_AMD;
-    common.postorder = 1;
-    common.supernodal = mode == Mode::supernodal   ? CHOLMOD_SUPERNODAL
-                        : mode == Mode::simplicial ? CHOLMOD_SIMPLICIAL
-                                                   : CHOLMOD_AUTO;
-    cholmod_factor* first = cholmod_analyze_p(&s, part.empty() ? nullptr : bisection_perm.data(), nullptr, 0, &common);
-    if (!first && common.status == CHOLMOD_OUT_OF_MEMORY) out_of_memory(A, "the symbolic analysis");
-    if (!first) throw_cholmod_failure("analysis", common.status);
-    const bool bisected = !part.empty() && common.selected == 0;
-    const bool super = first->is_super;
-    perm.assign(static_cast<const int*>(first->Perm), static_cast<const int*>(first->Perm) + n);
-    cholmod_free_factor(&first, &common);
     build_permuted(A, super);
     own_simplicial = !super;
     rhs_permuted.assign(n, 0.0);
@@ -473,6 +537,27 @@ SparseCholesky::SparseCholesky(Mode mode) : impl_(std::make_unique<Impl>(mode)) 
 SparseCholesky::~SparseCholesky() = default;
 SparseCholesky::SparseCholesky(SparseCholesky&&) noexcept = default;
 SparseCholesky& SparseCholesky::operator=(SparseCholesky&&) noexcept = default;
+
+void SparseCholesky::analyze(const Eigen::SparseMatrix<double>& A) {
+  if (!A.isCompressed()) throw std::logic_error("SparseCholesky: matrix must be compressed");
+  Impl& m = *impl_;
+  try {
+    if (!m.same_pattern(A)) {
+      m.ok = false;
+      if (m.mode == Mode::eigen_ldlt)
+        m.analyze_ldlt(A);
+      else
+        m.analyze_cholmod(A);
+      m.remember_pattern(A);
+    }
+  } catch (const OutOfMemoryError&) {
+    m.ok = false;
+    throw;
+  } catch (const std::bad_alloc&) {
+    m.ok = false;
+    m.out_of_memory(A, "the symbolic analysis");
+  }
+}
 
 bool SparseCholesky::factorize(const Eigen::SparseMatrix<double>& A, double shift) {
   if (!A.isCompressed()) throw std::logic_error("SparseCholesky: matrix must be compressed");
