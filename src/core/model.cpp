@@ -4,6 +4,8 @@
 
 #include <Eigen/LU>
 #include <algorithm>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <cassert>
 #include <cmath>
 #include <numeric>
@@ -96,27 +98,43 @@ HessianLayout make_hessian_layout(const Model& model) {
   // 2×2 block. Build each node's sorted list of neighbours q ≥ p (itself included), then write the
   // CSC arrays column by column directly (no triplets, no sort of 21·T entries: 10× faster at 100k
   // triangles than setFromTriplets, which mattered for a first solve).
-  std::vector<std::vector<int>> upper(model.num_nodes);
-  for (int p = 0; p < model.num_nodes; ++p) upper[p].push_back(p); // every dof has its diagonal
-  for (const auto& t : model.triangles)
-    for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b)
-        if (t[a] < t[b]) upper[t[a]].push_back(t[b]);
-  for (const auto& actuator : model.actuators) // an actuator element couples all nodes of its stencil
-    for (int e = 0; e < actuator->num_elements(); ++e)
-      for (int p : actuator->element_nodes(e))
-        for (int q : actuator->element_nodes(e))
-          if (p < q) upper[p].push_back(q);
+  // The lists are one array in CSR form (counted, then filled): one allocation, not one per node.
+  const int nodes = model.num_nodes;
+  std::vector<int> first(static_cast<size_t>(nodes) + 1, 0);
+  const auto for_each_pair = [&](auto&& visit) {
+    for (int p = 0; p < nodes; ++p) visit(p, p); // every dof has its diagonal
+    for (const auto& t : model.triangles)
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b)
+          if (t[a] < t[b]) visit(t[a], t[b]);
+    for (const auto& actuator : model.actuators) // an actuator element couples all nodes of its stencil
+      for (int e = 0; e < actuator->num_elements(); ++e)
+        for (int p : actuator->element_nodes(e))
+          for (int q : actuator->element_nodes(e))
+            if (p < q) visit(p, q);
+  };
+  for_each_pair([&](int p, int) { ++first[p + 1]; });
+  for (int p = 0; p < nodes; ++p) first[p + 1] += first[p];
+  std::vector<int> neighbours(static_cast<size_t>(first[nodes])), fill(first.begin(), first.end() - 1);
+  for_each_pair([&](int p, int q) { neighbours[fill[p]++] = q; });
+  // Sorted and made unique per node (in parallel: independent ranges), then compacted in order.
+  std::vector<int> count(static_cast<size_t>(nodes));
+  tbb::parallel_for(tbb::blocked_range<int>(0, nodes, 1024), [&](const tbb::blocked_range<int>& r) {
+    for (int p = r.begin(); p != r.end(); ++p) {
+      int* b = neighbours.data() + first[p];
+      int* e = neighbours.data() + first[p + 1];
+      std::sort(b, e);
+      count[p] = static_cast<int>(std::unique(b, e) - b);
+    }
+  });
   std::vector<int> outer(n + 1, 0), inner;
   inner.reserve(8 * static_cast<size_t>(n));
-  for (int p = 0; p < model.num_nodes; ++p) {
-    auto& nb = upper[p];
-    std::sort(nb.begin(), nb.end());
-    nb.erase(std::unique(nb.begin(), nb.end()), nb.end());
+  for (int p = 0; p < nodes; ++p) {
+    const int* nb = neighbours.data() + first[p];
     for (int d = 0; d < 2; ++d) { // column 2p + d holds rows ≥ 2p + d
-      for (int q : nb)
+      for (int k = 0; k < count[p]; ++k)
         for (int e = 0; e < 2; ++e)
-          if (2 * q + e >= 2 * p + d) inner.push_back(2 * q + e);
+          if (2 * nb[k] + e >= 2 * p + d) inner.push_back(2 * nb[k] + e);
       outer[2 * p + d + 1] = static_cast<int>(inner.size());
     }
   }
@@ -138,14 +156,18 @@ HessianLayout make_hessian_layout(const Model& model) {
   L.diagonal_slots.resize(n);
   for (int i = 0; i < n; ++i) L.diagonal_slots[i] = slot(i, i);
   L.triangle_slots.resize(model.triangles.size());
-  for (size_t e = 0; e < model.triangles.size(); ++e) {
-    int k = 0;
-    for (int a = 0; a < 6; ++a)
-      for (int b = 0; b <= a; ++b) {
-        const int ga = dof(model.triangles[e], a), gb = dof(model.triangles[e], b);
-        L.triangle_slots[e][k++] = slot(std::max(ga, gb), std::min(ga, gb));
-      }
-  }
+  // 21 binary searches per triangle, independent of each other: in parallel (same result).
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, model.triangles.size(), 4096),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      for (size_t e = r.begin(); e != r.end(); ++e) {
+                        int k = 0;
+                        for (int a = 0; a < 6; ++a)
+                          for (int b = 0; b <= a; ++b) {
+                            const int ga = dof(model.triangles[e], a), gb = dof(model.triangles[e], b);
+                            L.triangle_slots[e][k++] = slot(std::max(ga, gb), std::min(ga, gb));
+                          }
+                      }
+                    });
   L.actuator_slots.resize(model.actuators.size());
   for (size_t a = 0; a < model.actuators.size(); ++a) {
     const Actuator& act = *model.actuators[a];

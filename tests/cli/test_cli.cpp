@@ -126,6 +126,114 @@ TEST_F(Cli, StaticsDefaultWritesResult) {
   EXPECT_TRUE(j.at("scene").is_object());
 }
 
+// ---------------------------------------------------------------------------------------------
+// result files: the scene referred to or embedded
+
+/// A small bar held at both ends, with gravity (a scene file, so results refer to it).
+constexpr const char* kSmallBar = R"({"mesh": {"bar": {"columns": 12, "rows": 3}}, "pin_mode": "exact"})";
+
+TEST_F(Cli, StaticsResultRefersToItsSceneFileOrEmbedsIt) {
+  fs::create_directories(dir_ / "scenes");
+  fs::create_directories(dir_ / "out");
+  write("scenes/bar.json", kSmallBar);
+  Outcome r = run("statics scenes/bar.json --output out/ref.json --fields all");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  r = run("statics scenes/bar.json --output out/embedded.json --fields all --embed-scene");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  const json ref = read_json("out/ref.json"), embedded = read_json("out/embedded.json");
+  // The reference: the path relative to the result's folder, the file's size and hash; no mesh.
+  EXPECT_FALSE(ref.contains("scene"));
+  EXPECT_EQ(ref.at("scene_file"), "../scenes/bar.json");
+  EXPECT_EQ(ref.at("scene_file_size").get<std::size_t>(), std::string(kSmallBar).size());
+  EXPECT_EQ(ref.at("scene_file_hash").get<std::string>().rfind("fnv1a64:", 0), 0u) << ref.at("scene_file_hash");
+  EXPECT_FALSE(ref.contains("mesh_file_hash")); // a bar reads no mesh file
+  // The embedded form carries the scene with its mesh and no reference.
+  ASSERT_TRUE(embedded.contains("scene"));
+  EXPECT_FALSE(embedded.contains("scene_file"));
+  EXPECT_EQ(embedded.at("scene").at("mesh").at("vertices").size(), 36u);
+  EXPECT_EQ(embedded.at("scene").at("pin_mode"), "exact");
+  // Both hold the same numbers, bit for bit (same solve; both written by the same number writer).
+  for (const char* key : {"positions", "control", "fields", "energy", "gradient_norm", "residual"})
+    EXPECT_EQ(ref.at(key), embedded.at(key)) << key;
+  // Floating-point values stay floating-point in the file ("0.0", not "0").
+  EXPECT_TRUE(ref.at("control").at(0).is_number_float());
+  // The exact pins hold the left handle's nodes where the scene puts them, exactly.
+  for (int i = 0; i < 3; ++i)
+    EXPECT_EQ(ref.at("positions").at(i), embedded.at("scene").at("mesh").at("vertices").at(i)) << "node " << i;
+  // render and its .vtu conversion read both forms, from another working directory too.
+  for (const char* name : {"out/ref.json", "out/embedded.json"}) {
+    r = run(std::string("render ") + name + " --output out/p.png");
+    EXPECT_EQ(r.status, 0) << describe(r);
+    EXPECT_TRUE(is_png("out/p.png"));
+  }
+  r = run("render out/ref.json --output out/ref.vtu");
+  EXPECT_EQ(r.status, 0) << describe(r);
+  const std::string from_out =
+      "cd '" + (dir_ / "out").string() + "' && '" SOFTMANIP_CLI "' render ref.json --output q.png >/dev/null 2>&1";
+  EXPECT_EQ(std::system(from_out.c_str()), 0);
+  EXPECT_TRUE(is_png("out/q.png"));
+}
+
+TEST_F(Cli, RenderOfAResultWhoseSceneIsMissingOrChangedIsStatus2) {
+  write("bar.json", kSmallBar);
+  ASSERT_EQ(run("statics bar.json --output r.json").status, 0);
+  // Changed: one more space changes the size and the hash.
+  write("bar.json", std::string(kSmallBar) + " ");
+  Outcome r = run("render r.json --output p.png");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("/scene_file_hash"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("\"bar.json\" has changed"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--embed-scene"), std::string::npos) << r.err;
+  EXPECT_FALSE(exists("p.png"));
+  // Same size, other content: the hash tells.
+  std::string same_size = kSmallBar;
+  same_size.replace(same_size.find("12"), 2, "13");
+  write("bar.json", same_size);
+  r = run("render r.json --output p.png");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("has changed"), std::string::npos) << r.err;
+  // Missing.
+  fs::remove(dir_ / "bar.json");
+  r = run("render r.json --output p.png");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("/scene_file"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("\"bar.json\""), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("no such file"), std::string::npos) << r.err;
+  EXPECT_FALSE(exists("p.png"));
+  // Restored: readable again.
+  write("bar.json", kSmallBar);
+  r = run("render r.json --output p.png");
+  EXPECT_EQ(r.status, 0) << describe(r);
+  // A reference without its size or hash is refused with the key.
+  json j = read_json("r.json");
+  j.erase("scene_file_hash");
+  write("nohash.json", j.dump());
+  r = run("render nohash.json --output p2.png");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("/scene_file_hash"), std::string::npos) << r.err;
+}
+
+TEST_F(Cli, StaticsTimingsPrintEveryPhase) {
+  write("bar.json", kSmallBar);
+  const Outcome r = run("statics bar.json --output r.json --timings");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  for (const char* phase : {"parse", "mesh generation", "model", "TBB init", "layout", "analysis", "solve (",
+                            "result writing", "total"}) {
+    const std::size_t at = r.err.find("softmanip: timing: " + std::string(phase));
+    ASSERT_NE(at, std::string::npos) << phase << "\n" << r.err;
+    // Each line ends in a number of milliseconds.
+    const std::size_t end = r.err.find('\n', at);
+    ASSERT_NE(end, std::string::npos);
+    const std::string line = r.err.substr(at, end - at);
+    EXPECT_EQ(line.substr(line.size() - 3), " ms") << line;
+    const std::size_t number = line.find_last_of(' ', line.size() - 4);
+    EXPECT_GE(std::stod(line.substr(number + 1)), 0.0) << line;
+  }
+  EXPECT_EQ(r.out.find("timing"), std::string::npos) << "timings go to stderr only";
+  // Without the flag: none.
+  EXPECT_EQ(run("statics bar.json").err.find("timing"), std::string::npos);
+}
+
 TEST_F(Cli, StaticsPngHasPngSignature) {
   const Outcome r = run("statics default --png picture.png");
   ASSERT_EQ(r.status, 0) << describe(r);
@@ -827,7 +935,7 @@ TEST_F(Cli, CommandLineErrorsAreBadInput) {
 
 TEST_F(Cli, ExactPinsInStaticsIkAndGradientChecks) {
   write("exact.json", R"({"pin_mode": "exact", "control": [0, 0, -0.05, 0.02, 0, 0.3]})");
-  Outcome r = run("statics exact.json --output result.json");
+  Outcome r = run("statics exact.json --output result.json --embed-scene");
   ASSERT_EQ(r.status, 0) << describe(r);
   const json j = read_json("result.json");
   EXPECT_EQ(j.at("converged"), true);
@@ -1491,12 +1599,22 @@ TEST_F(Cli, MeshWritesMsh41ThatReadsBackToTheSameMesh) {
   write("file.json", from_file);
   ASSERT_EQ(run("mesh file.json -o c.msh").status, 0);
   EXPECT_EQ(slurp(dir_ / "c.msh"), text);
-  const Outcome s1 = run("statics outline.json --control 0 --output s1.json");
-  const Outcome s2 = run("statics file.json --control 0 --output s2.json");
+  const Outcome s1 = run("statics outline.json --control 0 --output s1.json --embed-scene");
+  const Outcome s2 = run("statics file.json --control 0 --output s2.json --embed-scene");
   ASSERT_EQ(s1.status, 0) << describe(s1);
   ASSERT_EQ(s2.status, 0) << describe(s2);
   EXPECT_EQ(read_json("s1.json").at("positions"), read_json("s2.json").at("positions"));
   EXPECT_EQ(read_json("s1.json").at("scene").at("mesh"), read_json("s2.json").at("scene").at("mesh"));
+  // A result that refers to a scene with a mesh file records that file's size and hash too: render
+  // refuses the result once the mesh file changes, naming it.
+  ASSERT_EQ(run("statics file.json --control 0 --output s3.json").status, 0);
+  EXPECT_TRUE(read_json("s3.json").contains("mesh_file_hash"));
+  Outcome r = run("render s3.json --output s3.png");
+  EXPECT_EQ(r.status, 0) << describe(r);
+  write("a.msh", text + "\n");
+  r = run("render s3.json --output s3.png");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("/mesh_file_hash: the mesh file \"a.msh\" has changed"), std::string::npos) << r.err;
 }
 
 TEST_F(Cli, MeshOfABarHasNoGroups) {
