@@ -18,13 +18,28 @@ softmanip's Hessian layout), "best" the minimum over repeated solves from rest.
 Usage (after scripts/install-fenics.sh; run with Debian's python, /usr/bin/python3):
   /usr/bin/python3 bench/fenics_compare.py --driver build/bench/softmanip_fenics_driver \
       [--sizes 300x30,1001x101] [--repeats 3] [--json out.json]
+
+--whole-process CLI (the `softmanip` binary) times what a user sees instead: whole processes
+`softmanip statics bar.json --output r.json` (from exec to exit: scene parse, mesh, model, layout,
+symbolic analysis, solve, result JSON written and synced), on the same bar held the same way
+(a scene file {"mesh": {"bar": ...}, "pin_mode": "exact"}: the driver's bar_scene with exact pins)
+with the driver's stopping tolerance (--tolerance, printed by the driver), against FEniCSx's Newton
+loop alone and against the whole FEniCSx process (python start, imports, mesh, forms from the JIT
+cache, Newton), each run as its own process, the two alternated so they share the machine's
+load. Wall clock by time.perf_counter around each child process, best and median of --repeats.
+It also checks the CLI's displacements against a 1000x tighter solve (max |dx| over the sag).
+  /usr/bin/python3 bench/fenics_compare.py --whole-process build/apps/cli/softmanip \
+      --driver build/bench/softmanip_fenics_driver [--sizes 300x30,1001x101] [--repeats 5] [--json out.json]
 """
 
 import argparse
 import json
 import os
+import shutil
+import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 
@@ -118,6 +133,97 @@ def solve_softmanip(driver, columns, rows, repeats, extra):
     return json.loads(out)
 
 
+def timed_run(command, cwd=None):
+    """(seconds of wall clock from fork to exit, stdout, stderr) of one child process."""
+    t0 = time.perf_counter()
+    p = subprocess.run(command, cwd=cwd, capture_output=True, text=True)
+    seconds = time.perf_counter() - t0
+    if p.returncode != 0:
+        raise RuntimeError(f"{command[0]} failed ({p.returncode}): {p.stderr.strip()}")
+    return seconds, p.stdout, p.stderr
+
+
+def cli_timings(stderr):
+    """{phase: ms} from the lines of `softmanip statics --timings`."""
+    phases = {}
+    for line in stderr.splitlines():
+        if line.startswith("softmanip: timing: "):
+            name, ms = line[len("softmanip: timing: "):].rsplit(None, 2)[0:2]
+            phases[name.strip()] = float(ms)
+    return phases
+
+
+def positions(path):
+    import numpy as np
+
+    with open(path) as f:
+        return np.array(json.load(f)["positions"], dtype=float)
+
+
+def whole_process(a):
+    """The --whole-process comparison (see the module's docstring)."""
+    import numpy as np
+
+    rows_out = []
+    work = tempfile.mkdtemp(prefix="fenics_compare_")
+    print("| bar | triangles | FEniCSx Newton first / best [ms] | FEniCSx whole process best / median [ms] | "
+          "softmanip whole process best / median [ms] | its solve (first, cold) [ms] | ratio: FEniCSx Newton first "
+          "/ softmanip whole (best) | ratio: FEniCSx Newton best / softmanip whole (best) | max dx / sag |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    try:
+        for size in a.sizes.split(","):
+            columns, rows = (int(v) for v in size.split("x"))
+            driver = solve_softmanip(a.driver, columns, rows, 1, [])
+            tolerance = driver["tolerance"]
+            scene = os.path.join(work, f"bar{columns}x{rows}.json")
+            with open(scene, "w") as f:
+                json.dump({"mesh": {"bar": {"columns": columns, "rows": rows}}, "pin_mode": "exact"}, f)
+            cli = [a.whole_process, "statics", scene, "--output", os.path.join(work, "r.json"),
+                   "--tolerance", repr(tolerance), "--timings"]
+            fenics = [sys.executable, os.path.abspath(__file__), "--fenics-only", size]
+            timed_run(fenics)  # fills the JIT cache for this bar's forms (not timed)
+            # FEniCSx's Newton loop warm (repeated solves in one process: MUMPS's analysis redone, forms
+            # compiled) for the "best"; the "first" is each child process's one solve.
+            fx_newton_best = [solve_dolfinx(columns, rows, a.repeats + 1)["best_ms"]]
+            cli_s, fx_s, fx_newton_first, phases = [], [], [], []
+            for _ in range(a.repeats):  # alternated: both see the same load
+                seconds, out, _ = timed_run(fenics)
+                fx = json.loads(out)
+                fx_s.append(seconds)
+                fx_newton_first.append(fx["first_ms"])
+                seconds, out, err = timed_run(cli)
+                cli_s.append(seconds)
+                phases.append(cli_timings(err))
+                iterations = int(out.split("after ")[1].split()[0])
+                if iterations != driver["iterations"]:
+                    raise RuntimeError(f"CLI took {iterations} Newton iterations, the driver {driver['iterations']}")
+            # Accuracy: against a solve 1000x tighter (at its round-off floor if that is higher).
+            x = positions(os.path.join(work, "r.json"))
+            tight = os.path.join(work, "tight.json")
+            timed_run([a.whole_process, "statics", scene, "--output", tight, "--tolerance", repr(tolerance * 1e-3)])
+            xt = positions(tight)
+            rest_y = 0.45 + 0.1 * (np.arange(len(x)) % rows) / (rows - 1)
+            sag = float(np.max(rest_y - xt[:, 1]))
+            error = float(np.max(np.abs(x - xt))) / sag
+            best = min(cli_s)
+            solve_key = next((k for k in phases[0] if k.startswith("solve")), None)
+            solve_ms = statistics.median(p[solve_key] for p in phases) if solve_key else float("nan")
+            row = {"columns": columns, "rows": rows, "triangles": driver["triangles"], "tolerance": tolerance,
+                   "fenicsx_newton_first_ms": min(fx_newton_first), "fenicsx_newton_best_ms": min(fx_newton_best),
+                   "fenicsx_process_ms": [1e3 * v for v in fx_s], "softmanip_process_ms": [1e3 * v for v in cli_s],
+                   "softmanip_phases_ms": phases, "max_dx_over_sag": error, "repeats": a.repeats,
+                   "load_average": os.getloadavg()}
+            rows_out.append(row)
+            print(f"| {columns}x{rows} | {driver['triangles']} | {min(fx_newton_first):.0f} / {min(fx_newton_best):.0f} | "
+                  f"{1e3 * min(fx_s):.0f} / {1e3 * statistics.median(fx_s):.0f} | {1e3 * best:.0f} / "
+                  f"{1e3 * statistics.median(cli_s):.0f} | {solve_ms:.0f} | "
+                  f"{min(fx_newton_first) / (1e3 * best):.1f}x | {min(fx_newton_best) / (1e3 * best):.1f}x | "
+                  f"{error:.1e} |", flush=True)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return rows_out
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--driver", default="build/bench/softmanip_fenics_driver")
@@ -125,9 +231,23 @@ def main():
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--pin-stiffness", type=float, default=None)
     p.add_argument("--json", help="also write the results here")
+    p.add_argument("--whole-process", metavar="CLI", help="time whole `CLI statics` processes (see above)")
+    p.add_argument("--fenics-only", metavar="CxR", help=argparse.SUPPRESS)  # one FEniCSx run, JSON on stdout
     a = p.parse_args()
+    if a.fenics_only:
+        columns, rows = (int(v) for v in a.fenics_only.split("x"))
+        print(json.dumps(solve_dolfinx(columns, rows, 1)))
+        return
     if not os.path.exists(a.driver):
         sys.exit(f"fenics_compare: driver {a.driver} not found (cmake --build build --target softmanip_fenics_driver)")
+    if a.whole_process:
+        if not os.path.exists(a.whole_process):
+            sys.exit(f"fenics_compare: CLI {a.whole_process} not found (cmake --build build --target softmanip_cli)")
+        rows_out = whole_process(a)
+        if a.json:
+            with open(a.json, "w") as f:
+                json.dump(rows_out, f, indent=1)
+        return
     extra = ["--pin-stiffness", str(a.pin_stiffness)] if a.pin_stiffness else []
     rows_out = []
     print("| bar | triangles | FEniCSx iterations | FEniCSx first / best [ms] | softmanip mode | iterations | "

@@ -207,6 +207,9 @@ class JsonObjectWriter {
 public:
   /// Opens the object ("{") at nesting depth `indent` (spaces).
   JsonObjectWriter(Writer& w, int indent = 0);
+  /// Continues an object whose brace and first members were written by other means.
+  enum Continuing { continuing };
+  JsonObjectWriter(Writer& w, int indent, Continuing) : w_(w), indent_(indent), first_(false) {}
   /// Writes member `key`'s separator, indentation and key; the caller then writes its value at
   /// depth indent() (write_positions_json(w, x, o.indent()), …).
   Writer& key(const std::string& key);
@@ -421,6 +424,7 @@ struct SimulateOptions {
   std::string fields; ///< --fields: cell fields in every JSON frame
   int every = 1;      ///< --every K: keep every K-th frame (the first and the last always)
   NewtonOptions newton;
+  bool embed_scene = false; ///< --embed-scene: the scene in the frames file instead of a reference to it
 };
 int run_simulate(const SimulateOptions& o);
 

@@ -428,11 +428,15 @@ int run_simulate(const SimulateOptions& o) {
     if (!kept(k)) return;
     const double time = k * h;
     if (to_json) {
-      ordered_json frame = {{"time", time}, {"positions", positions_to_json(state.x)}};
-      if (keyframed) frame["control"] = vector_to_json(uk);
-      if (!field_names.empty()) frame["fields"] = fields_to_json(cell_fields(model, state.x), field_names);
+      // Streamed like statics' result: the arrays straight to the file, no JSON tree per frame.
       json_out->write(frames_written ? ",\n    " : "    ");
-      json_out->write(json_text_at(frame, 4));
+      JsonObjectWriter frame(*json_out, 4);
+      frame.member("time", time);
+      write_positions_json(frame.key("positions"), state.x, frame.indent());
+      if (keyframed) write_numbers_json(frame.key("control"), uk);
+      if (!field_names.empty())
+        write_fields_json(frame.key("fields"), cell_fields(model, state.x), field_names, frame.indent());
+      frame.close();
     } else if (to_pvd) {
       const std::string& path = frame_paths[frames_written];
       Writer w = out.open("--output", path);
@@ -489,11 +493,15 @@ int run_simulate(const SimulateOptions& o) {
     }
     tail["tolerance"] = newton.tolerance;
     tail["max_iterations"] = newton.max_iterations;
-    tail["scene"] = scene_value(scene);
     json_out->write("\n  ]");
     for (const auto& [key, value] : tail.items())
       json_out->write(",\n  " + json_text_at(ordered_json(key), 2) + ": " + json_text_at(value, 2));
-    json_out->write("\n}\n");
+    // The scene's members (a reference to the scene file, or the scene with --embed-scene) last,
+    // through a writer that continues this object (its brace and members already written).
+    JsonObjectWriter rest(*json_out, 0, JsonObjectWriter::continuing);
+    write_scene_members(rest, scene, {o.scene, o.embed_scene}, o.output);
+    rest.close();
+    json_out->write("\n");
     json_out->close();
   } else if (to_vtu) {
     stage_vtu(out, "--output", o.output, model, state.x);

@@ -205,6 +205,9 @@ int run_cli(int argc, char** argv) {
                   "progress bar is shown on stderr when it is a terminal.");
   cmd_simulate->footer(exit_status_help);
   cmd_simulate->add_option("scene", simulate.scene, scene_help)->required();
+  cmd_simulate->add_flag("--embed-scene", simulate.embed_scene,
+                         "put the whole scene (mesh included) into the JSON frames file instead of referring to "
+                         "the scene file by its path, size and hash (the built-in default scene is always embedded)");
   cmd_simulate->add_option("-n,--steps", simulate.steps, "number of time steps (>= 1)")->required();
   CLI::Option* simulate_timestep =
       cmd_simulate->add_option("--timestep", simulate.timestep, "step length h > 0; default: the scene's timestep");
