@@ -391,7 +391,24 @@ std::string path_relative_to_file(const std::string& target, const std::string& 
 
 void write_scene_members(JsonObjectWriter& o, const Scene& scene, const SceneSource& source, const std::string& output) {
   if (source.embed || source.path == "default") {
-    o.member("scene", scene_value(scene));
+    // scene_to_json's text, indented to its depth here: what json_text_at(scene_value(scene))
+    // gives, without parsing it back into a tree and writing it again (3 times faster at 200k
+    // triangles). A newline only ever appears between values in that text (never in a string,
+    // where JSON escapes it), so indenting after each newline is exact.
+    const std::string text = scene_to_json(scene);
+    const std::string pad(static_cast<std::size_t>(o.indent()), ' ');
+    Writer& w = o.key("scene");
+    std::size_t begin = 0;
+    const std::size_t end = text.size() - (text.empty() || text.back() != '\n' ? 0 : 1);
+    while (begin < end) {
+      const std::size_t newline = std::min(text.find('\n', begin), end);
+      w.write(text.data() + begin, newline - begin);
+      if (newline < end) {
+        w.write("\n");
+        w.write(pad);
+      }
+      begin = newline + 1;
+    }
     return;
   }
   const std::string text = read_text_file(source.path);
