@@ -82,6 +82,7 @@ def main():
     p.add_argument("bench_json")
     p.add_argument("--fenics")
     p.add_argument("--notes")
+    p.add_argument("--cli-whole", help="bench/fenics_compare.py --whole-process --json output")
     a = p.parse_args()
     context, runs = load(a.bench_json)
     R = Report(runs)
@@ -229,6 +230,36 @@ def main():
               "(`bench/fenics_driver.cpp`): its state is the absolute position, so ‖∇E‖ cannot go below "
               "≈ ε·μ·|x|·√dofs, 3.4e-8 of the initial residual at 200k triangles. *first* includes the symbolic "
               "analyses (and softmanip's Hessian layout), *best* is the minimum over the repeated solves from rest.")
+        R.out()
+    else:
+        R.out("Not measured in this run (FEniCSx not installed: `scripts/install-fenics.sh`).")
+        R.out()
+
+    R.out("## CLI whole process against FEniCSx")
+    R.out()
+    if a.cli_whole and os.path.exists(a.cli_whole):
+        with open(a.cli_whole) as f:
+            cw = json.load(f)
+        rows = []
+        for r in cw:
+            sm, fxp = r["softmanip_process_ms"], r["fenicsx_process_ms"]
+            best = min(sm)
+            rows.append([f"{r['columns']}×{r['rows']}", str(r["triangles"]),
+                         f"{ms(r['fenicsx_newton_first_ms'])} / {ms(r['fenicsx_newton_best_ms'])}",
+                         f"{ms(min(fxp))}", f"{ms(best)} / {ms(sorted(sm)[len(sm) // 2])}",
+                         f"{r['fenicsx_newton_first_ms'] / best:.1f}× / {r['fenicsx_newton_best_ms'] / best:.1f}×",
+                         f"{min(fxp) / best:.1f}×", f"{r['max_dx_over_sag']:.1e}",
+                         f"{r['load_average'][0]:.1f}"])
+        R.table(["bar", "triangles", "FEniCSx Newton first / best [ms]", "FEniCSx whole process [ms]",
+                 "`softmanip statics --output r.json` whole process best / median [ms]",
+                 "FEniCSx Newton (first / best) / softmanip whole", "FEniCSx whole / softmanip whole",
+                 "max |dx| / sag against a 1000× tighter solve", "load average"], rows)
+        R.out("`bench/fenics_compare.py --whole-process`: each softmanip run is a whole `softmanip statics` "
+              "process from fork to exit (the scene file parsed, the mesh built, layout, symbolic analysis, "
+              "the cold solve, the JSON written and synced), each FEniCSx run a whole python process of one "
+              "solve (forms from a warm JIT cache); the two alternate, best and median of the repeats by "
+              "`time.perf_counter` around the child. FEniCSx's *first* Newton loop is that process's one solve "
+              "(MUMPS's analysis included), *best* the fastest of repeated solves in one process.")
         R.out()
     else:
         R.out("Not measured in this run (FEniCSx not installed: `scripts/install-fenics.sh`).")

@@ -260,7 +260,8 @@ int run_statics(const StaticsOptions& o) {
   progress("reading the scene and building its mesh");
   SceneLoadTimings load;
   const Scene scene = load_scene_file(o.scene, load);
-  timer.add("parse (read " + format_number(load.read_ms, 2) + " ms)", load.read_ms + load.parse_ms);
+  timer.add("read scene file", load.read_ms);
+  timer.add("parse", load.parse_ms);
   timer.add("mesh generation", load.mesh_ms);
   const Eigen::VectorXd u = parse_control(o.control, o.control_given, scene);
   const NewtonSettings newton = newton_settings_from(o.newton);
