@@ -242,7 +242,15 @@ inline void write_numbers_json(Writer& w, const Eigen::VectorXd& v) {
 struct SceneSource {
   std::string path;   ///< the scene argument as given ("default" or a file)
   bool embed = false; ///< --embed-scene
+  /// Size and content_hash of the scene file and of its mesh file (0 and "" without one), taken by
+  /// stamp_scene_files right after the scene was read, so the result records the files it was
+  /// computed from even if they change while it solves.
+  std::size_t scene_size = 0, mesh_size = 0;
+  std::string scene_hash, mesh_hash;
 };
+/// A SceneSource for the scene file `path` (or "default") loaded as `scene`, stamped now (unless
+/// embedding, which needs no stamp).
+SceneSource stamp_scene_files(const Scene& scene, const std::string& path, bool embed);
 /// Writes the scene members (see SceneSource) of a result written to `output`.
 void write_scene_members(JsonObjectWriter& o, const Scene& scene, const SceneSource& source,
                          const std::string& output);
@@ -268,8 +276,12 @@ struct LoadedState {
 };
 
 /// Reads a scene file (or "default"), a statics result JSON (detected by a "positions" key) or a
-/// simulate frames JSON (a "frames" key; the last frame is used). Throws InputError with the
-/// JSON path ("/positions/3", "/scene/material/mu", …).
+/// simulate frames JSON (a "frames" key; the last frame is used). A result's scene is the one
+/// embedded under "scene", or else the file named by "scene_file" (relative to the result's
+/// folder), which must still have the recorded "scene_file_size" and "scene_file_hash" (and its
+/// mesh file the recorded "mesh_file_size" and "mesh_file_hash"). Throws InputError with the
+/// JSON path ("/positions/3", "/scene/material/mu", "/scene_file_hash: the scene file … has
+/// changed …", …).
 LoadedState load_scene_or_result(const std::string& path);
 
 // ---------------------------------------------------------------------------------------------

@@ -263,6 +263,7 @@ int run_statics(const StaticsOptions& o) {
   timer.add("read scene file", load.read_ms);
   timer.add("parse", load.parse_ms);
   timer.add("mesh generation", load.mesh_ms);
+  const SceneSource source = o.output.empty() ? SceneSource{} : stamp_scene_files(scene, o.scene, o.embed_scene);
   const Eigen::VectorXd u = parse_control(o.control, o.control_given, scene);
   const NewtonSettings newton = newton_settings_from(o.newton);
   if (o.load_steps < 1 || o.load_steps > 100000)
@@ -338,7 +339,7 @@ int run_statics(const StaticsOptions& o) {
     ordered_json per_step = ordered_json::array();
     for (const NewtonReport& r : stepped.steps) per_step.push_back(r.iterations);
     j.member("load_step_iterations", per_step);
-    write_scene_members(j, scene, {o.scene, o.embed_scene}, o.output);
+    write_scene_members(j, scene, source, o.output);
     j.close();
     w.write("\n");
     w.close();
@@ -375,6 +376,7 @@ int run_statics(const StaticsOptions& o) {
 int run_simulate(const SimulateOptions& o) {
   progress("reading the scene and building its mesh");
   const Scene scene = load_scene_file(o.scene);
+  const SceneSource source = o.output.empty() ? SceneSource{} : stamp_scene_files(scene, o.scene, o.embed_scene);
   if (o.control_given && !o.keyframes.empty())
     throw InputError("--keyframes", "give either --control (constant controls) or --keyframes, not both");
   const Eigen::VectorXd u_constant = parse_control(o.control, o.control_given, scene);
@@ -500,7 +502,7 @@ int run_simulate(const SimulateOptions& o) {
     // The scene's members (a reference to the scene file, or the scene with --embed-scene) last,
     // through a writer that continues this object (its brace and members already written).
     JsonObjectWriter rest(*json_out, 0, JsonObjectWriter::continuing);
-    write_scene_members(rest, scene, {o.scene, o.embed_scene}, o.output);
+    write_scene_members(rest, scene, source, o.output);
     rest.close();
     json_out->write("\n");
     json_out->close();

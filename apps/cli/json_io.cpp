@@ -411,15 +411,29 @@ void write_scene_members(JsonObjectWriter& o, const Scene& scene, const SceneSou
     }
     return;
   }
-  const std::string text = read_text_file(source.path);
   o.member("scene_file", path_relative_to_file(source.path, output));
-  o.member("scene_file_size", text.size());
-  o.member("scene_file_hash", content_hash(text));
+  o.member("scene_file_size", source.scene_size);
+  o.member("scene_file_hash", source.scene_hash);
+  if (!scene.mesh_file.empty()) {
+    o.member("mesh_file_size", source.mesh_size);
+    o.member("mesh_file_hash", source.mesh_hash);
+  }
+}
+
+SceneSource stamp_scene_files(const Scene& scene, const std::string& path, bool embed) {
+  SceneSource source;
+  source.path = path;
+  source.embed = embed;
+  if (embed || path == "default") return source;
+  const std::string text = read_text_file(path);
+  source.scene_size = text.size();
+  source.scene_hash = content_hash(text);
   if (!scene.mesh_file.empty()) {
     const std::string mesh = read_text_file(scene.mesh_file);
-    o.member("mesh_file_size", mesh.size());
-    o.member("mesh_file_hash", content_hash(mesh));
+    source.mesh_size = mesh.size();
+    source.mesh_hash = content_hash(mesh);
   }
+  return source;
 }
 
 bool all_finite(const Eigen::VectorXd& v) { return v.allFinite(); }
