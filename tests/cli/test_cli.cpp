@@ -174,6 +174,31 @@ TEST_F(Cli, StaticsResultRefersToItsSceneFileOrEmbedsIt) {
   EXPECT_TRUE(is_png("out/q.png"));
 }
 
+TEST_F(Cli, SimulateFramesReferToTheSceneFileOrEmbedIt) {
+  write("bar.json", kSmallBar);
+  Outcome r = run("simulate bar.json --steps 3 --output ref.json --fields J");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  r = run("simulate bar.json --steps 3 --output embedded.json --fields J --embed-scene");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  const json ref = read_json("ref.json"), embedded = read_json("embedded.json");
+  EXPECT_EQ(ref.at("scene_file"), "bar.json");
+  EXPECT_FALSE(ref.contains("scene"));
+  EXPECT_EQ(embedded.at("scene").at("mesh").at("vertices").size(), 36u);
+  ASSERT_EQ(ref.at("frames").size(), 4u);
+  EXPECT_EQ(ref.at("frames"), embedded.at("frames")); // the same numbers, frame by frame
+  EXPECT_EQ(ref.at("frames")[3].at("fields").at("J").size(), 44u);
+  for (const char* name : {"ref.json", "embedded.json"}) {
+    r = run(std::string("render ") + name + " --output p.png");
+    EXPECT_EQ(r.status, 0) << describe(r);
+    EXPECT_NE(r.out.find("rendered frames"), std::string::npos) << r.out;
+  }
+  write("bar.json", std::string(kSmallBar) + "\n");
+  r = run("render ref.json --output q.png");
+  EXPECT_EQ(r.status, 2) << describe(r);
+  EXPECT_NE(r.err.find("\"bar.json\" has changed"), std::string::npos) << r.err;
+  EXPECT_EQ(run("render embedded.json --output q.png").status, 0) << "an embedded scene needs no file";
+}
+
 TEST_F(Cli, RenderOfAResultWhoseSceneIsMissingOrChangedIsStatus2) {
   write("bar.json", kSmallBar);
   ASSERT_EQ(run("statics bar.json --output r.json").status, 0);
