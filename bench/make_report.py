@@ -253,7 +253,7 @@ def main():
         R.table(["bar", "triangles", "FEniCSx Newton first / best [ms]", "FEniCSx whole process [ms]",
                  "`softmanip statics --output r.json` whole process best / median [ms]",
                  "FEniCSx Newton (first / best) / softmanip whole", "FEniCSx whole / softmanip whole",
-                 "max |dx| / sag against a 1000× tighter solve", "load average"], rows)
+                 "max \\|dx\\| / sag against a 1000× tighter solve", "load average"], rows)
         R.out("`bench/fenics_compare.py --whole-process`: each softmanip run is a whole `softmanip statics` "
               "process from fork to exit (the scene file parsed, the mesh built, layout, symbolic analysis, "
               "the cold solve, the JSON written and synced), each FEniCSx run a whole python process of one "
