@@ -10,6 +10,8 @@
 
 #include "solve/ordering.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <tbb/task_group.h>
 #include "solve/sparse_kernels.hpp"
 
@@ -411,13 +413,17 @@ struct SparseCholesky::Impl {
         entries[next[col]++] = {row, k};
       }
     scatter.assign(nz, 0);
-    for (int c = 0; c < n; ++c) {
-      std::sort(entries.begin() + Bp[c], entries.begin() + Bp[c + 1]);
-      for (int q = Bp[c]; q < Bp[c + 1]; ++q) {
-        Bi[q] = entries[q].first;
-        scatter[entries[q].second] = q;
+    // Columns are independent (each writes its own range of Bi and the scatter slots of its own
+    // entries of A): sorted and filled in parallel, with the same result.
+    tbb::parallel_for(tbb::blocked_range<int>(0, n, 2048), [&](const tbb::blocked_range<int>& r) {
+      for (int c = r.begin(); c != r.end(); ++c) {
+        std::sort(entries.begin() + Bp[c], entries.begin() + Bp[c + 1]);
+        for (int q = Bp[c]; q < Bp[c + 1]; ++q) {
+          Bi[q] = entries[q].first;
+          scatter[entries[q].second] = q;
+        }
       }
-    }
+    });
   }
 
   void analyze_ldlt(const Eigen::SparseMatrix<double>& A) {
