@@ -245,6 +245,14 @@ NewtonSettings newton_settings_from(const NewtonOptions& o) {
 
 namespace {
 
+/// --embed-scene without a JSON --output would be silently ignored: refused instead.
+void require_json_output_for_embed(bool embed, const std::string& output) {
+  if (embed && (output.empty() || extension_of(output) != ".json"))
+    throw InputError("--embed-scene", output.empty() ? "needs a JSON --output (there is none)"
+                                                     : "needs a JSON --output; \"" + output +
+                                                           "\" is not one (.vtu and .pvd outputs carry no scene)");
+}
+
 /// "3, 4, 4" (iterations per load step)
 std::string iterations_text(const std::vector<NewtonReport>& steps) {
   std::string text;
@@ -271,6 +279,7 @@ int run_statics(const StaticsOptions& o) {
   check_statics_held(scene);
   if (!o.output.empty()) validate_output_path("--output", o.output, OutputKind::state);
   const std::vector<std::string> field_names = json_fields_for("--output", o.output, o.fields);
+  require_json_output_for_embed(o.embed_scene, o.output);
   if (!o.png.empty()) validate_output_path("--png", o.png, OutputKind::picture);
   require_distinct_outputs("--output", o.output, "--png", o.png);
   check_memory(scene);
@@ -401,6 +410,7 @@ int run_simulate(const SimulateOptions& o) {
   require_distinct_outputs("--output", o.output, "--png", o.png);
   check_memory(scene);
   const std::vector<std::string> field_names = json_fields_for("--output", o.output, o.fields);
+  require_json_output_for_embed(o.embed_scene, o.output);
   const std::string output_ext = o.output.empty() ? std::string() : extension_of(o.output);
   const bool to_json = output_ext == ".json", to_pvd = output_ext == ".pvd", to_vtu = output_ext == ".vtu";
 

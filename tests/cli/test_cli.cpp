@@ -155,6 +155,14 @@ TEST_F(Cli, StaticsResultRefersToItsSceneFileOrEmbedsIt) {
   // Both hold the same numbers, bit for bit (same solve; both written by the same number writer).
   for (const char* key : {"positions", "control", "fields", "energy", "gradient_norm", "residual"})
     EXPECT_EQ(ref.at(key), embedded.at(key)) << key;
+  // --embed-scene needs a JSON output to embed into: refused otherwise, naming the option.
+  for (const char* args : {"statics scenes/bar.json --embed-scene", "statics scenes/bar.json --output out/e.vtu --embed-scene",
+                           "simulate scenes/bar.json --steps 1 --output out/e.pvd --embed-scene"}) {
+    const Outcome bad = run(args);
+    EXPECT_EQ(bad.status, 2) << args << "\n" << describe(bad);
+    EXPECT_NE(bad.err.find("--embed-scene: needs a JSON --output"), std::string::npos) << bad.err;
+  }
+  EXPECT_FALSE(exists("out/e.vtu"));
   // Floating-point values stay floating-point in the file ("0.0", not "0").
   EXPECT_TRUE(ref.at("control").at(0).is_number_float());
   // The exact pins hold the left handle's nodes where the scene puts them, exactly.
