@@ -4,12 +4,13 @@
 
 #include <Eigen/LU>
 #include <algorithm>
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 #include <cassert>
 #include <cmath>
 #include <numeric>
 #include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 namespace softmanip {
 

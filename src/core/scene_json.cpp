@@ -9,13 +9,13 @@
 #include "softmanip/mesh_io.hpp"
 #include "softmanip/scene.hpp"
 
-#include <chrono>
 #include <Eigen/LU> // Matrix2d::inverse(); without it Eigen recurses forever at run time
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>

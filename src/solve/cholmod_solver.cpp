@@ -9,15 +9,15 @@
 #include "softmanip/linear_solver.hpp"
 
 #include "solve/ordering.hpp"
-
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_group.h>
 #include "solve/sparse_kernels.hpp"
 
 #include <Eigen/SparseCholesky>
 #include <cholmod.h>
 #include <dlfcn.h>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_group.h>
 
 #include <algorithm>
 #include <atomic>
