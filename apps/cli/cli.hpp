@@ -325,7 +325,7 @@ double exec_to_main_ms();
 /// The --timings report: one line per phase on stderr, "softmanip: timing: <phase> <ms> ms".
 class PhaseTimer {
 public:
-  explicit PhaseTimer(bool on) : on_(on), last_(Clock::now()) {}
+  explicit PhaseTimer(bool on) : on_(on), last_(main_start()) {} // the first phase starts at main
   /// Ends the phase running since the last call (or construction) under `name`.
   void phase(const std::string& name);
   /// A phase measured elsewhere; the next phase starts now.

@@ -264,7 +264,7 @@ std::string iterations_text(const std::vector<NewtonReport>& steps) {
 
 int run_statics(const StaticsOptions& o) {
   PhaseTimer timer(o.timings);
-  timer.phase("arguments");
+  timer.phase("arguments, BLAS threads set"); // main to here: CLI11, use_application_solver_settings, the arena
   progress("reading the scene and building its mesh");
   SceneLoadTimings load;
   const Scene scene = load_scene_file(o.scene, load);
