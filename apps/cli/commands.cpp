@@ -14,12 +14,17 @@
 #include "softmanip/newton.hpp"
 #include "softmanip/render.hpp"
 
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <optional>
 #include <iomanip>
 #include <iostream>
@@ -34,6 +39,57 @@ using nlohmann::ordered_json;
 
 double milliseconds_since(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+namespace {
+Clock::time_point g_main_start = Clock::now(); // set again by note_main_start
+} // namespace
+
+void note_main_start() { g_main_start = Clock::now(); }
+Clock::time_point main_start() { return g_main_start; }
+
+double exec_to_main_ms() {
+  // Field 22 of /proc/self/stat: the start time in clock ticks since boot; /proc/uptime: now.
+  std::ifstream stat("/proc/self/stat"), uptime("/proc/uptime");
+  std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+  double up = 0.0;
+  const std::size_t close = text.rfind(')'); // the command name may hold spaces
+  if (close == std::string::npos || !(uptime >> up)) return -1.0;
+  std::istringstream fields(text.substr(close + 2));
+  std::string field;
+  for (int k = 3; k < 22 && fields >> field; ++k) {}
+  unsigned long long start_ticks = 0;
+  if (!(fields >> start_ticks)) return -1.0;
+  const long ticks = ::sysconf(_SC_CLK_TCK);
+  if (ticks <= 0) return -1.0;
+  const double since_exec_ms = 1e3 * (up - static_cast<double>(start_ticks) / static_cast<double>(ticks));
+  return std::max(0.0, since_exec_ms - milliseconds_since(g_main_start));
+}
+
+void PhaseTimer::phase(const std::string& name) {
+  const Clock::time_point now = Clock::now();
+  phases_.emplace_back(name, std::chrono::duration<double, std::milli>(now - last_).count());
+  last_ = now;
+}
+
+void PhaseTimer::add(const std::string& name, double ms) {
+  phases_.emplace_back(name, ms);
+  last_ = Clock::now();
+}
+
+void PhaseTimer::print() const {
+  if (!on_) return;
+  const double exec = exec_to_main_ms();
+  std::ostringstream s;
+  const auto line = [&](const std::string& name, double ms) {
+    s << "softmanip: timing: " << std::left << std::setw(44) << name << std::right << std::fixed
+      << std::setprecision(1) << std::setw(9) << ms << " ms\n";
+  };
+  if (exec >= 0.0) line("start (exec to main)", exec);
+  for (const auto& [name, ms] : phases_) line(name, ms);
+  line(exec >= 0.0 ? "total (from exec)" : "total (from main)",
+       milliseconds_since(g_main_start) + std::max(exec, 0.0));
+  std::cerr << s.str() << std::flush;
 }
 
 std::string format_number(double v, int precision) {
@@ -189,6 +245,14 @@ NewtonSettings newton_settings_from(const NewtonOptions& o) {
 
 namespace {
 
+/// --embed-scene without a JSON --output would be silently ignored: refused instead.
+void require_json_output_for_embed(bool embed, const std::string& output) {
+  if (embed && (output.empty() || extension_of(output) != ".json"))
+    throw InputError("--embed-scene", output.empty() ? "needs a JSON --output (there is none)"
+                                                     : "needs a JSON --output; \"" + output +
+                                                           "\" is not one (.vtu and .pvd outputs carry no scene)");
+}
+
 /// "3, 4, 4" (iterations per load step)
 std::string iterations_text(const std::vector<NewtonReport>& steps) {
   std::string text;
@@ -199,8 +263,15 @@ std::string iterations_text(const std::vector<NewtonReport>& steps) {
 } // namespace
 
 int run_statics(const StaticsOptions& o) {
+  PhaseTimer timer(o.timings);
+  timer.phase("arguments, BLAS threads set"); // main to here: CLI11, use_application_solver_settings, the arena
   progress("reading the scene and building its mesh");
-  const Scene scene = load_scene_file(o.scene);
+  SceneLoadTimings load;
+  const Scene scene = load_scene_file(o.scene, load);
+  timer.add("read scene file", load.read_ms);
+  timer.add("parse", load.parse_ms);
+  timer.add("mesh generation", load.mesh_ms);
+  const SceneSource source = o.output.empty() ? SceneSource{} : stamp_scene_files(scene, o.scene, o.embed_scene);
   const Eigen::VectorXd u = parse_control(o.control, o.control_given, scene);
   const NewtonSettings newton = newton_settings_from(o.newton);
   if (o.load_steps < 1 || o.load_steps > 100000)
@@ -208,20 +279,40 @@ int run_statics(const StaticsOptions& o) {
   check_statics_held(scene);
   if (!o.output.empty()) validate_output_path("--output", o.output, OutputKind::state);
   const std::vector<std::string> field_names = json_fields_for("--output", o.output, o.fields);
+  require_json_output_for_embed(o.embed_scene, o.output);
   if (!o.png.empty()) validate_output_path("--png", o.png, OutputKind::picture);
   require_distinct_outputs("--output", o.output, "--png", o.png);
   check_memory(scene);
+  timer.phase("checks");
 
   progress(model_phase(scene));
   const Model model = build_model(scene);
+  timer.phase("model");
+  if (timer.on()) {
+    // TBB starts its worker threads on first use: done here so the solve's time is the solve's.
+    // (OpenBLAS starts its threads when it is loaded, before main: in "start".)
+    const int workers = tbb::this_task_arena::max_concurrency();
+    tbb::parallel_for(0, workers, [](int) {});
+    timer.phase("TBB init (" + std::to_string(workers) + " threads)");
+  }
   Eigen::VectorXd x = model.rest;
   const auto start = Clock::now();
   progress("building the Hessian's sparsity pattern");
   StaticsWorkspace workspace(model);
+  timer.phase("layout");
+  progress("analyzing the Hessian's sparsity pattern");
+  workspace.solver.analyze(workspace.hessian);
+  timer.phase("analysis");
   NewtonSettings newton_shown = newton;
   newton_shown.progress = newton_progress("statics");
   const SteppedStatics stepped = solve_statics_in_steps(model, u, x, workspace, o.load_steps, newton_shown);
   const double ms = milliseconds_since(start);
+  {
+    int factorizations = 0;
+    for (const NewtonReport& r : stepped.steps) factorizations += r.factorizations;
+    timer.phase("solve (" + std::to_string(stepped.iterations) + " iterations, " + std::to_string(factorizations) +
+                " factorizations)");
+  }
   const NewtonReport& report = stepped.steps.back();
   const int failed = static_cast<int>(stepped.steps.size());
   require_converged(o.load_steps == 1 ? std::string("statics")
@@ -237,29 +328,34 @@ int run_statics(const StaticsOptions& o) {
   if (!o.output.empty() && extension_of(o.output) == ".vtu") {
     stage_vtu(out, "--output", o.output, model, x);
   } else if (!o.output.empty()) {
-    ordered_json j;
-    j["positions"] = positions_to_json(x);
-    j["control"] = vector_to_json(u);
-    if (!field_names.empty()) j["fields"] = fields_to_json(cell_fields(model, x), field_names);
-    j["energy"] = report.energy;
-    j["converged"] = report.converged;
-    j["iterations"] = stepped.iterations;
-    j["gradient_norm"] = report.gradient_norm;
-    j["force_scale"] = report.force_scale;
-    j["residual"] = report.residual;
-    j["roundoff_floor"] = report.roundoff_floor;
-    j["message"] = report.message;
-    j["tolerance"] = newton.tolerance;
-    j["max_iterations"] = newton.max_iterations;
-    j["load_steps"] = o.load_steps;
+    // Streamed: the arrays go straight to the file, only the small members through nlohmann.
+    Writer w = out.open("--output", o.output);
+    JsonObjectWriter j(w);
+    write_positions_json(j.key("positions"), x, j.indent());
+    write_numbers_json(j.key("control"), u);
+    if (!field_names.empty()) write_fields_json(j.key("fields"), cell_fields(model, x), field_names, j.indent());
+    j.member("energy", report.energy);
+    j.member("converged", report.converged);
+    j.member("iterations", stepped.iterations);
+    j.member("gradient_norm", report.gradient_norm);
+    j.member("force_scale", report.force_scale);
+    j.member("residual", report.residual);
+    j.member("roundoff_floor", report.roundoff_floor);
+    j.member("message", report.message);
+    j.member("tolerance", newton.tolerance);
+    j.member("max_iterations", newton.max_iterations);
+    j.member("load_steps", o.load_steps);
     ordered_json per_step = ordered_json::array();
     for (const NewtonReport& r : stepped.steps) per_step.push_back(r.iterations);
-    j["load_step_iterations"] = std::move(per_step);
-    j["scene"] = scene_value(scene);
-    out.write_json("--output", o.output, j);
+    j.member("load_step_iterations", per_step);
+    write_scene_members(j, scene, source, o.output);
+    j.close();
+    w.write("\n");
+    w.close();
   }
   out.commit();
   progress_done();
+  timer.phase("result writing");
 
   std::cout << "scene:       " << scene_label(o.scene) << " (" << model.num_nodes << " nodes, "
             << model.triangles.size() << " triangles, " << model.num_handles() << " handles)\n"
@@ -278,6 +374,8 @@ int run_statics(const StaticsOptions& o) {
             << std::defaultfloat;
   if (!o.output.empty()) std::cout << "wrote:       " << o.output << "\n";
   if (!o.png.empty()) std::cout << "wrote:       " << o.png << "\n";
+  std::cout << std::flush;
+  timer.print();
   return exit_success;
 }
 
@@ -287,6 +385,7 @@ int run_statics(const StaticsOptions& o) {
 int run_simulate(const SimulateOptions& o) {
   progress("reading the scene and building its mesh");
   const Scene scene = load_scene_file(o.scene);
+  const SceneSource source = o.output.empty() ? SceneSource{} : stamp_scene_files(scene, o.scene, o.embed_scene);
   if (o.control_given && !o.keyframes.empty())
     throw InputError("--keyframes", "give either --control (constant controls) or --keyframes, not both");
   const Eigen::VectorXd u_constant = parse_control(o.control, o.control_given, scene);
@@ -311,6 +410,7 @@ int run_simulate(const SimulateOptions& o) {
   require_distinct_outputs("--output", o.output, "--png", o.png);
   check_memory(scene);
   const std::vector<std::string> field_names = json_fields_for("--output", o.output, o.fields);
+  require_json_output_for_embed(o.embed_scene, o.output);
   const std::string output_ext = o.output.empty() ? std::string() : extension_of(o.output);
   const bool to_json = output_ext == ".json", to_pvd = output_ext == ".pvd", to_vtu = output_ext == ".vtu";
 
@@ -341,11 +441,15 @@ int run_simulate(const SimulateOptions& o) {
     if (!kept(k)) return;
     const double time = k * h;
     if (to_json) {
-      ordered_json frame = {{"time", time}, {"positions", positions_to_json(state.x)}};
-      if (keyframed) frame["control"] = vector_to_json(uk);
-      if (!field_names.empty()) frame["fields"] = fields_to_json(cell_fields(model, state.x), field_names);
+      // Streamed like statics' result: the arrays straight to the file, no JSON tree per frame.
       json_out->write(frames_written ? ",\n    " : "    ");
-      json_out->write(json_text_at(frame, 4));
+      JsonObjectWriter frame(*json_out, 4);
+      frame.member("time", time);
+      write_positions_json(frame.key("positions"), state.x, frame.indent());
+      if (keyframed) write_numbers_json(frame.key("control"), uk);
+      if (!field_names.empty())
+        write_fields_json(frame.key("fields"), cell_fields(model, state.x), field_names, frame.indent());
+      frame.close();
     } else if (to_pvd) {
       const std::string& path = frame_paths[frames_written];
       Writer w = out.open("--output", path);
@@ -402,11 +506,15 @@ int run_simulate(const SimulateOptions& o) {
     }
     tail["tolerance"] = newton.tolerance;
     tail["max_iterations"] = newton.max_iterations;
-    tail["scene"] = scene_value(scene);
     json_out->write("\n  ]");
     for (const auto& [key, value] : tail.items())
       json_out->write(",\n  " + json_text_at(ordered_json(key), 2) + ": " + json_text_at(value, 2));
-    json_out->write("\n}\n");
+    // The scene's members (a reference to the scene file, or the scene with --embed-scene) last,
+    // through a writer that continues this object (its brace and members already written).
+    JsonObjectWriter rest(*json_out, 0, JsonObjectWriter::continuing);
+    write_scene_members(rest, scene, source, o.output);
+    rest.close();
+    json_out->write("\n");
     json_out->close();
   } else if (to_vtu) {
     stage_vtu(out, "--output", o.output, model, state.x);
