@@ -4,7 +4,8 @@
 # JSON output. If FEniCSx is installed (scripts/install-fenics.sh), also runs the side-by-side
 # comparison bench/fenics_compare.py, of the solves and of whole `softmanip statics` processes
 # (what a user sees: --whole-process); otherwise the report keeps the last stored comparisons.
-# Without FEniCSx the whole CLI processes are still timed (best of 5, printed).
+# Without FEniCSx the whole CLI processes are still timed (best of 5, printed). Then the viewer's
+# own scripted drag and swing (scripts/bench-viewer.sh, under Xvfb without a display).
 #
 #   scripts/bench.sh                      # everything (~10 minutes on 2 cores)
 #   scripts/bench.sh --benchmark_filter=10k   # extra arguments go to the suite
@@ -48,6 +49,11 @@ else
     echo "bench: softmanip statics on the ${bar} bar --output r.json: ${best} s whole process (best of 5)"
   done
   rm -rf "$tmp"
+fi
+
+if command -v xvfb-run >/dev/null || [ -n "${DISPLAY:-}" ]; then
+  echo "bench: the viewer's scripted drag and swing (scripts/bench-viewer.sh)"
+  SOFTMANIP_BENCH_BUILD=$build "$root/scripts/bench-viewer.sh"
 fi
 
 "$build/bench/softmanip_plot_scaling" "$out/bench.json" "$out/scaling.png"

@@ -1,5 +1,5 @@
-// Live manipulation: statics and the controls advanced together, one factorization per
-// sub-step, within a time budget per call (live_ik.hpp has the method).
+// Live manipulation: statics and the controls advanced together, at most one factorization per
+// sub-step (or none: chord steps, a worker thread), within a time budget per call (live_ik.hpp).
 
 #include "softmanip/live_ik.hpp"
 
@@ -212,7 +212,7 @@ double stationary_step_decrease(const Model& model, const LiveIkState& st, const
 }
 
 /// One sub-step (live_ik.hpp, steps 1–4). Returns false when statics failed; the state is then
-/// unchanged but for the message. `deadline` is the end of the call's budget: a sub-step whose
+/// unchanged but for the message. `seconds_left` is what remains of the call's budget: a sub-step whose
 /// Newton iteration made a new factorization ends after it when the rest would overrun (the
 /// next call's sub-step continues from there), so that a frame pays for one factorization at most.
 bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, LiveIkState& st,
