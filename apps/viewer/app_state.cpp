@@ -749,12 +749,16 @@ void AppState::step_dynamics(double frame_dt) {
     steps = static_cast<int>(std::floor(time_accumulator_ / h + 1e-9));
   }
   const auto t0 = Clock::now();
+  double iteration_seconds = 0.0; // the longest Newton iteration of this frame's steps
   for (int k = 0; k < steps; ++k) {
+    // A step's first iteration always runs: start one only if it fits in what is left.
+    if (k > 0 && !single_step_ && seconds_since(t0) + iteration_seconds > budget_) return;
     DynamicsState st{x_, v_};
     // Within what is left of the frame's budget; an unfinished step resumes next frame.
     NewtonSettings budgeted = newton_;
     if (!single_step_) budgeted.budget.seconds = budget_ - seconds_since(t0);
     const NewtonReport r = step_implicit_euler(*model_, u_, h, st, *ws_, budgeted, &pending_step_);
+    if (r.iterations > 0) iteration_seconds = std::max(iteration_seconds, r.timings.total / r.iterations);
     status_.frame_iterations += r.iterations;
     status_.iterations = r.iterations;
     status_.message = r.message;

@@ -40,8 +40,8 @@
 namespace softmanip {
 
 struct LiveIkSettings {
-  /// Work per live_ik_step call [s]: sub-steps run while the next one (estimated by the last one of
-  /// its kind: with or without a new factorization) ends within it. The first sub-step always runs. +∞ with max_substeps for
+  /// Work per live_ik_step call [s]: sub-steps run while the next one (estimated by the recent ones
+  /// of its kind, with or without a new factorization) ends within it. The first sub-step always runs. +∞ with max_substeps for
   /// reproducible runs.
   double seconds = 0.010;
   int max_substeps = 0;      ///< at most this many sub-steps per call (0: no limit but the time)
@@ -86,8 +86,8 @@ struct LiveIkState {
   int rejected_steps = 0;    ///< control steps undone since the start (overshoot or statics failure)
   bool factor_at_x = false;  ///< the workspace holds the exact factorization at x (and u)
   double control_seconds = 0.0; ///< duration of the last steps 2–4, to plan the budget
-  double chord_seconds = 0.0;   ///< duration of the last whole sub-step without a factorization
-  double refactorizing_seconds = 0.0; ///< … and of the last one with
+  double chord_seconds = 0.0;   ///< duration of a sub-step without a factorization (decaying maximum)
+  double refactorizing_seconds = 0.0; ///< … and of one with
   bool deferred_controls = false; ///< the last sub-step ended after its Newton iteration
   int factor_age = 0;        ///< sub-steps since the held factorization was made
   double factor_seconds = 0.0; ///< duration of the last sub-step's step 1 that factorized [s]

@@ -396,7 +396,10 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
   }
   frame.timings.predictor += seconds_since(t);
   st.control_seconds = seconds_since(control_start);
-  (refactorized ? st.refactorizing_seconds : st.chord_seconds) = seconds_since(start);
+  // A slowly decaying maximum: sub-steps slow down while the worker factorizes beside them (and
+  // the renderer's threads run), and an estimate from the last one alone overran the budget.
+  double& estimate = refactorized ? st.refactorizing_seconds : st.chord_seconds;
+  estimate = std::max(seconds_since(start), 0.8 * estimate);
   const bool moved = du.squaredNorm() > 0.0;
   st.base_objective = O;
   st.predicted_objective = O - predicted_decrease(A, b, du);
