@@ -171,4 +171,48 @@ TEST(LiveIk, RejectsAStateOfAnotherModelAndMismatchedTargets) {
   EXPECT_THROW(live_ik_step(model, goal, s, st), std::invalid_argument);
 }
 
+TEST(LiveIk, RefactorizingOnAWorkerThreadFollowsTheDragAndSettlesAtAnEquilibrium) {
+  // A 100x9 bar: chord steps between refactorizations made on the worker (a tiny budget makes
+  // every factorization "dear"); the state settles where statics holds and the targets are met.
+  BarSpec bar;
+  bar.columns = 100;
+  bar.rows = 9;
+  const Scene scene = bar_scene(bar);
+  const Model model = build_model(scene);
+  const IkSettings s;
+  IkTargets goal{scene.features, {}};
+  Eigen::VectorXd x = equilibrium(model, scene.control, model.rest);
+  LiveIkState st = live_ik_start(model, s, scene.control, x);
+  LiveIkSettings live;
+  live.seconds = 1e-9;
+  live.background = true;
+  int taken_over = 0, factorized_in_call = 0;
+  const int last = model.num_controls() - 3;
+  for (int k = 0; k <= 40; ++k) {
+    Eigen::VectorXd u = scene.control;
+    u[last + 1] += 0.1 * std::sin(std::numbers::pi * k / 40.0);
+    u[last + 2] += 0.3 * k / 40.0;
+    x = equilibrium(model, u, x);
+    goal.targets.clear();
+    for (const Feature& f : scene.features) goal.targets.push_back(f.position(x));
+    const LiveIkFrame f = live_ik_step(model, goal, s, st, live);
+    ASSERT_FALSE(f.failed) << f.message;
+    EXPECT_EQ(f.substeps, 1);
+    taken_over += f.background_factorizations;
+    if (k > 0) factorized_in_call += f.factorizations;
+  }
+  EXPECT_GT(taken_over, 0); // the worker's factorizations were used
+  int calls = 0;
+  for (; calls < 400 && !st.settled; ++calls) {
+    const LiveIkFrame f = live_ik_step(model, goal, s, st, live);
+    ASSERT_FALSE(f.failed) << f.message;
+  }
+  ASSERT_TRUE(st.settled) << st.message;
+  EXPECT_TRUE(st.reached) << st.message;
+  EXPECT_LT(st.target_objective, 1e-10);
+  expect_equilibrium(model, st);
+  std::printf("worker factorizations taken over: %d; in-call factorizations while dragging: %d; settled after %d\n",
+              taken_over, factorized_in_call, calls);
+}
+
 } // namespace

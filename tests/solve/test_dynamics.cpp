@@ -65,3 +65,34 @@ TEST(Dynamics, FailedStepLeavesTheStateUnchanged) {
   EXPECT_EQ(s.x, before.x);
   EXPECT_EQ(s.v, before.v);
 }
+
+TEST(Dynamics, AStepInterruptedByItsBudgetResumesFromItsPendingIterate) {
+  const Scene scene = default_scene();
+  const Model model = build_model(scene);
+  const double h = 0.05;
+  // The reference: one uninterrupted step from rest.
+  DynamicsState reference = rest_state(model);
+  StaticsWorkspace ws_ref(model);
+  ASSERT_TRUE(step_implicit_euler(model, scene.control, h, reference, ws_ref).converged);
+  // The same step one Newton iteration per call.
+  DynamicsState state = rest_state(model);
+  StaticsWorkspace ws(model);
+  NewtonSettings one;
+  one.budget.iterations = 1;
+  Eigen::VectorXd pending;
+  int calls = 0, interrupted = 0;
+  for (; calls < 50; ++calls) {
+    const NewtonReport r = step_implicit_euler(model, scene.control, h, state, ws, one, &pending);
+    ASSERT_TRUE(r.converged || r.interrupted) << r.message;
+    if (r.converged) break;
+    ++interrupted;
+    EXPECT_EQ(state.x, model.rest);          // the state waits for the step to finish
+    EXPECT_EQ(pending.size(), state.x.size()); // the iterate is kept for the next call
+  }
+  ASSERT_LT(calls, 50);
+  EXPECT_GT(interrupted, 0);
+  EXPECT_EQ(pending.size(), 0); // a finished step empties it
+  const double size = model.rest.maxCoeff() - model.rest.minCoeff();
+  EXPECT_LT((state.x - reference.x).lpNorm<Eigen::Infinity>(), 1e-8 * size);
+  EXPECT_LT((state.v - reference.v).lpNorm<Eigen::Infinity>(), 1e-8 * size / h);
+}

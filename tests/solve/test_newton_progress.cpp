@@ -149,4 +149,27 @@ TEST(NewtonBudget, AZeroTimeBudgetRunsExactlyOneIterationPerCall) {
   EXPECT_GT(full.iterations, 1);
 }
 
+TEST(NewtonChord, ChordStepsWithAHeldFactorizationReachTheSameEquilibrium) {
+  const Scene scene = default_scene();
+  const Model model = build_model(scene);
+  Eigen::VectorXd u = scene.control;
+  u[0] += 0.05;
+  const Eigen::VectorXd reference = solved_without_budget(model, u);
+  // Factorize at rest (u = scene.control), then solve at u with that factorization only.
+  StaticsWorkspace ws(model);
+  Eigen::VectorXd x = model.rest;
+  ASSERT_TRUE(solve_statics(model, scene.control, x, ws).converged);
+  const int factorizations = ws.solver.numeric_factorizations();
+  NewtonSettings chord;
+  chord.factor_reuse = FactorReuse::chord;
+  const NewtonReport r = solve_statics(model, u, x, ws, chord);
+  ASSERT_TRUE(r.converged) << r.message;
+  EXPECT_EQ(ws.solver.numeric_factorizations(), factorizations); // no factorization at all
+  EXPECT_EQ(r.factorizations, 0);
+  EXPECT_EQ(r.reused_factorizations, r.iterations);
+  EXPECT_GT(r.iterations, 2); // linear convergence: more iterations than Newton's
+  const double size = model.rest.maxCoeff() - model.rest.minCoeff();
+  EXPECT_LT((x - reference).lpNorm<Eigen::Infinity>(), 1e-7 * size);
+}
+
 } // namespace
