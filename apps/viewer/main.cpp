@@ -214,6 +214,19 @@ void print_benchmark(const AppState& app, const std::string& gl, const Geometry&
   std::printf("  live IK per frame: %.2f sub-steps, %.2f factorizations in the frame, %.2f taken over from the "
               "worker thread; mean [ms]: Newton %.2f, sensitivity %.2f, Gauss-Newton %.2f, predictor %.2f\n",
               sub / n, fac / n, bg / n, 1e3 * tn / n, 1e3 * ts / n, 1e3 * tg / n, 1e3 * tp / n);
+  // The slowest frames and what they did: where the tail of the distribution comes from.
+  std::vector<std::size_t> order(samples.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return samples[a].solver > samples[b].solver; });
+  std::printf("  slowest frames:");
+  for (std::size_t k = 0; k < std::min<std::size_t>(3, order.size()); ++k) {
+    const FrameSample& f = samples[order[k]];
+    std::printf(" #%zu %.1f ms (%d sub-steps, %d factorizations, %d taken over; Newton %.1f, sensitivity %.1f)%s",
+                order[k] + warmup, 1e3 * f.solver, f.live.substeps, f.live.factorizations,
+                f.live.background_factorizations, 1e3 * f.live.timings.newton, 1e3 * f.live.timings.sensitivity,
+                k + 1 < 3 ? ";" : "");
+  }
+  std::printf("\n");
   const double size = m.rest.maxCoeff() - m.rest.minCoeff();
   std::printf("  tracking: largest feature-target distance after a drag frame %.3g (%.2g of the body's extent)\n", err,
               size > 0 ? err / size : 0.0);

@@ -19,6 +19,9 @@ struct LiveIkBackground {
   SparseCholesky solver; ///< the worker's: same analysis, factorized at (x, u)
   Eigen::SparseMatrix<double> hessian;
   Eigen::VectorXd x, u;
+  /// Cᵀ = (∂r/∂x)ᵀ when the adjoint is in use (no regularizer): the worker also computes
+  /// Λ = H⁻¹ Cᵀ, so that taking its factorization over costs the frame no back-substitution.
+  Eigen::MatrixXd Ct, adjoint;
   std::future<bool> job; ///< true: an unshifted factorization (a chord step needs one)
   LiveIkBackground() = default;
   LiveIkBackground(const LiveIkBackground&) = delete;
@@ -127,7 +130,8 @@ void count_factorizations(LiveIkState& st) {
 }
 
 /// LiveIkSettings::background: takes a finished refactorization over, or starts one when due.
-void tend_background(const Model& model, LiveIkState& st, const LiveIkSettings& live, LiveIkFrame& frame) {
+void tend_background(const Model& model, const IkTargets& goal, LiveIkState& st, const LiveIkSettings& live,
+                     LiveIkFrame& frame) {
   StaticsWorkspace& ws = *st.workspace;
   if (!ws.solver.factorized() || ws.solver.shift() != 0.0) return; // made in place (Newton's own)
   if (!st.background) {
@@ -147,6 +151,10 @@ void tend_background(const Model& model, LiveIkState& st, const LiveIkSettings& 
       st.factor_age = 0;
       st.poor_model = false;
       st.factor_at_x = bg.x == st.x && bg.u == st.u;
+      if (bg.Ct.size() > 0 && bg.adjoint.rows() == st.x.size()) {
+        st.adjoint.swap(bg.adjoint);
+        st.adjoint_generation = st.factor_generation;
+      }
       ++frame.background_factorizations;
     }
     return;
@@ -154,11 +162,18 @@ void tend_background(const Model& model, LiveIkState& st, const LiveIkSettings& 
   if (st.factor_age + 1 < live.max_factor_age && !st.poor_model) return;
   bg.x = st.x;
   bg.u = st.u;
+  if (st.weight == 0.0 && !goal.features.empty())
+    bg.Ct = feature_jacobian(goal, static_cast<int>(st.x.size())).transpose();
+  else
+    bg.Ct.resize(0, 0);
+  bg.adjoint.resize(0, 0);
   LiveIkBackground* target = &bg;
   const HessianLayout* layout = &ws.layout;
   bg.job = std::async(std::launch::async, [target, &model, layout] {
     const Energy energy(model, *layout, target->u);
-    return factorize_hessian(energy, target->x, target->solver, target->hessian) == 0.0;
+    if (factorize_hessian(energy, target->x, target->solver, target->hessian) != 0.0) return false;
+    if (target->Ct.size() > 0) target->adjoint = target->solver.solve(target->Ct);
+    return true;
   });
 }
 
@@ -220,7 +235,7 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
   StaticsWorkspace& ws = *st.workspace;
   const Energy energy(model, ws.layout, st.u);
   const auto start = Clock::now();
-  if (live.background) tend_background(model, st, live, frame);
+  if (live.background) tend_background(model, goal, st, live, frame);
 
   // 1. One Newton iteration at fixed u. Where a factorization is dear (it took more than a
   //    quarter of the budget), the held one serves for a few sub-steps: a chord step (one
