@@ -11,11 +11,11 @@
 ///   3. a damped Gauss–Newton (Levenberg–Marquardt) step of O = ½‖r‖² linearized through D,
 ///        (JᵀJ + λ diag JᵀJ) Δu = −Jᵀ r,   J = (∂r/∂x) D,
 ///      on the controls not held at a bound, u + Δu projected onto the bounds;
-///   4. u ← u + Δu, and with exact pins the predictor x ← x + D Δu (Δu halved until no triangle
-///      inverts); otherwise the next sub-step's Newton iteration makes that step itself.
-/// Each sub-step costs one Hessian assembly, at most one factorization (on large meshes Newton's
-/// factor reuse often solves step 1 by conjugate gradients with the held one) and m + 1
-/// back-substitutions. A sub-step that factorized ends after step 1 when steps 2–4 would overrun
+///   4. the predictor  u ← u + Δu,  x ← x + D Δu  (Δu halved until no triangle inverts).
+/// Each sub-step costs at most one Hessian assembly and factorization — none where it reuses the
+/// held factorization (chord steps, LiveIkSettings::max_factor_age and ::background) — and two
+/// back-substitutions (Newton's and the predictor's; without the regularizer the Jacobian comes
+/// from the features' adjoint, 2F back-substitutions once per factorization, with it m more). A sub-step that factorized ends after step 1 when steps 2–4 would overrun
 /// the budget; the next call goes on from there.
 /// A fixed point has ∇E(x; u) = 0 (x = x*(u)) and Jᵀ r = 0: the optimality condition of the
 /// batch Gauss–Newton optimizer. The state is *settled* when a sub-step finds statics converged
@@ -27,7 +27,8 @@
 /// sizes, and statics descends to a stable one: the body snaps.
 ///
 /// A control step is undone, and retried with 4–10× the damping, when the objective after the
-/// following Newton iteration is more than twice the one before it, or when statics cannot follow.
+/// following Newton iteration is more than twice the one before it (plus IkSettings::tolerance),
+/// or when statics cannot follow.
 ///
 /// The regularizer and its continuation work as in the batch optimizer: a change of targets
 /// restarts at the given weight, and each settled stage moves to the next weight.

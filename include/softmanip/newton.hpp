@@ -38,8 +38,9 @@ enum class FactorReuse {
   /// Like automatic, for any problem size (tests, measurements).
   always,
   /// Solve H d = −g with the held factorization as it is (a chord, or modified Newton, step: one
-  /// back-substitution, linear convergence), factorizing only when none is held or it was
-  /// shifted. For callers that refresh the factorization on their own schedule (live_ik.hpp).
+  /// back-substitution, linear convergence), shifted or not (H + βI is positive definite, so the
+  /// step descends), factorizing only when none is held. For callers that refresh the
+  /// factorization on their own schedule (live_ik.hpp).
   chord,
 };
 

@@ -22,7 +22,7 @@ struct LiveIkBackground {
   /// Cᵀ = (∂r/∂x)ᵀ when the adjoint is in use (no regularizer): the worker also computes
   /// Λ = H⁻¹ Cᵀ, so that taking its factorization over costs the frame no back-substitution.
   Eigen::MatrixXd Ct, adjoint;
-  std::future<bool> job; ///< true: an unshifted factorization (a chord step needs one)
+  std::future<bool> job; ///< true: factorized (shifted where H is indefinite)
   LiveIkBackground() = default;
   LiveIkBackground(const LiveIkBackground&) = delete;
   LiveIkBackground& operator=(const LiveIkBackground&) = delete;
@@ -37,7 +37,10 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-constexpr double kMinDamping = 1e-12;
+/// λ's floor. With more controls than residuals JᵀJ is singular, and round-off in Jᵀr, amplified
+/// by 1/λ along its null space, moved the controls without end at a smaller floor (1e-12: statics
+/// never settled on the default scene, 6 controls for 4 residuals).
+constexpr double kMinDamping = 1e-9;
 constexpr double kMaxDamping = 1e12;
 /// λ of the stationarity test: the decrease an almost undamped step promises (a large λ after
 /// poorly predicted steps must not pass for stationarity).
@@ -45,9 +48,6 @@ constexpr double kTestDamping = 1e-9;
 /// Relative promised decrease below which the held (possibly older) Hessian's model counts as
 /// stationary enough to be checked with the exact one.
 constexpr double kScreen = 1e-4;
-/// An objective this small [length²] is round-off whatever the body's size (the overshoot test
-/// compares objectives; 1e-12 m² is IkSettings::tolerance's default).
-constexpr double kNegligibleObjective = 1e-24;
 
 bool final_stage(const IkSettings& s, const LiveIkState& st) {
   return st.weight == 0.0 || !s.regularizer.continuation;
@@ -133,7 +133,7 @@ void count_factorizations(LiveIkState& st) {
 void tend_background(const Model& model, const IkTargets& goal, LiveIkState& st, const LiveIkSettings& live,
                      LiveIkFrame& frame) {
   StaticsWorkspace& ws = *st.workspace;
-  if (!ws.solver.factorized() || ws.solver.shift() != 0.0) return; // made in place (Newton's own)
+  if (!ws.solver.factorized()) return; // the first one is made in place (Newton's own)
   if (!st.background) {
     st.background = std::make_shared<LiveIkBackground>();
     st.background->solver = ws.solver.clone(); // the analysis, once
@@ -171,7 +171,8 @@ void tend_background(const Model& model, const IkTargets& goal, LiveIkState& st,
   const HessianLayout* layout = &ws.layout;
   bg.job = std::async(std::launch::async, [target, &model, layout] {
     const Energy energy(model, *layout, target->u);
-    if (factorize_hessian(energy, target->x, target->solver, target->hessian) != 0.0) return false;
+    // Shifted where H is indefinite: H + βI still makes descending chord steps and a usable D.
+    if (factorize_hessian(energy, target->x, target->solver, target->hessian) < 0.0) return false;
     if (target->Ct.size() > 0) target->adjoint = target->solver.solve(target->Ct);
     return true;
   });
@@ -179,7 +180,7 @@ void tend_background(const Model& model, const IkTargets& goal, LiveIkState& st,
 
 /// Whether the next sub-step's Newton iteration makes a new factorization (live_ik.hpp).
 bool will_refactorize(const LiveIkState& st, const LiveIkSettings& live) {
-  if (live.background) return !st.workspace->solver.factorized() || st.workspace->solver.shift() != 0.0;
+  if (live.background) return !st.workspace->solver.factorized();
   return !st.workspace->solver.factorized() || st.factor_age + 1 >= live.max_factor_age ||
          st.factor_seconds <= 0.25 * live.seconds || st.poor_model;
 }
@@ -277,8 +278,10 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
     const double promised = st.base_objective - st.predicted_objective;
     const double rho = promised > 0.0 ? (st.base_objective - actual) / promised : 0.0;
     st.pending_ratio = false;
-    if (!(actual <= 2.0 * st.base_objective + kNegligibleObjective)) {
-      // The linearization failed badly: back to the state before the step, more damping.
+    if (!(actual <= 2.0 * st.base_objective + s.tolerance)) {
+      // The linearization failed badly: back to the state before the step, more damping. (Below
+      // the tolerance the targets count as reached whatever the ratio: round-off there must not
+      // undo steps.)
       reject_step(st, 4.0, "the last control step overshot: retrying it shorter");
       return true;
     }
@@ -378,14 +381,15 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
   frame.timings.gauss_newton += seconds_since(t);
   t = Clock::now();
 
-  // 4. The predictor along the equilibrium's tangent, halved while it inverts a triangle. With
-  //    exact pins only: the pinned dofs jump to their new anchors, and the free ones must follow
-  //    or triangles at the handles invert. Otherwise the next sub-step's Newton iteration at
-  //    u + Δu takes the predictor's step with its own — −H⁻¹∇E(x; u + Δu) = −H⁻¹∇E(x; u) + D Δu to
-  //    first order — so a back-substitution of its own would be spent twice.
+  // 4. The predictor along the equilibrium's tangent, halved while it inverts a triangle. The next
+  //    Newton iteration would take that step too (−H⁻¹∇E(x; u + Δu) = −H⁻¹∇E(x; u) + D Δu to first
+  //    order), but the frame shows x: without the predictor the body trails its controls by a
+  //    sub-step (measured on the 10k bar's drag: the feature 0.3% of the body behind its target,
+  //    against 1e-15 with it). With exact pins it also keeps the handles' triangles from inverting
+  //    when the pinned dofs jump to their new anchors.
   Eigen::VectorXd u_new, x_new;
   bool inverts = false;
-  const bool predict = energy.exact_pins() && du.squaredNorm() > 0.0;
+  const bool predict = du.squaredNorm() > 0.0;
   const Eigen::VectorXd tangent = !predict ? Eigen::VectorXd(Eigen::VectorXd::Zero(st.x.size()))
                                   : adjoint ? ws.solver.solve(Eigen::VectorXd(G * du))
                                             : Eigen::VectorXd(D * du);
@@ -393,9 +397,9 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
   for (int k = 0;; ++k) {
     u_new = st.u + du;
     x_new = st.x + fraction * tangent;
-    if (!predict) break; // springs, cables and cavities never invert a triangle by themselves
+    if (!predict) break;
     const Energy moved(model, ws.layout, u_new);
-    moved.place_pinned(x_new);
+    if (moved.exact_pins()) moved.place_pinned(x_new); // (springs hold their nodes off the anchors)
     if (std::isfinite(moved.value(x_new))) break;
     if (k == live.max_halvings) {
       inverts = true;

@@ -192,13 +192,15 @@ bool newton_direction(const Energy& energy, SparseCholesky& solver, const Eigen:
   // was made, so nearby Hessians likely are too. After a shifted one (indefinite Hessian, far from
   // equilibrium) CG could return the huge Newton step of an indefinite matrix; the shift is the
   // safer regularization there, so Newton refactorizes until β is back to 0.
-  const bool reusable = st.factor_iteration >= 0 && solver.factorized() && solver.shift() == 0.0;
-  if (reusable && s.factor_reuse == FactorReuse::chord) {
+  // A chord step takes the held factorization even when shifted: H + βI is positive definite, so
+  // its step is a descent direction, and the caller chose to refresh it on its own schedule.
+  if (s.factor_reuse == FactorReuse::chord && st.factor_iteration >= 0 && solver.factorized()) {
     Timer timer(r.timings.solve);
     solver.solve(st.rhs, st.d);
     ++r.reused_factorizations;
     return true;
   }
+  const bool reusable = st.factor_iteration >= 0 && solver.factorized() && solver.shift() == 0.0;
   const ReuseBudget budget = reusable ? reuse_budget(solver, H, s.factor_reuse) : ReuseBudget{};
   if (budget.max_iterations > 0) {
     // Inexact Newton with forcing term η = min(0.01, ‖g‖/s_F) (s_F the force scale): quadratic
@@ -385,8 +387,7 @@ NewtonReport minimize_from(const Energy& energy, Eigen::VectorXd& x, SparseChole
       s.progress(p);
     }
     // A chord step solves with the held factorization as it is: no Hessian needed.
-    const bool chord = s.factor_reuse == FactorReuse::chord && st.factor_iteration >= 0 && solver.factorized() &&
-                       solver.shift() == 0.0;
+    const bool chord = s.factor_reuse == FactorReuse::chord && st.factor_iteration >= 0 && solver.factorized();
     if (!chord) {
       Timer timer(r.timings.hessian);
       energy.hessian(st.x, H, s.definiteness == Definiteness::project_elements);
