@@ -858,15 +858,7 @@ void AppState::retarget_ik() {
 }
 
 void AppState::restart_ik() {
-  ik_dirty_ = false;
-  ik_targets_moved_ = false;
-  ik_.reset();
-  ++ik_status_.restarts;
-  ++ik_status_.cold_starts;
-  ik_status_.iterations = 0;
-  ik_status_.done = false;
-  ik_status_.error = false;
-  ik_status_.running = false;
+  begin_cold_start();
   std::string snapped;
   try {
     // Warm start: the current control and configuration.
@@ -940,15 +932,21 @@ std::unique_ptr<IkState> AppState::start_ik_from_stable_state() {
   return nullptr;
 }
 
+void AppState::begin_cold_start() {
+  ik_dirty_ = false;
+  ik_targets_moved_ = false;
+  ik_.reset();
+  ++ik_status_.restarts;
+  ++ik_status_.cold_starts;
+  ik_status_.iterations = 0;
+  ik_status_.done = false;
+  ik_status_.error = false;
+  ik_status_.running = false;
+}
+
 void AppState::step_live_ik(double seconds_left) {
   if (ik_dirty_ || !live_ || (ik_targets_moved_ && ik_status_.error)) {
-    ik_dirty_ = false;
-    ik_targets_moved_ = false;
-    ik_.reset();
-    ++ik_status_.restarts;
-    ++ik_status_.cold_starts;
-    ik_status_.iterations = 0;
-    ik_status_.done = ik_status_.error = false;
+    begin_cold_start();
     try {
       // Warm start at the current control and configuration; the viewer's workspace lends its
       // layout and analysis (no symbolic analysis here).

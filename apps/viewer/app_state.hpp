@@ -411,6 +411,8 @@ private:
   /// Gauss–Newton in manipulate mode: live_ik_step within the frame's budget (live_ik.hpp).
   void step_live_ik(double seconds_left);
   void restart_ik();
+  /// The bookkeeping of an optimizer (re)start from scratch (cold start counters, flags).
+  void begin_cold_start();
   void retarget_ik();
   std::unique_ptr<IkState> start_ik_from_stable_state();
   /// From an unstable equilibrium at u near x0: a stable one (Newton from slightly perturbed

@@ -568,24 +568,9 @@ void SparseCholesky::analyze(const Eigen::SparseMatrix<double>& A) {
 bool SparseCholesky::factorize(const Eigen::SparseMatrix<double>& A, double shift) {
   if (!A.isCompressed()) throw std::logic_error("SparseCholesky: matrix must be compressed");
   Impl& m = *impl_;
+  analyze(A); // only when the pattern is new
   // Allocations of our own kernels and of the pattern copies fail with std::bad_alloc; they are
   // reported like CHOLMOD's own out-of-memory status, with the memory the factorization needs.
-  try {
-    if (!m.same_pattern(A)) {
-      m.ok = false;
-      if (m.mode == Mode::eigen_ldlt)
-        m.analyze_ldlt(A);
-      else
-        m.analyze_cholmod(A);
-      m.remember_pattern(A);
-    }
-  } catch (const OutOfMemoryError&) {
-    m.ok = false;
-    throw;
-  } catch (const std::bad_alloc&) {
-    m.ok = false;
-    m.out_of_memory(A, "the symbolic analysis");
-  }
   ++m.factorizations;
   m.single_ready = false;
   try {
