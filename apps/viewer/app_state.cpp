@@ -140,6 +140,7 @@ Scene AppState::physics_scene() const {
 
 void AppState::rebuild_model(bool topology_changed) {
   live_.reset(); // first: its worker may still be factorizing with the old model
+  live_statics_.reset();
   model_ = std::make_unique<Model>(build_model(physics_scene()));
   // The Hessian pattern depends on the topology (triangles, pinned nodes) only.
   if (topology_changed || !ws_) ws_ = std::make_unique<StaticsWorkspace>(*model_);
@@ -166,6 +167,7 @@ void AppState::reset_state() {
   time_accumulator_ = 0.0;
   ik_.reset();
   live_.reset();
+  live_statics_.reset();
   pending_step_.resize(0);
   ik_dirty_ = true;
   ik_status_ = {};
@@ -573,6 +575,7 @@ void AppState::set_mode(Mode m) {
   drag_ = {};
   ik_.reset();
   live_.reset();
+  live_statics_.reset();
   pending_step_.resize(0);
   ik_dirty_ = true;
   ik_status_ = {};
@@ -683,12 +686,47 @@ void AppState::update(double frame_dt) {
   follow_content();
 }
 
+bool AppState::step_live_statics() {
+  // Where a factorization costs more than a quarter of the frame's budget, statics runs as live
+  // IK without features: chord steps with the held factorization, refactorized on the worker
+  // thread, so that no frame waits for a factorization (a large mesh in an indefinite region
+  // took frames of 100–300 ms retrying shifted factorizations).
+  if (single_step_ || statics_factor_seconds_ <= 0.25 * budget_) return false;
+  if (!live_statics_) live_statics_ = std::make_unique<LiveIkState>(live_ik_start(*model_, IkSettings{}, u_, x_, ws_.get()));
+  live_ik_set_controls(*model_, *live_statics_, u_);
+  if (live_statics_->settled) return true;
+  LiveIkSettings live;
+  live.seconds = budget_;
+  live.background = true;
+  const LiveIkFrame f = live_ik_step(*model_, IkTargets{}, IkSettings{}, *live_statics_, live, newton_);
+  if (f.failed) { // the last good state stays; the ordinary solve (and its approach) takes over
+    live_statics_.reset();
+    statics_factor_seconds_ = 0.0;
+    return false;
+  }
+  status_.frame_iterations += f.newton_iterations;
+  status_.iterations = f.newton_iterations;
+  if (f.substeps > 0) {
+    x_ = live_statics_->x;
+    invalidate_x();
+  }
+  status_.ok = true;
+  status_.partial = !live_statics_->settled;
+  status_.failure.clear();
+  status_.message = live_statics_->settled ? "converged (live statics)" : "live statics: on the way to the equilibrium";
+  if (live_statics_->settled) solved_u_ = u_;
+  return true;
+}
+
 void AppState::step_statics() {
+  if (step_live_statics()) return;
+  live_statics_.reset();
   Eigen::VectorXd x = x_;
   // Within the frame's budget: an unfinished solve shows its last iterate and goes on next frame.
   NewtonSettings budgeted = newton_;
   if (!single_step_) budgeted.budget.seconds = budget_;
   const NewtonReport r = solve_statics(*model_, u_, x, *ws_, budgeted);
+  if (r.factorizations > 0) statics_factor_seconds_ = r.timings.factorization / r.factorizations;
   status_.frame_iterations += r.iterations;
   status_.iterations = r.iterations;
   status_.message = r.message;
@@ -739,6 +777,7 @@ void AppState::step_statics() {
 }
 
 void AppState::step_dynamics(double frame_dt) {
+  live_statics_.reset(); // its x would be stale when statics comes back
   const double h = params_.timestep;
   int steps = 1;
   if (!single_step_) {
@@ -1002,6 +1041,7 @@ void AppState::step_live_ik(double seconds_left) {
 }
 
 void AppState::step_ik(double seconds_left) {
+  live_statics_.reset();
   if (ik_settings_.method == IkMethod::gauss_newton) {
     step_live_ik(seconds_left);
     return;

@@ -406,6 +406,9 @@ private:
   void reset_state();
   void invalidate_x() { ++x_version_; }
   void step_statics();
+  /// Statics on a mesh whose factorization is dear: live_ik_step without features (returns false
+  /// when the ordinary solve should run instead).
+  bool step_live_statics();
   void step_dynamics(double frame_dt);
   void step_ik(double seconds_left);
   /// Gauss–Newton in manipulate mode: live_ik_step within the frame's budget (live_ik.hpp).
@@ -447,6 +450,8 @@ private:
   IkSettings ik_settings_;
   std::unique_ptr<IkState> ik_;      // gradient descent and L-BFGS: the batch optimizer, per iteration
   std::unique_ptr<LiveIkState> live_; // Gauss–Newton: live manipulation, per sub-step
+  std::unique_ptr<LiveIkState> live_statics_; // simulate mode's statics on large meshes
+  double statics_factor_seconds_ = 0.0;       // one factorization of the last ordinary statics solve
   LiveIkFrame live_frame_;
   Eigen::VectorXd pending_step_;      // dynamics: the unfinished Newton iterate of the next step
   std::vector<std::vector<Vector2d>> benchmark_targets_; // the scripted drag's reachable targets

@@ -130,6 +130,12 @@ struct LiveIkFrame {
 LiveIkState live_ik_start(const Model& model, const IkSettings& settings, const Eigen::VectorXd& u0,
                           const Eigen::VectorXd& x0, const StaticsWorkspace* like = nullptr);
 
+/// Moves the controls from outside (a handle dragged by hand), projected onto the bounds: the next
+/// sub-steps' Newton iterations follow with statics, the state is no longer settled, and the
+/// pending gain ratio is dropped. With an empty goal live_ik_step is then *live statics*: chord
+/// steps within the budget, refactorized on the worker, settled once statics has converged.
+void live_ik_set_controls(const Model& model, LiveIkState& state, const Eigen::VectorXd& u);
+
 /// Sub-steps toward `goal` within `live`'s budget. Never throws for a failed solve: the state
 /// stays the last good one and the frame reports failed. Throws std::invalid_argument when the
 /// goal's feature and target counts differ or u/x have the wrong length.

@@ -460,6 +460,20 @@ LiveIkState live_ik_start(const Model& model, const IkSettings& settings, const 
   return st;
 }
 
+void live_ik_set_controls(const Model& model, LiveIkState& st, const Eigen::VectorXd& u) {
+  if (u.size() != model.num_controls())
+    throw std::invalid_argument("live_ik_set_controls: expected " + std::to_string(model.num_controls()) +
+                                " controls, got " + std::to_string(u.size()));
+  const Eigen::VectorXd v = model.controls.bounded() ? model.controls.project(u) : u;
+  if (v == st.u) return;
+  st.u = v;
+  st.settled = false;
+  st.reached = false;
+  st.equilibrium = false;
+  st.factor_at_x = false;
+  st.pending_ratio = false;
+}
+
 LiveIkFrame live_ik_step(const Model& model, const IkTargets& goal, const IkSettings& settings, LiveIkState& st,
                          const LiveIkSettings& live, const NewtonSettings& newton) {
   if (goal.features.size() != goal.targets.size())

@@ -308,6 +308,32 @@ TEST(ViewerLogic, AFailingSolveKeepsTheLastGoodState) {
   EXPECT_NE(app.x(), good);
 }
 
+TEST(ViewerLogic, StaticsOnADearFactorizationRunsLiveAndReachesTheEquilibrium) {
+  App a(x11_geometry(1.0));
+  AppState& app = a.app;
+  app.update(1.0 / 60.0); // an ordinary solve measures what a factorization costs
+  ASSERT_TRUE(app.status().ok) << app.status().failure;
+  app.set_frame_budget(1e-9); // now every factorization is "dear": chord steps, the worker thread
+  const ControlLayout::HandleSlots right = app.model().controls.handles[1];
+  Eigen::VectorXd u = app.control();
+  u[right.angle] = 0.4;
+  app.set_control(u);
+  int frames = 0;
+  for (app.update(1.0 / 60.0); frames < 300 && app.status().partial; ++frames) {
+    ASSERT_TRUE(app.status().ok) << app.status().failure;
+    EXPECT_NE(app.status().message.find("live statics"), std::string::npos) << app.status().message;
+    app.update(1.0 / 60.0);
+  }
+  ASSERT_LT(frames, 300);
+  EXPECT_GT(frames, 0); // chord steps take frames (an ordinary solve would converge in one)
+  EXPECT_NE(app.status().message.find("converged (live statics)"), std::string::npos) << app.status().message;
+  EXPECT_EQ(app.solved_control(), u);
+  StaticsWorkspace ws(app.model());
+  Eigen::VectorXd x = app.model().rest;
+  ASSERT_TRUE(solve_statics(app.model(), u, x, ws).converged);
+  EXPECT_LT((app.x() - x).lpNorm<Eigen::Infinity>(), 1e-8);
+}
+
 TEST(ViewerLogic, ContinuousTargetDragNeverLeavesTheOptimizerStuck) {
   // A target dragged round a circle with one IK iteration per frame (deterministic): the plain
   // objective walks the bar onto stability limits, where a warm restart finds a saddle; the app

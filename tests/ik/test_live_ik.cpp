@@ -215,4 +215,33 @@ TEST(LiveIk, RefactorizingOnAWorkerThreadFollowsTheDragAndSettlesAtAnEquilibrium
               taken_over, factorized_in_call, calls);
 }
 
+TEST(LiveIk, WithoutFeaturesItIsLiveStaticsThatFollowsControlsSetFromOutside) {
+  const Scene scene = default_scene();
+  const Model model = build_model(scene);
+  const IkSettings s;
+  const IkTargets none;
+  LiveIkState st = live_ik_start(model, s, scene.control, equilibrium(model, scene.control, model.rest));
+  LiveIkSettings live;
+  live.seconds = 1e-9; // one sub-step per call
+  live.background = true;
+  Eigen::VectorXd u = scene.control;
+  const int last = model.num_controls() - 3;
+  for (int k = 1; k <= 20; ++k) { // a handle dragged by hand, a frame at a time
+    u[last + 2] = 0.02 * k;
+    live_ik_set_controls(model, st, u);
+    EXPECT_FALSE(st.settled);
+    const LiveIkFrame f = live_ik_step(model, none, s, st, live);
+    ASSERT_FALSE(f.failed) << f.message;
+    EXPECT_EQ(f.substeps, 1);
+  }
+  int calls = 0;
+  for (; calls < 200 && !st.settled; ++calls) ASSERT_FALSE(live_ik_step(model, none, s, st, live).failed);
+  ASSERT_TRUE(st.settled) << st.message;
+  EXPECT_EQ(st.u, u); // statics only: the controls are the caller's
+  const Eigen::VectorXd reference = equilibrium(model, u, model.rest);
+  const double size = model.rest.maxCoeff() - model.rest.minCoeff();
+  EXPECT_LT((st.x - reference).lpNorm<Eigen::Infinity>(), 1e-8 * size);
+  EXPECT_THROW(live_ik_set_controls(model, st, Eigen::VectorXd::Zero(1)), std::invalid_argument);
+}
+
 } // namespace
