@@ -183,23 +183,29 @@ struct NewtonState {
   int factor_iteration = -1; ///< Newton iteration whose Hessian `solver` holds; 0: from before this call
 };
 
-/// The Newton direction of iteration r.iterations: by CG on the held factorization when that pays
-/// and converges, otherwise by a new factorization. False when H cannot be made definite.
+/// Whether this iteration is a chord step (FactorReuse::chord with a factorization held). It takes
+/// the held factorization even when shifted: H + βI is positive definite, so its step descends,
+/// and the caller chose to refresh it on its own schedule. It needs no Hessian.
+bool chord_step(const NewtonSettings& s, const NewtonState& st, const SparseCholesky& solver) {
+  return s.factor_reuse == FactorReuse::chord && st.factor_iteration >= 0 && solver.factorized();
+}
+
+/// The Newton direction of iteration r.iterations: a chord step, or by CG on the held
+/// factorization when that pays and converges, otherwise by a new factorization. False when H
+/// cannot be made definite.
 bool newton_direction(const Energy& energy, SparseCholesky& solver, const Eigen::SparseMatrix<double>& H,
                       const NewtonSettings& s, double threshold, NewtonState& st, NewtonReport& r) {
   st.rhs = -st.g;
-  // Only an unshifted factorization is reused: it says the Hessian was positive definite where it
-  // was made, so nearby Hessians likely are too. After a shifted one (indefinite Hessian, far from
-  // equilibrium) CG could return the huge Newton step of an indefinite matrix; the shift is the
-  // safer regularization there, so Newton refactorizes until β is back to 0.
-  // A chord step takes the held factorization even when shifted: H + βI is positive definite, so
-  // its step is a descent direction, and the caller chose to refresh it on its own schedule.
-  if (s.factor_reuse == FactorReuse::chord && st.factor_iteration >= 0 && solver.factorized()) {
+  if (chord_step(s, st, solver)) {
     Timer timer(r.timings.solve);
     solver.solve(st.rhs, st.d);
     ++r.reused_factorizations;
     return true;
   }
+  // Only an unshifted factorization is reused by CG: it says the Hessian was positive definite
+  // where it was made, so nearby Hessians likely are too. After a shifted one (indefinite Hessian,
+  // far from equilibrium) CG could return the huge Newton step of an indefinite matrix; the shift
+  // is the safer regularization there, so Newton refactorizes until β is back to 0.
   const bool reusable = st.factor_iteration >= 0 && solver.factorized() && solver.shift() == 0.0;
   const ReuseBudget budget = reusable ? reuse_budget(solver, H, s.factor_reuse) : ReuseBudget{};
   if (budget.max_iterations > 0) {
@@ -303,8 +309,7 @@ FactorState factor_state(const SparseCholesky& solver, const NewtonState& st, co
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 /// Whether NewtonSettings::budget stops the solve before its next iteration (never the first).
-bool interrupt(const NewtonSettings& s, const NewtonReport&, int iterations_here, Clock::time_point start,
-               double longest_iteration) {
+bool interrupt(const NewtonSettings& s, int iterations_here, Clock::time_point start, double longest_iteration) {
   if (iterations_here == 0) return false;
   if (s.budget.iterations > 0 && iterations_here >= s.budget.iterations) return true;
   return seconds_since(start) + longest_iteration > s.budget.seconds;
@@ -364,7 +369,7 @@ NewtonReport minimize_from(const Energy& energy, Eigen::VectorXd& x, SparseChole
       r.message = m.str();
       return r;
     }
-    if (interrupt(s, r, iterations_here, total_start, longest_iteration)) {
+    if (interrupt(s, iterations_here, total_start, longest_iteration)) {
       r.interrupted = true;
       std::ostringstream m;
       m << "interrupted by its budget after " << iterations_here << " iterations (|grad E| = " << r.gradient_norm
@@ -386,9 +391,7 @@ NewtonReport minimize_from(const Energy& energy, Eigen::VectorXd& x, SparseChole
       p.first_analysis = solver.symbolic_analyses() == 0;
       s.progress(p);
     }
-    // A chord step solves with the held factorization as it is: no Hessian needed.
-    const bool chord = s.factor_reuse == FactorReuse::chord && st.factor_iteration >= 0 && solver.factorized();
-    if (!chord) {
+    if (!chord_step(s, st, solver)) {
       Timer timer(r.timings.hessian);
       energy.hessian(st.x, H, s.definiteness == Definiteness::project_elements);
     }
@@ -482,9 +485,9 @@ NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCho
 double factorize_hessian(const Energy& energy, const Eigen::VectorXd& x, SparseCholesky& solver,
                          Eigen::SparseMatrix<double>& H) {
   energy.hessian(x, H, false);
-  NewtonReport unused;
-  double shift = 0.0;
-  return factorize_definite(H, solver, energy.layout(), shift, unused) ? unused.last_shift : -1.0;
+  NewtonReport report; // factorize_definite's counters; only the shift is returned
+  double previous_shift = 0.0;
+  return factorize_definite(H, solver, energy.layout(), previous_shift, report) ? report.last_shift : -1.0;
 }
 
 StaticsWorkspace::StaticsWorkspace(const Model& model) : layout(make_hessian_layout(model)), hessian(layout.matrix) {}
