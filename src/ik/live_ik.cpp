@@ -4,14 +4,15 @@
 #include "softmanip/live_ik.hpp"
 
 #include "ik/box_steps.hpp"
+#include "ik/continuation.hpp"
 #include "ik/least_squares.hpp"
 
 #include <algorithm>
 #include <chrono>
-#include <future>
 #include <cmath>
-#include <sstream>
+#include <future>
 #include <stdexcept>
+#include <string>
 
 namespace softmanip {
 
@@ -48,15 +49,6 @@ constexpr double kTestDamping = 1e-9;
 /// Relative promised decrease below which the held (possibly older) Hessian's model counts as
 /// stationary enough to be checked with the exact one.
 constexpr double kScreen = 1e-4;
-
-bool final_stage(const IkSettings& s, const LiveIkState& st) {
-  return st.weight == 0.0 || !s.regularizer.continuation;
-}
-
-/// Relative decrease below which a stage is stationary (as in the batch optimizer).
-double stationary_decrease(const IkSettings& s, const LiveIkState& st) {
-  return final_stage(s, st) ? 1e-10 : 1e-5;
-}
 
 bool same_targets(const std::vector<Eigen::Vector2d>& a, const std::vector<Eigen::Vector2d>& b) {
   if (a.size() != b.size()) return false;
@@ -95,14 +87,14 @@ double predicted_decrease(const Eigen::MatrixXd& A, const Eigen::VectorXd& b, co
 
 /// A stage ended with statics converged: the next weight, or settled.
 void finish_stage(const IkSettings& s, LiveIkState& st, bool reached) {
-  if (final_stage(s, st)) {
+  if (final_stage(s, st.weight)) {
     st.settled = true;
     st.reached = reached;
     st.message = reached ? "targets reached" : "stationary: no step decreases the objective";
     return;
   }
   ++st.stage;
-  st.weight = st.stage > s.regularizer.continuation_stages ? 0.0 : st.weight * s.regularizer.continuation_factor;
+  st.weight = next_stage_weight(s, st.stage, st.weight);
   st.pending_ratio = false;
   st.message = "next continuation stage";
 }
@@ -120,13 +112,14 @@ void reject_step(LiveIkState& st, double growth, const char* why) {
   st.message = why;
 }
 
-/// Counts a new factorization in the workspace's solver (Λ is then recomputed).
-void count_factorizations(LiveIkState& st) {
+/// Counts a new factorization made in the workspace's solver since the last count (Λ is then
+/// recomputed); returns whether there was one.
+bool count_factorizations(LiveIkState& st) {
   const int n = st.workspace->solver.numeric_factorizations();
-  if (n != st.seen_factorizations) {
-    st.seen_factorizations = n;
-    ++st.factor_generation;
-  }
+  if (n == st.seen_factorizations) return false;
+  st.seen_factorizations = n;
+  ++st.factor_generation;
+  return true;
 }
 
 /// LiveIkSettings::background: takes a finished refactorization over, or starts one when due.
@@ -250,7 +243,6 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
   ns.factorize_at_solution = false;
   ns.polish_iterations = 0;
   ns.progress = nullptr;
-  const int factorizations_before = ws.solver.numeric_factorizations();
   Eigen::VectorXd x = st.x;
   auto t = Clock::now();
   const NewtonReport r = minimize_newton(energy, x, ws.solver, ws.hessian, ns);
@@ -298,8 +290,7 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
     }
     st.factor_at_x = true;
   }
-  const bool refactorized = ws.solver.numeric_factorizations() != factorizations_before;
-  count_factorizations(st);
+  const bool refactorized = count_factorizations(st); // by Newton, or just above
   if (refactorized) {
     st.factor_age = 0;
     st.factor_seconds = seconds_since(start);
@@ -331,7 +322,7 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
     return false;
   }
   if (at_equilibrium) {
-    if (final_stage(s, st) && st.target_objective < s.tolerance) {
+    if (final_stage(s, st.weight) && st.target_objective < s.tolerance) {
       finish_stage(s, st, true);
       st.equilibrium = true;
       return true;
@@ -339,7 +330,7 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
     // Stationary? Screened with the held Hessian, decided with the exact one at x, whose
     // definiteness also says whether this equilibrium is stable.
     bool stationary = !(stationary_step_decrease(model, st, y) > kScreen * O);
-      if (stationary && !st.factor_at_x) {
+    if (stationary && !st.factor_at_x) {
       ++frame.factorizations;
       const double shift = factorize_hessian(energy, st.x, ws.solver, ws.hessian);
       if (shift < 0.0) {
@@ -365,19 +356,13 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
       }
       gauss_newton_system(model, goal, s, st, y);
     }
-    if (stationary && !(stationary_step_decrease(model, st, y) > stationary_decrease(s, st) * O)) {
+    if (stationary && !(stationary_step_decrease(model, st, y) > stationary_decrease(s, st.weight) * O)) {
       finish_stage(s, st, false);
       st.equilibrium = true;
       return true;
     }
   }
-  const Eigen::MatrixXd& A = y.A;
-  const Eigen::VectorXd& b = y.b;
-  const Eigen::MatrixXd& G = y.G;
-  const Eigen::MatrixXd& D = y.D;
-  const bool adjoint = y.adjoint;
-  const std::vector<bool>& active = y.active;
-  Eigen::VectorXd du = damped_step(model, A, b, st.u, active, st.damping);
+  Eigen::VectorXd du = damped_step(model, y.A, y.b, st.u, y.active, st.damping);
   frame.timings.gauss_newton += seconds_since(t);
   t = Clock::now();
 
@@ -385,14 +370,14 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
   //    Newton iteration would take that step too (−H⁻¹∇E(x; u + Δu) = −H⁻¹∇E(x; u) + D Δu to first
   //    order), but the frame shows x: without the predictor the body trails its controls by a
   //    sub-step (measured on the 10k bar's drag: the feature 0.3% of the body behind its target,
-  //    against 1e-15 with it). With exact pins it also keeps the handles' triangles from inverting
+  //    against 1e-11 with it). With exact pins it also keeps the handles' triangles from inverting
   //    when the pinned dofs jump to their new anchors.
   Eigen::VectorXd u_new, x_new;
   bool inverts = false;
   const bool predict = du.squaredNorm() > 0.0;
-  const Eigen::VectorXd tangent = !predict ? Eigen::VectorXd(Eigen::VectorXd::Zero(st.x.size()))
-                                  : adjoint ? ws.solver.solve(Eigen::VectorXd(G * du))
-                                            : Eigen::VectorXd(D * du);
+  const Eigen::VectorXd tangent = !predict   ? Eigen::VectorXd(Eigen::VectorXd::Zero(st.x.size()))
+                                  : y.adjoint ? ws.solver.solve(Eigen::VectorXd(y.G * du))
+                                              : Eigen::VectorXd(y.D * du);
   double fraction = 1.0; // of du and of its tangent
   for (int k = 0;; ++k) {
     u_new = st.u + du;
@@ -421,7 +406,7 @@ bool substep(const Model& model, const IkTargets& goal, const IkSettings& s, Liv
   estimate = std::max(seconds_since(start), 0.8 * estimate);
   const bool moved = du.squaredNorm() > 0.0;
   st.base_objective = O;
-  st.predicted_objective = O - predicted_decrease(A, b, du);
+  st.predicted_objective = O - predicted_decrease(y.A, y.b, du);
   st.pending_ratio = moved;
   if (moved) {
     st.u_before = st.u;

@@ -10,6 +10,7 @@
 #include "softmanip/ik.hpp"
 
 #include "ik/box_steps.hpp"
+#include "ik/continuation.hpp"
 #include "ik/least_squares.hpp"
 
 #include <Eigen/Cholesky>
@@ -25,10 +26,6 @@ namespace {
 constexpr int kLbfgsMemory = 8;
 constexpr double kMaxDamping = 1e12;
 
-bool final_stage(const IkSettings& s, const IkState& st) {
-  return st.weight == 0.0 || !s.regularizer.continuation;
-}
-
 double target_objective(const IkTargets& goal, const Eigen::VectorXd& x) {
   return 0.5 * feature_residuals(goal, x).squaredNorm();
 }
@@ -36,25 +33,20 @@ double target_objective(const IkTargets& goal, const Eigen::VectorXd& x) {
 /// A stage is finished: move on to the next weight of the continuation, or stop.
 void finish_stage(const Model& model, const IkTargets& goal, const IkSettings& s, IkState& st, bool stalled,
                   const std::string& why) {
-  if (final_stage(s, st)) {
+  if (final_stage(s, st.weight)) {
     st.done = true;
     st.stalled = stalled;
     st.message = why;
     return;
   }
   ++st.stage;
-  st.weight = st.stage > s.regularizer.continuation_stages ? 0.0 : st.weight * s.regularizer.continuation_factor;
+  st.weight = next_stage_weight(s, st.stage, st.weight);
   st.objective = objective_value(model, goal, s.regularizer, st.weight, st.eq.x);
   st.lbfgs_s.clear();
   st.lbfgs_y.clear();
   st.gradient.resize(0);
 }
 
-/// Relative decrease below which a stage counts as stationary: loose while the regularizer only
-/// steers (its minimizer is not the answer), tight in the last stage.
-double stationary_decrease(const IkSettings& s, const IkState& st) {
-  return final_stage(s, st) ? 1e-10 : 1e-5;
-}
 
 struct Trial {
   Equilibrium eq;
@@ -120,7 +112,7 @@ void iterate_gauss_newton(const Model& model, const IkTargets& goal, const IkSet
     // stationary, and trying would only grow the damping solve after solve (measured on the 10k
     // bar: 17 statics solves in one frame before this test).
     const double predicted = -(b.dot(du) + 0.5 * du.dot(A * du));
-    if (!(predicted > stationary_decrease(s, st) * O0)) {
+    if (!(predicted > stationary_decrease(s, st.weight) * O0)) {
       // A step cut short by the bounds can promise nothing while a shorter one, closer to the
       // free gradient, still descends: damp more before calling the stage stationary.
       // (Only when the bounds did cut it: u + du − u differs from du by round-off alone.)
@@ -147,7 +139,7 @@ void iterate_gauss_newton(const Model& model, const IkTargets& goal, const IkSet
       st.damping = std::clamp(st.damping * factor, 1e-12, kMaxDamping);
       st.damping_growth = 2.0;
       it.damping = st.damping;
-      if (st.objective >= O0 * (1.0 - stationary_decrease(s, st)))
+      if (st.objective >= O0 * (1.0 - stationary_decrease(s, st.weight)))
         finish_stage(model, goal, s, st, true, "stationary: the objective stopped decreasing");
       return;
     }
@@ -177,7 +169,7 @@ void iterate_gradient_descent(const Model& model, const IkTargets& goal, const I
     if (t.objective < st.objective) {
       const double O0 = st.objective;
       accept(st, std::move(t), it);
-      if (st.objective >= O0 * (1.0 - stationary_decrease(s, st) * 1e-2))
+      if (st.objective >= O0 * (1.0 - stationary_decrease(s, st.weight) * 1e-2))
         finish_stage(model, goal, s, st, true, "stationary: the objective stopped decreasing");
       return;
     }
@@ -251,7 +243,7 @@ void iterate_lbfgs(const Model& model, const IkTargets& goal, const IkSettings& 
           st.lbfgs_y.erase(st.lbfgs_y.begin());
         }
       }
-      if (st.objective >= O0 * (1.0 - stationary_decrease(s, st) * 1e-2))
+      if (st.objective >= O0 * (1.0 - stationary_decrease(s, st.weight) * 1e-2))
         finish_stage(model, goal, s, st, true, "stationary: the objective stopped decreasing");
       return;
     }
@@ -297,7 +289,7 @@ IkState ik_start(const Model& model, const IkTargets& goal, const IkSettings& s,
 void ik_iterate(const Model& model, const IkTargets& goal, const IkSettings& s, IkState& st,
                 const NewtonSettings& newton) {
   if (st.done) return;
-  if (final_stage(s, st) && target_objective(goal, st.eq.x) < s.tolerance && st.weight == 0.0) {
+  if (final_stage(s, st.weight) && target_objective(goal, st.eq.x) < s.tolerance && st.weight == 0.0) {
     st.done = true;
     st.message = "targets reached";
     return;
