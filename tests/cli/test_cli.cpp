@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include "cli_fixture.hpp"
 #include "ulimit.hpp"
 #include <nlohmann/json.hpp>
 
@@ -21,54 +22,11 @@
 
 namespace {
 
-namespace fs = std::filesystem;
+using namespace softmanip::test;
 using nlohmann::json;
 
-struct Outcome {
-  int status = -1;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-class Cli : public ::testing::Test {
+class Cli : public CliFixture {
 protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::random_device rd;
-    dir_ = fs::temp_directory_path() /
-           ("softmanip_cli_" + std::string(info->name()) + "_" + std::to_string(rd()) + std::to_string(::getpid()));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    if (!HasFailure()) fs::remove_all(dir_, ec);
-    else std::cerr << "keeping " << dir_ << " for inspection\n";
-  }
-
-  /// Runs `softmanip ARGS` in the test directory; stdout and stderr are captured.
-  Outcome run(const std::string& args) const {
-    const std::string command = "cd '" + dir_.string() + "' && '" SOFTMANIP_CLI "' " + args +
-                                " >stdout.txt 2>stderr.txt </dev/null";
-    const int raw = std::system(command.c_str());
-    Outcome r;
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + (WIFSIGNALED(raw) ? WTERMSIG(raw) : 0);
-    r.out = slurp(dir_ / "stdout.txt");
-    r.err = slurp(dir_ / "stderr.txt");
-    fs::remove(dir_ / "stdout.txt");
-    fs::remove(dir_ / "stderr.txt");
-    return r;
-  }
-
-  void write(const std::string& name, const std::string& text) const {
-    std::ofstream(dir_ / name, std::ios::binary) << text;
-  }
-  bool exists(const std::string& name) const { return fs::exists(dir_ / name); }
   json read_json(const std::string& name) const { return json::parse(slurp(dir_ / name)); }
   /// The files in the test directory, besides `keep`.
   std::vector<std::string> files_except(const std::string& keep = "") const {
@@ -81,13 +39,7 @@ protected:
     const std::string bytes = slurp(dir_ / name);
     return bytes.size() > 8 && bytes.compare(0, 8, std::string("\x89PNG\r\n\x1a\n", 8)) == 0;
   }
-
-  fs::path dir_;
 };
-
-std::string describe(const Outcome& r) {
-  return "status " + std::to_string(r.status) + "\n--- stdout:\n" + r.out + "\n--- stderr:\n" + r.err;
-}
 
 /// Every number in j is finite and every position is an [x, y] pair of numbers.
 void expect_positions(const json& positions, std::size_t n) {

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "cli_fixture.hpp"
 #include "ulimit.hpp"
 #include <nlohmann/json.hpp>
 
@@ -21,56 +22,10 @@
 
 namespace {
 
-namespace fs = std::filesystem;
+using namespace softmanip::test;
 
-struct Outcome {
-  int status = -1;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::string describe(const Outcome& r) {
-  return "status " + std::to_string(r.status) + "\n--- stdout:\n" + r.out + "\n--- stderr:\n" + r.err;
-}
-
-class CliResources : public ::testing::Test {
+class CliResources : public CliFixture {
 protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::random_device rd;
-    dir_ = fs::temp_directory_path() /
-           ("softmanip_cli_" + std::string(info->name()) + "_" + std::to_string(rd()) + std::to_string(::getpid()));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::permissions(dir_, fs::perms::owner_all, ec);
-    for (const auto& e : fs::recursive_directory_iterator(dir_, ec)) fs::permissions(e.path(), fs::perms::owner_all, ec);
-    if (!HasFailure()) fs::remove_all(dir_, ec);
-    else std::cerr << "keeping " << dir_ << " for inspection\n";
-  }
-
-  /// Runs `[prefix;] softmanip ARGS` in the test directory (stdin, stdout and stderr not terminals).
-  Outcome run(const std::string& args, const std::string& prefix = "") const {
-    const std::string command = "cd '" + dir_.string() + "' && " + (prefix.empty() ? "" : prefix + "; ") + "'" +
-                                SOFTMANIP_CLI "' " + args + " >'" + (dir_ / "stdout.txt").string() + "' 2>'" +
-                                (dir_ / "stderr.txt").string() + "' </dev/null";
-    const int raw = std::system(command.c_str()); // /bin/sh -c: ulimit applies to this command only
-    Outcome r;
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + (WIFSIGNALED(raw) ? WTERMSIG(raw) : 0);
-    r.out = slurp(dir_ / "stdout.txt");
-    r.err = slurp(dir_ / "stderr.txt");
-    fs::remove(dir_ / "stdout.txt");
-    fs::remove(dir_ / "stderr.txt");
-    return r;
-  }
-
   /// Runs `softmanip ARGS` with stderr (and stdin) on a pseudo-terminal and stdout to a file;
   /// returns what the terminal received in `err`.
   Outcome run_on_terminal(const std::string& args) const {
@@ -99,13 +54,6 @@ protected:
     fs::remove(out_file);
     return r;
   }
-
-  void write(const std::string& name, const std::string& text) const {
-    std::ofstream(dir_ / name, std::ios::binary) << text;
-  }
-  bool exists(const std::string& name) const { return fs::exists(dir_ / name); }
-
-  fs::path dir_;
 };
 
 // ---- memory --------------------------------------------------------------------------------------
