@@ -6,28 +6,18 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_fixture.hpp"
+
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <random>
-#include <sstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 #include <vector>
 
 namespace {
 
-namespace fs = std::filesystem;
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using namespace softmanip::test;
 
 // 60 × 20 nodes: 2 · 59 · 19 = 2 242 triangles (more than one 2 048-term chunk of the energy sum).
 constexpr const char* kScene = R"({
@@ -36,27 +26,11 @@ constexpr const char* kScene = R"({
   "loads": [{"node": 1199, "force": [0.0, -0.5]}]
 })";
 
-class Determinism : public ::testing::Test {
+class Determinism : public CliFixture {
 protected:
   void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::random_device rd;
-    dir_ = fs::temp_directory_path() /
-           ("softmanip_det_" + std::string(info->name()) + "_" + std::to_string(rd()) + std::to_string(::getpid()));
-    fs::create_directories(dir_);
-    std::ofstream(dir_ / "scene.json") << kScene;
-  }
-  void TearDown() override {
-    std::error_code ec;
-    if (!HasFailure()) fs::remove_all(dir_, ec);
-  }
-
-  /// Runs `softmanip ARGS` in the test directory and returns its exit status (output discarded).
-  int run(const std::string& args) const {
-    const std::string command =
-        "cd '" + dir_.string() + "' && '" SOFTMANIP_CLI "' " + args + " >stdout.txt 2>stderr.txt </dev/null";
-    const int raw = std::system(command.c_str());
-    return WIFEXITED(raw) ? WEXITSTATUS(raw) : 128;
+    CliFixture::SetUp();
+    write("scene.json", kScene);
   }
 
   /// The SHA-256 of a file, as sha256sum prints it.
@@ -80,7 +54,8 @@ protected:
     for (int threads : {1, 2, 1, 2}) {
       ++runs;
       const std::string args = command_line + " --threads " + std::to_string(threads);
-      ASSERT_EQ(run(args), 0) << args << "\n" << slurp(dir_ / "stderr.txt");
+      const Outcome r = run(args);
+      ASSERT_EQ(r.status, 0) << args << "\n" << r.err;
       for (const std::string& name : outputs) {
         ASSERT_TRUE(fs::exists(dir_ / name)) << name;
         if (!strip.empty()) {
@@ -99,8 +74,6 @@ protected:
       }
     }
   }
-
-  fs::path dir_;
 };
 
 TEST_F(Determinism, StaticsResultAndPictureAcrossRunsAndThreadCounts) {
@@ -121,9 +94,9 @@ TEST_F(Determinism, IkResultAcrossRunsAndThreadCounts) {
 
 TEST_F(Determinism, ThreadsOptionRejectsZeroAndNegative) {
   for (const char* bad : {"0", "-1", "5000"}) {
-    EXPECT_EQ(run(std::string("statics scene.json --output r.json --threads ") + bad), 2) << bad;
-    const std::string err = slurp(dir_ / "stderr.txt");
-    EXPECT_NE(err.find("--threads: must be between 1 and 1024"), std::string::npos) << err;
+    const Outcome r = run(std::string("statics scene.json --output r.json --threads ") + bad);
+    EXPECT_EQ(r.status, 2) << bad;
+    EXPECT_NE(r.err.find("--threads: must be between 1 and 1024"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir_ / "r.json"));
   }
 }
