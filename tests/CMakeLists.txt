@@ -113,3 +113,13 @@ else()
   add_test(NAME python_module_missing
     COMMAND sh -c "echo 'the Python module or the CLI was not built (SOFTMANIP_BUILD_PYTHON=OFF: pybind11-dev or python3-dev missing? run scripts/setup.sh)'; exit 1")
 endif()
+
+# The iteration counts, objective values and controls that README.md and docs/*.md quote, run
+# again and compared with the text (scripts/doc_figures.py): a figure that drifts fails here. The
+# figures are the Release build's, so the Debug and sanitizer builds of CI do not run it.
+if(TARGET softmanip_cli AND CMAKE_BUILD_TYPE STREQUAL "Release")
+  add_test(NAME doc_figures
+    COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/doc_figures.py --check
+            --cli $<TARGET_FILE:softmanip_cli>)
+  set_tests_properties(doc_figures PROPERTIES TIMEOUT 300)
+endif()
