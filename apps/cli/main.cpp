@@ -74,7 +74,9 @@ void add_picture_options(CLI::App* cmd, PictureOptions& p) {
   cmd->add_option("--range", p.range,
                   "color range of the field: LO,HI (values) or pLO,pHI (percentiles, e.g. p2,p98); default: 0 to "
                   "the 98th percentile (energy_density, von_mises), the 2nd to the 98th percentile (J, sigma_*)");
-  cmd->add_flag("--log", p.log, "color by log10 of the field (default range: 2nd to 98th percentile of the positive values)");
+  cmd->add_flag("--log", p.log,
+                "color by log10 of the field (default range: 2nd to 98th percentile of the positive values); a "
+                "signed field (sigma_*) gets a symmetric log sign(v) log10(1 + |v|/c) on a blue-gray-red map");
   cmd->add_flag("--rest", p.rest, "draw the rest shape's outline (dashed)");
   cmd->add_flag("--axes", p.axes, "draw a frame with world-coordinate ticks");
   cmd->add_flag("--scale-bar", p.scale_bar, "draw a scale bar of a round length");

@@ -9,7 +9,9 @@
 #include "softmanip/model.hpp"
 #include "softmanip/scene.hpp"
 
+#include <array>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace softmanip {
@@ -25,6 +27,21 @@ inline constexpr double kArrowLengthFraction = 0.15;
 /// (the others scale with |f|).
 inline constexpr double kLoadArrowFraction = 0.12;
 
+/// The pictures' styles, for other front ends that draw the same things (the Python module's
+/// matplotlib plot reads them, so its colors cannot drift from the pictures').
+struct RenderStyle {
+  /// Named RGB colors in [0, 1]: "cable", "cavity", "handle", "fixed_handle", "pin", "feature",
+  /// "feature_outline", "target", "correspondence", "load", "rest_shape", "text", "inverted".
+  std::vector<std::pair<std::string, std::array<double, 3>>> colors;
+  double cavity_fill_alpha = 0.0; ///< a cavity's fill: its outline color at this opacity
+  /// A cable's "T = …" tag sits this far above the middle (by arc length) of its polyline, in
+  /// points of a 1200 × 700 picture; a cavity's "p = …" at the centroid of its loop. Tags are white
+  /// boxes outlined in the actuator's color, the text in label_shade × that color.
+  double cable_label_offset = 0.0;
+  double label_shade = 0.0;
+};
+RenderStyle render_style();
+
 /// How energy densities Ψ map onto the colormap.
 struct ColorScale {
   enum class Mode {
@@ -34,26 +51,46 @@ struct ColorScale {
   };
   Mode mode = Mode::automatic;
   double lo = 0.0, hi = 0.0;
-  bool log = false; ///< color by log10 Ψ (ticks at decades)
+  /// Color by log10 Ψ (ticks at decades). A signed field (some values below −round-off, e.g. a
+  /// stress component), or a values range LO < 0 < HI, gets the symmetric log of EnergyColorRange
+  /// instead, so compression is not painted as the bottom color.
+  bool log = false;
 };
 
 /// Parses the text of `--range`: "LO,HI" (values, LO < HI) or "pLO,pHI" (percentiles such as
 /// "p2,p98", 0 ≤ LO < HI ≤ 100); "auto" or "" gives the automatic range. With log, values must be
-/// positive. Throws InputError("--range", …).
+/// positive, or LO < 0 < HI (a symmetric log). Throws InputError("--range", …).
 ColorScale parse_color_range(const std::string& text, bool log = false);
 
 /// The color range of one picture, from the triangles' Ψ (render_scene and the viewer's legend).
 struct EnergyColorRange {
   double lo = 0.0, hi = 1.0; ///< Ψ at the bottom and the top of the colormap
   bool log = false;
+  /// A symmetric log for a signed field under log (lo < 0 < hi, a diverging colormap, 0 at its
+  /// middle): g(v) = sign(v) log10(1 + |v|/c), and v sits at 1/2 − g(v)/(2 g(lo)) below 0 and at
+  /// 1/2 + g(v)/(2 g(hi)) above, so equal |v| get equally strong colors on the two sides when the
+  /// range is symmetric (the automatic and percentile ranges are: [−M, M] with M the larger |end|).
+  /// Linear within |v| ≲ c, logarithmic beyond.
+  bool symlog = false;
+  /// The symmetric log's linear threshold c (0 otherwise): the 2nd percentile of the |v| above
+  /// round-off, at least 10⁻³ of max(|lo|, |hi|) (each side spans at most about three decades) and
+  /// at most a tenth of it.
+  double linear_threshold = 0.0;
   bool at_rest = false;      ///< every finite Ψ is round-off (≤ 1e-9 max(μ, κ, 1)): drawn as 0, the bar says "at rest"
   double max = 0.0;          ///< the largest finite Ψ
+  double min = 0.0;          ///< the smallest finite Ψ (named under the bar when clipped_low)
   bool clipped_high = false; ///< some Ψ lie above hi (drawn in the top color)
   bool clipped_low = false;  ///< some Ψ lie below lo (drawn in the bottom color)
   bool any_inverted = false; ///< some Ψ are not finite (inverted triangles, drawn magenta)
   /// Where Ψ sits on the colormap, in [0, 1] (clamped; 0 at rest).
   double fraction(double psi) const;
+  /// The value at colormap position t ∈ [0, 1]: the inverse of fraction inside the range.
+  double value_at(double t) const;
 };
+
+/// The values the color bar labels: nice values (linear), decades (log), or 0 and ±10^k on both
+/// sides (symmetric log; the range's ends where a side holds no decade); {0} at rest.
+std::vector<double> color_bar_ticks(const EnergyColorRange& range);
 
 /// The color range of the finite Ψ under `scale`. A few highly strained triangles (a pinned corner,
 /// a hole's rim) no longer set the range alone: by default the top is the 98th percentile.

@@ -77,6 +77,36 @@ inline Rgb viridis(double t) {
   return {a.r + f * (b.r - a.r), a.g + f * (b.g - a.g), a.b + f * (b.b - a.b)};
 }
 
+/// Moreland's diverging "cool to warm" map (as matplotlib's coolwarm) at 17 evenly spaced points:
+/// blue below the middle, a light gray at it, red above, equally light at equal distances from the
+/// middle. For signed fields on a symmetric log scale (compression blue, tension red, zero gray,
+/// which stays apart from the white background).
+inline constexpr std::array<Rgb, 17> kCoolWarm = {{
+    {59 / 255.0, 76 / 255.0, 192 / 255.0},   {78 / 255.0, 104 / 255.0, 216 / 255.0},
+    {98 / 255.0, 130 / 255.0, 234 / 255.0},  {119 / 255.0, 154 / 255.0, 247 / 255.0},
+    {141 / 255.0, 176 / 255.0, 254 / 255.0}, {163 / 255.0, 194 / 255.0, 254 / 255.0},
+    {185 / 255.0, 208 / 255.0, 249 / 255.0}, {204 / 255.0, 217 / 255.0, 237 / 255.0},
+    {221 / 255.0, 220 / 255.0, 220 / 255.0}, {236 / 255.0, 211 / 255.0, 197 / 255.0},
+    {245 / 255.0, 196 / 255.0, 172 / 255.0}, {247 / 255.0, 176 / 255.0, 147 / 255.0},
+    {244 / 255.0, 152 / 255.0, 122 / 255.0}, {235 / 255.0, 125 / 255.0, 98 / 255.0},
+    {221 / 255.0, 95 / 255.0, 75 / 255.0},   {202 / 255.0, 59 / 255.0, 55 / 255.0},
+    {180 / 255.0, 4 / 255.0, 38 / 255.0},
+}};
+
+/// A sampled map at t ∈ [0, 1] (clamped; NaN maps to the first sample), piecewise linear.
+template <std::size_t N> Rgb sample_map(const std::array<Rgb, N>& table, double t) {
+  if (!(t > 0.0)) return table.front(); // also catches NaN
+  if (t >= 1.0) return table.back();
+  const double s = t * static_cast<double>(N - 1);
+  const auto i = static_cast<std::size_t>(std::floor(s));
+  const double f = s - static_cast<double>(i);
+  const Rgb& a = table[i];
+  const Rgb& b = table[std::min(i + 1, N - 1)];
+  return {a.r + f * (b.r - a.r), a.g + f * (b.g - a.g), a.b + f * (b.b - a.b)};
+}
+
+inline Rgb cool_warm(double t) { return sample_map(kCoolWarm, t); }
+
 /// Matplotlib's "tab10" palette: ten well-separated hues for plot series (cycled beyond ten).
 inline constexpr std::array<Rgb, 10> kSeriesPalette = {{
     {0.122, 0.467, 0.706},

@@ -24,6 +24,7 @@
 #include <cstring>
 #include <filesystem>
 #include <functional>
+#include <initializer_list>
 #include <limits>
 #include <memory>
 #include <numbers>
@@ -446,9 +447,14 @@ SceneContent scene_content(const Scene& scene, const Model& model, const Eigen::
   return c;
 }
 
+/// The colormap of a range: diverging for a symmetric log, else viridis.
+Rgb colormap_at(const EnergyColorRange& range, double t) {
+  return range.symlog ? render_detail::cool_warm(t) : render_detail::viridis(t);
+}
+
 Rgb triangle_color(double psi, const EnergyColorRange& range) {
   if (!std::isfinite(psi)) return kInverted;
-  return render_detail::viridis(range.fraction(psi));
+  return colormap_at(range, range.fraction(psi));
 }
 
 void triangle_path(cairo_t* cr, const View& view, const Eigen::VectorXd& x, const std::array<int, 3>& t) {
@@ -551,6 +557,11 @@ void draw_cables(cairo_t* cr, const View& view, const SceneContent& c, const Sty
   }
 }
 
+/// A cable's label: this many reference pixels above the middle of its polyline; labels' text in
+/// this shade of the actuator's color (render_style shares both).
+constexpr double kCableLabelOffset = 14.0;
+constexpr double kLabelShade = 0.7;
+
 /// Where an actuator's label goes (pixels): a cable's above the middle of its polyline (by arc
 /// length), a cavity's at the centroid of its loop.
 Vector2d label_anchor(const View& view, const ActuatorShape& a, const Style& s) {
@@ -568,11 +579,11 @@ Vector2d label_anchor(const View& view, const ActuatorShape& a, const Style& s) 
     const double len = (p[k + 1] - p[k]).norm();
     if (walked + len >= 0.5 * total && len > 0.0) {
       const Vector2d mid = p[k] + (0.5 * total - walked) / len * (p[k + 1] - p[k]);
-      return mid - Vector2d(0.0, s.px(14.0));
+      return mid - Vector2d(0.0, s.px(kCableLabelOffset));
     }
     walked += len;
   }
-  return p.front() - Vector2d(0.0, s.px(14.0));
+  return p.front() - Vector2d(0.0, s.px(kCableLabelOffset));
 }
 
 /// The labels "T = …" and "p = …": tags (white boxes outlined in the actuator's color, text in a
@@ -592,7 +603,7 @@ void draw_actuator_labels(cairo_t* cr, const View& view, const SceneContent& c, 
     set_color(cr, color);
     cairo_set_line_width(cr, s.px(1.2));
     cairo_stroke(cr);
-    set_color(cr, render_detail::darker(color));
+    set_color(cr, render_detail::darker(color, kLabelShade));
     draw_text(cr, a.label, p.x(), p.y(), 0.5);
   }
 }
@@ -854,10 +865,29 @@ void draw_legend_entries(cairo_t* cr, const std::vector<LegendEntry>& entries, d
   }
 }
 
+} // namespace
+
 /// Tick values of the color bar: nice values for a linear scale, decades (and 2, 5 between them
-/// when the range spans less than two decades) for a log scale.
+/// when the range spans less than two decades) for a log scale, 0 and ±decades for a symmetric log.
 std::vector<double> color_bar_ticks(const EnergyColorRange& r) {
   if (r.at_rest) return {0.0};
+  if (r.symlog) {
+    // Decades above the linear threshold on each side, at most about four per side.
+    std::vector<double> t{0.0};
+    for (const double end : {r.lo, r.hi}) {
+      const double m = std::abs(end), sign = end < 0.0 ? -1.0 : 1.0;
+      const double a = std::ceil(std::log10(r.linear_threshold) - 1e-9), b = std::floor(std::log10(m) + 1e-9);
+      const double step = std::max(1.0, std::ceil((b - a + 1.0) / 4.0));
+      bool any = false;
+      for (double k = b; k >= a; k -= step) {
+        t.push_back(sign * std::pow(10.0, k));
+        any = true;
+      }
+      if (!any) t.push_back(end);
+    }
+    std::sort(t.begin(), t.end());
+    return t;
+  }
   if (!r.log) {
     std::vector<double> t = nice_ticks(r.lo, r.hi, 5);
     if (t.size() < 2) t = {r.lo, r.hi};
@@ -878,15 +908,24 @@ std::vector<double> color_bar_ticks(const EnergyColorRange& r) {
   return t;
 }
 
+namespace {
+
 /// The second line of the color bar's heading: the unit, and "log" on a log scale.
 std::string color_bar_unit(const RenderOptions& o, const EnergyColorRange& r) {
+  if (r.symlog) return o.field_unit + (o.field_unit.empty() ? "symmetric log" : " (symmetric log)");
   return o.field_unit + (r.log ? (o.field_unit.empty() ? "log scale" : " (log)") : "");
+}
+
+/// The symmetric log's note under the bar: where it is linear.
+std::string symlog_note(const EnergyColorRange& r) {
+  return "linear for |v| < " + format_number(r.linear_threshold);
 }
 
 /// The height of the color bar's block above the bar (heading and the clipped-top marker) and below it.
 double color_bar_head(const Style& s) { return s.px(58.0); }
 double color_bar_foot(const EnergyColorRange& r, const Style& s) {
-  return s.px(r.clipped_low ? 18.0 : 6.0) + (r.any_inverted ? s.px(26.0) : 0.0) + (r.at_rest ? s.px(24.0) : 0.0);
+  return s.px(r.clipped_low ? 18.0 : 6.0) + (r.any_inverted ? s.px(26.0) : 0.0) + (r.at_rest ? s.px(24.0) : 0.0) +
+         (r.symlog ? s.px(24.0) : 0.0);
 }
 
 /// Vertical viridis bar from `top` to `bottom` with nice ticks, a heading with the unit, a
@@ -904,10 +943,12 @@ double draw_color_bar(cairo_t* cr, const EnergyColorRange& range, const RenderOp
   draw_text(cr, unit, x0, head_top + s.px(28.0), 0.0);
 
   cairo_pattern_t* gradient = cairo_pattern_create_linear(0.0, bottom, 0.0, top);
-  const auto& table = render_detail::kViridis;
-  for (size_t i = 0; i < table.size(); ++i)
-    cairo_pattern_add_color_stop_rgb(gradient, static_cast<double>(i) / static_cast<double>(table.size() - 1),
-                                     table[i].r, table[i].g, table[i].b);
+  constexpr int kStops = 80; // a multiple of both tables' intervals (10, 16): the bar is the map exactly
+  for (int i = 0; i <= kStops; ++i) {
+    const double t = static_cast<double>(i) / kStops;
+    const Rgb c = colormap_at(range, t);
+    cairo_pattern_add_color_stop_rgb(gradient, t, c.r, c.g, c.b);
+  }
   cairo_rectangle(cr, x0, top, bar_w, bottom - top);
   cairo_set_source(cr, gradient);
   cairo_fill_preserve(cr);
@@ -929,11 +970,15 @@ double draw_color_bar(cairo_t* cr, const EnergyColorRange& range, const RenderOp
   };
   select_font(cr, s.px(12.0));
   if (range.clipped_high) {
-    extension(top, -1.0, table.back());
+    extension(top, -1.0, colormap_at(range, 1.0));
     set_color(cr, kText);
     draw_text(cr, "max " + format_number(range.max), x0 + bar_w + s.px(8.0), top - s.px(15.0), 0.0);
   }
-  if (range.clipped_low) extension(bottom, 1.0, table.front());
+  if (range.clipped_low) {
+    extension(bottom, 1.0, colormap_at(range, 0.0));
+    set_color(cr, kText);
+    draw_text(cr, "min " + format_number(range.min), x0 + bar_w + s.px(8.0), bottom + s.px(15.0), 0.0);
+  }
 
   select_font(cr, s.px(13.0));
   double last_y = std::numeric_limits<double>::infinity();
@@ -965,6 +1010,13 @@ double draw_color_bar(cairo_t* cr, const EnergyColorRange& range, const RenderOp
     y += s.px(12.0);
     set_color(cr, kText);
     draw_text(cr, o.field.size() ? "all 0" : "at rest: \u03A8 = 0", x0, y, 0.0);
+    y += s.px(12.0);
+  }
+  if (range.symlog) {
+    y += s.px(12.0);
+    set_color(cr, kText);
+    select_font(cr, s.px(12.0));
+    draw_text(cr, symlog_note(range), x0, y, 0.0);
     y += s.px(12.0);
   }
   return y;
@@ -1059,7 +1111,8 @@ void draw_scene(cairo_t* cr, const SceneContent& c, const RenderOptions& options
     select_font(cr, s.px(14.0));
     const double label_w = text_width(cr, options.field_label);
     select_font(cr, s.px(12.0));
-    const double unit_w = text_width(cr, color_bar_unit(options, range));
+    const double unit_w = std::max(text_width(cr, color_bar_unit(options, range)),
+                                   range.symlog ? text_width(cr, symlog_note(range)) : 0.0);
     column_w = std::max({s.px(kColorBarStrip), s.px(28.0) + legend_w, s.px(24.0) + std::max(label_w, unit_w)});
   }
   else if (!legend.empty()) column_w = s.px(kColumnGap + 12.0) + legend_w;
@@ -1367,6 +1420,8 @@ constexpr double kRoundOffFactor = 1e-9;
 constexpr double kDefaultLowPercentile = 2.0, kDefaultHighPercentile = 98.0;
 /// The automatic log range spans at most this many decades below its top.
 constexpr double kMaxLogDecades = 8.0;
+/// The symmetric log's linear threshold is at least this fraction of the range's larger |end|.
+constexpr double kSymlogMinThreshold = 1e-3;
 
 /// The p-th percentile (0 … 100) of sorted values, linearly interpolated.
 double percentile(const std::vector<double>& sorted, double p) {
@@ -1379,16 +1434,38 @@ double percentile(const std::vector<double>& sorted, double p) {
 
 } // namespace
 
+namespace {
+/// The symmetric log g(v) = sign(v) log10(1 + |v|/c) and its inverse.
+double symlog_of(double v, double c) { return std::copysign(std::log10(1.0 + std::abs(v) / c), v); }
+double symlog_inverse(double g, double c) { return std::copysign(c * (std::pow(10.0, std::abs(g)) - 1.0), g); }
+} // namespace
+
 double EnergyColorRange::fraction(double psi) const {
   if (at_rest || !std::isfinite(psi)) return 0.0;
   double t = 0.0;
-  if (log) {
+  if (symlog) {
+    // Each side of 0 on its own half of the diverging map, so 0 sits at the middle color.
+    const double c = linear_threshold, g = symlog_of(psi, c);
+    t = psi < 0.0 ? 0.5 - 0.5 * g / symlog_of(lo, c) : 0.5 + 0.5 * g / symlog_of(hi, c);
+  } else if (log) {
     const double l = std::log10(std::max(psi, lo * 1e-3)); // Ψ ≤ 0 lands below the bottom: clamped
     t = (l - std::log10(lo)) / (std::log10(hi) - std::log10(lo));
   } else {
     t = (psi - lo) / (hi - lo);
   }
   return std::isfinite(t) ? std::clamp(t, 0.0, 1.0) : 0.0;
+}
+
+double EnergyColorRange::value_at(double t) const {
+  t = std::clamp(t, 0.0, 1.0);
+  if (at_rest) return 0.0;
+  if (symlog) {
+    const double c = linear_threshold;
+    return t < 0.5 ? symlog_inverse((1.0 - 2.0 * t) * symlog_of(lo, c), c)
+                   : symlog_inverse((2.0 * t - 1.0) * symlog_of(hi, c), c);
+  }
+  if (log) return std::pow(10.0, std::log10(lo) + t * (std::log10(hi) - std::log10(lo)));
+  return lo + t * (hi - lo);
 }
 
 EnergyColorRange energy_color_range(const Eigen::VectorXd& psi, const Material& material, const ColorScale& scale) {
@@ -1406,6 +1483,7 @@ EnergyColorRange color_range(const Eigen::VectorXd& psi, const ColorScale& scale
       continue;
     }
     finite.push_back(v);
+    r.min = finite.size() == 1 ? v : std::min(r.min, v);
     r.max = std::max(r.max, v);
     max_abs = std::max(max_abs, std::abs(v));
   }
@@ -1417,6 +1495,38 @@ EnergyColorRange color_range(const Eigen::VectorXd& psi, const ColorScale& scale
   // "At rest" means every value is round-off in size: a field of negative values (a compressive
   // stress) is not at rest, though its maximum is ≤ 0.
   r.at_rest = max_abs <= noise;
+  // log10 of a signed field would paint every negative value in the bottom color, so compression
+  // looked like no stress: a signed field (or a range LO < 0 < HI) gets a symmetric log instead.
+  r.symlog = r.log && (scale.mode == ColorScale::Mode::values ? scale.lo < 0.0 && scale.hi > 0.0
+                                                               : !r.at_rest && finite.front() < -noise);
+  if (r.symlog) {
+    if (scale.mode == ColorScale::Mode::values) {
+      r.lo = scale.lo;
+      r.hi = scale.hi;
+      r.at_rest = false; // the user's range is drawn as asked
+    } else {
+      // Symmetric about 0: M, the larger |end| of the percentile range (by default [2nd, 98th]).
+      const bool automatic = scale.mode == ColorScale::Mode::automatic;
+      const double a = percentile(finite, automatic ? kDefaultLowPercentile : scale.lo);
+      const double b = percentile(finite, automatic ? kDefaultHighPercentile : scale.hi);
+      double m = std::max(std::abs(a), std::abs(b));
+      if (!(m > noise)) m = max_abs;
+      r.lo = -m;
+      r.hi = m;
+    }
+    std::vector<double> magnitudes;
+    for (double v : finite)
+      if (std::abs(v) > noise) magnitudes.push_back(std::abs(v));
+    std::sort(magnitudes.begin(), magnitudes.end());
+    const double m = std::max(std::abs(r.lo), std::abs(r.hi));
+    r.linear_threshold = std::clamp(percentile(magnitudes, kDefaultLowPercentile), kSymlogMinThreshold * m, 0.1 * m);
+    if (!(r.linear_threshold > 0.0)) r.linear_threshold = std::max(noise, std::numeric_limits<double>::min());
+    for (double v : finite) {
+      r.clipped_high = r.clipped_high || v > r.hi + 1e-12 * std::abs(r.hi);
+      r.clipped_low = r.clipped_low || v < r.lo - 1e-12 * std::abs(r.lo);
+    }
+    return r;
+  }
 
   if (scale.mode == ColorScale::Mode::values) {
     r.lo = scale.lo;
@@ -1453,6 +1563,21 @@ EnergyColorRange color_range(const Eigen::VectorXd& psi, const ColorScale& scale
   return r;
 }
 
+RenderStyle render_style() {
+  using namespace render_detail;
+  RenderStyle style;
+  for (const auto& [name, c] : std::initializer_list<std::pair<const char*, Rgb>>{
+           {"cable", kCable}, {"cavity", kCavity}, {"handle", kHandle}, {"fixed_handle", kFixedHandle},
+           {"pin", kPin}, {"feature", kFeature}, {"feature_outline", kFeatureOutline}, {"target", kTarget},
+           {"correspondence", kCorrespondence}, {"load", kLoad}, {"rest_shape", kRestShape}, {"text", kText},
+           {"inverted", kInverted}})
+    style.colors.emplace_back(name, std::array<double, 3>{c.r, c.g, c.b});
+  style.cavity_fill_alpha = kCavityFillAlpha;
+  style.cable_label_offset = kCableLabelOffset;
+  style.label_shade = kLabelShade;
+  return style;
+}
+
 ColorScale parse_color_range(const std::string& text, bool log) {
   ColorScale scale;
   scale.log = log;
@@ -1481,7 +1606,8 @@ ColorScale parse_color_range(const std::string& text, bool log) {
   scale.mode = pa ? ColorScale::Mode::percentiles : ColorScale::Mode::values;
   if (!(scale.lo < scale.hi)) throw fail("LO must be less than HI");
   if (pa && (scale.lo < 0.0 || scale.hi > 100.0)) throw fail("percentiles lie between 0 and 100");
-  if (!pa && log && !(scale.lo > 0.0)) throw fail("with --log both values must be positive");
+  if (!pa && log && !(scale.lo > 0.0) && !(scale.lo < 0.0 && scale.hi > 0.0))
+    throw fail("with --log both values must be positive, or LO < 0 < HI for a symmetric log of a signed field");
   return scale;
 }
 

@@ -685,3 +685,91 @@ TEST(ColorRange, ASignedFieldOfNegativeValuesIsNotAtRest) {
   noise << -1e-8, 2e-8, 0.0;
   EXPECT_TRUE(color_range(noise, parse_color_range("p2,p98"), 1e-6).at_rest);
 }
+
+TEST(ColorRange, LogOfASignedFieldIsASymmetricLogWhoseTicksReadBack) {
+  // A stress component from −80 (compression) to +40 (tension) and zeros: under log, the negative
+  // values are no longer all the bottom color.
+  Eigen::VectorXd sigma(121);
+  for (int i = 0; i < 121; ++i) sigma[i] = i - 80.0;
+  const EnergyColorRange r = color_range(sigma, parse_color_range("", true), 1e-6);
+  ASSERT_TRUE(r.symlog);
+  EXPECT_FALSE(r.at_rest);
+  // Symmetric about 0 (the larger |end| of the [2nd, 98th] percentile range), 0 at the middle.
+  EXPECT_DOUBLE_EQ(r.lo, -r.hi);
+  EXPECT_NEAR(r.hi, 77.6, 1e-9);
+  EXPECT_DOUBLE_EQ(r.fraction(0.0), 0.5);
+  EXPECT_NEAR(r.fraction(-10.0), 1.0 - r.fraction(10.0), 1e-12);
+  EXPECT_LT(r.fraction(-40.0), r.fraction(-10.0));
+  EXPECT_LT(r.fraction(-10.0), r.fraction(-1.0));
+  EXPECT_LT(r.fraction(-1.0), 0.5);
+  // The linear threshold: within [10⁻³, 10⁻¹] of the range's end (here the 2nd percentile of |v|, 2).
+  EXPECT_NEAR(r.linear_threshold, 2.0, 1e-9);
+  EXPECT_TRUE(r.clipped_low);
+  // The legend's ticks: 0 and ±decades, and each reads back its own signed value.
+  const std::vector<double> ticks = color_bar_ticks(r);
+  EXPECT_EQ(ticks, (std::vector<double>{-10.0, 0.0, 10.0}));
+  double last = -1.0;
+  for (double v : ticks) {
+    const double t = r.fraction(v);
+    EXPECT_GT(t, last) << v;
+    last = t;
+    EXPECT_NEAR(r.value_at(t), v, 1e-9 * std::max(1.0, std::abs(v))) << v;
+  }
+  EXPECT_NEAR(r.value_at(0.0), r.lo, 1e-9);
+  EXPECT_NEAR(r.value_at(1.0), r.hi, 1e-9);
+  // A values range straddling 0 is a symmetric log too (each side on its half of the map); a
+  // positive field under log stays log10.
+  const EnergyColorRange v = color_range(sigma, parse_color_range("-100,10", true), 1e-6);
+  EXPECT_TRUE(v.symlog);
+  EXPECT_DOUBLE_EQ(v.fraction(-100.0), 0.0);
+  EXPECT_DOUBLE_EQ(v.fraction(10.0), 1.0);
+  EXPECT_DOUBLE_EQ(v.fraction(0.0), 0.5);
+  EXPECT_TRUE(v.clipped_high);
+  EXPECT_FALSE(v.clipped_low);
+  Eigen::VectorXd psi(3);
+  psi << 1.0, 10.0, 100.0;
+  EXPECT_FALSE(color_range(psi, parse_color_range("", true), 1e-6).symlog);
+  EXPECT_THROW((void)parse_color_range("-5,-1", true), InputError);
+  EXPECT_NO_THROW((void)parse_color_range("-5,5", true));
+}
+
+TEST_F(RenderTest, LogOfASignedFieldShowsCompressionApartFromZero) {
+  // Compressed (−50) on the left third of the bar, unloaded (0) in the middle, stretched (+50) on
+  // the right; colored by that field under --log.
+  Eigen::VectorXd field(static_cast<Eigen::Index>(model_.triangles.size()));
+  for (size_t t = 0; t < model_.triangles.size(); ++t) {
+    double cx = 0.0;
+    for (int k = 0; k < 3; ++k) cx += model_.rest[2 * model_.triangles[t][k]] / 3.0;
+    field[static_cast<Eigen::Index>(t)] = cx < 1.0 / 3.0 ? -50.0 : cx < 2.0 / 3.0 ? 0.0 : 50.0;
+  }
+  RenderOptions options;
+  options.field = field;
+  options.field_label = "Cauchy stress \u03C3_xx";
+  options.field_unit = "[force/length]";
+  options.field_round_off = 1e-6;
+  options.color_scale = parse_color_range("", true);
+  options.draw_edges = false;
+  const std::string path = file("symlog.png");
+  render_scene(scene_, model_, model_.rest, zero_controls(), path, options);
+  const Image img = load_png(path);
+  const EnergyColorRange r = color_range(field, options.color_scale, options.field_round_off);
+  ASSERT_TRUE(r.symlog);
+  const std::uint32_t compressed = packed(render_detail::cool_warm(r.fraction(-50.0)));
+  const std::uint32_t zero = packed(render_detail::cool_warm(r.fraction(0.0)));
+  const std::uint32_t stretched = packed(render_detail::cool_warm(r.fraction(50.0)));
+  EXPECT_GT(channel_distance(compressed, zero), 100);
+  EXPECT_GT(channel_distance(stretched, zero), 100);
+  EXPECT_GT(channel_distance(compressed, stretched), 100);
+  // Each of the three colors covers a good part of the mesh (the bar is ~1000 × 90 px).
+  int n_compressed = 0, n_zero = 0, n_stretched = 0;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width - 200; ++x) {
+      const std::uint32_t p = img.at(x, y);
+      n_compressed += channel_distance(p, compressed) < 6;
+      n_zero += channel_distance(p, zero) < 6;
+      n_stretched += channel_distance(p, stretched) < 6;
+    }
+  EXPECT_GT(n_compressed, 10000);
+  EXPECT_GT(n_zero, 10000);
+  EXPECT_GT(n_stretched, 10000);
+}
