@@ -6,8 +6,11 @@ import numpy as np
 def plot(result, ax=None, *, color_by_energy=True, edges=True, colorbar=True, cmap="viridis", title=None,
          legend=True):
     """Draws the deformed mesh colored by energy density Psi(F_t) per triangle, the handles (pinned
-    nodes and their anchors; fixed handles in gray), cables (polylines to the pull point) and cavities
-    (translucent loops), features (green) and targets (red, with correspondence lines).
+    nodes and their anchors; fixed handles in gray), cables (blue polylines to the pull point, with
+    their tension "T = ..." above the middle) and cavities (translucent purple loops, "p = ..."),
+    features (green) and targets (red rings, with correspondence lines). The colors and the label
+    placement are the Cairo pictures' (softmanip.render, `softmanip render`), read from
+    softmanip._core.render_style().
 
     result: a StaticsResult, SimulationResult or IkResult (or a Simulator / Scene, drawn at rest).
     ax: a matplotlib Axes (default: a new figure's). Returns the Axes.
@@ -16,7 +19,7 @@ def plot(result, ax=None, *, color_by_energy=True, edges=True, colorbar=True, cm
     from matplotlib.collections import LineCollection
     from matplotlib.patches import Polygon
 
-    from . import _resolve
+    from . import _core, _resolve
 
     sim, x, u = _resolve(result)
     x = np.asarray(x, dtype=float).reshape(-1, 2)
@@ -34,6 +37,9 @@ def plot(result, ax=None, *, color_by_energy=True, edges=True, colorbar=True, cm
     else:
         ax.triplot(x[:, 0], x[:, 1], tri, color="0.3", linewidth=0.4)
 
+    style = _core.render_style()
+    colors = style["colors"]
+
     # Handles: pinned nodes, with their anchors at u (movable) or rest (fixed).
     scene = sim.scene
     handles = list(scene.handles)
@@ -41,50 +47,55 @@ def plot(result, ax=None, *, color_by_energy=True, edges=True, colorbar=True, cm
     if pins:
         anchors = np.asarray(sim.pin_anchors(u))
         for k, (i, h) in enumerate(pins):
-            fixed = handles[h].fixed
-            color = "0.45" if fixed else "tab:orange"
+            color = colors["fixed_handle"] if handles[h].fixed else colors["handle"]
             ax.plot([x[i, 0], anchors[k, 0]], [x[i, 1], anchors[k, 1]], color=color, linewidth=0.8)
         movable = [k for k, (_, h) in enumerate(pins) if not handles[h].fixed]
         fixed = [k for k, (_, h) in enumerate(pins) if handles[h].fixed]
         if movable:
             nodes = [pins[k][0] for k in movable]
-            ax.scatter(x[nodes, 0], x[nodes, 1], s=14, color="tab:orange", zorder=4, label="handle pins")
+            ax.scatter(x[nodes, 0], x[nodes, 1], s=14, color=colors["handle"], zorder=4, label="handle pins")
         if fixed:
             nodes = [pins[k][0] for k in fixed]
-            ax.scatter(x[nodes, 0], x[nodes, 1], s=14, marker="s", color="0.45", zorder=4, label="fixed handle")
+            ax.scatter(x[nodes, 0], x[nodes, 1], s=14, marker="s", color=colors["fixed_handle"], zorder=4,
+                       label="fixed handle", gid="fixed handle")
 
-    # Actuators at x: cables as polylines, cavities as translucent loops.
+    # Actuators at x, in the pictures' styles (_core.render_style): cables blue polylines with
+    # their "T = ..." tag above the middle of the polyline, cavities translucent purple loops with
+    # "p = ..." at their centroid.
     names = sim.control_names
     u = np.asarray(u, dtype=float)
     cable_k = cavity_k = 0
     for kind, pts, closed in sim.actuator_polylines(x):
         pts = np.asarray(pts)
         if kind == "cavity" or closed:
-            ax.add_patch(Polygon(pts, closed=True, facecolor="tab:cyan", alpha=0.3, edgecolor="tab:blue",
-                                 label="cavity" if cavity_k == 0 else None))
+            ax.add_patch(Polygon(pts, closed=True, facecolor=(*colors["cavity"], style["cavity_fill_alpha"]),
+                                 edgecolor=colors["cavity"], linewidth=1.6,
+                                 label="cavity, p" if cavity_k == 0 else None))
             value = _control_of(names, u, f"cavity {cavity_k} pressure")
             if value is not None:
-                c = pts.mean(axis=0)
-                ax.annotate(f"p = {value:.3g}", c, ha="center", fontsize=8, color="tab:blue")
+                _tag(ax, f"p = {value:.3g}", pts.mean(axis=0), 0.0, colors["cavity"], style)
             cavity_k += 1
         else:
-            ax.plot(pts[:, 0], pts[:, 1], color="tab:red", linewidth=1.6, label="cable" if cable_k == 0 else None)
+            ax.plot(pts[:, 0], pts[:, 1], color=colors["cable"], linewidth=2.0, marker="o", markersize=2.5,
+                    solid_capstyle="round", label="cable, T" if cable_k == 0 else None)
             value = _control_of(names, u, f"cable {cable_k} tension")
             if value is not None:
-                ax.annotate(f"T = {value:.3g}", pts[0], fontsize=8, color="tab:red")
+                _tag(ax, f"T = {value:.3g}", _middle(pts), style["cable_label_offset"], colors["cable"], style)
             cable_k += 1
 
-    # Features and targets.
+    # Features (green dots) and targets (red rings), with dashed correspondence lines.
     features = list(scene.features)
     if features:
         s = np.array([sum(w * x[n] for n, w in zip(f.nodes, f.weights)) for f in features])
         targets = getattr(result, "targets", None)
         targets = np.asarray(scene.targets if targets is None else targets, dtype=float).reshape(-1, 2)
         if len(targets) == len(s):
-            ax.add_collection(LineCollection(np.stack([s, targets], axis=1), colors="tab:red", linestyles="dashed",
-                                             linewidths=0.8))
-            ax.scatter(targets[:, 0], targets[:, 1], marker="x", s=40, color="tab:red", zorder=5, label="targets")
-        ax.scatter(s[:, 0], s[:, 1], s=30, color="tab:green", zorder=5, label="features")
+            ax.add_collection(LineCollection(np.stack([s, targets], axis=1), colors=[colors["correspondence"]],
+                                             linestyles="dashed", linewidths=0.8))
+            ax.scatter(targets[:, 0], targets[:, 1], marker="o", s=60, facecolors="none",
+                       edgecolors=[colors["target"]], linewidths=1.6, zorder=5, label="targets")
+        ax.scatter(s[:, 0], s[:, 1], s=24, color=colors["feature"], edgecolors=[colors["feature_outline"]],
+                   linewidths=0.6, zorder=6, label="features")
 
     ax.set_aspect("equal", adjustable="datalim")  # keep the Axes' box, widen the data limits
     ax.autoscale_view()
@@ -101,3 +112,25 @@ def _control_of(names, u, name):
         return float(u[list(names).index(name)])
     except (ValueError, IndexError):
         return None
+
+
+def _middle(pts):
+    """The point halfway along a polyline, by arc length."""
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    total = seg.sum()
+    if not total > 0:
+        return pts[0]
+    walked = np.concatenate([[0.0], np.cumsum(seg)])
+    k = min(int(np.searchsorted(walked, 0.5 * total, side="right")) - 1, len(seg) - 1)
+    f = (0.5 * total - walked[k]) / seg[k] if seg[k] > 0 else 0.0
+    return pts[k] + f * (pts[k + 1] - pts[k])
+
+
+def _tag(ax, text, at, offset, color, style):
+    """A label as the pictures draw it: a white box outlined in the actuator's color, the text in a
+    darker shade of it, `offset` points above `at`."""
+    shade = style["label_shade"]
+    return ax.annotate(text, at, xytext=(0.0, offset), textcoords="offset points", ha="center", va="center",
+                       fontsize=8, fontweight="bold", color=tuple(shade * c for c in color), zorder=7,
+                       bbox=dict(boxstyle="square,pad=0.3", facecolor=(1.0, 1.0, 1.0, 0.88), edgecolor=color,
+                                 linewidth=0.8), gid="actuator label")

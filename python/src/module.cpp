@@ -761,7 +761,7 @@ PYBIND11_MODULE(_core, m) {
       .def(py::init([](double mu, double kappa, const std::string& model) { return Material{mu, kappa, model}; }),
            py::arg("mu") = 1024.0, py::arg("kappa") = 1024.0, py::arg("model") = "neo-hookean")
       .def_readwrite("mu", &Material::mu, "shear modulus [energy/area], > 0")
-      .def_readwrite("kappa", &Material::kappa, "bulk-like modulus [energy/area], > 0")
+      .def_readwrite("kappa", &Material::kappa, "kappa: Lame's lambda at small strain (not the bulk modulus lambda + mu) [energy/area], > 0")
       .def_readwrite("model", &Material::model, "registered model name (softmanip.material_models())")
       .def("__repr__", [](const Material& mat) {
         std::ostringstream s;
@@ -1044,4 +1044,12 @@ PYBIND11_MODULE(_core, m) {
     return names;
   });
   m.attr("default_regularizer_weight") = kDefaultRegularizerWeight;
+  m.def("render_style", [] {
+    const RenderStyle style = render_style();
+    py::dict colors;
+    for (const auto& [name, c] : style.colors) colors[py::str(name)] = py::make_tuple(c[0], c[1], c[2]);
+    return py::dict(py::arg("colors") = colors, py::arg("cavity_fill_alpha") = style.cavity_fill_alpha,
+                    py::arg("cable_label_offset") = style.cable_label_offset, py::arg("label_shade") = style.label_shade);
+  }, "The Cairo pictures' styles (softmanip/render.hpp, RenderStyle): {'colors': {name: (r, g, b)}, "
+     "'cavity_fill_alpha', 'cable_label_offset' (points above a cable's middle), 'label_shade'}");
 }
