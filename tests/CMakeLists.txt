@@ -64,7 +64,7 @@ if(TARGET softmanip_viewer)
   softmanip_warnings(viewer_png_stats)
 
   find_package(Python3 COMPONENTS Interpreter REQUIRED)
-  foreach(case translate rotate manipulate screenshot hidpi)
+  foreach(case translate rotate manipulate screenshot legend hidpi)
     add_test(NAME gui_${case}
       COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/gui/gui_test.py
         --viewer $<TARGET_FILE:softmanip_viewer> --png-stats $<TARGET_FILE:viewer_png_stats>

@@ -1037,7 +1037,24 @@ void AppState::step_live_ik(double seconds_left) {
   status_.ok = true;
   status_.partial = !live_->equilibrium; // the shown state is a prediction of x*(u) until settled
   status_.failure.clear();
-  status_.message = live_->equilibrium ? "equilibrium" : "following the targets";
+  status_.message = live_->settled ? ik_outcome() : live_->equilibrium ? "equilibrium" : "following the targets";
+  if (live_->settled) ik_status_.message = ik_outcome_detail();
+}
+
+std::string AppState::ik_outcome() const {
+  if (!ik_settled()) return "";
+  const bool reached = live_ ? live_->reached : ik_ && !ik_->stalled;
+  return reached ? "targets reached" : "stationary: the targets are not reachable; best fit found";
+}
+
+std::string AppState::ik_outcome_detail() const {
+  const std::string outcome = ik_outcome();
+  if (outcome.empty()) return outcome;
+  const double o = target_objective();
+  char buf[96];
+  std::snprintf(buf, sizeof buf, " (O_targets %.3e %s tolerance %.3g)", o, o < ik_settings_.tolerance ? "<" : ">=",
+                ik_settings_.tolerance);
+  return outcome + buf;
 }
 
 void AppState::step_ik(double seconds_left) {
@@ -1087,7 +1104,7 @@ void AppState::step_ik(double seconds_left) {
   ik_status_.done = ik_->done;
   if (!ik_status_.error) {
     if (ik_->done)
-      ik_status_.message = ik_->message;
+      ik_status_.message = ik_outcome_detail() + ": " + ik_->message;
     else if (ik_status_.iterations >= ik_settings_.max_iterations)
       ik_status_.message = "iteration limit (" + std::to_string(ik_settings_.max_iterations) + ") reached";
     else

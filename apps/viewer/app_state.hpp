@@ -57,6 +57,26 @@ inline constexpr double kKeepInViewMargin = 12.0;
 inline constexpr double kPickRadius = 12.0;
 // kViewMargin and kArrowLengthFraction: softmanip/render.hpp, shared with the Cairo pictures.
 
+/// The legend's vertical layout (window units from the legend's top): the heading's two lines
+/// above the color bar [bar_top, bar_bottom], under it the "max"/"at rest" line and the inverted
+/// swatch, then `rows` rows (cable, cavity, fixed) from rows_top, each kLegendRow fonts apart,
+/// ending at `end`. The bar spans the middle 60% of a tall legend and shrinks in a short one, so
+/// the rows stay inside `height` (an 800 × 500 window included) as long as a bar of 2 fonts fits.
+struct LegendLayout {
+  double bar_top = 0.0, bar_bottom = 0.0, rows_top = 0.0, end = 0.0;
+};
+inline constexpr double kLegendRow = 1.6; ///< row pitch under the bar, in fonts
+inline LegendLayout legend_layout(double height, double font, int rows) {
+  const double head = 3.6 * font, below_bar = 4.0 * font, pad = 0.4 * font;
+  const double rows_h = kLegendRow * font * rows;
+  LegendLayout l;
+  l.bar_top = std::max(0.2 * height, head);
+  l.bar_bottom = std::max(l.bar_top + 2.0 * font, std::min(0.8 * height, height - pad - rows_h - below_bar));
+  l.rows_top = l.bar_bottom + below_bar;
+  l.end = l.rows_top + rows_h;
+  return l;
+}
+
 struct Geometry {
   Vector2d window_size{1280.0, 720.0};      ///< glfwGetWindowSize
   Vector2d framebuffer_size{1280.0, 720.0}; ///< glfwGetFramebufferSize
@@ -400,6 +420,12 @@ public:
   /// What the last frame's live IK did (Gauss–Newton in manipulate mode; zero otherwise).
   const LiveIkFrame& live_frame() const { return live_frame_; }
   bool ik_settled() const { return mode_ == Mode::manipulate && ik_status_.done && !ik_status_.error; }
+  /// Manipulate mode, once settled: the outcome in the command line's words, for the status line —
+  /// "targets reached" or "stationary: the targets are not reachable; best fit found". Empty
+  /// otherwise (optimizing, failed, simulate mode).
+  std::string ik_outcome() const;
+  /// ik_outcome with "(O_targets … >= tolerance …)" (the IK panel's message once settled).
+  std::string ik_outcome_detail() const;
 
 private:
   void rebuild_model(bool topology_changed);

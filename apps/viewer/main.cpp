@@ -248,10 +248,15 @@ int main(int argc, char** argv) {
   softmanip::keep_freed_memory(); // a solve per frame: no page faults for recurring buffers
   softmanip::use_application_solver_settings(1); // BLAS at 1 thread, CHOLMOD's regions serial (app_solver.hpp)
   Options o;
-  CLI::App cli{"softmanip-viewer: simulate and manipulate a soft 2D neo-Hookean bar held by rigid handles.\n"
-               "Drag handle centers (translate) and arrow tips (rotate); Space switches to manipulate mode,\n"
-               "where you drag the red targets and the optimizer moves the handles. Escape or closing the\n"
-               "window quits (writing --state-out / --screenshot first)."};
+  CLI::App cli{"softmanip-viewer: simulate and manipulate any softmanip scene (docs/scene-format.md): a soft 2D\n"
+               "body of a hyperelastic material (neo-Hookean or StVK) from a bar, an outline or a mesh, held by\n"
+               "handles (movable or fixed clamps) and pins, under gravity and loads, driven by cables and\n"
+               "pressurized cavities.\n"
+               "Simulate mode (statics, or dynamics with --dynamics): drag handle centers (translate) and arrow\n"
+               "tips (rotate), set cable tensions and cavity pressures in the panel. Space switches to\n"
+               "manipulate mode: drag the red targets and the optimizer moves the handles and actuators within\n"
+               "their bounds (inverse kinematics). Escape or closing the window quits (writing --state-out /\n"
+               "--screenshot first)."};
   cli.add_option("scene", o.scene, "scene file (JSON, docs/scene-format.md) or 'default'")->capture_default_str();
   cli.add_option("--scene-bar", o.scene_bar,
                  "instead of a scene file: the default scene on a COLSxROWS bar (e.g. 250x21)");

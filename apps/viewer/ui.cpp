@@ -285,7 +285,17 @@ void draw_legend(const AppState& app, const UiState& ui) {
   const ImVec2 o = ImGui::GetWindowPos();
   const float font = ImGui::GetFontSize();
   const float bar_w = static_cast<float>(18.0 * s), x0 = o.x + static_cast<float>(16.0 * s);
-  const float top = o.y + 0.2f * h, bottom = o.y + 0.8f * h;
+  // What else the scene shows: cables, cavities, fixed handles (one row each under the bar).
+  bool cables = false, cavities = false, clamps = false;
+  for (const auto& a : app.model().actuators)
+    (std::string(a->kind()) == "cable" ? cables : cavities) = true;
+  for (int hh = 0; hh < app.model().num_handles(); ++hh)
+    clamps = clamps || !app.handle_movable(hh);
+  cables = cables && ui.draw_actuators;
+  cavities = cavities && ui.draw_actuators;
+  // The bar leaves room for those rows, so a short window does not cut them off.
+  const LegendLayout layout = legend_layout(h, font, int(cables) + int(cavities) + int(clamps));
+  const float top = o.y + static_cast<float>(layout.bar_top), bottom = o.y + static_cast<float>(layout.bar_bottom);
   if (ui.mesh.color_by_energy) {
     dl->AddText({x0, top - 3.2f * font}, color(kText), "energy");
     dl->AddText({x0, top - 2.1f * font}, color(kText), "density \u03A8");
@@ -320,27 +330,19 @@ void draw_legend(const AppState& app, const UiState& ui) {
       dl->AddText({x0 + bar_w + 5.0f * static_cast<float>(s), y}, color(kText), "inverted");
     }
   }
-  // What else the scene shows: cables, cavities, fixed handles.
-  bool cables = false, cavities = false, clamps = false;
-  for (const auto& a : app.model().actuators)
-    (std::string(a->kind()) == "cable" ? cables : cavities) = true;
-  for (int hh = 0; hh < app.model().num_handles(); ++hh)
-    clamps = clamps || !app.handle_movable(hh);
-  cables = cables && ui.draw_actuators;
-  cavities = cavities && ui.draw_actuators;
-  float y = bottom + 4.0f * font;
+  float y = o.y + static_cast<float>(layout.rows_top);
   const float text_x = x0 + bar_w + 5.0f * static_cast<float>(s);
   if (cables) {
     dl->AddLine({x0 - 4.0f * static_cast<float>(s), y + 0.5f * font}, {x0 + bar_w, y + 0.5f * font}, color(kCable),
                 static_cast<float>(3.0 * s));
     dl->AddText({text_x, y}, color(kText), "cable, T");
-    y += 1.6f * font;
+    y += static_cast<float>(kLegendRow) * font;
   }
   if (cavities) {
     dl->AddRectFilled({x0, y}, {x0 + bar_w, y + font}, color(kCavity, kCavityFillAlpha));
     dl->AddRect({x0, y}, {x0 + bar_w, y + font}, color(kCavity), 0.0f, 0, static_cast<float>(2.0 * s));
     dl->AddText({text_x, y}, color(kText), "cavity, p");
-    y += 1.6f * font;
+    y += static_cast<float>(kLegendRow) * font;
   }
   if (clamps) {
     clamp_marker(dl, {x0 + 0.5 * bar_w, y + 0.5 * font}, s);
@@ -371,6 +373,8 @@ void draw_status(const AppState& app, const UiState& ui) {
   std::snprintf(buf, sizeof buf, "%s%s%s", what, app.parameters().gravity ? "" : ", no gravity",
                 app.paused() ? ", PAUSED" : "");
   fields.push_back({9, buf});
+  // Settled in manipulate mode: reached, or not reachable (best fit found), as the CLI says.
+  if (const std::string outcome = app.ik_outcome(); !outcome.empty()) fields.push_back({8, outcome});
   std::snprintf(buf, sizeof buf, "O %.3e", app.objective());
   fields.push_back({5, buf});
   std::snprintf(buf, sizeof buf, "|grad E| %.2e", st.gradient_norm);
@@ -585,8 +589,11 @@ void draw_panel(AppState& app, UiState& ui) {
         }
       ImGui::EndCombo();
     }
+    // κ is Lamé's λ at small strain (docs/model.md §3), not the bulk modulus (λ + μ in 2D).
     changed |= log_slider("mu (shear)", p.material.mu, 1.0, 1e6);
-    changed |= log_slider("kappa (bulk)", p.material.kappa, 1.0, 1e6);
+    changed |= log_slider("kappa (Lam\u00E9 \u03BB)", p.material.kappa, 1.0, 1e6);
+    if (ImGui::IsItemHovered())
+      ImGui::SetTooltip("kappa is Lam\u00E9's first parameter \u03BB at small strain (not the bulk modulus, \u03BB + \u03BC in 2D)");
     ImGui::BeginDisabled(p.exact_pins); // springs only
     changed |= log_slider("pin stiffness", p.pin_stiffness, 1e1, 1e9);
     ImGui::EndDisabled();
@@ -818,7 +825,7 @@ void setup_fonts_and_style(float content_scale, float framebuffer_per_window) {
   if (ranges.empty()) {
     ImFontGlyphRangesBuilder builder;
     builder.AddRanges(io.Fonts->GetGlyphRangesDefault());
-    builder.AddText("\u03A8\u03BC\u03BA\u03B8\u0394\u2207\u2016\u00D7\u2212\u00B2\u00B7\u2026\u2192\u21C4");
+    builder.AddText("\u03A8\u03BC\u03BA\u03BB\u03B8\u0394\u2207\u2016\u00D7\u2212\u00B2\u00B7\u2026\u2192\u21C4");
     builder.BuildRanges(&ranges);
   }
   ImFontConfig config;

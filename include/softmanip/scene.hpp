@@ -22,7 +22,7 @@ namespace softmanip {
 /// St. Venant–Kirchhoff. For both, μ and κ are the small-strain Lamé μ and λ.
 struct Material {
   double mu = 1024.0;    ///< shear modulus μ [energy / area], > 0
-  double kappa = 1024.0; ///< bulk-like modulus κ [energy / area], > 0
+  double kappa = 1024.0; ///< κ [energy / area], > 0: Lamé's λ at small strain (not the bulk modulus λ + μ)
   std::string model = "neo-hookean"; ///< registered model name (material_models())
 };
 

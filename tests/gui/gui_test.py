@@ -11,6 +11,8 @@ CASE:
   rotate      drag the right handle's arrow tip along an arc: its angle changes by the arc's angle
   manipulate  in manipulate mode drag a target: the optimizer brings the feature onto it
   screenshot  --screenshot writes a PNG that shows the mesh (not a blank frame)
+  legend      at 800 x 500 the legend (color bar, cable, cavity, fixed handle) fits above the
+              status line: each swatch's color is found in the legend's strip of the screenshot
   hidpi       the translate drag at 2x content scale (Xft.dpi: 192): content_scale is 2 and the
               same handle is picked and moved
 
@@ -253,8 +255,9 @@ def run_manipulate(args):
     check(moved > 1e-4, "the handles did not move")
 
 
-def png_stats(args, path, rect=None):
-    cmd = [args.png_stats, path] + ([str(int(v)) for v in rect] if rect else [])
+def png_stats(args, path, rect=None, colors=()):
+    """viewer_png_stats on `path` inside rect (x0, y0, x1, y1), counting pixels near `colors` (RRGGBB)."""
+    cmd = [args.png_stats, path] + ([str(int(v)) for v in rect] if rect else []) + list(colors)
     return json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True, timeout=TIMEOUT).stdout)
 
 
@@ -284,12 +287,45 @@ def run_screenshot(args):
         check(panel["non_background"] > 0.5 * panel["pixels"], f"{mode}: the panel is not in the screenshot")
 
 
+# The legend's swatches (src/render/colormap.hpp): kCable, kCavity (outline), kFixedHandle.
+CABLE, CAVITY, FIXED = "0073B2", "CC78A6", "6B6B6B"
+
+
+def run_legend(args):
+    scene = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scenes", "cable-cavity.json")
+    path = os.path.join(args.work_dir, "legend.png")
+    if os.path.exists(path):
+        os.remove(path)
+    with Display() as d:
+        v = Viewer(d, args.viewer, args.work_dir, [scene, "--width", 800, "--height", 500, "--frames", 12,
+                                                   "--screenshot", path])
+        state = v.finish("after --frames")
+    check(os.path.exists(path), f"no screenshot at {path}")
+    ratio = state["framebuffer_size"][0] / state["window_size"][0]
+    lo, hi = state["view"]["scene_rect_window"]
+    width = state["framebuffer_size"][0]
+    # The legend: right of the scene rectangle, above the status line.
+    left, bottom = hi[0] * ratio, hi[1] * ratio
+    stats = png_stats(args, path, [left, 0, width, bottom], [CABLE, CAVITY])
+    print(f"legend strip x >= {left:.0f}, y < {bottom:.0f} of {path}: {stats}")
+    check(stats["viridis"] > 0.02 * stats["pixels"], "the color bar is not in the legend")
+    cable, cavity = stats["colors"][CABLE], stats["colors"][CAVITY]
+    check(cable[0] >= 15, "the legend's cable row is missing")
+    # The cavity swatch (an outlined box one font tall, ~15 px) is whole: not clipped by the bottom.
+    check(cavity[0] >= 15 and cavity[2] - cavity[1] >= 13, f"the legend's cavity swatch is cut off: {cavity}")
+    check(cavity[2] < bottom - 4 * ratio, f"the cavity swatch touches the legend's bottom: {cavity}")
+    # Below it, the last row: the fixed handle's gray clamp and its label.
+    below = png_stats(args, path, [left, cavity[2] + 1, width, bottom], [FIXED])
+    print(f"below the cavity row: {below}")
+    check(below["colors"][FIXED][0] >= 20, "the legend's fixed-handle row is cut off")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--viewer", required=True)
     parser.add_argument("--png-stats", required=True)
     parser.add_argument("--work-dir", default="gui-test")
-    parser.add_argument("case", choices=["translate", "rotate", "manipulate", "screenshot", "hidpi"])
+    parser.add_argument("case", choices=["translate", "rotate", "manipulate", "screenshot", "legend", "hidpi"])
     args = parser.parse_args()
     os.makedirs(args.work_dir, exist_ok=True)
     started = time.monotonic()
@@ -302,6 +338,8 @@ def main():
             run_manipulate(args)
         elif args.case == "screenshot":
             run_screenshot(args)
+        elif args.case == "legend":
+            run_legend(args)
         elif args.case == "hidpi":
             run_translate(args, dpi=192, screen="2560x1600x24", scale=2)
     except (Failure, subprocess.SubprocessError, OSError, KeyError, ValueError) as e:

@@ -684,6 +684,38 @@ TEST(ViewerLogic, FixedHandleIsNeitherPickedNorDragged) {
   EXPECT_FALSE(b.app.state_json()["handles"][0]["fixed"].get<bool>());
 }
 
+TEST(ViewerLogic, AnUnreachableTargetSaysSoInTheStatusAsTheCommandLineDoes) {
+  // The cable finger's only control is its tension (≥ 0): a cable pulls, so a target above the
+  // tip is out of reach, and the optimizer settles at T = 0, the best fit.
+  App a(x11_geometry(1.0), cable_scene());
+  AppState& app = a.app;
+  app.set_mode(Mode::manipulate);
+  EXPECT_EQ(app.ik_outcome(), ""); // not settled yet
+  app.set_target(0, app.feature_positions()[0] + Vector2d(0.0, 0.2));
+  for (int k = 0; k < 300 && !app.ik_settled(); ++k) settle(app, 1);
+  ASSERT_TRUE(app.ik_settled()) << app.ik_status().message;
+  EXPECT_GT(app.target_objective(), 1e-3);
+  EXPECT_EQ(app.ik_outcome(), "stationary: the targets are not reachable; best fit found");
+  EXPECT_EQ(app.status().message, app.ik_outcome()); // not just "equilibrium"
+  EXPECT_NE(app.ik_status().message.find("not reachable; best fit found (O_targets "), std::string::npos)
+      << app.ik_status().message;
+  // Simulate mode has no outcome.
+  app.set_mode(Mode::simulate);
+  EXPECT_EQ(app.ik_outcome(), "");
+
+  // Reachable targets (the default scene's features lifted a little) read "targets reached".
+  App b(x11_geometry(1.0));
+  AppState& reach = b.app;
+  reach.set_mode(Mode::manipulate);
+  reach.set_target(0, reach.targets()[0] + Vector2d(0.0, 0.02));
+  for (int k = 0; k < 300 && !reach.ik_settled(); ++k) settle(reach, 1);
+  ASSERT_TRUE(reach.ik_settled()) << reach.ik_status().message;
+  EXPECT_EQ(reach.ik_outcome(), "targets reached") << reach.ik_status().message;
+  EXPECT_EQ(reach.status().message, "targets reached");
+  EXPECT_NE(reach.ik_status().message.find("targets reached (O_targets "), std::string::npos)
+      << reach.ik_status().message;
+}
+
 TEST(ViewerLogic, ManipulationOptimizesTheTensionWithinItsRange) {
   App a(x11_geometry(1.0), cable_scene());
   AppState& app = a.app;
@@ -718,6 +750,27 @@ bool inside(const Rect& r, const Vector2d& p) {
 }
 
 } // namespace
+
+TEST(ViewerLogic, TheLegendFitsAnEightHundredByFiveHundredWindowAndLarger) {
+  // The legend spans the window's height above the status line; the font is 15 px per UI unit.
+  for (const double scale : {1.0, 2.0})
+    for (const Vector2d& size : {Vector2d(800.0, 500.0), Vector2d(1240.0, 760.0), Vector2d(1920.0, 1080.0)}) {
+      const double h = scale * (size.y() - kStatusHeight), font = 15.0 * scale; // window pixels
+      for (int rows = 0; rows <= 3; ++rows) {
+        const LegendLayout l = legend_layout(h, font, rows);
+        const std::string what = std::to_string(size.x()) + " x " + std::to_string(size.y()) + " at scale " +
+                                 std::to_string(scale) + ", " + std::to_string(rows) + " rows";
+        EXPECT_GE(l.bar_top, 3.6 * font - 1e-9) << what << ": the heading fits above the bar";
+        EXPECT_GE(l.bar_bottom - l.bar_top, 0.3 * h) << what << ": a readable bar";
+        EXPECT_LE(l.end + 0.4 * font, h + 1e-9) << what << ": the last row is inside the legend";
+        EXPECT_NEAR(l.end - l.rows_top, kLegendRow * font * rows, 1e-9) << what;
+      }
+    }
+  // A tall window keeps the bar in the middle 60%.
+  const LegendLayout tall = legend_layout(1050.0, 15.0, 3);
+  EXPECT_NEAR(tall.bar_top, 210.0, 1e-9);
+  EXPECT_NEAR(tall.bar_bottom, 840.0, 1e-9);
+}
 
 TEST(ViewerLogic, PanelFitsASmallWindowIsResizableAndCollapsible) {
   App a(small_window());
