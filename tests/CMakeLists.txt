@@ -63,6 +63,12 @@ if(TARGET softmanip_viewer)
   target_link_libraries(viewer_png_stats PRIVATE PkgConfig::CAIRO)
   softmanip_warnings(viewer_png_stats)
 
+  # --help (no window) describes what the viewer shows now: any scene, with cables and cavities.
+  add_test(NAME viewer_help COMMAND softmanip_viewer --help)
+  set_tests_properties(viewer_help PROPERTIES LABELS viewer
+    PASS_REGULAR_EXPRESSION "any softmanip scene.*cables.*cavities.*Simulate mode.*manipulate mode"
+    FAIL_REGULAR_EXPRESSION "neo-Hookean bar held by rigid handles")
+
   find_package(Python3 COMPONENTS Interpreter REQUIRED)
   foreach(case translate rotate manipulate screenshot legend hidpi)
     add_test(NAME gui_${case}

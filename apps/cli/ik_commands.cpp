@@ -135,12 +135,16 @@ std::string actuator_controls_text(const Eigen::VectorXd& u, const Model& model)
   return text;
 }
 
-/// "cable 0 tension at its upper bound 5, …" or "none".
+/// "cable 0 tension at its upper bound 5, handle 1 angle at its lower bound -45 degrees, …" or
+/// "none". A handle angle's bound is in degrees, as the summary's other angles (u holds radians).
 std::string active_bounds_text(const std::vector<ActiveBound>& bounds, const Model& model) {
   std::string text;
-  for (const ActiveBound& b : bounds)
+  for (const ActiveBound& b : bounds) {
+    const bool angle = model.controls.specs[b.control].group == ControlGroup::angle;
     text += (text.empty() ? "" : ", ") + model.controls.specs[b.control].name + " at its " +
-            (b.side < 0 ? "lower" : "upper") + " bound " + format_number(b.value);
+            (b.side < 0 ? "lower" : "upper") + " bound " +
+            (angle ? format_number(b.value * (180.0 / std::numbers::pi)) + " degrees" : format_number(b.value));
+  }
   return text.empty() ? "none" : text;
 }
 

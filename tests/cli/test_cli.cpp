@@ -1246,6 +1246,32 @@ TEST_F(Cli, PictureOptionsWritePdfAndRejectBadRanges) {
   }
 }
 
+TEST_F(Cli, IkPrintsAHandleAnglesActiveBoundInDegreesAsItsOtherAngles) {
+  // The left end clamped, the right handle may only turn, by at most 0.1 rad (5.72958 degrees);
+  // a target far below the right end needs more.
+  write("turn.json", R"({"handles": [{"nodes": [0, 1, 2], "fixed": true},
+                                      {"nodes": [87, 88, 89], "center": [1, 0.5], "x_range": [0, 0],
+                                       "y_range": [0, 0], "angle_range": [-0.1, 0.1]}],
+                         "gravity": [0, 0], "features": [{"node": 67}], "targets": [[0.73, 0.2]]})");
+  const Outcome r = run("ik turn.json --output turn-out.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  // The translations (held at 0) and the angle are at their bounds; the angle's reads in degrees.
+  EXPECT_NE(r.out.find("handle angles:     [5.72958] degrees"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("handle 1 angle at its upper bound 5.72958 degrees"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("bound 0.1"), std::string::npos) << "radians beside degrees:\n" << r.out;
+  EXPECT_NE(r.out.find("handle 1 x at its lower bound 0,"), std::string::npos) << r.out;
+  // The JSON keeps u's unit (radians), as its "control".
+  const json j = read_json("turn-out.json");
+  bool angle_bound = false;
+  for (const json& b : j.at("active_bounds"))
+    if (b.at("name") == "handle 1 angle") {
+      angle_bound = true;
+      EXPECT_EQ(b.at("bound"), "upper");
+      EXPECT_DOUBLE_EQ(b.at("value").get<double>(), 0.1);
+    }
+  EXPECT_TRUE(angle_bound) << j.at("active_bounds").dump();
+}
+
 TEST_F(Cli, IkOnTheCableFingerReportsItsActiveBound) {
   const std::string finger = std::string(SOFTMANIP_SOURCE_DIR) + "/scenes/cable-finger.json";
   Outcome r = run("ik '" + finger + "' --targets 0.3,-0.7 --output far.json");
@@ -1430,7 +1456,8 @@ TEST_F(Cli, FieldOptionErrorsAreStatus2WithASuggestion) {
 TEST_F(Cli, PicturesColoredByAField) {
   write("scene.json", R"({"loads": [{"node": 89, "force": [0, -20]}]})");
   for (const char* args : {"--field J", "--field von_mises --range p2,p98", "--field sigma_xx", "--field J --log",
-                           "--field sigma_yy --range=-50,50"}) {
+                           "--field sigma_yy --range=-50,50", "--field sigma_xx --log",
+                           "--field sigma_xx --log --range=-50,50"}) {
     const Outcome r = run(std::string("statics scene.json --png f.png ") + args);
     ASSERT_EQ(r.status, 0) << args << "\n" << describe(r);
     EXPECT_TRUE(is_png("f.png")) << args;
