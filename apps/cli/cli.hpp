@@ -21,6 +21,7 @@
 #include "softmanip/render.hpp"
 #include "softmanip/controls.hpp"
 #include "softmanip/scene.hpp"
+#include "softmanip/validate.hpp" // the argument checks the CLI shares with Python
 
 #include <Eigen/Core>
 #include <chrono>
@@ -83,13 +84,10 @@ std::vector<std::string> normalize_arguments(int argc, const char* const* argv);
 /// list. Throws InputError(option, …) on an empty item, a non-number or a non-finite value.
 Eigen::VectorXd parse_number_list(const std::string& option, const std::string& text);
 
-/// The controls u: `text` parsed as a list of exactly 3H numbers, or the scene's control when
-/// `text` is empty (option not given). Throws InputError("--control", …).
+/// The controls u: `text` parsed as a list of numbers and checked by check_control
+/// (validate.hpp), or the scene's control when the option was not given. Throws
+/// InputError("--control", …).
 Eigen::VectorXd parse_control(const std::string& text, bool given, const Scene& scene);
-/// What u holds, for messages about its length: "3 per handle", or the names of its entries.
-std::string control_length_text(const Scene& scene);
-/// Throws InputError(where, …) naming the first entry of u outside its range.
-void check_control_bounds(const std::string& where, const Eigen::VectorXd& u, const Scene& scene);
 
 /// Kinds of output file, by accepted extension.
 enum class OutputKind {

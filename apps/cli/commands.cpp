@@ -230,10 +230,8 @@ private:
 } // namespace
 
 NewtonSettings newton_settings_from(const NewtonOptions& o) {
-  if (!(std::isfinite(o.tolerance) && o.tolerance > 0.0))
-    throw InputError("--tolerance", "must be a positive finite number, got " + format_number(o.tolerance));
-  if (o.max_iterations < 1)
-    throw InputError("--max-iterations", "must be positive, got " + std::to_string(o.max_iterations));
+  check_positive_finite("--tolerance", o.tolerance);
+  check_positive_count("--max-iterations", o.max_iterations);
   NewtonSettings s;
   s.tolerance = o.tolerance;
   s.max_iterations = o.max_iterations;
@@ -396,11 +394,12 @@ int run_simulate(const SimulateOptions& o) {
   const bool keyframed = !keyframes.empty();
   if (o.steps < 1) throw InputError("--steps", "must be at least 1, got " + std::to_string(o.steps));
   const double h = o.timestep_given ? o.timestep : scene.timestep;
-  if (!(std::isfinite(h) && h > 0.0))
-    throw InputError("--timestep", "must be a positive finite number, got " + format_number(h));
-  if (o.timestep_given) check_timestep_scales(scene, h, "--timestep"); // h² must not underflow
+  if (o.timestep_given)
+    check_timestep(scene, h, "--timestep"); // positive, finite, h² must not underflow
+  else
+    check_positive_finite("/timestep", h);
   for (std::size_t i = 0; i < keyframes.size(); ++i)
-    check_control_scales(scene, keyframes[i].control, o.keyframes + "#/" + std::to_string(i) + "/control");
+    check_control(scene, keyframes[i].control, o.keyframes + "#/" + std::to_string(i) + "/control");
   const NewtonSettings newton = newton_settings_from(o.newton);
   const auto control_at = [&](int k) { return keyframed ? interpolate_keyframes(keyframes, k * h) : u_constant; };
   const Eigen::VectorXd u = control_at(o.steps); // the control of the last frame
@@ -597,10 +596,8 @@ ordered_json finite_or_null(double v) { return std::isfinite(v) ? ordered_json(v
 int run_check_derivatives(const CheckDerivativesOptions& o) {
   const Scene scene = load_scene_file(o.scene);
   const Eigen::VectorXd u = parse_control(o.control, o.control_given, scene);
-  if (!(std::isfinite(o.step) && o.step >= 0.0))
-    throw InputError("--step", "must be a positive finite number, got " + format_number(o.step));
-  if (!(std::isfinite(o.tolerance) && o.tolerance > 0.0))
-    throw InputError("--tolerance", "must be a positive finite number, got " + format_number(o.tolerance));
+  if (o.step != 0.0) check_positive_finite("--step", o.step); // 0: automatic
+  check_positive_finite("--tolerance", o.tolerance);
 
   const Model model = build_model(scene);
   const HessianLayout layout = make_hessian_layout(model);

@@ -48,12 +48,14 @@ void require_features(const Scene& scene, const std::string& scene_path) {
 
 /// The targets: --targets as 2 numbers per feature, or the scene's.
 std::vector<Eigen::Vector2d> targets_from(const GoalOptions& o, const Scene& scene) {
-  if (!o.targets_given) return scene.targets;
+  if (!o.targets_given) {
+    Eigen::VectorXd t(2 * static_cast<Eigen::Index>(scene.targets.size()));
+    for (std::size_t f = 0; f < scene.targets.size(); ++f) t.segment<2>(2 * static_cast<Eigen::Index>(f)) = scene.targets[f];
+    check_targets(scene, t, "/targets");
+    return scene.targets;
+  }
   const Eigen::VectorXd t = parse_number_list("--targets", o.targets);
-  const std::size_t expected = 2 * scene.features.size();
-  if (static_cast<std::size_t>(t.size()) != expected)
-    throw InputError("--targets", "expected " + std::to_string(expected) + " values (2 per feature), got " +
-                                      std::to_string(t.size()));
+  check_targets(scene, t, "--targets"); // count, finite, scale: the library's words, as in Python
   std::vector<Eigen::Vector2d> targets;
   for (Eigen::Index f = 0; 2 * f < t.size(); ++f) targets.emplace_back(t[2 * f], t[2 * f + 1]);
   return targets;
@@ -65,7 +67,7 @@ RegularizerSettings regularizer_from(const GoalOptions& o, RegularizerSettings r
   if (o.regularize_given) {
     const Eigen::VectorXd w = parse_number_list("--regularize", o.regularize);
     if (w.size() != 1) throw InputError("--regularize", "expected one weight, got " + std::to_string(w.size()));
-    if (w[0] < 0.0) throw InputError("--regularize", "the weight must be non-negative, got " + format_number(w[0]));
+    check_regularizer_weight("--regularize", w[0]);
     reg.weight = w[0];
   }
   return reg;
@@ -175,13 +177,11 @@ IkSettings ik_settings_from(const IkOptions& o, const Scene& scene) {
   if (!o.gradient.empty()) s.gradient = parse_name("--gradient", "gradient path", o.gradient, all_paths);
   s.regularizer = regularizer_from(o.goal, s.regularizer);
   if (o.max_iterations_given) {
-    if (o.max_iterations < 1)
-      throw InputError("--max-iterations", "must be positive, got " + std::to_string(o.max_iterations));
+    check_positive_count("--max-iterations", o.max_iterations);
     s.max_iterations = o.max_iterations;
   }
   if (o.tolerance_given) {
-    if (!(std::isfinite(o.tolerance) && o.tolerance > 0.0))
-      throw InputError("--tolerance", "must be a positive finite number, got " + format_number(o.tolerance));
+    check_positive_finite("--tolerance", o.tolerance);
     s.tolerance = o.tolerance;
   }
   // solve_ik rejects this too (std::invalid_argument), but only after the initial statics solve;
@@ -448,8 +448,7 @@ int run_check_gradient(const CheckGradientOptions& o) {
   const Eigen::VectorXd u = parse_control(o.control, o.control_given, scene);
   scene.targets = targets_from(o.goal, scene);
   const RegularizerSettings reg = regularizer_from(o.goal, scene.ik.regularizer);
-  if (!(std::isfinite(o.tolerance) && o.tolerance > 0.0))
-    throw InputError("--tolerance", "must be a positive finite number, got " + format_number(o.tolerance));
+  check_positive_finite("--tolerance", o.tolerance);
   check_memory(scene);
 
   const Model model = build_model(scene);

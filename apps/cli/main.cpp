@@ -387,10 +387,7 @@ int run_cli(int argc, char** argv) {
   set_quiet(quiet_flag);
   set_memory_check(!no_memory_check);
   try {
-    constexpr int max_threads = 1024;
-    if (app.get_subcommands().front()->count("--threads") > 0 && (threads < 1 || threads > max_threads))
-      throw softmanip::InputError("--threads", "must be between 1 and " + std::to_string(max_threads) + ", got " +
-                                  std::to_string(threads));
+    if (app.get_subcommands().front()->count("--threads") > 0) softmanip::check_thread_count("--threads", threads);
     // The run's parallel work (the library's TBB loops) happens inside an arena of this many
     // threads: a setting of this process, not of the library. Results do not depend on it.
     tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);

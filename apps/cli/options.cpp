@@ -129,33 +129,10 @@ Eigen::VectorXd parse_number_list(const std::string& option, const std::string& 
   return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
 }
 
-std::string control_length_text(const Scene& scene) {
-  if (scene.cables.empty() && scene.cavities.empty()) {
-    bool any_fixed = false;
-    for (const Handle& h : scene.handles) any_fixed = any_fixed || h.fixed;
-    if (!any_fixed) return "3 per handle";
-  }
-  return make_control_layout(scene).names_text();
-}
-
-void check_control_bounds(const std::string& where, const Eigen::VectorXd& u, const Scene& scene) {
-  const ControlLayout layout = make_control_layout(scene);
-  for (int k = 0; k < layout.size(); ++k)
-    if (u[k] < layout.lower[k] || u[k] > layout.upper[k])
-      throw InputError(where, "value " + std::to_string(k + 1) + " (" + layout.specs[k].name + " = " +
-                                  format_number(u[k]) + ") lies outside its range [" + format_number(layout.lower[k]) +
-                                  ", " + format_number(layout.upper[k]) + "]");
-}
-
 Eigen::VectorXd parse_control(const std::string& text, bool given, const Scene& scene) {
   if (!given) return scene.control;
   Eigen::VectorXd u = parse_number_list("--control", text);
-  const int expected = scene.num_controls();
-  if (u.size() != expected)
-    throw InputError("--control", "expected " + std::to_string(expected) + " values (" + control_length_text(scene) +
-                                      "), got " + std::to_string(u.size()));
-  check_control_bounds("--control", u, scene);
-  check_control_scales(scene, u, "--control"); // a translation beyond what the mesh's coordinates resolve
+  check_control(scene, u, "--control"); // length, bounds, scales: the library's words, as in Python
   return u;
 }
 

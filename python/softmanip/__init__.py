@@ -9,11 +9,15 @@
 
 Positions are (N, 2) float64 arrays (node i in row i); controls, gradients and targets are numpy
 arrays. Bad input raises ValueError with the same message (and JSON path) as the command-line
-tool; a failed solve raises SolveError carrying the last good state. Every solve releases the GIL.
-See docs/python.md for the full reference.
+tool, the argument named by its keyword ("timestep: ..." where the CLI says "--timestep: ..."); an
+array of complex numbers, strings or objects raises TypeError. A failed solve raises SolveError
+carrying the last good state. Every solve releases the GIL, and Ctrl-C interrupts a solve on the
+main thread (KeyboardInterrupt; the Simulator keeps its state). Scenes, Simulators and results
+pickle (a Scene through its JSON, Scene.to_json()). See docs/python.md for the full reference.
 """
 
 import json as _json
+import numbers as _numbers
 
 import numpy as _np
 
@@ -36,6 +40,49 @@ GRADIENT_PATHS = ("fd-objective", "fd-pieces", "analytic-dOdx", "solve-dxdu", "a
 IK_METHODS = ("gauss-newton", "gradient-descent", "lbfgs")
 
 Scene = _core.Scene
+
+
+def _real(value, name):
+    """``value`` as a float64 array, refusing what numpy would silently convert: complex numbers
+    (the imaginary part dropped), strings, booleans, objects (TypeError naming ``name``)."""
+    a = _np.asarray(value)
+    if a.dtype.kind not in "fiu":
+        what = {"c": "complex numbers (the imaginary part would be lost)", "b": "booleans"}.get(
+            a.dtype.kind, f"a {a.dtype} array")
+        raise TypeError(f"{name}: expected real numbers (an integer or floating-point array), got {what}")
+    return a.astype(float, copy=False)
+
+
+def _real_scalar(value, name):
+    """A real number (int or float, numpy's included); TypeError otherwise (a str, a complex)."""
+    if isinstance(value, (bool, _np.bool_)) or not isinstance(value, _numbers.Real):
+        raise TypeError(f"{name}: expected a real number, got {type(value).__name__}")
+    return float(value)
+
+
+def _count(value, name):
+    """An integer count: an int, or a float with an integral value (10.0); TypeError otherwise."""
+    if isinstance(value, (bool, _np.bool_)) or not isinstance(value, _numbers.Real):
+        raise TypeError(f"{name}: expected an integer, got {type(value).__name__}")
+    if isinstance(value, _numbers.Integral):
+        return int(value)
+    if not (_np.isfinite(value) and float(value).is_integer()):
+        raise ValueError(f"{name}: expected an integer, got {value!r}")
+    return int(value)
+
+
+def _unpicklable(self, *args):
+    raise TypeError(f"softmanip.{type(self).__name__} cannot be pickled on its own: pickle the Scene that holds "
+                    f"it (a Scene pickles through its JSON, Scene.to_json(); Scene.from_json reads it back)")
+
+
+# The parts of a scene are views into it (edited in place); a Scene, a Simulator and the results
+# pickle, the parts alone do not.
+for _cls in (Material, Handle, Cable, Cavity, Feature, Load, _core.HandleList, _core.CableList,
+             _core.CavityList, _core.LoadList, _core.FeatureList):
+    _cls.__reduce_ex__ = _unpicklable
+    _cls.__reduce__ = _unpicklable
+del _cls
 
 
 def _scene_from_dict(d):
@@ -83,6 +130,13 @@ class Simulator(_core.Simulator):
 
     # statics(u=None, *, x0=None, warm_start=True) is the extension's own method (no Python layer).
 
+    def __reduce__(self):
+        # A Simulator travels as its scene (through the scene's JSON) and settings; the copy builds
+        # its own model and factorization on unpickling and starts from the same warm start.
+        settings = (self.warm_start, self.newton_tolerance, self.newton_max_iterations,
+                    self.newton_polish_iterations)
+        return (_rebuild_simulator, (type(self), self.scene, settings, _np.asarray(self.last_positions)))
+
     def simulate(self, u=None, steps=1, timestep=None, *, times=None, x0=None, v0=None):
         """Implicit Euler from x0 (default: rest) and v0 (default: 0), ``steps`` steps of ``timestep``
         (default: the scene's).
@@ -92,25 +146,28 @@ class Simulator(_core.Simulator):
         (held constant outside) at ``times`` (K,), by default spread evenly over [0, steps*h].
         Returns a SimulationResult; raises SolveError (with step, frames and velocities) if a step fails.
         """
-        steps = int(steps)
+        steps = _count(steps, "steps")
         if steps < 1:
             raise ValueError(f"steps: must be at least 1, got {steps}")
-        h = self.scene.timestep if timestep is None else float(timestep)
+        h = self.scene.timestep if timestep is None else _real_scalar(timestep, "timestep")
+        self._check_timestep(h)  # before h makes keyframe times (a NaN h would blame them)
         t = h * _np.arange(1, steps + 1)
         m = self.num_controls
         if callable(u):
-            U = _np.array([_np.asarray(u(tk), dtype=float).reshape(-1) for tk in t], dtype=float).reshape(steps, -1)
+            U = _np.array([_real(u(tk), "u(t)").reshape(-1) for tk in t], dtype=float).reshape(steps, -1)
         else:
-            a = _np.asarray(self.scene.control if u is None else u, dtype=float)
+            a = _real(self.scene.control if u is None else u, "u")
             if a.ndim <= 1:
                 U = _np.tile(a.reshape(1, -1), (steps, 1))
             elif a.ndim == 2:
                 K = a.shape[0]
-                kt = _np.linspace(0.0, steps * h, K) if times is None else _np.asarray(times, dtype=float)
-                if kt.shape != (K,) or _np.any(_np.diff(kt) < 0):
-                    raise ValueError(f"times: expected {K} non-decreasing keyframe times")
+                kt = _np.linspace(0.0, steps * h, K) if times is None else _real(times, "times")
+                if kt.ndim != 1:
+                    raise ValueError(f"times: expected a 1-D array of {K} keyframe times, got shape {kt.shape}")
                 if a.shape[1] != m:
                     raise ValueError(f"u: keyframes must have {m} columns (one per control), got {a.shape[1]}")
+                # The CLI's --keyframes rules: finite, strictly increasing times; controls checked.
+                self._check_keyframes(kt, a)
                 U = _np.column_stack([_np.interp(t, kt, a[:, j]) for j in range(m)]) if m else _np.zeros((steps, 0))
             else:
                 raise ValueError("u: expected a control, a callable of time or a 2-D array of keyframes")
@@ -178,11 +235,24 @@ class Simulator(_core.Simulator):
         """Central finite differences of E against grad E, of grad E against the Hessian and
         d(grad E)/du, per term and in total, at x (default rest). step: the finite-difference step
         [length]; None: 1e-4 times the mean element size. Returns [DerivativeCheck]."""
-        rows = self._check_derivatives(x, u, 0.0 if step is None else step, tolerance, max_dofs, _as_terms(terms))
+        if step is not None:
+            step = _real_scalar(step, "step")
+            if step == 0.0:
+                raise ValueError("step: must be a positive finite number, got 0 (None: automatic)")
+        step = 0.0 if step is None else step
+        rows = self._check_derivatives(x, u, step, _real_scalar(tolerance, "tolerance"), _count(max_dofs, "max_dofs"),
+                                       _as_terms(terms))
         return [DerivativeCheck(**r) for r in rows]
 
     def __repr__(self):
         return f"Simulator({self.num_nodes} nodes, {self.num_controls} controls)"
+
+
+def _rebuild_simulator(cls, scene, settings, last_positions):
+    sim = cls(scene)
+    sim.warm_start, sim.newton_tolerance, sim.newton_max_iterations, sim.newton_polish_iterations = settings
+    sim._set_last_positions(last_positions)
+    return sim
 
 
 def _resolve(obj):

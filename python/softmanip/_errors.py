@@ -25,3 +25,8 @@ class SolveError(RuntimeError):
         self.step = step
         self.frames = frames
         self.velocities = velocities
+
+    def __reduce__(self):
+        # With its attributes (an exception pickles as cls(*args) otherwise): it comes back from
+        # a Dask worker whole.
+        return (type(self), (str(self), self.positions, self.report, self.step, self.frames, self.velocities))

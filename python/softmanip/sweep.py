@@ -1,8 +1,9 @@
 """Helpers for batch runs (examples/sweep.py): tasks that run many IK or statics problems on one
 scene inside a worker, and the results table.
 
-A Simulator cannot be pickled; a task receives the scene as JSON text and builds (once per worker
-thread, then cached) its own Simulator. Every IK problem starts from the scene's control and the
+A task receives the scene as JSON text and builds (once per worker thread, then cached) its own
+Simulator: a Scene or a Simulator would pickle too (through the scene's JSON), but the text is the
+cache key, and a pickled Simulator rebuilds its model on every task. Every IK problem starts from the scene's control and the
 rest positions, so a row does not depend on which worker ran it or in which order.
 """
 
@@ -72,15 +73,24 @@ def ik_rows(scene_json, targets, options=None):
 
 def statics_rows(scene_json, controls):
     """One statics solve per control (from rest each time); rows with the controls, the features'
-    positions, the energy and Newton's iteration count."""
+    positions, the energy and Newton's iteration count (``ok`` False and the message for a
+    control whose statics fails)."""
+    from . import SolveError
+
     sim = simulator_for(scene_json)
     names = sim.control_names
     rows = []
     for index, u in controls:
-        r = sim.statics(u, warm_start=False)
         row = {"index": int(index)}
         for name, value in zip(names, np.atleast_1d(u)):
             row[name.replace(" ", "_")] = float(value)
+        try:
+            r = sim.statics(u, warm_start=False)
+        except SolveError as e:
+            row.update({"ok": False, "message": str(e)})
+            rows.append(row)
+            continue
+        row["ok"] = True
         x = r.positions
         for f, feat in enumerate(sim.scene.features):
             p = sum(w * x[n] for n, w in zip(feat.nodes, feat.weights))

@@ -6,7 +6,13 @@
 //    (same message as the CLI prints after "softmanip: error: "), a failed solve becomes
 //    softmanip.SolveError (softmanip/_errors.py) carrying the last good state;
 //  * every solve releases the GIL; a Simulator's own state is guarded by its mutex, taken only
-//    after the GIL is released (so a Simulator shared between threads serializes, never deadlocks).
+//    after the GIL is released (so a Simulator shared between threads serializes, never deadlocks);
+//  * arguments are checked by the library's validate.hpp, the functions the CLI calls, named by
+//    their keyword ("timestep: …" where the CLI says "--timestep: …"); arrays must be real
+//    (integer or floating dtype: TypeError otherwise), finite and of the documented shape;
+//  * a solve started on Python's main thread polls for signals between Newton iterations
+//    (NewtonSettings::progress): Ctrl-C raises KeyboardInterrupt within one iteration, and the
+//    Simulator keeps the state it had before the call.
 
 #include "softmanip/controls.hpp"
 #include "softmanip/derivative_check.hpp"
@@ -20,6 +26,7 @@
 #include "softmanip/newton.hpp"
 #include "softmanip/render.hpp"
 #include "softmanip/scene.hpp"
+#include "softmanip/validate.hpp"
 
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
@@ -34,6 +41,7 @@
 #include <mutex>
 #include <optional>
 #include <sstream>
+#include <thread>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -85,10 +93,29 @@ py::array_t<double> matrix_array(Eigen::MatrixXd&& m) {
                              owned->data(), base);
 }
 
-/// Any array-like of 2N numbers ((N, 2) or flat) as a stacked configuration (copied).
+/// `obj` as a C-ordered float64 array, after checking that it holds real numbers: numpy would
+/// cast a complex array by dropping the imaginary part (with a warning only), and read strings,
+/// booleans or arbitrary objects as numbers. TypeError naming `what` for such a dtype,
+/// ValueError for something that is no array at all (a ragged list).
+py::array_t<double, py::array::c_style | py::array::forcecast> real_array(const py::handle& obj, const std::string& what) {
+  py::array raw = py::array::ensure(obj);
+  if (!raw) throw py::value_error(what + ": expected an array of numbers");
+  const char kind = raw.dtype().kind();
+  if (kind != 'f' && kind != 'i' && kind != 'u') {
+    const std::string type = py::str(raw.dtype()).cast<std::string>();
+    const std::string why = kind == 'c' ? "complex numbers (the imaginary part would be lost)"
+                            : kind == 'b' ? "booleans"
+                                          : "a " + type + " array";
+    throw py::type_error(what + ": expected real numbers (an integer or floating-point array), got " + why);
+  }
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(raw);
+  if (!a) throw py::value_error(what + ": expected an array of numbers");
+  return a;
+}
+
+/// Any array-like of 2N finite numbers ((N, 2) or flat) as a stacked configuration (copied).
 Eigen::VectorXd to_configuration(const py::handle& obj, int num_nodes, const char* what) {
-  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
-  if (!a) throw py::value_error(std::string(what) + ": expected an array of numbers");
+  auto a = real_array(obj, what);
   const bool pairs = a.ndim() == 2 && a.shape(1) == 2 && a.shape(0) == num_nodes;
   const bool flat = a.ndim() == 1 && a.shape(0) == 2 * num_nodes;
   if (!pairs && !flat) {
@@ -100,12 +127,13 @@ Eigen::VectorXd to_configuration(const py::handle& obj, int num_nodes, const cha
   }
   Eigen::VectorXd x(2 * num_nodes);
   std::copy(a.data(), a.data() + x.size(), x.data());
+  check_state(x, num_nodes, what);
   return x;
 }
 
 Eigen::VectorXd to_vector(const py::handle& obj, const char* what) {
-  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
-  if (!a || a.ndim() > 1) throw py::value_error(std::string(what) + ": expected a 1-D array of numbers");
+  auto a = real_array(obj, what);
+  if (a.ndim() > 1) throw py::value_error(std::string(what) + ": expected a 1-D array of numbers");
   Eigen::VectorXd v(a.size());
   std::copy(a.data(), a.data() + a.size(), v.data());
   return v;
@@ -127,8 +155,7 @@ Range to_range(const py::object& obj) {
 }
 
 std::vector<Eigen::Vector2d> to_points(const py::handle& obj, const char* what) {
-  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
-  if (!a) throw py::value_error(std::string(what) + ": expected an array of numbers");
+  auto a = real_array(obj, what);
   if (!((a.ndim() == 2 && a.shape(1) == 2) || (a.ndim() == 1 && a.shape(0) % 2 == 0)))
     throw py::value_error(std::string(what) + ": expected shape (F, 2) or (2F,)");
   std::vector<Eigen::Vector2d> p(static_cast<std::size_t>(a.size() / 2));
@@ -194,6 +221,55 @@ py::dict report_dict(const NewtonReport& r) {
   throw py::error_already_set();
 }
 
+// ---- Ctrl-C ----------------------------------------------------------------------------------
+
+/// Thrown by the signal poll when a Python signal handler raised (KeyboardInterrupt for Ctrl-C);
+/// the Python exception is pending in the thread's state. Not a std::exception: nothing in the
+/// library or in this module's catch clauses for solver errors takes it for a failed solve.
+struct PythonSignal {};
+
+/// Python's main thread (threading.main_thread().ident), the only one that runs signal handlers.
+unsigned long g_main_thread = 0;
+
+/// Runs the pending signal handlers (PyErr_CheckSignals) when called on `caller`, the thread that
+/// started the solve; throws PythonSignal if one raised. The library calls the hook only on the
+/// solving thread, between iterations; the check on the thread keeps any other caller (a worker
+/// thread) from touching the interpreter. Takes the GIL for the moment of the check.
+void poll_signals(std::thread::id caller) {
+  if (std::this_thread::get_id() != caller) return;
+  py::gil_scoped_acquire gil;
+  if (PyErr_CheckSignals() != 0) throw PythonSignal{};
+}
+
+/// `base` with a progress hook that polls for signals, when called (with the GIL) on Python's
+/// main thread; `base` itself on any other thread (where Python delivers no signals, and where a
+/// GIL round trip per iteration would only slow parallel solves down).
+NewtonSettings interruptible(const NewtonSettings& base) {
+  if (PyThread_get_thread_ident() != g_main_thread) return base;
+  NewtonSettings s = base;
+  s.progress = [caller = std::this_thread::get_id(), previous = base.progress](const NewtonProgress& p) {
+    if (previous) previous(p);
+    poll_signals(caller);
+  };
+  return s;
+}
+
+/// Runs work() with the GIL released; a signal (PythonSignal) is raised as the Python exception
+/// its handler set, once the GIL is back. work() takes the Simulator's lock itself.
+template <class Work>
+void without_gil(const Work& work) {
+  bool signalled = false;
+  {
+    py::gil_scoped_release nogil;
+    try {
+      work();
+    } catch (const PythonSignal&) {
+      signalled = true;
+    }
+  }
+  if (signalled) throw py::error_already_set();
+}
+
 // ---- the simulator ---------------------------------------------------------------------------
 
 Model validated_model(const Scene& scene) {
@@ -226,35 +302,30 @@ struct Simulator {
 
   int n() const { return model.num_nodes; }
 
-  /// u from None (the scene's control) or an array-like; length and bounds checked like the CLI.
+  /// u from None (the scene's control) or an array-like, checked as the CLI's --control
+  /// (check_control: length, finite, bounds, scale).
   Eigen::VectorXd control(const py::object& u, const char* where = "u") const {
     if (u.is_none()) return scene.control;
     Eigen::VectorXd v = to_vector(u, where);
-    if (v.size() != model.num_controls()) {
-      throw InputError(where, "expected " + std::to_string(model.num_controls()) + " values (" +
-                                  model.controls.names_text() + "), got " + std::to_string(v.size()));
-    }
-    for (int k = 0; k < model.num_controls(); ++k) {
-      if (!std::isfinite(v[k])) throw InputError(where, "value " + std::to_string(k + 1) + " is not finite");
-      if (v[k] < model.controls.lower[k] || v[k] > model.controls.upper[k]) {
-        std::ostringstream s;
-        s << "value " << k + 1 << " (" << model.controls.specs[k].name << " = " << v[k]
-          << ") lies outside its range [" << model.controls.lower[k] << ", " << model.controls.upper[k] << "]";
-        throw InputError(where, s.str());
-      }
-    }
+    check_control(scene, v, where);
     return v;
   }
 
+  /// The targets, checked as the CLI's --targets (check_targets: count, finite, scale); the
+  /// scene's own at "/targets".
   IkTargets goal(const py::object& targets) const {
     IkTargets g{scene.features, scene.targets};
     if (!targets.is_none()) {
-      g.targets = to_points(targets, "targets");
-      if (g.targets.size() != g.features.size())
-        throw InputError("targets", "expected " + std::to_string(g.features.size()) + " targets (one per feature), got " +
-                                        std::to_string(g.targets.size()));
-      for (const auto& t : g.targets)
-        if (!t.allFinite()) throw InputError("targets", "must be finite");
+      auto a = real_array(targets, "targets");
+      if (!((a.ndim() == 2 && a.shape(1) == 2) || a.ndim() == 1))
+        throw py::value_error("targets: expected shape (F, 2) or (2F,)");
+      const Eigen::VectorXd flat = Eigen::Map<const Eigen::VectorXd>(a.data(), a.size());
+      check_targets(scene, flat, "targets");
+      g.targets = to_points(a, "targets");
+    } else {
+      Eigen::VectorXd flat(2 * static_cast<Eigen::Index>(g.targets.size()));
+      for (std::size_t f = 0; f < g.targets.size(); ++f) flat.segment<2>(2 * static_cast<Eigen::Index>(f)) = g.targets[f];
+      check_targets(scene, flat, "/targets");
     }
     return g;
   }
@@ -266,8 +337,7 @@ struct Simulator {
       r.weight = regularize.cast<bool>() ? kDefaultRegularizerWeight : 0.0;
     } else if (!regularize.is_none()) {
       r.weight = regularize.cast<double>();
-      if (!(std::isfinite(r.weight) && r.weight >= 0.0))
-        throw InputError("regularize", "the weight must be a finite number >= 0");
+      check_regularizer_weight("regularize", r.weight);
     }
     return r;
   }
@@ -275,8 +345,8 @@ struct Simulator {
   Eigen::VectorXd start() const { return warm_start ? x_last : model.rest; }
 
   /// The equilibrium at u with the factorization at x* in ws. Call with the mutex held, GIL released.
-  Equilibrium equilibrium(const Eigen::VectorXd& u) {
-    Equilibrium eq = solve_equilibrium(model, u, start(), ws, newton);
+  Equilibrium equilibrium(const Eigen::VectorXd& u, const NewtonSettings& settings) {
+    Equilibrium eq = solve_equilibrium(model, u, start(), ws, settings);
     if (eq.ok && all_finite(eq.x)) x_last = eq.x;
     return eq;
   }
@@ -297,20 +367,20 @@ Equilibrium with_equilibrium(Simulator& s, const Eigen::VectorXd& u, const Work&
   check_statics_held(s.scene); // a body nothing holds has no equilibrium: say so, as the CLI does
   Equilibrium eq;
   Eigen::VectorXd last;
-  {
-    py::gil_scoped_release nogil;
+  const NewtonSettings settings = interruptible(s.newton);
+  without_gil([&] {
     std::lock_guard<std::mutex> lock(s.mutex);
     last = s.start();
-    eq = s.equilibrium(u);
-    if (eq.ok && all_finite(eq.x)) work(eq);
-  }
+    eq = s.equilibrium(u, settings);
+    if (eq.ok && all_finite(eq.x)) work(eq, settings);
+  });
   if (!eq.ok || !all_finite(eq.x)) raise_solve_error(equilibrium_failure(eq), std::move(last), report_dict(eq.report));
   return eq;
 }
 
 /// Solves the equilibrium at u with the GIL released; raises SolveError if it fails.
 Equilibrium equilibrium_or_raise(Simulator& s, const Eigen::VectorXd& u) {
-  return with_equilibrium(s, u, [](const Equilibrium&) {});
+  return with_equilibrium(s, u, [](const Equilibrium&, const NewtonSettings&) {});
 }
 
 py::object statics(py::object self, const py::object& u_obj, const py::object& x0, bool warm_start) {
@@ -322,15 +392,15 @@ py::object statics(py::object self, const py::object& u_obj, const py::object& x
   Eigen::VectorXd x, last;
   NewtonReport r;
   bool ok = false;
-  {
-    py::gil_scoped_release nogil;
+  const NewtonSettings settings = interruptible(s.newton);
+  without_gil([&] {
     std::lock_guard<std::mutex> lock(s.mutex);
     x = given ? *given : (warm_start && s.warm_start ? s.x_last : s.model.rest);
     last = x;
-    r = solve_statics(s.model, u, x, s.ws, s.newton);
+    r = solve_statics(s.model, u, x, s.ws, settings);
     ok = r.converged && all_finite(x) && std::isfinite(r.energy) && std::isfinite(r.gradient_norm);
     if (ok) s.x_last = x;
-  }
+  });
   if (!ok) {
     std::string why = r.message.empty() ? "did not converge (after " + std::to_string(r.iterations) + " Newton iterations)"
                                         : r.message;
@@ -353,12 +423,12 @@ py::object statics(py::object self, const py::object& u_obj, const py::object& x
 
 /// Implicit Euler over the rows of U (one control per step). Frames go straight into the array.
 py::dict simulate(Simulator& s, const py::object& U_obj, double h, const py::object& x0, const py::object& v0) {
-  auto U = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(U_obj);
-  if (!U || U.ndim() != 2 || U.shape(1) != s.model.num_controls())
+  auto U = real_array(U_obj, "u");
+  if (U.ndim() != 2 || U.shape(1) != s.model.num_controls())
     throw py::value_error("controls per step: expected shape (steps, " + std::to_string(s.model.num_controls()) + ")");
   const py::ssize_t steps = U.shape(0);
   if (steps < 1) throw InputError("steps", "must be at least 1");
-  if (!(std::isfinite(h) && h > 0.0)) throw InputError("timestep", "must be a positive finite number");
+  check_timestep(s.scene, h, "timestep");
   std::vector<Eigen::VectorXd> controls(static_cast<std::size_t>(steps));
   for (py::ssize_t k = 0; k < steps; ++k) {
     py::array_t<double> row({U.shape(1)});
@@ -367,7 +437,10 @@ py::dict simulate(Simulator& s, const py::object& U_obj, double h, const py::obj
   }
   DynamicsState state = rest_state(s.model);
   if (!x0.is_none()) state.x = to_configuration(x0, s.n(), "x0");
-  if (!v0.is_none()) state.v = to_configuration(v0, s.n(), "v0");
+  if (!v0.is_none()) {
+    state.v = to_configuration(v0, s.n(), "v0");
+    check_velocities(s.scene, state.v, "v0");
+  }
   const py::ssize_t n = s.n();
   py::array_t<double> frames({steps + 1, n, py::ssize_t(2)});
   py::array_t<int> iterations({steps});
@@ -376,11 +449,14 @@ py::dict simulate(Simulator& s, const py::object& U_obj, double h, const py::obj
   std::copy(state.x.data(), state.x.data() + 2 * n, out);
   NewtonReport failed;
   py::ssize_t failed_step = 0;
-  {
-    py::gil_scoped_release nogil;
+  const NewtonSettings settings = interruptible(s.newton);
+  const bool polled = static_cast<bool>(settings.progress) && !s.newton.progress;
+  const std::thread::id caller = std::this_thread::get_id();
+  without_gil([&] {
     std::lock_guard<std::mutex> lock(s.mutex);
     for (py::ssize_t k = 1; k <= steps; ++k) {
-      const NewtonReport r = step_implicit_euler(s.model, controls[static_cast<std::size_t>(k - 1)], h, state, s.ws, s.newton);
+      if (polled) poll_signals(caller); // also between steps: a step at rest takes no iteration
+      const NewtonReport r = step_implicit_euler(s.model, controls[static_cast<std::size_t>(k - 1)], h, state, s.ws, settings);
       if (!r.converged || !all_finite(state.x) || !all_finite(state.v)) {
         failed = r;
         failed_step = k;
@@ -389,7 +465,7 @@ py::dict simulate(Simulator& s, const py::object& U_obj, double h, const py::obj
       its[k - 1] = r.iterations;
       std::copy(state.x.data(), state.x.data() + 2 * n, out + k * 2 * n);
     }
-  }
+  });
   if (failed_step) {
     py::dict extra;
     extra["step"] = failed_step;
@@ -418,11 +494,11 @@ py::array_t<double> objective_gradient(Simulator& s, const py::object& u_obj, co
     throw py::value_error(std::string("gradient path ") + to_string(path) +
                           " differentiates the pin springs and is not available with exact pins");
   const double step = fd_step ? *fd_step : s.scene.ik.fd_step;
-  if (!(std::isfinite(step) && step > 0.0)) throw InputError("fd_step", "must be a positive finite number");
+  check_positive_finite("fd_step", step);
   Eigen::VectorXd g;
   std::string failure;
-  const Equilibrium eq = with_equilibrium(s, u, [&](const Equilibrium& eq) {
-    const GradientContext ctx{s.model, goal, reg, reg.weight, eq, s.ws, s.newton, step};
+  const Equilibrium eq = with_equilibrium(s, u, [&](const Equilibrium& eq, const NewtonSettings& settings) {
+    const GradientContext ctx{s.model, goal, reg, reg.weight, eq, s.ws, settings, step};
     try {
       g = objective_gradient_u(ctx, path);
     } catch (const std::runtime_error& e) {
@@ -448,8 +524,8 @@ py::array_t<double> dxdu(Simulator& s, const py::object& u_obj) {
   const IkTargets goal{s.scene.features, s.scene.targets};
   const RegularizerSettings reg;
   Eigen::MatrixXd J;
-  with_equilibrium(s, u, [&](const Equilibrium& eq) {
-    const GradientContext ctx{s.model, goal, reg, 0.0, eq, s.ws, s.newton, s.scene.ik.fd_step};
+  with_equilibrium(s, u, [&](const Equilibrium& eq, const NewtonSettings& settings) {
+    const GradientContext ctx{s.model, goal, reg, 0.0, eq, s.ws, settings, s.scene.ik.fd_step};
     J = equilibrium_jacobian(ctx);
   });
   return matrix_array(std::move(J));
@@ -523,9 +599,9 @@ py::list derivative_checks(Simulator& s, const py::object& x_obj, const py::obje
   const Eigen::VectorXd x = x_obj.is_none() ? s.model.rest : to_configuration(x_obj, s.n(), "x");
   const Eigen::VectorXd u = s.control(u_obj);
   const unsigned t = terms_from(terms);
-  if (!(std::isfinite(step) && step >= 0.0)) throw InputError("step", "must be a positive finite number (or None)");
-  if (!(std::isfinite(tolerance) && tolerance > 0.0)) throw InputError("tolerance", "must be a positive finite number");
-  if (max_dofs < 1) throw InputError("max_dofs", "must be positive");
+  if (step != 0.0) check_positive_finite("step", step); // 0: None, automatic
+  check_positive_finite("tolerance", tolerance);
+  check_positive_count("max_dofs", max_dofs);
   DerivativeCheckSettings settings;
   settings.step = step;
   settings.tolerance = tolerance;
@@ -565,13 +641,13 @@ py::dict ik(Simulator& s, const py::object& targets, const py::object& method, c
   settings.regularizer = s.regularizer(regularize, kind);
   if (!continuation.is_none()) settings.regularizer.continuation = continuation.cast<bool>();
   if (!max_iterations.is_none()) {
-    settings.max_iterations = max_iterations.cast<int>();
-    if (settings.max_iterations < 1) throw InputError("max_iterations", "must be positive");
+    const long long n = max_iterations.cast<long long>();
+    check_positive_count("max_iterations", n);
+    settings.max_iterations = static_cast<int>(std::min<long long>(n, std::numeric_limits<int>::max()));
   }
   if (!tolerance.is_none()) {
     settings.tolerance = tolerance.cast<double>();
-    if (!(std::isfinite(settings.tolerance) && settings.tolerance > 0.0))
-      throw InputError("tolerance", "must be a positive finite number");
+    check_positive_finite("tolerance", settings.tolerance);
   }
   if (settings.method == IkMethod::gauss_newton && settings.regularizer.kind == RegularizerKind::elastic &&
       settings.regularizer.weight > 0.0)
@@ -585,11 +661,11 @@ py::dict ik(Simulator& s, const py::object& targets, const py::object& method, c
   const Eigen::VectorXd x0 = x0_obj.is_none() ? s.model.rest : to_configuration(x0_obj, s.n(), "x0");
   IkResult r;
   std::string invalid, failed;
-  {
-    py::gil_scoped_release nogil;
+  const NewtonSettings newton = interruptible(s.newton);
+  without_gil([&] {
     std::lock_guard<std::mutex> lock(s.mutex);
     try {
-      r = solve_ik(s.model, goal, settings, u0, x0, s.newton);
+      r = solve_ik(s.model, goal, settings, u0, x0, newton);
       if (all_finite(r.x)) s.x_last = r.x;
     } catch (const std::invalid_argument& e) {
       invalid = e.what();
@@ -598,7 +674,7 @@ py::dict ik(Simulator& s, const py::object& targets, const py::object& method, c
     } catch (const std::runtime_error& e) {
       failed = e.what();
     }
-  }
+  });
   if (!invalid.empty()) throw py::value_error(invalid);
   if (!failed.empty()) raise_solve_error("ik: " + failed, Eigen::VectorXd(x0), py::dict());
   py::dict d;
@@ -667,7 +743,7 @@ void render(Simulator& s, const py::object& x_obj, const py::object& u_obj, cons
 /// baseline of bench/python_overhead.py). Does not change the warm start.
 double time_statics(Simulator& s, const py::object& u_obj, int repeats) {
   const Eigen::VectorXd u = s.control(u_obj);
-  if (repeats < 1) throw InputError("repeats", "must be positive");
+  check_positive_count("repeats", repeats);
   py::gil_scoped_release nogil;
   std::lock_guard<std::mutex> lock(s.mutex);
   Eigen::VectorXd x = s.x_last;
@@ -745,6 +821,7 @@ py::array_t<int> triangle_array(const std::vector<std::array<int, 3>>& triangles
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "softmanip's C++ core (use the package softmanip, which wraps it)";
+  g_main_thread = py::module_::import("threading").attr("main_thread")().attr("ident").cast<unsigned long>();
 
   py::register_exception_translator([](std::exception_ptr p) {
     try {
@@ -869,6 +946,18 @@ PYBIND11_MODULE(_core, m) {
              complete_handles(c);
              return scene_to_json(c);
            }, "The scene as JSON text that from_json reads back into an equal scene.")
+      .def(py::pickle(
+          // Through the scene's JSON (scene_to_json): explicit vertices and triangles, so the copy
+          // needs no file (a worker on another machine reads it back as it is).
+          [](const Scene& s) {
+            Scene c(s);
+            complete_handles(c);
+            return py::make_tuple(scene_to_json(c));
+          },
+          [](const py::tuple& state) {
+            if (state.size() != 1) throw py::value_error("Scene: unexpected pickled state");
+            return parse_scene(state[0].cast<std::string>());
+          }))
       .def("copy", [](const Scene& s) { return Scene(s); })
       .def("__copy__", [](const Scene& s) { return Scene(s); })
       .def("__deepcopy__", [](const Scene& s, py::dict) { return Scene(s); })
@@ -927,6 +1016,26 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("factorizations", &StaticsResult::factorizations)
       .def_readonly("message", &StaticsResult::message)
       .def_readonly("simulator", &StaticsResult::simulator, "the Simulator that solved it")
+      .def(py::pickle(
+          [](const StaticsResult& r) {
+            return py::make_tuple(r.positions, r.control, r.converged, r.iterations, r.energy, r.gradient_norm,
+                                  r.force_scale, r.factorizations, r.message, r.simulator);
+          },
+          [](const py::tuple& t) {
+            if (t.size() != 10) throw py::value_error("StaticsResult: unexpected pickled state");
+            StaticsResult r;
+            r.positions = t[0].cast<py::array_t<double>>();
+            r.control = t[1].cast<py::array_t<double>>();
+            r.converged = t[2].cast<bool>();
+            r.iterations = t[3].cast<int>();
+            r.energy = t[4].cast<double>();
+            r.gradient_norm = t[5].cast<double>();
+            r.force_scale = t[6].cast<double>();
+            r.factorizations = t[7].cast<int>();
+            r.message = t[8].cast<std::string>();
+            r.simulator = t[9];
+            return r;
+          }))
       .def("__repr__", [](const StaticsResult& r) {
         std::ostringstream s;
         s << "StaticsResult(converged=" << (r.converged ? "True" : "False") << ", iterations=" << r.iterations
@@ -969,12 +1078,12 @@ PYBIND11_MODULE(_core, m) {
                      "whether solves start from the last equilibrium (True) or from rest (False)")
       .def_property("newton_tolerance", [](const Simulator& s) { return s.newton.tolerance; },
                     [](Simulator& s, double v) {
-                      if (!(std::isfinite(v) && v > 0)) throw py::value_error("newton_tolerance must be > 0");
+                      check_positive_finite("newton_tolerance", v);
                       s.newton.tolerance = v;
                     }, "relative tolerance of Newton's ‖∇E‖ test (default 1e-9)")
       .def_property("newton_max_iterations", [](const Simulator& s) { return s.newton.max_iterations; },
                     [](Simulator& s, int v) {
-                      if (v < 1) throw py::value_error("newton_max_iterations must be positive");
+                      check_positive_count("newton_max_iterations", v);
                       s.newton.max_iterations = v;
                     }, "Newton iterations per solve (default 100)")
       .def_property("newton_polish_iterations", [](const Simulator& s) { return s.newton.polish_iterations; },
@@ -991,6 +1100,31 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("triangles", [](const Simulator& s) { return triangle_array(s.model.triangles); })
       .def_property_readonly("last_positions", [](const Simulator& s) { return positions_array(Eigen::VectorXd(s.x_last)); },
                              "the warm start (a copy)")
+      .def("_set_last_positions", [](Simulator& s, const py::object& x_obj) {
+             Eigen::VectorXd x = to_configuration(x_obj, s.n(), "last_positions");
+             py::gil_scoped_release nogil;
+             std::lock_guard<std::mutex> lock(s.mutex);
+             s.x_last = std::move(x);
+           }, py::arg("x"), "Sets the warm start (unpickling).")
+      .def("_check_timestep", [](const Simulator& s, double h) { check_timestep(s.scene, h, "timestep"); },
+           py::arg("timestep"), "Checks a time step as the CLI's --timestep (positive, finite, h² a double).")
+      .def("_check_keyframes", [](const Simulator& s, const py::object& times_obj, const py::object& U_obj) {
+             const Eigen::VectorXd times = to_vector(times_obj, "times");
+             auto U = real_array(U_obj, "u");
+             if (U.ndim() != 2) throw py::value_error("u: keyframes must be a 2-D array (K, m)");
+             if (U.shape(0) != times.size())
+               throw InputError("times", "expected " + std::to_string(U.shape(0)) + " keyframe times (one per row of u), got " +
+                                             std::to_string(times.size()));
+             std::vector<ControlKeyframe> keyframes(static_cast<std::size_t>(U.shape(0)));
+             for (py::ssize_t k = 0; k < U.shape(0); ++k) {
+               keyframes[static_cast<std::size_t>(k)].time = times[k];
+               keyframes[static_cast<std::size_t>(k)].control =
+                   Eigen::Map<const Eigen::VectorXd>(U.data(k, 0), U.shape(1));
+             }
+             check_keyframes(s.scene, keyframes, "times", "u");
+           }, py::arg("times"), py::arg("controls"),
+           "Checks keyframes as the CLI's --keyframes file: times finite and strictly increasing, "
+           "controls of the scene's length, finite, within their bounds.")
       .def_property_readonly("control_names", [](const Simulator& s) {
         std::vector<std::string> names;
         for (const ControlSpec& c : s.model.controls.specs) names.push_back(c.name);
@@ -1034,7 +1168,19 @@ PYBIND11_MODULE(_core, m) {
         return out;
       }, "[(node, handle)] per pin");
 
-  m.def("set_blas_threads", &set_blas_threads, py::arg("threads"),
+  m.def("set_blas_threads", [](const py::object& threads) {
+          // Any int (10**20 too) is checked by the library's rule, as the CLI's --threads.
+          if (!py::isinstance<py::int_>(threads) || py::isinstance<py::bool_>(threads))
+            throw py::type_error("threads: expected an int, got " +
+                                 py::str(py::type::of(threads).attr("__name__")).cast<std::string>());
+          int overflow = 0;
+          const long long n = PyLong_AsLongLongAndOverflow(threads.ptr(), &overflow);
+          if (overflow != 0)
+            throw ArgumentError("threads", "must be between 1 and " + std::to_string(kMaxThreads) + ", got " +
+                                               py::str(threads).cast<std::string>());
+          check_thread_count("threads", n);
+          return set_blas_threads(static_cast<int>(n));
+        }, py::arg("threads"),
         "Sets OpenBLAS's thread count for the whole process (CHOLMOD's supernodal factorizations call it). "
         "Returns False with another BLAS. The module never calls it on its own.");
   m.def("blas_threads", &blas_threads, "The count the last set_blas_threads applied (0: never called).");

@@ -3,6 +3,7 @@
 
 #include "softmanip/actuator.hpp"
 #include "softmanip/controls.hpp"
+#include "softmanip/validate.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -139,11 +140,8 @@ std::vector<ControlKeyframe> parse_control_keyframes(const std::string& json_tex
     const json& time = entry.at("time");
     if (!time.is_number()) throw InputError(at(here + "/time"), "expected a number, got " + std::string(time.type_name()));
     f.time = time.get<double>();
-    if (!std::isfinite(f.time)) throw InputError(at(here + "/time"), "the time is not finite");
-    if (!keyframes.empty() && !(f.time > keyframes.back().time))
-      throw InputError(at(here + "/time"), "times must increase: " + number_text(f.time) + " follows " +
-                                               number_text(keyframes.back().time) + " (keyframe " +
-                                               std::to_string(k - 1) + ")");
+    check_keyframe_time(at(here + "/time"), f.time, static_cast<int>(k),
+                        keyframes.empty() ? nullptr : &keyframes.back().time);
     const json& control = entry.at("control");
     const std::string where = here + "/control";
     if (!control.is_array())

@@ -12,7 +12,7 @@ def sim():
 
 
 def test_control_length_and_bounds(sim, root, run_cli):
-    with pytest.raises(ValueError, match=r"^u: expected 6 values \(u = \[handle 0 x, "):
+    with pytest.raises(ValueError, match=r"^u: expected 6 values \(3 per handle\), got 2$"):
         sim.statics([0.0, 1.0])
     finger = softmanip.Simulator(softmanip.Scene.load(str(root / "scenes" / "cable-finger.json")))
     with pytest.raises(ValueError) as e:
@@ -45,6 +45,8 @@ def test_bad_shapes_and_names(sim):
     with pytest.raises(TypeError):
         softmanip.Simulator("default")
     with pytest.raises(ValueError, match="u: expected a 1-D array of numbers"):
+        sim.statics(np.zeros((2, 3)))
+    with pytest.raises(TypeError, match="u: expected real numbers"):
         sim.statics("abc")
 
 
