@@ -12,7 +12,7 @@ function(softmanip_test name)
 endfunction()
 
 softmanip_test(test_core core/test_mesh_model.cpp core/test_scene.cpp core/test_scene_scales.cpp core/test_mesh_io.cpp
-               core/test_selections.cpp)
+               core/test_selections.cpp core/test_validate.cpp)
 # The mesh tests write their MSH 2.2 / 4.1, ASCII / binary fixtures through Gmsh itself.
 target_include_directories(test_core SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
 target_link_libraries(test_core PRIVATE ${GMSH_LIBRARY})

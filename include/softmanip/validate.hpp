@@ -6,7 +6,8 @@
 /// wherever it is given; the caller names the argument as its user spelled it ("--timestep" on the
 /// command line, "timestep" in Python), and the error carries that name.
 ///
-/// Each check throws ArgumentError (an InputError: exit status 2 in the CLI, ValueError in Python)
+/// Each check throws ArgumentError (an InputError: exit status 2 in the CLI, ValueError in Python;
+/// a scale check's error names the scene key instead when that key is the outlier, "/density")
 /// before anything is solved, so that a bad argument is named instead of surfacing later as an
 /// "inverted triangle", an infinite objective or a blamed neighbour.
 

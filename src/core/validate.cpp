@@ -19,6 +19,20 @@ std::string text(double v) {
 /// |v| ≤ 10^kScaleLimitExponent, as every scale check_scene_scales keeps.
 const double kHigh = std::pow(10.0, kScaleLimitExponent);
 
+/// Runs a scene-scale check (scene.hpp), its InputError rethrown as an ArgumentError at the same
+/// place: the argument, or the scene key that is the outlier of a product ("/density").
+template <class Check>
+void as_argument_error(const Check& check) {
+  try {
+    check();
+  } catch (const ArgumentError&) {
+    throw;
+  } catch (const InputError& e) {
+    const std::string what = e.what(), prefix = e.path + ": ";
+    throw ArgumentError(e.path, what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what);
+  }
+}
+
 double total_rest_area(const Mesh& mesh) {
   double area = 0.0;
   for (const auto& t : mesh.triangles) {
@@ -52,7 +66,7 @@ void check_regularizer_weight(const std::string& argument, double w) {
 
 void check_timestep(const Scene& scene, double h, const std::string& argument) {
   check_positive_finite(argument, h);
-  check_timestep_scales(scene, h, argument); // h² must not underflow, m/h² not overflow
+  as_argument_error([&] { check_timestep_scales(scene, h, argument); }); // h² must not underflow, m/h² not overflow
 }
 
 std::string control_length_text(const Scene& scene) {
@@ -77,7 +91,8 @@ void check_control(const Scene& scene, const Eigen::VectorXd& u, const std::stri
                                         text(u[k]) + ") lies outside its range [" + text(layout.lower[k]) + ", " +
                                         text(layout.upper[k]) + "]");
   }
-  check_control_scales(scene, u, argument); // a translation beyond what the mesh's coordinates resolve
+  // A translation beyond what the mesh's coordinates resolve, a tension or pressure whose work overflows.
+  as_argument_error([&] { check_control_scales(scene, u, argument); });
 }
 
 void check_targets(const Scene& scene, const Eigen::VectorXd& targets, const std::string& argument) {
