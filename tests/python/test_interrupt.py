@@ -2,8 +2,9 @@
 signals between iterations), the Simulator's state unchanged, and the next solve works.
 
 SIGINT is sent to the main thread by a timer thread once the solve has run a while. The latency
-(signal sent to KeyboardInterrupt caught) is printed; the bound asserted is lenient (1 s) so that
-Debug and sanitizer builds pass too; in a Release build it is a few milliseconds."""
+(signal sent to KeyboardInterrupt caught) is printed; the bound asserted is lenient, 1 s or two
+Newton iterations of the solve if longer (timed on a warm-up solve), so that Debug and sanitizer
+builds pass too; in a Release build it is a few milliseconds (docs/python.md, "Ctrl-C")."""
 
 import os
 import signal
@@ -58,6 +59,17 @@ def interrupted(solve):
     return latency
 
 
+def bound(warmup_seconds, iterations):
+    """The latency allowed: 1 s, or two iterations of the warm-up solve when they take longer."""
+    return max(1.0, 2.0 * warmup_seconds / max(1, iterations))
+
+
+def timed(solve):
+    start = time.perf_counter()
+    r = solve()
+    return r, time.perf_counter() - start
+
+
 def bar(columns, rows):
     return softmanip.Scene.from_dict({"mesh": {"bar": {"length": 1.0, "height": 0.1, "columns": columns,
                                                         "rows": rows}}})
@@ -65,15 +77,15 @@ def bar(columns, rows):
 
 def test_simulate_is_interrupted_and_keeps_its_state():
     sim = softmanip.Simulator(bar(40, 5))
-    sim.statics()
-    before = sim.last_positions.copy()
     u = np.zeros(sim.num_controls)
     u[-2] = 0.05
+    warm, seconds = timed(lambda: sim.statics(u))
+    before = sim.last_positions.copy()
 
     def simulate():  # ~20 s uninterrupted in a Release build
         sim.simulate(lambda t: u * np.sin(40 * t), steps=60000, timestep=1e-3)
 
-    assert interrupted(simulate) < 1.0
+    assert interrupted(simulate) < bound(seconds, warm.iterations)
     assert np.array_equal(sim.last_positions, before)
     r = sim.simulate(u, steps=3, timestep=1e-3)  # the next solve works
     assert r.frames.shape[0] == 4 and np.all(np.isfinite(r.frames))
@@ -81,13 +93,14 @@ def test_simulate_is_interrupted_and_keeps_its_state():
 
 def test_ik_is_interrupted_and_keeps_its_state(root):
     sim = softmanip.Simulator(bar(120, 12))
+    warm, seconds = timed(lambda: sim.statics(np.full(sim.num_controls, 0.01)))  # analysis done
     before = sim.last_positions.copy()
     targets = np.asarray(sim.scene.targets) + [[0.0, -0.3], [0.0, 0.4]]
 
     def ik():  # first-order steps on a 1440-node bar: many statics solves
         sim.ik(targets=targets, method="gradient-descent", max_iterations=100000, tolerance=1e-300)
 
-    assert interrupted(ik) < 1.0
+    assert interrupted(ik) < bound(seconds, warm.iterations)
     assert np.array_equal(sim.last_positions, before)
     r = sim.ik(targets=targets, method="gauss-newton", max_iterations=3)
     assert np.all(np.isfinite(r.control))
@@ -95,16 +108,17 @@ def test_ik_is_interrupted_and_keeps_its_state(root):
 
 def test_statics_is_interrupted_and_keeps_its_state():
     sim = softmanip.Simulator(bar(200, 20))
-    sim.newton_max_iterations = 100000
-    sim.newton_tolerance = 1e-300  # never met: Newton iterates until interrupted (or the limit)
-    before = sim.last_positions.copy()
     u = np.zeros(sim.num_controls)
     u[-3] = 0.1
+    warm, seconds = timed(lambda: sim.statics(0.1 * u))  # the symbolic analysis, done once
+    before = sim.last_positions.copy()
+    sim.newton_max_iterations = 100000
+    sim.newton_tolerance = 1e-300  # never met: Newton iterates until interrupted (or the limit)
 
     def statics():
         sim.statics(u)
 
-    assert interrupted(statics) < 1.0
+    assert interrupted(statics) < bound(seconds, warm.iterations)
     assert np.array_equal(sim.last_positions, before)
     sim.newton_tolerance = 1e-9
     assert sim.statics(u).converged
