@@ -89,3 +89,11 @@ def test_objects_go_to_dask_workers(finger):
     assert isinstance(r, softmanip.IkResult) and r.converged
     here = softmanip.Simulator(finger).ik(targets=[[0.85, -0.3]])
     assert np.array_equal(r.control, here.control)  # bitwise the same in the worker
+
+
+@pytest.mark.parametrize("name", ["bracket-outline", "cable-cavity", "plate-holes", "pneumatic-actuator", "ring",
+                                  "three-handles", "tip-load", "vertical-targets"])
+def test_every_example_scene_pickles(root, name):
+    # Meshed outlines and .msh files too: the JSON carries the explicit mesh.
+    scene = softmanip.Scene.load(str(root / "scenes" / f"{name}.json"))
+    assert roundtrip(scene).to_json() == scene.to_json()
