@@ -143,7 +143,8 @@ class Simulator(_core.Simulator):
 
         u: a constant control (1-D); a callable ``u(t)`` returning the control at time t (step k
         uses u(k*h), the end of the step); or a 2-D array of keyframes (K, m), linearly interpolated
-        (held constant outside) at ``times`` (K,), by default spread evenly over [0, steps*h].
+        (held constant outside) at ``times`` (K,), finite and strictly increasing as in the CLI's
+        --keyframes file, by default spread evenly over [0, steps*h]. x0, v0: (N, 2), finite.
         Returns a SimulationResult; raises SolveError (with step, frames and velocities) if a step fails.
         """
         steps = _count(steps, "steps")
