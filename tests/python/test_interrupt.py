@@ -40,9 +40,9 @@ def interrupt_after(delay):
     return timer, sent
 
 
-def interrupted(solve):
-    """Runs solve() with SIGINT arriving after DELAY; returns the latency in seconds."""
-    timer, sent = interrupt_after(DELAY)
+def interrupted(solve, delay=DELAY):
+    """Runs solve() with SIGINT arriving after `delay` s; returns the latency in seconds."""
+    timer, sent = interrupt_after(delay)
     start = time.perf_counter()
     timer.start()
     try:
@@ -54,7 +54,9 @@ def interrupted(solve):
     assert "t" in sent, f"the solve ended after {time.perf_counter() - start:.2f} s, before the signal"
     latency = caught - sent["t"]
     print(f"\n{solve.__name__}: KeyboardInterrupt {latency * 1e3:.1f} ms after SIGINT")
-    with open(os.path.join(os.environ.get("SOFTMANIP_OUT", "/tmp"), "interrupt-latency.txt"), "a") as f:
+    out = os.environ.get("SOFTMANIP_OUT", "/tmp")
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(out, "interrupt-latency.txt"), "a") as f:
         f.write(f"{solve.__name__} {latency * 1e3:.2f} ms\n")
     return latency
 
@@ -92,15 +94,15 @@ def test_simulate_is_interrupted_and_keeps_its_state():
 
 
 def test_ik_is_interrupted_and_keeps_its_state(root):
-    sim = softmanip.Simulator(bar(120, 12))
+    sim = softmanip.Simulator(bar(200, 20))
     warm, seconds = timed(lambda: sim.statics(np.full(sim.num_controls, 0.01)))  # analysis done
     before = sim.last_positions.copy()
     targets = np.asarray(sim.scene.targets) + [[0.0, -0.3], [0.0, 0.4]]
 
-    def ik():  # first-order steps on a 1440-node bar: many statics solves
+    def ik():  # first-order steps on a 4000-node bar: ~110 iterations, ~3 s uninterrupted in Release
         sim.ik(targets=targets, method="gradient-descent", max_iterations=100000, tolerance=1e-300)
 
-    assert interrupted(ik) < bound(seconds, warm.iterations)
+    assert interrupted(ik, delay=0.3) < bound(seconds, warm.iterations)
     assert np.array_equal(sim.last_positions, before)
     r = sim.ik(targets=targets, method="gauss-newton", max_iterations=3)
     assert np.all(np.isfinite(r.control))
