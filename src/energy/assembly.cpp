@@ -349,7 +349,10 @@ ForceScale Energy::force_scale(const Eigen::VectorXd& x) const {
   for (int i = 0; i < model_.num_nodes; ++i) {
     if (exact && model_.node_pin[i] >= 0) continue;
     stiffness2 += 2.0 * k[i] * k[i];
-    for (int d = 0; d < 2; ++d) s.roundoff[2 * i + d] = eps4 * k[i] * (std::abs(x[2 * i + d]) + ell);
+    // Both components of a node's elastic force depend on both of its coordinates (and its
+    // neighbours', within ℓ) through F⁻ᵀ and J: each dof's floor follows the node's |x| + |y|.
+    const double phi = eps4 * k[i] * (std::abs(x[2 * i]) + std::abs(x[2 * i + 1]) + ell);
+    s.roundoff[2 * i] = s.roundoff[2 * i + 1] = phi;
   }
   s.stiffness = ell * std::sqrt(stiffness2);
   s.energy = modulus * std::accumulate(model_.area.begin(), model_.area.end(), 0.0) +
