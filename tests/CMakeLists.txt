@@ -18,7 +18,8 @@ target_include_directories(test_core SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
 target_link_libraries(test_core PRIVATE ${GMSH_LIBRARY})
 softmanip_test(test_energy energy/test_energy.cpp energy/test_materials.cpp energy/test_fields.cpp)
 softmanip_test(test_solve solve/test_newton.cpp solve/test_dynamics.cpp solve/test_linear_solver.cpp
-               solve/test_exact_pins.cpp solve/test_convergence_scale.cpp solve/test_newton_progress.cpp)
+               solve/test_exact_pins.cpp solve/test_convergence_scale.cpp solve/test_newton_progress.cpp
+               solve/test_continuation.cpp solve/test_scene_controls.cpp)
 target_link_libraries(test_solve PRIVATE softmanip_cholmod ${CMAKE_DL_LIBS}) # the kernels against cholmod_solve
 softmanip_test(test_render render/test_render.cpp)
 target_link_libraries(test_render PRIVATE PkgConfig::CAIRO) # the test loads PNGs back

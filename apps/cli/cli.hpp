@@ -418,6 +418,7 @@ struct StaticsOptions {
   std::string fields; ///< --fields: cell fields in the JSON result
   NewtonOptions newton;
   int load_steps = 1;
+  bool load_steps_given = false; ///< --load-steps: exactly that many steps (else automatic continuation)
   bool embed_scene = false; ///< --embed-scene: the scene in the result instead of a reference to its file
   bool timings = false;     ///< --timings: the run's phases on stderr
 };

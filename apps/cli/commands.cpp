@@ -177,17 +177,31 @@ std::string model_phase(const Scene& scene) {
          std::to_string(scene.mesh.triangles.size()) + " triangles";
 }
 
-/// Throws SolveError unless the report converged to finite values.
-void require_converged(const std::string& where, const NewtonReport& r, const Eigen::VectorXd& x) {
-  if (!r.converged) {
-    // Far from equilibrium at the iteration limit (not a round-off floor): a hard nonlinear
-    // problem, e.g. a soft body folding under its weight. Say what usually helps.
-    const bool far = r.iterations > 0 && r.residual > 1e3 * r.threshold && r.message.rfind("no convergence", 0) == 0;
-    const std::string hint =
-        !far ? std::string()
-        : where.rfind("statics", 0) == 0 ? "; still far from equilibrium: try --load-steps N or a larger --max-iterations"
-        : where.rfind("step", 0) == 0    ? "; still far from equilibrium: try a smaller --timestep or a larger --max-iterations"
-                                         : "; still far from equilibrium";
+/// What to say after a failed solve's message. Far from equilibrium (stalled_far_from_equilibrium:
+/// a hard nonlinear problem, e.g. a soft body folding under its weight): `far_hint`, what usually
+/// helps there. Stopped near it (the iteration limit or a line search with the residual within
+/// 10⁻³ of the forces acting or below the round-off floor): that, and the tolerance that accepts
+/// the state.
+std::string failure_hint(const NewtonReport& r, const std::string& far_hint) {
+  if (stalled_far_from_equilibrium(r)) return far_hint.empty() ? "; still far from equilibrium" : "; " + far_hint;
+  const bool near = r.failure == NewtonFailure::iteration_limit || r.failure == NewtonFailure::line_search;
+  if (!near || !(r.force_scale > 0.0) || !std::isfinite(r.residual)) return {};
+  // The tolerance this state meets, rounded up to one significant digit.
+  const double needed = r.residual / r.force_scale;
+  const double decade = std::pow(10.0, std::floor(std::log10(needed)));
+  const double accepts = std::ceil(needed / decade * (1.0 - 1e-12)) * decade;
+  return "; not far from equilibrium (the part of |grad E| above round-off is below 1e-3 of the forces acting or "
+         "below the round-off floor " + format_sci(r.roundoff_floor) + "): a larger --max-iterations should converge, "
+         "and --tolerance " + format_number(accepts, 2) + " would accept this state";
+}
+
+/// Throws SolveError unless the report converged to finite values. `message` replaces the
+/// report's own when given (the automatic load steps' summary).
+void require_converged(const std::string& where, const NewtonReport& r, const Eigen::VectorXd& x,
+                       const std::string& far_hint, const std::string& message = {}, bool converged = true) {
+  if (!r.converged || !converged) {
+    const std::string hint = failure_hint(r, far_hint);
+    if (!message.empty()) throw SolveError(where, message + hint);
     if (!r.message.empty()) throw SolveError(where, r.message + hint);
     throw SolveError(where, "did not converge (after " + std::to_string(r.iterations) +
                                 " Newton iterations, |grad E| = " + format_sci(r.gradient_norm) + ")");
@@ -253,11 +267,28 @@ void require_json_output_for_embed(bool embed, const std::string& output) {
                                                            "\" is not one (.vtu and .pvd outputs carry no scene)");
 }
 
+/// "a, b, c", or "a, b, c, …, x, y, z" beyond 8 entries (a summary line stays one line).
+template <class T, class Format>
+std::string list_text(const std::vector<T>& items, const Format& format) {
+  std::string text;
+  for (std::size_t k = 0; k < items.size(); ++k) {
+    if (items.size() > 8 && k >= 3 && k + 3 < items.size()) {
+      if (k == 3) text += ", \u2026";
+      continue;
+    }
+    text += (text.empty() ? "" : ", ") + format(items[k]);
+  }
+  return text;
+}
+
 /// "3, 4, 4" (iterations per load step)
 std::string iterations_text(const std::vector<NewtonReport>& steps) {
-  std::string text;
-  for (const NewtonReport& r : steps) text += (text.empty() ? "" : ", ") + std::to_string(r.iterations);
-  return text;
+  return list_text(steps, [](const NewtonReport& r) { return std::to_string(r.iterations); });
+}
+
+/// "0.5, 0.75, 1" (the load factors of automatic load steps)
+std::string load_factors_text(const std::vector<double>& factors) {
+  return list_text(factors, [](double s) { return format_number(s); });
 }
 
 } // namespace
@@ -305,7 +336,11 @@ int run_statics(const StaticsOptions& o) {
   timer.phase("analysis");
   NewtonSettings newton_shown = newton;
   newton_shown.progress = newton_progress("statics");
-  const SteppedStatics stepped = solve_statics_in_steps(model, u, x, workspace, o.load_steps, newton_shown);
+  // Without --load-steps: one solve, backing off into automatic load steps only if it stalls far
+  // from equilibrium. --load-steps N: exactly N equal steps (N = 1: one solve, no continuation).
+  const SteppedStatics stepped = o.load_steps_given
+                                     ? solve_statics_in_steps(model, u, x, workspace, o.load_steps, newton_shown)
+                                     : solve_statics_continued(model, u, x, workspace, newton_shown);
   const double ms = milliseconds_since(start);
   {
     int factorizations = 0;
@@ -315,11 +350,19 @@ int run_statics(const StaticsOptions& o) {
   }
   const NewtonReport& report = stepped.steps.back();
   const int failed = static_cast<int>(stepped.steps.size());
-  require_converged(o.load_steps == 1 ? std::string("statics")
-                                      : "statics, load step " + std::to_string(failed) + " of " +
-                                            std::to_string(o.load_steps) + " (load factor " +
-                                            format_number(static_cast<double>(failed) / o.load_steps) + ")",
-                    report, x);
+  const int load_steps = static_cast<int>(stepped.steps.size()); // solved, when converged
+  if (stepped.automatic)
+    require_converged("statics, automatic load steps", report, x,
+                      "still far from equilibrium: try a larger --max-iterations, or --load-steps N for N equal steps",
+                      stepped.message, stepped.converged);
+  else
+    require_converged(o.load_steps <= 1 ? std::string("statics")
+                                        : "statics, load step " + std::to_string(failed) + " of " +
+                                              std::to_string(o.load_steps) + " (load factor " +
+                                              format_number(static_cast<double>(failed) / o.load_steps) + ")",
+                      report, x,
+                      o.load_steps_given ? "still far from equilibrium: try more --load-steps or a larger --max-iterations"
+                                         : "still far from equilibrium: try a larger --max-iterations");
 
   progress("writing the outputs");
   OutputTransaction out;
@@ -341,13 +384,16 @@ int run_statics(const StaticsOptions& o) {
     j.member("force_scale", report.force_scale);
     j.member("residual", report.residual);
     j.member("roundoff_floor", report.roundoff_floor);
-    j.member("message", report.message);
+    j.member("message", stepped.automatic ? stepped.message : report.message);
     j.member("tolerance", newton.tolerance);
     j.member("max_iterations", newton.max_iterations);
-    j.member("load_steps", o.load_steps);
-    ordered_json per_step = ordered_json::array();
+    j.member("load_steps", load_steps);
+    j.member("load_steps_automatic", stepped.automatic);
+    ordered_json per_step = ordered_json::array(), factors = ordered_json::array();
     for (const NewtonReport& r : stepped.steps) per_step.push_back(r.iterations);
+    for (double s : stepped.load_factors) factors.push_back(s);
     j.member("load_step_iterations", per_step);
+    j.member("load_factors", factors);
     write_scene_members(j, scene, source, o.output);
     j.close();
     w.write("\n");
@@ -362,10 +408,14 @@ int run_statics(const StaticsOptions& o) {
             << "control:     " << format_vector(u) << "\n"
             << "converged:   " << (report.converged ? "yes" : "no") << " after " << stepped.iterations
             << " Newton iterations"
-            << (o.load_steps > 1 ? " in " + std::to_string(o.load_steps) + " load steps (" +
-                                       iterations_text(stepped.steps) + ")"
-                                 : std::string())
-            << "\n"
+            << (load_steps > 1 ? " in " + std::to_string(load_steps) + " load steps (" +
+                                     iterations_text(stepped.steps) + ")"
+                               : std::string())
+            << "\n";
+  if (stepped.automatic)
+    std::cout << "load steps:  automatic, " << load_steps << " (load factors " << load_factors_text(stepped.load_factors)
+              << "; " << stepped.rejected_steps << " rejected, the full load in one solve included)\n";
+  std::cout
             << "|grad E|:    " << format_sci(report.gradient_norm) << " (above round-off "
             << format_sci(report.residual) << " <= " << format_sci(report.threshold) << " = tolerance x forces acting "
             << format_number(report.force_scale) << ")\n"
@@ -474,7 +524,8 @@ int run_simulate(const SimulateOptions& o) {
       const Eigen::VectorXd uk = control_at(k);
       const NewtonReport report = step_implicit_euler(model, uk, h, state, workspace, newton);
       try {
-        require_converged("step " + std::to_string(k), report, state.x);
+        require_converged("step " + std::to_string(k), report, state.x,
+                          "still far from equilibrium: try a smaller --timestep or a larger --max-iterations");
         if (!all_finite(state.v)) throw SolveError("step " + std::to_string(k), "non-finite velocities");
         write_frame(k, uk);
       } catch (...) {

@@ -348,6 +348,7 @@ int run_ik(const IkOptions& o) {
                         {"exceeded", overstretched}};
     j["active_bounds"] = active_bounds_json(result.active_bounds, model);
     j["message"] = result.message;
+    if (!result.start_note.empty()) j["initial_statics"] = result.start_note;
     j["history"] = std::move(history);
     j["history_detail"] = history_detail(result.history);
     j["method"] = to_string(settings.method);
@@ -401,6 +402,7 @@ int run_ik(const IkOptions& o) {
             << "rigid fit:         angle " << format_number(fit.angle * 180.0 / std::numbers::pi) << " degrees, rms "
             << format_sci(fit_rms) << "\n"
             << "message:           " << result.message << "\n";
+  if (!result.start_note.empty()) std::cout << "initial statics:   " << result.start_note << "\n";
   if (!o.output.empty()) std::cout << "wrote:             " << o.output << "\n";
   if (!o.png.empty()) std::cout << "wrote:             " << o.png << "\n";
   if (!o.plot.empty()) std::cout << "wrote:             " << o.plot << "\n";

@@ -190,11 +190,11 @@ int run_cli(int argc, char** argv) {
   cmd_statics->add_option("--png", statics.png, "draw the equilibrium here (.png, .svg or .pdf)");
   add_picture_options(cmd_statics, picture);
   add_newton_options(cmd_statics, statics.newton);
-  cmd_statics
-      ->add_option("--load-steps", statics.load_steps,
-                   "reach the equilibrium through N equilibria at the load factors 1/N, 2/N, ..., 1 (gravity, "
-                   "loads and every control scaled), each warm-started from the one before: for large loads")
-      ->capture_default_str();
+  CLI::Option* statics_load_steps = cmd_statics->add_option(
+      "--load-steps", statics.load_steps,
+      "reach the equilibrium through exactly N equilibria at the load factors 1/N, 2/N, ..., 1 (gravity, loads and "
+      "every control scaled), each warm-started from the one before (default: one solve, backing off into "
+      "automatic load steps only if it stalls far from equilibrium)");
 
   // simulate -------------------------------------------------------------------------------------
   SimulateOptions simulate;
@@ -398,6 +398,7 @@ int run_cli(int argc, char** argv) {
       set_picture_options(picture); // checks --range before any work
       if (cmd_statics->parsed()) {
         statics.control_given = statics_control->count() > 0;
+        statics.load_steps_given = statics_load_steps->count() > 0;
         return run_statics(statics);
       }
       if (cmd_simulate->parsed()) {

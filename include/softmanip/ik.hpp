@@ -171,6 +171,9 @@ struct IkState {
   std::vector<Eigen::VectorXd> lbfgs_s, lbfgs_y;
   std::vector<bool> lbfgs_active; ///< the active set the L-BFGS memory was built on
   Eigen::VectorXd gradient;
+  /// How the initial statics was reached when one solve did not do (automatic load steps); empty
+  /// otherwise.
+  std::string start_note;
   bool done = false;             ///< a stopping criterion was met
   bool stalled = false;          ///< stopped at a stationary point without reaching the tolerance
   std::string message;
@@ -181,7 +184,10 @@ struct IkState {
 
 /// Starts an optimization at controls u0 (within the model's control bounds) from configuration
 /// x0. Throws std::invalid_argument for inconsistent settings or u0 outside its bounds, and
-/// std::runtime_error if the initial statics solve fails. Every optimizer keeps u in the bounds.
+/// std::runtime_error if the initial statics solve fails. A start whose statics stalls far from
+/// equilibrium (stalled_far_from_equilibrium) is first reached through automatic load steps
+/// (solve_statics_continued; IkState::start_note says so, and the first history entry counts
+/// those solves). Every optimizer keeps u in the bounds.
 IkState ik_start(const Model& model, const IkTargets& goal, const IkSettings& settings, const Eigen::VectorXd& u0,
                  const Eigen::VectorXd& x0, const NewtonSettings& newton = {});
 
@@ -207,6 +213,7 @@ struct IkResult {
   std::vector<IkIteration> history;
   std::vector<ActiveBound> active_bounds; ///< controls on a bound at the end
   std::string message;
+  std::string start_note; ///< IkState::start_note: how the initial statics was reached, if not in one solve
 };
 
 /// Runs ik_start and ik_iterate until done or max_iterations.

@@ -109,8 +109,22 @@ struct NewtonTimings {
   double total = 0.0;         ///< the whole call
 };
 
+/// Why minimize_newton stopped without converging (NewtonReport::failure).
+enum class NewtonFailure {
+  none,                ///< converged, or interrupted by the budget
+  start_not_finite,    ///< x has a non-finite entry
+  start_inverted,      ///< a triangle of x is inverted (E = +∞)
+  gradient_not_finite, ///< ∇E became non-finite
+  hessian,             ///< no shift made the Hessian positive definite
+  line_search,         ///< no step length in max_backtracks halvings lowered E enough
+  iteration_limit,     ///< max_iterations reached
+  pins_invert,         ///< exact pins invert triangles even from the spring solution
+};
+const char* to_string(NewtonFailure f);
+
 struct NewtonReport {
   bool converged = false;
+  NewtonFailure failure = NewtonFailure::none; ///< why not, when !converged and !interrupted
   /// Stopped by NewtonSettings::budget before converging: x holds the last accepted iterate (a
   /// lower energy than the start) and a new call from it continues the solve.
   bool interrupted = false;
@@ -166,12 +180,32 @@ struct StaticsWorkspace {
 NewtonReport solve_statics(const Model& model, const Eigen::VectorXd& u, Eigen::VectorXd& x,
                            StaticsWorkspace& workspace, const NewtonSettings& settings = {});
 
+/// Whether a failed solve stalled far from equilibrium: it stopped at the iteration limit, in a
+/// line search, on an indefinite Hessian, a non-finite gradient or at exact pins that invert, with
+/// the residual above round-off (NewtonReport::residual) larger than both 10⁻³ of the forces
+/// acting (NewtonReport::force_scale) and the round-off floor ‖φ‖₂. Such a solve is a hard
+/// nonlinear problem (a soft body folding, a large move) that load steps usually get through; a
+/// solve that failed below either bound is at its round-off floor, where more load steps cannot
+/// help and a looser tolerance or more iterations can. False for converged or interrupted solves
+/// and for failures of the start state.
+bool stalled_far_from_equilibrium(const NewtonReport& r);
+
 /// Statics reached in load steps, for loads too large for one Newton solve from rest.
 struct SteppedStatics {
   /// One report per step solved; fewer than the steps asked for when step steps.size() failed.
+  /// Automatic steps: the converged steps, then the failed one if the continuation gave up.
   std::vector<NewtonReport> steps;
+  std::vector<double> load_factors; ///< the load factor of each entry of steps
   bool converged = false; ///< every step converged (x holds the equilibrium at full load)
-  int iterations = 0;     ///< Newton iterations over all steps
+  int iterations = 0;     ///< Newton iterations over all solves, failed attempts included
+  /// Automatic continuation ran (solve_statics_continued): one solve of the full load stalled far
+  /// from equilibrium, and `steps` are the load steps that replaced it.
+  bool automatic = false;
+  int rejected_steps = 0; ///< automatic: failed attempts retried with half the increment (the full-load one included)
+  double load_factor = 0.0; ///< the largest load factor at equilibrium (1 when converged)
+  /// Automatic: why one solve did not do (the full-load solve's message); on failure, why the
+  /// continuation gave up, with the load factor it reached.
+  std::string message;
 };
 
 /// Static equilibrium x*(u) under the full load, reached through `steps` ≥ 1 equilibria: step
@@ -182,5 +216,31 @@ struct SteppedStatics {
 /// std::invalid_argument if steps < 1.
 SteppedStatics solve_statics_in_steps(const Model& model, const Eigen::VectorXd& u, Eigen::VectorXd& x,
                                       StaticsWorkspace& workspace, int steps, const NewtonSettings& settings = {});
+
+/// Bounds of the automatic continuation (solve_statics_continued).
+struct ContinuationSettings {
+  /// The smallest load-factor increment tried (relative to the full load, > 0): below it the
+  /// continuation gives up at the load factor it reached.
+  double min_increment = 1e-4;
+  int max_attempts = 200; ///< load steps tried in all, failed ones included (> 0)
+  /// Solve the full load in one go first (false: the caller has just seen that solve stall far
+  /// from equilibrium, and the load steps start at once).
+  bool full_load_first = true;
+};
+
+/// Static equilibrium x*(u) with automatic continuation: solve_statics from x first; only when
+/// that stalls far from equilibrium (stalled_far_from_equilibrium) does it back off into load
+/// steps by itself. From the rest state at load factor s = 0 (u = 0, f = 0: Model::rest is that
+/// equilibrium), with the load scaled as in solve_statics_in_steps, it tries s + Δ warm-started
+/// from the last equilibrium: Δ starts at ½ (the whole load just failed), halves on every failure
+/// (retried from the last converged s) and doubles on every success, capped at 1 − s; the step
+/// to s = 1 is solved with u and f exactly. It gives up when Δ falls below
+/// settings.min_increment or after max_attempts steps, with a message naming the load factor
+/// reached. Everything depends on counts only, never on clocks: the result is deterministic.
+/// On success x holds the equilibrium; on failure x is left unchanged. A failure that is not far
+/// from equilibrium (a round-off floor, a bad start) is returned as it is: load steps cannot help.
+SteppedStatics solve_statics_continued(const Model& model, const Eigen::VectorXd& u, Eigen::VectorXd& x,
+                                       StaticsWorkspace& workspace, const NewtonSettings& settings = {},
+                                       const ContinuationSettings& continuation = {});
 
 } // namespace softmanip

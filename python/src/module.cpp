@@ -209,6 +209,7 @@ struct StaticsResult {
   int iterations = 0;
   double energy = 0, gradient_norm = 0, force_scale = 0;
   int factorizations = 0;
+  int load_steps = 1; ///< automatic load steps when one solve stalled far from equilibrium, else 1
   std::string message;
   py::object simulator;
 };
@@ -321,20 +322,25 @@ py::object statics(py::object self, const py::object& u_obj, const py::object& x
   if (!x0.is_none()) given = to_configuration(x0, s.n(), "x0");
   Eigen::VectorXd x, last;
   NewtonReport r;
+  SteppedStatics stepped;
   bool ok = false;
   {
     py::gil_scoped_release nogil;
     std::lock_guard<std::mutex> lock(s.mutex);
     x = given ? *given : (warm_start && s.warm_start ? s.x_last : s.model.rest);
     last = x;
-    r = solve_statics(s.model, u, x, s.ws, s.newton);
-    ok = r.converged && all_finite(x) && std::isfinite(r.energy) && std::isfinite(r.gradient_norm);
+    // The CLI's statics: automatic load steps when one solve stalls far from equilibrium.
+    stepped = solve_statics_continued(s.model, u, x, s.ws, s.newton);
+    r = stepped.steps.back();
+    r.iterations = stepped.iterations;
+    if (stepped.automatic) r.message = stepped.message;
+    ok = stepped.converged && all_finite(x) && std::isfinite(r.energy) && std::isfinite(r.gradient_norm);
     if (ok) s.x_last = x;
   }
   if (!ok) {
     std::string why = r.message.empty() ? "did not converge (after " + std::to_string(r.iterations) + " Newton iterations)"
                                         : r.message;
-    if (r.converged) why = "the solver returned non-finite values";
+    if (stepped.converged) why = "the solver returned non-finite values";
     raise_solve_error("statics: " + why, std::move(last), report_dict(r));
   }
   auto* result = new StaticsResult;
@@ -346,6 +352,7 @@ py::object statics(py::object self, const py::object& u_obj, const py::object& x
   result->gradient_norm = r.gradient_norm;
   result->force_scale = r.force_scale;
   result->factorizations = r.factorizations;
+  result->load_steps = stepped.automatic ? static_cast<int>(stepped.steps.size()) : 1;
   result->message = std::move(r.message);
   result->simulator = std::move(self);
   return py::cast(result, py::return_value_policy::take_ownership);
@@ -925,6 +932,9 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("gradient_norm", &StaticsResult::gradient_norm, "|grad E| at x*")
       .def_readonly("force_scale", &StaticsResult::force_scale, "the scale the tolerance is relative to")
       .def_readonly("factorizations", &StaticsResult::factorizations)
+      .def_readonly("load_steps", &StaticsResult::load_steps,
+                    "automatic load steps taken when one solve stalled far from equilibrium (the message says "
+                    "so), else 1")
       .def_readonly("message", &StaticsResult::message)
       .def_readonly("simulator", &StaticsResult::simulator, "the Simulator that solved it")
       .def("__repr__", [](const StaticsResult& r) {

@@ -267,6 +267,33 @@ IkState ik_start(const Model& model, const IkTargets& goal, const IkSettings& s,
   IkState st;
   st.workspace = std::make_unique<StaticsWorkspace>(model);
   st.eq = solve_equilibrium(model, u0, x0, *st.workspace, newton);
+  int start_solves = 1, start_iterations = st.eq.report.iterations;
+  if (!st.eq.ok && stalled_far_from_equilibrium(st.eq.report)) {
+    // The start control's statics stalled far from equilibrium: reach it through automatic load
+    // steps from the rest state (solve_statics_continued), then establish the equilibrium there
+    // (its factorization at x*) from that solution.
+    Eigen::VectorXd x = x0;
+    ContinuationSettings continuation;
+    continuation.full_load_first = false; // that is the solve that just stalled
+    const SteppedStatics stepped = solve_statics_continued(model, u0, x, *st.workspace, newton, continuation);
+    // Its steps and rejected attempts (less the stalled full solve, counted above), and the
+    // equilibrium solve below.
+    start_solves += static_cast<int>(stepped.steps.size()) + stepped.rejected_steps;
+    start_iterations += stepped.iterations;
+    const int steps = static_cast<int>(stepped.steps.size());
+    if (!stepped.converged)
+      throw std::runtime_error("IK: initial statics failed: " +
+                               (stepped.message.empty() ? stepped.steps.back().message : stepped.message));
+    st.eq = solve_equilibrium(model, u0, x, *st.workspace, newton);
+    if (!st.eq.ok) throw std::runtime_error("IK: initial " + st.eq.message);
+    start_iterations += st.eq.report.iterations;
+    std::ostringstream m;
+    m << "the initial statics stalled far from equilibrium in one solve and was reached in " << steps
+      << " automatic load steps (load factors";
+    for (double f : stepped.load_factors) m << ' ' << f;
+    m << ")";
+    st.start_note = m.str();
+  }
   if (!st.eq.ok) throw std::runtime_error("IK: initial " + st.eq.message);
   // Trials share the layout and symbolic analysis (and start from the same factorization).
   st.spare = std::make_unique<StaticsWorkspace>(*st.workspace);
@@ -276,8 +303,8 @@ IkState ik_start(const Model& model, const IkTargets& goal, const IkSettings& s,
   first.objective = st.objective;
   first.target_objective = target_objective(goal, st.eq.x);
   first.weight = st.weight;
-  first.statics_solves = 1;
-  first.newton_iterations = st.eq.report.iterations;
+  first.statics_solves = start_solves;
+  first.newton_iterations = start_iterations;
   st.history.push_back(first);
   if (goal.features.empty() || model.num_controls() == 0) {
     st.done = true;
@@ -334,6 +361,7 @@ IkResult solve_ik(const Model& model, const IkTargets& goal, const IkSettings& s
     if (side[k] != 0)
       res.active_bounds.push_back({k, side[k], side[k] < 0 ? model.controls.lower[k] : model.controls.upper[k]});
   res.history = std::move(st.history);
+  res.start_note = st.start_note;
   if (st.done) {
     res.message = st.message;
     if (!res.reachable) {

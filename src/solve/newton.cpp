@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iomanip>
 #include <sstream>
 #include <stdexcept>
 
@@ -16,6 +17,34 @@ const char* to_string(FactorState s) {
   case FactorState::older: return "older";
   }
   return "?";
+}
+
+const char* to_string(NewtonFailure f) {
+  switch (f) {
+  case NewtonFailure::none: return "none";
+  case NewtonFailure::start_not_finite: return "start not finite";
+  case NewtonFailure::start_inverted: return "start inverted";
+  case NewtonFailure::gradient_not_finite: return "gradient not finite";
+  case NewtonFailure::hessian: return "Hessian";
+  case NewtonFailure::line_search: return "line search";
+  case NewtonFailure::iteration_limit: return "iteration limit";
+  case NewtonFailure::pins_invert: return "exact pins invert";
+  }
+  return "?";
+}
+
+bool stalled_far_from_equilibrium(const NewtonReport& r) {
+  if (r.converged || r.interrupted) return false;
+  switch (r.failure) {
+  case NewtonFailure::gradient_not_finite: return true; // ∇E overflowed: as far as it gets
+  case NewtonFailure::hessian:
+  case NewtonFailure::line_search:
+  case NewtonFailure::iteration_limit:
+  case NewtonFailure::pins_invert: break;
+  default: return false;
+  }
+  // An unbalanced force of more than 0.1 % of the forces acting, and above round-off.
+  return !(r.residual <= std::max(1e-3 * r.force_scale, r.roundoff_floor));
 }
 
 namespace {
@@ -322,6 +351,7 @@ NewtonReport minimize_from(const Energy& energy, Eigen::VectorXd& x, SparseChole
   double threshold = 0.0;
   if (!x.allFinite()) {
     r.message = "start state is not finite";
+    r.failure = NewtonFailure::start_not_finite;
     return r;
   }
   NewtonState st;
@@ -336,6 +366,7 @@ NewtonReport minimize_from(const Energy& energy, Eigen::VectorXd& x, SparseChole
   st.E = energy.value(st.x);
   if (!std::isfinite(st.E)) {
     r.message = "start state has an inverted triangle (energy is infinite)";
+    r.failure = NewtonFailure::start_inverted;
     return r;
   }
   {
@@ -348,6 +379,7 @@ NewtonReport minimize_from(const Energy& energy, Eigen::VectorXd& x, SparseChole
     r.energy = st.E;
     if (!std::isfinite(r.gradient_norm)) {
       r.message = "gradient became non-finite";
+      r.failure = NewtonFailure::gradient_not_finite;
       return r;
     }
     // The forces at this iterate set the bar (ForceScale): the loads, reactions and inertia
@@ -367,6 +399,7 @@ NewtonReport minimize_from(const Energy& energy, Eigen::VectorXd& x, SparseChole
       if (r.residual < r.gradient_norm) m << ", " << r.residual << " of it above round-off,";
       m << " > " << threshold << " = tolerance x forces acting " << r.force_scale << ")";
       r.message = m.str();
+      r.failure = NewtonFailure::iteration_limit;
       return r;
     }
     if (interrupt(s, iterations_here, total_start, longest_iteration)) {
@@ -397,6 +430,7 @@ NewtonReport minimize_from(const Energy& energy, Eigen::VectorXd& x, SparseChole
     }
     if (!newton_direction(energy, solver, H, s, threshold, st, r)) {
       r.message = "Hessian could not be made positive definite (non-finite entries or shift limit)";
+      r.failure = NewtonFailure::hessian;
       return r;
     }
     const double slope = st.g.dot(st.d);
@@ -414,6 +448,7 @@ NewtonReport minimize_from(const Energy& energy, Eigen::VectorXd& x, SparseChole
       m << "line search failed after " << s.max_backtracks << " halvings at iteration " << r.iterations
         << " (|grad E| = " << r.gradient_norm << ")";
       r.message = m.str();
+      r.failure = NewtonFailure::line_search;
       return r;
     }
     st.x.swap(st.trial);
@@ -465,6 +500,7 @@ NewtonReport minimize_newton(const Energy& energy, Eigen::VectorXd& x, SparseCho
     if (!std::isfinite(energy.value(y))) {
       approach.converged = false;
       approach.message = "the exact pins invert triangles even from the spring solution";
+      approach.failure = NewtonFailure::pins_invert;
       return approach;
     }
   }
@@ -500,29 +536,118 @@ NewtonReport solve_statics(const Model& model, const Eigen::VectorXd& u, Eigen::
   return minimize_newton(energy, x, ws.solver, ws.hessian, settings);
 }
 
+namespace {
+
+/// Statics at the load factor s ∈ (0, 1]: the external force s·f (in `scaled`, a copy of model)
+/// and the control s·u; s = 1 is the model and u themselves.
+NewtonReport solve_at_load_factor(const Model& model, Model& scaled, const Eigen::VectorXd& u, double s,
+                                  Eigen::VectorXd& x, StaticsWorkspace& ws, const NewtonSettings& settings) {
+  if (s == 1.0) return solve_statics(model, u, x, ws, settings);
+  scaled.external_force = s * model.external_force;
+  const Eigen::VectorXd us = s * u;
+  const Energy energy(scaled, ws.layout, us);
+  return minimize_newton(energy, x, ws.solver, ws.hessian, settings);
+}
+
+std::string load_factor_text(double s) {
+  std::ostringstream m;
+  m << std::setprecision(6) << s;
+  return m.str();
+}
+
+} // namespace
+
 SteppedStatics solve_statics_in_steps(const Model& model, const Eigen::VectorXd& u, Eigen::VectorXd& x,
                                       StaticsWorkspace& ws, int steps, const NewtonSettings& settings) {
   if (steps < 1) throw std::invalid_argument("solve_statics_in_steps: steps must be at least 1");
   SteppedStatics result;
-  if (steps == 1) {
-    result.steps.push_back(solve_statics(model, u, x, ws, settings));
-    result.converged = result.steps.back().converged;
-    result.iterations = result.steps.back().iterations;
-    return result;
-  }
-  Model scaled = model; // the same layout; only the external force changes per step
+  Model scaled = steps > 1 ? model : Model{}; // the same layout; only the external force changes per step
   Eigen::VectorXd y = x;
   for (int k = 1; k <= steps; ++k) {
     const double s = k == steps ? 1.0 : static_cast<double>(k) / steps;
-    scaled.external_force = s * model.external_force;
-    const Eigen::VectorXd uk = k == steps ? u : Eigen::VectorXd(s * u);
-    const Energy energy(scaled, ws.layout, uk);
-    result.steps.push_back(minimize_newton(energy, y, ws.solver, ws.hessian, settings));
+    result.steps.push_back(solve_at_load_factor(model, scaled, u, s, y, ws, settings));
+    result.load_factors.push_back(s);
     result.iterations += result.steps.back().iterations;
     if (!result.steps.back().converged) return result;
+    result.load_factor = s;
   }
   result.converged = true;
   x = y;
+  return result;
+}
+
+SteppedStatics solve_statics_continued(const Model& model, const Eigen::VectorXd& u, Eigen::VectorXd& x,
+                                       StaticsWorkspace& ws, const NewtonSettings& settings,
+                                       const ContinuationSettings& c) {
+  if (!(c.min_increment > 0.0 && c.min_increment <= 1.0) || c.max_attempts < 1)
+    throw std::invalid_argument("solve_statics_continued: min_increment must lie in (0, 1] and max_attempts be positive");
+  SteppedStatics result;
+  Eigen::VectorXd y = x;
+  NewtonReport full;
+  if (c.full_load_first) {
+    full = solve_statics(model, u, y, ws, settings);
+    result.iterations = full.iterations;
+  } else {
+    full.failure = NewtonFailure::iteration_limit; // stands for the caller's stalled solve
+    full.residual = std::numeric_limits<double>::infinity();
+    full.message = "the caller's solve of the full load";
+  }
+  if (full.converged || !stalled_far_from_equilibrium(full)) {
+    result.converged = full.converged;
+    result.load_factor = full.converged ? 1.0 : 0.0;
+    result.steps.push_back(std::move(full));
+    result.load_factors.push_back(1.0);
+    if (result.converged) x = y;
+    return result;
+  }
+  result.automatic = true;
+  result.rejected_steps = 1;
+  const std::string why = c.full_load_first
+                              ? "one solve of the full load stalled far from equilibrium (" + full.message + ")"
+                              : std::string("one solve of the full load stalled far from equilibrium");
+  Model scaled = model;
+  Eigen::VectorXd base = model.rest; // the equilibrium at load factor 0 (no load, no control)
+  double s = 0.0, delta = 0.5;       // the whole load (Δ = 1) has just failed
+  for (int attempts = 0;; ++attempts) {
+    if (attempts >= c.max_attempts) {
+      result.message = why + "; automatic load steps gave up after " + std::to_string(attempts) +
+                       " steps at load factor " + load_factor_text(s);
+      return result;
+    }
+    const double next = delta >= 1.0 - s ? 1.0 : s + delta;
+    y = base;
+    NewtonReport r = solve_at_load_factor(model, scaled, u, next, y, ws, settings);
+    result.iterations += r.iterations;
+    if (r.converged) {
+      base.swap(y);
+      s = next;
+      result.steps.push_back(std::move(r));
+      result.load_factors.push_back(s);
+      result.load_factor = s;
+      if (s == 1.0) break;
+      delta = std::min(2.0 * delta, 1.0);
+      continue;
+    }
+    ++result.rejected_steps;
+    const bool interrupted = r.interrupted;
+    delta *= 0.5;
+    if (interrupted || delta < c.min_increment) {
+      std::ostringstream m;
+      m << why << "; automatic load steps reached load factor " << load_factor_text(s) << " in "
+        << result.steps.size() << " steps, and the step to " << load_factor_text(next)
+        << (interrupted ? " was interrupted by its budget"
+                        : " failed, and a smaller increment would be below the minimum (" +
+                              load_factor_text(c.min_increment) + " of the load)")
+        << ": " << r.message;
+      result.steps.push_back(std::move(r));
+      result.load_factors.push_back(next);
+      result.message = m.str();
+      return result;
+    }
+  }
+  result.converged = true;
+  result.message = why + "; reached the full load in " + std::to_string(result.steps.size()) + " automatic load steps";
+  x = base;
   return result;
 }
 
