@@ -320,14 +320,51 @@ TEST_F(Cli, LegalExtremesConvergeAndPassTheirDerivativeChecks) {
   }
 }
 
-TEST_F(Cli, StaticsFarFromEquilibriumSaysWhatHelps) {
-  // A soft, nearly incompressible bar folds under its weight: 150 Newton iterations from rest.
+TEST_F(Cli, StaticsFarFromEquilibriumBacksOffIntoAutomaticLoadSteps) {
+  // A soft, nearly incompressible bar (nu ~ 0.4999) folds under its weight: one Newton solve from
+  // rest stalls at the iteration limit far from equilibrium, and statics backs off into load steps.
   write("fold.json", R"({"material": {"mu": 1, "kappa": 1e4}})");
-  Outcome r = run("statics fold.json");
+  Outcome r = run("statics fold.json --output fold_result.json");
+  ASSERT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(r.out.find("load steps:  automatic, "), std::string::npos) << r.out;
+  const json fold = read_json("fold_result.json");
+  EXPECT_TRUE(fold.at("load_steps_automatic").get<bool>());
+  EXPECT_GE(fold.at("load_steps").get<int>(), 2);
+  EXPECT_EQ(fold.at("load_factors").back().get<double>(), 1.0);
+  EXPECT_EQ(fold.at("load_factors").size(), fold.at("load_step_iterations").size());
+  // --load-steps N forces N steps: one solve fails far from equilibrium and says what helps.
+  r = run("statics fold.json --load-steps 1");
   EXPECT_EQ(r.status, 3) << describe(r);
-  EXPECT_NE(r.err.find("try --load-steps N or a larger --max-iterations"), std::string::npos) << r.err;
-  r = run("statics fold.json --max-iterations 400");
+  EXPECT_NE(r.err.find("still far from equilibrium: try more --load-steps or a larger --max-iterations"),
+            std::string::npos) << r.err;
+  r = run("statics fold.json --max-iterations 400 --load-steps 1");
   EXPECT_EQ(r.status, 0) << describe(r);
+  // Near equilibrium (two iterations on the default bar) the advice is not load steps.
+  r = run("statics default --max-iterations 2 --load-steps 1");
+  EXPECT_EQ(r.status, 3) << describe(r);
+  EXPECT_EQ(r.err.find("far from equilibrium:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("not far from equilibrium"), std::string::npos) << r.err;
+  // ik from the folding start reaches its initial statics the same way, and says so.
+  r = run("ik fold.json --max-iterations 1");
+  EXPECT_EQ(r.status, 0) << describe(r);
+  EXPECT_NE(r.out.find("initial statics:   the initial statics stalled far from equilibrium"), std::string::npos)
+      << r.out;
+}
+
+TEST_F(Cli, TinyActuatorControlsConvergeAndCheckGradientPassesOnTheActuatorScenes) {
+  const std::string scenes = std::string(SOFTMANIP_SOURCE_DIR) + "/scenes/";
+  for (const char* control : {"1e-5", "1e-8", "1e-12"}) {
+    const Outcome r = run("statics '" + scenes + "cable-finger.json' --control " + control);
+    EXPECT_EQ(r.status, 0) << control << "\n" << describe(r);
+    if (std::string(control) != "1e-5") // a tiny control converges at once
+      EXPECT_NE(r.out.find("converged:   yes after 1 Newton"), std::string::npos) << control << "\n" << r.out;
+  }
+  Outcome r = run("statics '" + scenes + "pneumatic-actuator.json' --control 1e-3,1e-3,1e-3,1e-3,1e-3,1e-3");
+  EXPECT_EQ(r.status, 0) << describe(r);
+  for (const char* scene : {"cable-finger.json", "pneumatic-actuator.json"}) {
+    r = run("check-gradient '" + scenes + scene + "'");
+    EXPECT_EQ(r.status, 0) << scene << "\n" << describe(r);
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
