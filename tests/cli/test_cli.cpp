@@ -356,8 +356,9 @@ TEST_F(Cli, TinyActuatorControlsConvergeAndCheckGradientPassesOnTheActuatorScene
   for (const char* control : {"1e-5", "1e-8", "1e-12"}) {
     const Outcome r = run("statics '" + scenes + "cable-finger.json' --control " + control);
     EXPECT_EQ(r.status, 0) << control << "\n" << describe(r);
-    if (std::string(control) != "1e-5") // a tiny control converges at once
+    if (std::string(control) != "1e-5") { // a tiny control converges at once
       EXPECT_NE(r.out.find("converged:   yes after 1 Newton"), std::string::npos) << control << "\n" << r.out;
+    }
   }
   Outcome r = run("statics '" + scenes + "pneumatic-actuator.json' --control 1e-3,1e-3,1e-3,1e-3,1e-3,1e-3");
   EXPECT_EQ(r.status, 0) << describe(r);
