@@ -292,9 +292,11 @@ TEST_F(Cli, UnwritableOutputPathWritesNothing) {
 TEST_F(Cli, StaticsFailureIsStatus3AndWritesNothing) {
   // A load far beyond what the bar can carry: Newton hits its iteration limit.
   write("overload.json", R"({"loads": [{"node": 45, "force": [0, -1e12]}]})");
+  // The automatic load steps that follow cannot carry it either; the failure names how far they got.
   const Outcome r = run("statics overload.json --output result.json --png picture.png");
   EXPECT_EQ(r.status, 3) << describe(r);
-  EXPECT_NE(r.err.find("softmanip: error: statics:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("softmanip: error: statics, automatic load steps:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("reached load factor"), std::string::npos) << r.err;
   EXPECT_EQ(files_except("overload.json").size(), 0u);
 }
 
@@ -1135,7 +1137,7 @@ TEST_F(Cli, StaticsAndSimulateTakeNewtonSettings) {
   EXPECT_EQ(tight.at("tolerance").get<double>(), 1e-9);
   EXPECT_LT(loose.at("iterations").get<int>(), tight.at("iterations").get<int>());
   // One Newton iteration cannot reach the default tolerance: a solve failure, nothing written.
-  r = run("statics default --max-iterations 1 --output result.json");
+  r = run("statics default --max-iterations 1 --load-steps 1 --output result.json");
   EXPECT_EQ(r.status, 3) << describe(r);
   EXPECT_NE(r.err.find("softmanip: error: statics:"), std::string::npos) << r.err;
   EXPECT_FALSE(exists("result.json"));
