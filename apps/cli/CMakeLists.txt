@@ -11,5 +11,7 @@ add_executable(softmanip_cli
 )
 set_target_properties(softmanip_cli PROPERTIES OUTPUT_NAME softmanip)
 target_link_libraries(softmanip_cli PRIVATE softmanip::softmanip softmanip::app_solver CLI11::CLI11)
+# src/core/json_tree.hpp: JSON trees that free without allocating (out of memory stays status 4)
+target_include_directories(softmanip_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
 softmanip_warnings(softmanip_cli)
 target_compile_definitions(softmanip_cli PRIVATE SOFTMANIP_VERSION="${PROJECT_VERSION}")

@@ -25,6 +25,7 @@
 #include <Eigen/Core>
 #include <chrono>
 #include <functional>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
@@ -101,27 +102,65 @@ enum class OutputKind {
   mesh,    ///< .msh (Gmsh)
 };
 
-/// Checks an output path before any work is done: supported extension (case-insensitive), not a
-/// directory, and an existing writable parent directory. Throws InputError(option, …).
-void validate_output_path(const std::string& option, const std::string& path, OutputKind kind);
-/// Remembers an input file of this run (scene, result, keyframes): validate_output_path and
-/// OutputTransaction::stage refuse to write over it (exit 2), so a result never replaces its input.
-void note_input(const std::string& path);
-/// Throws InputError(option, …) when `path` is (or is a link to) an input noted by note_input.
-void require_not_an_input(const std::string& option, const std::string& path);
-
-/// Throws InputError(option_b, …) when two outputs name the same file.
-void require_distinct_outputs(const std::string& option_a, const std::string& a, const std::string& option_b,
-                              const std::string& b);
-
 /// Lower-case extension of `path` including the dot ("" if none).
 std::string extension_of(const std::string& path);
 
+/// A value of the user's (a path, an option's value, a JSON token) cut for a message to at most
+/// about 80 bytes: its start, "…" and its length ("aaaa… (10485760 bytes)"); unchanged when short.
+std::string excerpt(std::string_view text);
+
 // ---------------------------------------------------------------------------------------------
-// json_io.cpp
+// json_io.cpp: the run's inputs and outputs, and staged output files
+
+// Two paths name the same file when they have the same identity: an existing file's device and
+// inode (so another spelling, a symlink or a hard link to it is the same file), or, for a name
+// that does not exist yet, its folder's device and inode and the name (a dangling symlink
+// followed to the name it would create).
+
+/// Checks an output path before any work is done: supported extension (case-insensitive), not an
+/// input (require_not_an_input), an existing writable parent directory, nothing there but a
+/// replaceable regular file (require_replaceable_file), and no other output of this run naming the
+/// same file (note_output). Throws InputError(option, …).
+void validate_output_path(const std::string& option, const std::string& path, OutputKind kind);
+/// Remembers an input file of this run (scene, result, keyframes, a mesh file): validate_output_path
+/// and OutputTransaction::stage refuse to write over it (exit 2), so a result never replaces its input.
+void note_input(const std::string& path);
+/// Throws InputError(option, …) when `path` is the same file as an input noted by note_input.
+void require_not_an_input(const std::string& option, const std::string& path);
+/// Throws InputError(option, …) unless `path` is new or an existing regular file that may be
+/// replaced: a directory, a device, a FIFO or a socket (also through a symlink) is refused, since an
+/// output renamed into place would replace it with a regular file; so is a file that is not
+/// writable or has no write permission bits (also for root).
+void require_replaceable_file(const std::string& option, const std::string& path);
+/// Remembers output `path` of `option`; throws InputError(option, …) naming both options when an
+/// output noted before is the same file.
+void note_output(const std::string& option, const std::string& path);
+/// Throws InputError(option_b, …) when two outputs are the same file.
+void require_distinct_outputs(const std::string& option_a, const std::string& a, const std::string& option_b,
+                              const std::string& b);
+
+/// Numbered files of a series: "<folder>/<prefix><k><suffix>" for k = 0 … count−1, k written with
+/// at least `digits` digits (a .pvd's frames: "dir/run_0000.vtu", …; pvd_frame_names).
+struct FrameNames {
+  static constexpr std::size_t npos = static_cast<std::size_t>(-1);
+  std::string folder; ///< "" for the working directory
+  std::string prefix, suffix;
+  std::size_t digits = 4;
+  std::size_t count = 0;
+  std::string name(std::size_t k) const; ///< "run_0003.vtu"
+  std::string path(std::size_t k) const; ///< "dir/run_0003.vtu"
+  /// k when `name` (a file name, no folder) is member k < count; npos otherwise.
+  std::size_t index_of(const std::string& name) const;
+};
+/// Checks the members of a series written for `option` beside `collection` before any work is
+/// done, in one pass over their folder (not one look-up per member: a 2M-step run has 2M names):
+/// each that exists must be replaceable (require_replaceable_file), and none may be the same file
+/// as an input or another output of this run. Throws InputError(option, …).
+void check_frame_files(const std::string& option, const std::string& collection, const FrameNames& frames);
 
 class Writer;
 struct TrackedTemporary; // json_io.cpp
+struct TrackedSeries;    // json_io.cpp
 
 /// Output files staged under temporary names and renamed into place together by commit(); the
 /// destructor removes whatever was staged but not committed, so a failure leaves nothing behind.
@@ -144,8 +183,19 @@ public:
   void write_json(const std::string& option, const std::string& path, const nlohmann::ordered_json& j);
   /// Writes `text` as it is to the staged temporary file for `path`. Throws InputError(option, …).
   void write_text(const std::string& option, const std::string& path, const std::string& text);
-  /// Flushes every staged file to disk (fsync) and renames it into place. Throws
-  /// InputError(option, …) if that fails, after undoing the renames already done.
+  /// Stages a series (at most one per transaction): the numbered files `members` (written in
+  /// order k = 0, 1, …) and the index file `index_path` beside them, all in one new hidden folder
+  /// "<dir>/.<index name>.XXXXXXXX.tmp/" (mkdir under a random name), so that a run writing
+  /// thousands of files has one temporary in the output folder at any moment, and nothing visible
+  /// until commit().
+  void stage_series(const std::string& option, const std::string& index_path, const FrameNames& members);
+  /// Creates member k (the next one) of the series and opens it for writing; its close() fsyncs it.
+  Writer open_series_member(std::size_t k);
+  /// Creates the series' index file and opens it for writing; its close() fsyncs it.
+  Writer open_series_index();
+  /// Flushes every staged file to disk (fsync) and renames it into place: a series' members
+  /// first, then the staged files in order, the series' index last. Throws InputError(option, …)
+  /// if that fails, after undoing the renames already done.
   void commit();
 
 private:
@@ -153,7 +203,14 @@ private:
     std::string option, path, temporary;
     TrackedTemporary* tracked = nullptr; ///< its entry for remove_temporaries_on_interrupt
   };
+  struct Series {
+    std::string option, index_path;
+    FrameNames members;
+    std::string folder;                ///< the staging folder
+    TrackedSeries* tracked = nullptr;  ///< its entry for remove_temporaries_on_interrupt
+  };
   std::vector<Staged> staged_;
+  std::optional<Series> series_;
 };
 
 /// Installs SIGINT, SIGTERM and SIGHUP handlers that remove every staged, uncommitted temporary
@@ -175,11 +232,14 @@ public:
   void write(std::string_view text) { write(text.data(), text.size()); }
   /// Flushes the buffer and closes the file (throws on a write or close error).
   void close();
+  /// close() also flushes the file to disk (fsync).
+  void sync_on_close() { sync_ = true; }
 
 private:
   void flush();
   std::string option_, path_;
   int fd_ = -1;
+  bool sync_ = false;
   std::vector<char> buffer_;
   std::size_t used_ = 0;
 };
@@ -308,6 +368,8 @@ std::function<void(const NewtonProgress&)> newton_progress(const std::string& wh
 void check_memory(const Scene& scene);
 /// --no-memory-check turns check_memory off.
 void set_memory_check(bool on);
+/// True when this process runs under an address-space limit (RLIMIT_AS, ulimit -v).
+bool address_space_limited();
 
 // ---------------------------------------------------------------------------------------------
 // commands.cpp: helpers shared by the subcommands
@@ -389,14 +451,29 @@ void stage_vtu(OutputTransaction& out, const std::string& option, const std::str
 
 /// The frame files of `pvd_path` ("dir/run.pvd" → "dir/run_0000.vtu", …), `count` of them, numbered
 /// 0 … count−1 with at least 4 digits.
-std::vector<std::string> pvd_frame_paths(const std::string& pvd_path, std::size_t count);
+FrameNames pvd_frame_names(const std::string& pvd_path, std::size_t count);
+
+/// simulate's ParaView time series, written as its frames are computed: the frames and the .pvd
+/// listing them are staged in `out` as one series (OutputTransaction::stage_series) and renamed
+/// into place by its commit, the .pvd last.
+class PvdSeries {
+public:
+  PvdSeries(OutputTransaction& out, const std::string& option, const std::string& pvd_path, const FrameNames& frames);
+  /// Writes the next frame: the VTU of (model, x) at `time`, and its entry in the collection.
+  void add(const Model& model, const Eigen::VectorXd& x, double time);
+  /// Closes the collection, after the last frame.
+  void finish();
+
+private:
+  OutputTransaction& out_;
+  FrameNames frames_;
+  std::optional<Writer> index_;
+  std::size_t written_ = 0;
+};
 /// The --fields names for an output: empty without --fields; InputError("--fields", …) when the
 /// output is missing or not JSON (.vtu and .pvd always carry every field) or a name is unknown.
 std::vector<std::string> json_fields_for(const std::string& option, const std::string& output,
                                          const std::string& fields);
-
-/// The text of a .pvd collection: one DataSet per (time, file name relative to the .pvd's folder).
-std::string pvd_text(const std::vector<std::pair<double, std::string>>& datasets);
 
 // ---------------------------------------------------------------------------------------------
 // commands.cpp

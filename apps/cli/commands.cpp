@@ -417,11 +417,8 @@ int run_simulate(const SimulateOptions& o) {
   // Frames kept: k = 0, every, 2·every, … and always the last (k = steps).
   const auto kept = [&](int k) { return k % o.every == 0 || k == o.steps; };
   const std::size_t num_kept = static_cast<std::size_t>(o.steps / o.every + 1 + (o.steps % o.every != 0 ? 1 : 0));
-  std::vector<std::string> frame_paths;
-  if (to_pvd) {
-    frame_paths = pvd_frame_paths(o.output, num_kept);
-    for (const std::string& f : frame_paths) validate_output_path("--output", f, OutputKind::state);
-  }
+  const FrameNames frame_names = to_pvd ? pvd_frame_names(o.output, num_kept) : FrameNames{};
+  if (to_pvd) check_frame_files("--output", o.output, frame_names); // one pass over their folder
 
   progress(model_phase(scene));
   const Model model = build_model(scene);
@@ -431,11 +428,13 @@ int run_simulate(const SimulateOptions& o) {
   progress_done(); // the steps have their own progress bar
 
   // Frames are written as they are computed (memory stays flat however many steps): JSON into
-  // one staged file, PVD as one staged .vtu per frame. Everything is renamed into place by the
-  // commit at the end, the .pvd last; a failure removes every staged file.
+  // one staged file, PVD as one staged series (the .vtu per frame and the .pvd, in one staging
+  // folder). Everything is renamed into place by the commit at the end, the .pvd last; a failure
+  // removes every staged file.
   OutputTransaction out;
   std::optional<Writer> json_out;
-  std::vector<std::pair<double, std::string>> pvd_datasets;
+  std::optional<PvdSeries> pvd;
+  if (to_pvd) pvd.emplace(out, "--output", o.output, frame_names);
   std::size_t frames_written = 0;
   const auto write_frame = [&](int k, const Eigen::VectorXd& uk) {
     if (!kept(k)) return;
@@ -451,11 +450,7 @@ int run_simulate(const SimulateOptions& o) {
         write_fields_json(frame.key("fields"), cell_fields(model, state.x), field_names, frame.indent());
       frame.close();
     } else if (to_pvd) {
-      const std::string& path = frame_paths[frames_written];
-      Writer w = out.open("--output", path);
-      write_vtu(w, model, state.x, cell_fields(model, state.x), time, true);
-      w.close();
-      pvd_datasets.emplace_back(time, std::filesystem::path(path).filename().string());
+      pvd->add(model, state.x, time);
     }
     ++frames_written;
   };
@@ -519,9 +514,7 @@ int run_simulate(const SimulateOptions& o) {
   } else if (to_vtu) {
     stage_vtu(out, "--output", o.output, model, state.x);
   } else if (to_pvd) {
-    Writer w = out.open("--output", o.output); // staged last, so renamed last
-    w.write(pvd_text(pvd_datasets));
-    w.close();
+    pvd->finish(); // renamed last
   }
   out.commit();
 
@@ -539,7 +532,7 @@ int run_simulate(const SimulateOptions& o) {
             << std::defaultfloat;
   if (to_pvd)
     std::cout << "wrote:             " << o.output << " (" << frames_written << " frames, "
-              << frame_paths.front() << " ... " << frame_paths.back() << ")\n";
+              << frame_names.path(0) << " ... " << frame_names.path(frames_written - 1) << ")\n";
   else if (!o.output.empty())
     std::cout << "wrote:             " << o.output << (to_json ? " (" + std::to_string(frames_written) + " frames)" : "")
               << "\n";

@@ -279,33 +279,47 @@ void stage_vtu(OutputTransaction& out, const std::string& option, const std::str
   w.close();
 }
 
-std::vector<std::string> pvd_frame_paths(const std::string& pvd_path, std::size_t count) {
+FrameNames pvd_frame_names(const std::string& pvd_path, std::size_t count) {
   const std::filesystem::path p(pvd_path);
-  const std::string stem = p.stem().string();
-  std::size_t digits = 4;
-  for (std::size_t c = count > 0 ? count - 1 : 0; c >= 10000; c /= 10) ++digits;
-  std::vector<std::string> paths;
-  paths.reserve(count);
-  for (std::size_t k = 0; k < count; ++k) {
-    std::string number = std::to_string(k);
-    number.insert(0, digits > number.size() ? digits - number.size() : 0, '0');
-    paths.push_back((p.parent_path() / (stem + "_" + number + ".vtu")).string());
-  }
-  return paths;
+  FrameNames f;
+  f.folder = p.parent_path().string();
+  f.prefix = p.stem().string() + "_";
+  f.suffix = ".vtu";
+  f.count = count;
+  for (std::size_t c = count > 0 ? count - 1 : 0; c >= 10000; c /= 10) ++f.digits;
+  return f;
 }
 
-std::string pvd_text(const std::vector<std::pair<double, std::string>>& datasets) {
-  std::ostringstream s;
-  s << "<?xml version=\"1.0\"?>\n"
-    << "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"" << (little_endian() ? "LittleEndian" : "BigEndian")
-    << "\">\n"
-    << "  <Collection>\n";
-  for (const auto& [time, file] : datasets)
-    s << "    <DataSet timestep=\"" << exact(time) << "\" group=\"\" part=\"0\" file=\"" << xml_escape(file)
-      << "\"/>\n";
-  s << "  </Collection>\n"
-    << "</VTKFile>\n";
-  return s.str();
+namespace {
+std::string pvd_header() {
+  return std::string("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"") +
+         (little_endian() ? "LittleEndian" : "BigEndian") + "\">\n  <Collection>\n";
+}
+std::string pvd_dataset(double time, const std::string& file) {
+  return "    <DataSet timestep=\"" + exact(time) + "\" group=\"\" part=\"0\" file=\"" + xml_escape(file) + "\"/>\n";
+}
+constexpr const char* pvd_footer = "  </Collection>\n</VTKFile>\n";
+} // namespace
+
+PvdSeries::PvdSeries(OutputTransaction& out, const std::string& option, const std::string& pvd_path,
+                     const FrameNames& frames)
+    : out_(out), frames_(frames) {
+  out_.stage_series(option, pvd_path, frames_);
+  index_.emplace(out_.open_series_index());
+  index_->write(pvd_header());
+}
+
+void PvdSeries::add(const Model& model, const Eigen::VectorXd& x, double time) {
+  Writer w = out_.open_series_member(written_);
+  write_vtu(w, model, x, cell_fields(model, x), time, true);
+  w.close();
+  index_->write(pvd_dataset(time, frames_.name(written_)));
+  ++written_;
+}
+
+void PvdSeries::finish() {
+  index_->write(pvd_footer);
+  index_->close();
 }
 
 } // namespace softmanip::cli

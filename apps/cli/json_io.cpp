@@ -4,6 +4,8 @@
 #include "cli.hpp"
 #include "json_numbers.hpp"
 
+#include "core/json_tree.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <csignal>
@@ -14,6 +16,8 @@
 #include <fcntl.h>
 #include <filesystem>
 #include <fstream>
+#include <optional>
+#include <sys/stat.h>
 #include <iostream>
 #include <random>
 #include <unistd.h>
@@ -23,6 +27,226 @@ namespace softmanip::cli {
 
 using nlohmann::json;
 using nlohmann::ordered_json;
+
+std::string excerpt(std::string_view text) { return detail::json_excerpt(text); }
+
+// ---------------------------------------------------------------------------------------------
+// Inputs and outputs of this run, compared by identity
+
+namespace {
+
+/// Which file a path names, for telling whether two paths are the same file: an existing file's
+/// device and inode (reached through any spelling, symlink or hard link), or for a name that does
+/// not exist yet its folder's device and inode and the name.
+struct FileIdentity {
+  dev_t device = 0;
+  ino_t inode = 0;
+  std::string name; ///< empty for an existing file
+  bool operator==(const FileIdentity& o) const { return device == o.device && inode == o.inode && name == o.name; }
+};
+
+/// The path with dangling symlinks followed to the name they point to, so that a dangling symlink
+/// and its target's name compare equal (an output replaces the symlink itself, but two outputs
+/// naming the two are as surely a mistake as two spellings of one name).
+std::filesystem::path resolve_new_name(const std::filesystem::path& path) {
+  std::filesystem::path p = path;
+  std::error_code ec;
+  for (int hops = 0; hops < 40 && std::filesystem::is_symlink(p, ec); ++hops) {
+    const std::filesystem::path target = std::filesystem::read_symlink(p, ec);
+    if (ec) break;
+    p = target.is_absolute() ? target : (p.has_parent_path() ? p.parent_path() : ".") / target;
+  }
+  return p;
+}
+
+std::optional<FileIdentity> file_identity(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0) return FileIdentity{st.st_dev, st.st_ino, {}};
+  const std::filesystem::path p = resolve_new_name(path);
+  const std::filesystem::path folder = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
+  if (::stat(folder.c_str(), &st) != 0) return std::nullopt;
+  return FileIdentity{st.st_dev, st.st_ino, p.filename().string()};
+}
+
+struct NotedFile {
+  std::string option; ///< "" for an input
+  std::string path;
+  std::optional<FileIdentity> identity;
+};
+std::vector<NotedFile> g_inputs;  // this run's input files (one CLI invocation per process)
+std::vector<NotedFile> g_outputs; // this run's outputs, as validated
+
+/// What `st` is, for a message refusing it as an output: "a character device", "a FIFO", …
+const char* file_kind(const struct stat& st) {
+  if (S_ISCHR(st.st_mode)) return "a character device";
+  if (S_ISBLK(st.st_mode)) return "a block device";
+  if (S_ISFIFO(st.st_mode)) return "a FIFO (named pipe)";
+  if (S_ISSOCK(st.st_mode)) return "a socket";
+  if (S_ISDIR(st.st_mode)) return "a directory";
+  return "not a regular file";
+}
+
+} // namespace
+
+void note_input(const std::string& path) {
+  if (!path.empty() && path != "default") g_inputs.push_back({"", path, file_identity(path)});
+}
+
+void require_not_an_input(const std::string& option, const std::string& path) {
+  const std::optional<FileIdentity> id = file_identity(path);
+  for (const NotedFile& input : g_inputs)
+    if (input.path == path || (id && input.identity == id))
+      throw InputError(option, "\"" + path + "\" is an input of this run (" + input.path +
+                                   "); refusing to overwrite it: write the result elsewhere");
+}
+
+void require_replaceable_file(const std::string& option, const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return; // a new file (the folder is checked by validate_output_path)
+  const std::string shown = "\"" + path + "\"";
+  struct stat link {};
+  const bool via_link = ::lstat(path.c_str(), &link) == 0 && S_ISLNK(link.st_mode);
+  if (S_ISDIR(st.st_mode)) throw InputError(option, shown + " is a directory");
+  // An output is renamed into place: a device, FIFO or socket would be replaced by a regular file
+  // (and /dev/null with it, for root), so only a regular file is ever replaced.
+  if (!S_ISREG(st.st_mode))
+    throw InputError(option, shown + " is " + (via_link ? "a symbolic link to " : "") + file_kind(st) +
+                                 ", not a regular file; outputs are written to regular files only (leave the "
+                                 "option out to write nothing)");
+  if (::access(path.c_str(), W_OK) != 0) throw InputError(option, "cannot write " + shown + ": the file is not writable");
+  // access() grants root everything: a file whose write bits are all cleared was marked read-only
+  // by its owner, and is never replaced (by root either).
+  if ((st.st_mode & (S_IWUSR | S_IWGRP | S_IWOTH)) == 0)
+    throw InputError(option, "cannot write " + shown + ": the file is marked read-only (no write permission bits)");
+}
+
+void note_output(const std::string& option, const std::string& path) {
+  NotedFile output{option, path, file_identity(path)};
+  for (const NotedFile& other : g_outputs) {
+    if (other.option == option && other.path == path) return; // validated twice
+    if (other.path == path || (output.identity && other.identity == output.identity))
+      throw InputError(option, "\"" + path + "\" is the same file as " + other.option + " \"" + other.path +
+                                   "\"; give each output its own file");
+  }
+  g_outputs.push_back(std::move(output));
+}
+
+void require_distinct_outputs(const std::string& option_a, const std::string& a, const std::string& option_b,
+                              const std::string& b) {
+  if (a.empty() || b.empty()) return;
+  const std::optional<FileIdentity> ia = file_identity(a), ib = file_identity(b);
+  if (a == b || (ia && ia == ib))
+    throw InputError(option_b, "\"" + b + "\" is the same file as " + option_a + " \"" + a +
+                                   "\"; give each output its own file");
+}
+
+void validate_output_path(const std::string& option, const std::string& path, OutputKind kind) {
+  if (path.empty()) throw InputError(option, "empty output path");
+  require_not_an_input(option, path);
+  const std::string ext = extension_of(path);
+  const std::string shown = "\"" + path + "\"";
+  const bool picture = ext == ".png" || ext == ".svg" || ext == ".pdf";
+  const auto refuse = [&](const std::string& expected) {
+    return InputError(option, "unsupported extension \"" + ext + "\" of " + shown +
+                                  " (expected " + expected + ")");
+  };
+  switch (kind) {
+  case OutputKind::json:
+    if (ext != ".json") throw refuse(".json");
+    break;
+  case OutputKind::mesh:
+    if (ext != ".msh") throw refuse(".msh");
+    break;
+  case OutputKind::picture:
+    if (!picture) throw refuse(".png, .svg or .pdf");
+    break;
+  case OutputKind::state:
+    if (ext != ".json" && ext != ".vtu") throw refuse(".json or .vtu");
+    break;
+  case OutputKind::frames:
+    if (ext != ".json" && ext != ".vtu" && ext != ".pvd") throw refuse(".json, .vtu or .pvd");
+    break;
+  case OutputKind::picture_or_vtu:
+    if (!picture && ext != ".vtu") throw refuse(".png, .svg, .pdf or .vtu");
+    break;
+  }
+
+  const std::filesystem::path p(path);
+  std::error_code ec;
+  const std::filesystem::path parent = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
+  const std::string folder = "directory \"" + parent.string() + "\"";
+  if (std::filesystem::is_directory(p, ec)) throw InputError(option, shown + " is a directory");
+  if (!std::filesystem::is_directory(parent, ec))
+    throw InputError(option, "cannot write " + shown + ": " + folder + " does not exist");
+  if (::access(parent.c_str(), W_OK | X_OK) != 0)
+    throw InputError(option, "cannot write " + shown + ": " + folder + " is not writable");
+  // As for files (require_replaceable_file): access() grants root everything, but a folder with
+  // all write bits cleared was marked read-only by its owner, and nothing is created in it (by
+  // root either).
+  using std::filesystem::perms;
+  const perms folder_perms = std::filesystem::status(parent, ec).permissions();
+  if (!ec && (folder_perms & (perms::owner_write | perms::group_write | perms::others_write)) == perms::none)
+    throw InputError(option, "cannot write " + shown + ": " + folder + " is marked read-only (no write permission bits)");
+  require_replaceable_file(option, path);
+  note_output(option, path);
+}
+
+
+std::size_t FrameNames::index_of(const std::string& name) const {
+  if (name.size() != prefix.size() + digits + suffix.size() || name.compare(0, prefix.size(), prefix) != 0 ||
+      name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
+    return npos;
+  std::size_t k = 0;
+  for (std::size_t i = prefix.size(); i < prefix.size() + digits; ++i) {
+    if (name[i] < '0' || name[i] > '9') return npos;
+    k = 10 * k + static_cast<std::size_t>(name[i] - '0');
+  }
+  return k < count ? k : npos;
+}
+
+std::string FrameNames::name(std::size_t k) const {
+  std::string number = std::to_string(k);
+  number.insert(0, digits > number.size() ? digits - number.size() : 0, '0');
+  return prefix + number + suffix;
+}
+
+std::string FrameNames::path(std::size_t k) const { return (std::filesystem::path(folder) / name(k)).string(); }
+
+void check_frame_files(const std::string& option, const std::string& collection, const FrameNames& frames) {
+  const std::filesystem::path folder = frames.folder.empty() ? std::filesystem::path(".") : std::filesystem::path(frames.folder);
+  struct stat folder_st {};
+  if (::stat(folder.c_str(), &folder_st) != 0) return; // validate_output_path refused the collection already
+  const auto refuse = [&](std::size_t k, const NotedFile& other) {
+    return InputError(option, "frame file \"" + frames.path(k) + "\" of \"" + collection + "\" is the same file as " +
+                                  (other.option.empty() ? std::string("the input") : other.option) + " \"" +
+                                  other.path + "\"; give each output its own file");
+  };
+  // The other files of this run, by identity: a new name in the frames' folder that is a frame's
+  // name, or an existing file that one of the existing frame files (found below) also is.
+  std::vector<const NotedFile*> existing;
+  for (const std::vector<NotedFile>* list : {&g_inputs, &g_outputs})
+    for (const NotedFile& f : *list) {
+      if (!f.identity) continue;
+      if (f.identity->name.empty()) existing.push_back(&f);
+      else if (f.identity->device == folder_st.st_dev && f.identity->inode == folder_st.st_ino)
+        if (const std::size_t k = frames.index_of(f.identity->name); k != FrameNames::npos) throw refuse(k, f);
+    }
+  // One pass over the folder, not one look-up per frame (a 2M-step run has 2M frame names): the
+  // frame files that exist already must be replaceable regular files and no other file of this run.
+  std::error_code ec;
+  for (std::filesystem::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    const std::size_t k = frames.index_of(name);
+    if (k == FrameNames::npos) continue;
+    const std::string path = frames.path(k);
+    require_replaceable_file(option, path);
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0) continue;
+    for (const NotedFile* f : existing)
+      if (f->identity->device == st.st_dev && f->identity->inode == st.st_ino) throw refuse(k, *f);
+  }
+  if (ec) throw InputError(option, "cannot list directory \"" + folder.string() + "\": " + ec.message());
+}
 
 // ---------------------------------------------------------------------------------------------
 // Staged output files
@@ -36,6 +260,69 @@ struct TrackedTemporary {
   std::atomic<bool> live;
   TrackedTemporary* next;
 };
+
+// A staged series (a .pvd and its frames) lives in one hidden folder. The signal handler and the
+// destructor remove its files by name, built in a buffer allocated when the series was staged:
+// "<folder>/<prefix><k zero-padded to digits><suffix>" for k < created, and "<folder>/<index>".
+struct TrackedSeries {
+  char* folder;      ///< the staging folder
+  char* buffer;      ///< room for folder + "/" + the longest member name + NUL
+  char* prefix;
+  char* suffix;
+  char* index;       ///< the index file's name in the folder
+  std::size_t digits;
+  std::atomic<std::size_t> created; ///< members 0 … created−1 may exist (counted before each is made)
+  std::atomic<bool> live;
+  TrackedSeries* next;
+};
+
+namespace {
+std::atomic<TrackedSeries*> g_series{nullptr};
+
+char* copy_text(const std::string& text) {
+  char* copy = new char[text.size() + 1];
+  std::memcpy(copy, text.c_str(), text.size() + 1);
+  return copy;
+}
+
+/// Writes "<folder>/<name>" into the series' buffer (no allocation: signal handlers, destructors).
+const char* series_path(TrackedSeries& s, const char* name) {
+  char* out = s.buffer;
+  for (const char* c = s.folder; *c; ++c) *out++ = *c;
+  *out++ = '/';
+  for (const char* c = name; *c; ++c) *out++ = *c;
+  *out = '\0';
+  return s.buffer;
+}
+
+/// Writes the path of member k into the series' buffer (async-signal-safe).
+const char* series_member_path(TrackedSeries& s, std::size_t k) {
+  char digits[24];
+  std::size_t n = 0;
+  do {
+    digits[n++] = static_cast<char>('0' + k % 10);
+    k /= 10;
+  } while (k > 0);
+  while (n < s.digits && n < sizeof digits) digits[n++] = '0';
+  char* out = s.buffer;
+  for (const char* c = s.folder; *c; ++c) *out++ = *c;
+  *out++ = '/';
+  for (const char* c = s.prefix; *c; ++c) *out++ = *c;
+  while (n > 0) *out++ = digits[--n];
+  for (const char* c = s.suffix; *c; ++c) *out++ = *c;
+  *out = '\0';
+  return s.buffer;
+}
+
+/// Removes the staging folder with whatever it still holds (members renamed away are simply
+/// missing). Calls only unlink and rmdir: used by the signal handler and by destructors.
+void remove_series_folder(TrackedSeries& s) {
+  const std::size_t created = s.created.load();
+  for (std::size_t k = 0; k < created; ++k) ::unlink(series_member_path(s, k));
+  ::unlink(series_path(s, s.index));
+  ::rmdir(s.folder);
+}
+} // namespace
 
 namespace {
 std::atomic<TrackedTemporary*> g_temporaries{nullptr};
@@ -55,6 +342,8 @@ void untrack(TrackedTemporary* node) {
 extern "C" void remove_temporaries_and_reraise(int sig) {
   for (TrackedTemporary* t = g_temporaries.load(); t; t = t->next)
     if (t->live.load()) ::unlink(t->path);
+  for (TrackedSeries* t = g_series.load(); t; t = t->next)
+    if (t->live.load()) remove_series_folder(*t);
   ::signal(sig, SIG_DFL);
   ::raise(sig);
 }
@@ -67,12 +356,6 @@ void remove_temporaries_on_interrupt() {
   for (int sig : {SIGINT, SIGTERM, SIGHUP}) ::sigaction(sig, &action, nullptr);
 }
 
-OutputTransaction::~OutputTransaction() {
-  for (const Staged& s : staged_) {
-    untrack(s.tracked);
-    std::remove(s.temporary.c_str());
-  }
-}
 
 namespace {
 
@@ -151,8 +434,8 @@ Writer::Writer(std::string option, std::string path, const std::string& temporar
 }
 
 Writer::Writer(Writer&& o) noexcept
-    : option_(std::move(o.option_)), path_(std::move(o.path_)), fd_(o.fd_), buffer_(std::move(o.buffer_)),
-      used_(o.used_) {
+    : option_(std::move(o.option_)), path_(std::move(o.path_)), fd_(o.fd_), sync_(o.sync_),
+      buffer_(std::move(o.buffer_)), used_(o.used_) {
   o.fd_ = -1;
 }
 
@@ -194,6 +477,11 @@ void Writer::close() {
   flush();
   const int fd = fd_;
   fd_ = -1;
+  if (sync_ && ::fsync(fd) != 0) {
+    const std::string reason = std::strerror(errno);
+    ::close(fd);
+    throw InputError(option_, "cannot write \"" + path_ + "\": " + reason);
+  }
   if (::close(fd) != 0) throw InputError(option_, "cannot write \"" + path_ + "\": " + std::strerror(errno));
 }
 
@@ -207,19 +495,116 @@ void OutputTransaction::write_text(const std::string& option, const std::string&
   write_all(option, path, temporary, text);
 }
 
+OutputTransaction::~OutputTransaction() {
+  for (const Staged& s : staged_) {
+    untrack(s.tracked);
+    std::remove(s.temporary.c_str());
+  }
+  if (series_ && series_->tracked) {
+    remove_series_folder(*series_->tracked); // by names built in its own buffer: no allocation here
+    series_->tracked->live.store(false);
+  }
+}
+
 void OutputTransaction::commit() {
-  for (const Staged& s : staged_) sync_file(s.option, s.path, s.temporary);
-  for (std::size_t i = 0; i < staged_.size(); ++i) {
-    const Staged& s = staged_[i];
-    untrack(s.tracked); // renamed or removed below: either way no longer ours to clean up
-    if (std::rename(s.temporary.c_str(), s.path.c_str()) != 0) {
-      const std::string reason = std::strerror(errno);
-      // Undo the renames already done so that a failure leaves nothing behind.
-      for (std::size_t k = 0; k < i; ++k) std::remove(staged_[k].path.c_str());
-      throw InputError(s.option, "cannot write \"" + s.path + "\": " + reason);
+  for (const Staged& s : staged_) sync_file(s.option, s.path, s.temporary); // a series' files were synced when closed
+  // Renamed in order: a series' members, the staged files, the series' index last (a reader that
+  // finds the index finds every file it names). A failure undoes the renames already done.
+  std::size_t members_done = 0, staged_done = 0;
+  const auto fail = [&](const std::string& option, const std::string& path) {
+    const std::string reason = std::strerror(errno);
+    for (std::size_t k = 0; k < members_done; ++k) std::remove(series_->members.path(k).c_str());
+    for (std::size_t k = 0; k < staged_done; ++k) std::remove(staged_[k].path.c_str());
+    return InputError(option, "cannot write \"" + path + "\": " + reason);
+  };
+  if (series_) {
+    const std::size_t created = series_->tracked->created.load();
+    for (; members_done < created; ++members_done) {
+      const std::string temporary = series_->folder + "/" + series_->members.name(members_done);
+      const std::string path = series_->members.path(members_done);
+      if (std::rename(temporary.c_str(), path.c_str()) != 0) throw fail(series_->option, path);
     }
   }
+  for (; staged_done < staged_.size(); ++staged_done) {
+    const Staged& s = staged_[staged_done];
+    untrack(s.tracked); // renamed or removed below: either way no longer ours to clean up
+    if (std::rename(s.temporary.c_str(), s.path.c_str()) != 0) throw fail(s.option, s.path);
+  }
+  if (series_) {
+    const std::string temporary =
+        series_->folder + "/" + std::filesystem::path(series_->index_path).filename().string();
+    if (std::rename(temporary.c_str(), series_->index_path.c_str()) != 0) throw fail(series_->option, series_->index_path);
+    series_->tracked->live.store(false);
+    ::rmdir(series_->folder.c_str()); // empty now
+    series_.reset();
+  }
   staged_.clear();
+}
+
+void OutputTransaction::stage_series(const std::string& option, const std::string& index_path, const FrameNames& members) {
+  require_not_an_input(option, index_path);
+  const std::filesystem::path p(index_path);
+  const std::filesystem::path dir = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
+  std::random_device rd;
+  static const char digits[] = "abcdefghijklmnopqrstuvwxyz0123456789";
+  std::string folder;
+  for (int attempt = 0; attempt < 100 && folder.empty(); ++attempt) {
+    std::string tag;
+    for (int k = 0; k < 8; ++k) tag += digits[rd() % 36];
+    std::string hidden = ".";
+    hidden += p.filename().string();
+    const std::string name = (dir / (hidden + "." + tag + ".tmp")).string();
+    if (::mkdir(name.c_str(), 0700) == 0) folder = name;
+    else if (errno != EEXIST)
+      throw InputError(option, "cannot write \"" + index_path + "\": " + std::strerror(errno));
+  }
+  if (folder.empty())
+    throw InputError(option, "cannot write \"" + index_path + "\": no free temporary name");
+  const std::string index = p.filename().string();
+  const std::size_t longest = std::max(members.prefix.size() + std::max<std::size_t>(members.digits, 20) +
+                                           members.suffix.size(),
+                                       index.size());
+  auto* node = new TrackedSeries{copy_text(folder),
+                                 new char[folder.size() + 1 + longest + 1],
+                                 copy_text(members.prefix),
+                                 copy_text(members.suffix),
+                                 copy_text(index),
+                                 members.digits,
+                                 {0},
+                                 {true},
+                                 g_series.load()};
+  g_series.store(node);
+  series_ = Series{option, index_path, members, folder, node};
+}
+
+namespace {
+/// Creates the new, empty file `name` (O_EXCL, O_NOFOLLOW) for the output `path`.
+void create_exclusive(const std::string& option, const std::string& path, const std::string& name) {
+  const int fd = ::open(name.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0666);
+  if (fd < 0) throw InputError(option, "cannot write \"" + path + "\": " + std::strerror(errno));
+  ::close(fd);
+}
+} // namespace
+
+Writer OutputTransaction::open_series_member(std::size_t k) {
+  Series& s = *series_;
+  // Counted before the file exists, so an interrupt never misses one.
+  if (s.tracked->created.load() < k + 1) s.tracked->created.store(k + 1);
+  const std::string temporary = s.folder + "/" + s.members.name(k);
+  const std::string path = s.members.path(k);
+  create_exclusive(s.option, path, temporary);
+  Writer w(s.option, path, temporary);
+  w.sync_on_close();
+  return w;
+}
+
+Writer OutputTransaction::open_series_index() {
+  Series& s = *series_;
+  const std::string temporary = s.folder + "/" + std::filesystem::path(s.index_path).filename().string();
+  create_exclusive(s.option, s.index_path, temporary);
+  Writer w(s.option, s.index_path, temporary);
+  w.sync_on_close();
+  return w;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -572,7 +957,10 @@ LoadedState load_scene_or_result(const std::string& path) {
     return s;
   }
   const std::string text = read_text_file(path); // the wording of every input file
-  const json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
+  detail::JsonTree<json> tree; // freed without allocating, also when memory runs out (json_tree.hpp)
+  detail::JsonSyntaxError syntax;
+  detail::parse_json_tree(text, tree, syntax); // not JSON: load_scene_file below reports where
+  const json& j = tree.value;
   const bool is_result = j.is_object() && j.contains("positions");
   const bool is_frames = j.is_object() && !is_result && j.contains("frames");
   if (!is_result && !is_frames) {

@@ -30,11 +30,13 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <new>
 #include <exception>
 #include <new>
 #include <functional>
 #include <iostream>
+#include <string_view>
 
 namespace {
 
@@ -88,9 +90,24 @@ void add_threads_option(CLI::App* cmd, int& threads) {
       ->type_name("N");
 }
 
-void print_error(const std::string& what) {
+/// "softmanip: error: <prefix><what>" on stderr. Nothing here allocates, so that it reports any
+/// error however little memory is left. Values of the user's are cut where messages are made
+/// (excerpt); a message still longer than a screenful is cut here, with its length.
+void print_error(std::string_view what, std::string_view prefix = {}) {
   progress_done();
-  std::cerr << "softmanip: error: " << what << std::endl;
+  constexpr std::size_t max_bytes = 1000;
+  std::fputs("softmanip: error: ", stderr);
+  std::fwrite(prefix.data(), 1, prefix.size(), stderr);
+  if (what.size() <= max_bytes) {
+    std::fwrite(what.data(), 1, what.size(), stderr);
+  } else {
+    std::size_t cut = max_bytes - 100;
+    while (cut > 0 && (static_cast<unsigned char>(what[cut]) & 0xC0) == 0x80) --cut; // inside a UTF-8 character
+    std::fwrite(what.data(), 1, cut, stderr);
+    std::fprintf(stderr, "… (%zu bytes)", what.size());
+  }
+  std::fputc('\n', stderr);
+  std::fflush(stderr);
 }
 
 /// --tolerance and --max-iterations of statics and simulate (Newton's settings).
@@ -125,7 +142,7 @@ std::string option_suggestion(const CLI::App* cmd, const std::vector<std::string
     const std::string name = a.substr(2, a.find('=') == std::string::npos ? std::string::npos : a.find('=') - 2);
     if (std::find(known.begin(), known.end(), name) != known.end()) continue;
     const std::string best = softmanip::closest_name(name, known);
-    if (!best.empty()) return "unknown option \"--" + name + "\"; did you mean '--" + best + "'?";
+    if (!best.empty()) return "unknown option \"--" + excerpt(name) + "\"; did you mean '--" + best + "'?";
   }
   return "";
 }
@@ -134,10 +151,34 @@ std::string option_suggestion(const CLI::App* cmd, const std::vector<std::string
 
 namespace {
 int run_cli(int argc, char** argv);
+int run_main(int argc, char** argv);
+} // namespace
+
+namespace {
+/// Ends the process with `status`. Under an address-space limit (ulimit -v) without the libraries'
+/// exit handlers: OpenBLAS joins its worker threads at exit, and a worker still retrying the
+/// allocation of its buffer under a tight limit never ends, so a run that had reported its result
+/// or its error would hang. Every output is committed or removed by now; only the streams need
+/// flushing.
+int finish(int status) {
+  if (address_space_limited()) {
+    std::cout.flush();
+    std::cerr.flush();
+    std::fflush(nullptr);
+    std::_Exit(status);
+  }
+  return status;
+}
 } // namespace
 
 int main(int argc, char** argv) {
   softmanip::cli::note_main_start();
+  return finish(run_main(argc, argv));
+}
+
+namespace {
+
+int run_main(int argc, char** argv) {
   try {
     return run_cli(argc, argv);
   } catch (const std::bad_alloc& e) {
@@ -151,8 +192,6 @@ int main(int argc, char** argv) {
     return exit_internal_error;
   }
 }
-
-namespace {
 
 int run_cli(int argc, char** argv) {
   remove_temporaries_on_interrupt(); // Ctrl-C during a streamed simulate leaves no temporary behind
@@ -370,15 +409,15 @@ int run_cli(int argc, char** argv) {
     const std::string option_hint =
         app.get_subcommands().empty() ? "" : option_suggestion(app.get_subcommands().front(), args);
     if (unknown_command && !suggestion.empty())
-      print_error("command line: unknown subcommand \"" + args[1] + "\"; did you mean '" + suggestion + "'?");
+      print_error("command line: unknown subcommand \"" + excerpt(args[1]) + "\"; did you mean '" + suggestion + "'?");
     else if (unknown_command)
-      print_error("command line: unknown subcommand \"" + args[1] +
+      print_error("command line: unknown subcommand \"" + excerpt(args[1]) +
                   "\" (expected statics, simulate, check-derivatives, render, mesh, ik or "
                   "check-gradient)");
     else if (!option_hint.empty())
       print_error("command line: " + option_hint);
     else
-      print_error(std::string("command line: ") + e.what());
+      print_error(e.what(), "command line: ");
     std::cerr << "Run with --help for more information." << std::endl;
     return exit_bad_input;
   }
@@ -442,7 +481,7 @@ int run_cli(int argc, char** argv) {
     }
     return exit_out_of_memory;
   } catch (const std::exception& e) {
-    print_error(std::string("internal error: ") + e.what());
+    print_error(e.what(), "internal error: ");
     return exit_internal_error;
   }
 }

@@ -1,4 +1,4 @@
-// Command-line helpers: argument normalization, number lists, output path checks.
+// Command-line helpers: argument normalization, number lists (output path checks: json_io.cpp).
 
 #include "cli.hpp"
 
@@ -107,19 +107,19 @@ Eigen::VectorXd parse_number_list(const std::string& option, const std::string& 
       std::string_view item = trim(raw);
       const std::size_t position = values.size() + 1;
       if (item.empty())
-        throw InputError(option, "value " + std::to_string(position) + " is empty in \"" + text + "\"");
+        throw InputError(option, "value " + std::to_string(position) + " is empty in \"" + excerpt(text) + "\"");
       std::string_view digits = item;
       if (digits.front() == '+') digits.remove_prefix(1);
       double v = 0.0;
       const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), v);
       if (ec == std::errc::result_out_of_range && end == digits.data() + digits.size())
-        throw InputError(option, "value " + std::to_string(position) + " (\"" + std::string(item) +
+        throw InputError(option, "value " + std::to_string(position) + " (\"" + excerpt(item) +
                                      "\") is out of range");
       if (ec != std::errc() || end != digits.data() + digits.size() || digits.empty())
-        throw InputError(option, "value " + std::to_string(position) + " (\"" + std::string(item) +
+        throw InputError(option, "value " + std::to_string(position) + " (\"" + excerpt(item) +
                                      "\") is not a number");
       if (!std::isfinite(v))
-        throw InputError(option, "value " + std::to_string(position) + " (\"" + std::string(item) +
+        throw InputError(option, "value " + std::to_string(position) + " (\"" + excerpt(item) +
                                      "\") is not finite");
       values.push_back(v);
       if (comma == std::string_view::npos) break;
@@ -163,85 +163,6 @@ std::string extension_of(const std::string& path) {
   std::string ext = fs::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
   return ext;
-}
-
-namespace {
-std::vector<std::string> g_inputs; // this run's input files (one CLI invocation per process)
-} // namespace
-
-void note_input(const std::string& path) {
-  if (!path.empty() && path != "default") g_inputs.push_back(path);
-}
-
-void require_not_an_input(const std::string& option, const std::string& path) {
-  std::error_code ec;
-  for (const std::string& input : g_inputs)
-    if (input == path || fs::equivalent(input, path, ec))
-      throw InputError(option, "\"" + path + "\" is an input of this run (" + input +
-                                   "); refusing to overwrite it: write the result elsewhere");
-}
-
-void validate_output_path(const std::string& option, const std::string& path, OutputKind kind) {
-  if (path.empty()) throw InputError(option, "empty output path");
-  require_not_an_input(option, path);
-  const std::string ext = extension_of(path);
-  const bool picture = ext == ".png" || ext == ".svg" || ext == ".pdf";
-  const auto refuse = [&](const std::string& expected) {
-    return InputError(option, "unsupported extension \"" + ext + "\" of \"" + path + "\" (expected " + expected + ")");
-  };
-  switch (kind) {
-  case OutputKind::json:
-    if (ext != ".json") throw refuse(".json");
-    break;
-  case OutputKind::mesh:
-    if (ext != ".msh") throw refuse(".msh");
-    break;
-  case OutputKind::picture:
-    if (!picture) throw refuse(".png, .svg or .pdf");
-    break;
-  case OutputKind::state:
-    if (ext != ".json" && ext != ".vtu") throw refuse(".json or .vtu");
-    break;
-  case OutputKind::frames:
-    if (ext != ".json" && ext != ".vtu" && ext != ".pvd") throw refuse(".json, .vtu or .pvd");
-    break;
-  case OutputKind::picture_or_vtu:
-    if (!picture && ext != ".vtu") throw refuse(".png, .svg, .pdf or .vtu");
-    break;
-  }
-
-  const fs::path p(path);
-  std::error_code ec;
-  if (fs::is_directory(p, ec)) throw InputError(option, "\"" + path + "\" is a directory");
-  const fs::path parent = p.has_parent_path() ? p.parent_path() : fs::path(".");
-  if (!fs::is_directory(parent, ec))
-    throw InputError(option, "cannot write \"" + path + "\": directory \"" + parent.string() + "\" does not exist");
-  if (::access(parent.c_str(), W_OK | X_OK) != 0)
-    throw InputError(option, "cannot write \"" + path + "\": directory \"" + parent.string() + "\" is not writable");
-  // As for files below: access() grants root everything, but a folder with all write bits cleared
-  // was marked read-only by its owner, and nothing is created in it (by root either).
-  const fs::perms folder = fs::status(parent, ec).permissions();
-  if (!ec && (folder & (fs::perms::owner_write | fs::perms::group_write | fs::perms::others_write)) == fs::perms::none)
-    throw InputError(option, "cannot write \"" + path + "\": directory \"" + parent.string() +
-                                 "\" is marked read-only (no write permission bits)");
-  if (fs::exists(p, ec) && ::access(p.c_str(), W_OK) != 0)
-    throw InputError(option, "cannot write \"" + path + "\": the file is not writable");
-  // access() grants root everything: a file whose write bits are all cleared was marked read-only
-  // by its owner, and is never replaced (by root either).
-  const fs::perms perms = fs::status(p, ec).permissions();
-  if (!ec && fs::exists(p, ec) &&
-      (perms & (fs::perms::owner_write | fs::perms::group_write | fs::perms::others_write)) == fs::perms::none)
-    throw InputError(option, "cannot write \"" + path + "\": the file is marked read-only (no write permission bits)");
-}
-
-void require_distinct_outputs(const std::string& option_a, const std::string& a, const std::string& option_b,
-                              const std::string& b) {
-  if (a.empty() || b.empty()) return;
-  std::error_code ec;
-  const fs::path pa = fs::weakly_canonical(a, ec);
-  const fs::path pb = fs::weakly_canonical(b, ec);
-  if (a == b || (!pa.empty() && pa == pb))
-    throw InputError(option_b, "\"" + b + "\" is also the " + option_a + " file");
 }
 
 } // namespace softmanip::cli

@@ -153,6 +153,11 @@ std::function<void(const NewtonProgress&)> newton_progress(const std::string& wh
 
 void set_memory_check(bool on) { g_memory_check.store(on); }
 
+bool address_space_limited() {
+  rlimit limit{};
+  return ::getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY;
+}
+
 void check_memory(const Scene& scene) {
   if (!g_memory_check.load()) return;
   const MemoryEstimate e = estimate_memory(scene.mesh);

@@ -4,6 +4,8 @@
 #include "softmanip/actuator.hpp"
 #include "softmanip/controls.hpp"
 
+#include "core/json_tree.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -109,12 +111,13 @@ std::vector<ControlKeyframe> parse_control_keyframes(const std::string& json_tex
   using nlohmann::json;
   const auto at = [&](const std::string& pointer) { return source + "#" + pointer; };
   const std::string shape = "an array of keyframes [{\"time\": t, \"control\": [...]}, ...]";
-  json doc;
-  try {
-    doc = json::parse(json_text);
-  } catch (const json::exception& e) {
-    throw InputError(source, std::string("malformed JSON: ") + e.what());
+  detail::JsonTree<json> tree; // freed without allocating, also when memory runs out (json_tree.hpp)
+  detail::JsonSyntaxError error;
+  if (!detail::parse_json_tree(json_text, tree, error)) {
+    if (!error.duplicate.empty()) throw InputError(at(error.path), "duplicate key '" + error.duplicate + "'");
+    throw InputError(source, "malformed JSON (byte " + std::to_string(error.byte) + "): " + error.message);
   }
+  const json& doc = tree.value;
   if (!doc.is_array()) throw InputError(source, "expected " + shape + ", got " + doc.type_name());
   if (doc.empty()) throw InputError(source, "expected at least one keyframe in " + shape);
   std::vector<ControlKeyframe> keyframes;
@@ -129,7 +132,7 @@ std::vector<ControlKeyframe> parse_control_keyframes(const std::string& json_tex
     for (const auto& [key, value] : entry.items())
       if (key != "time" && key != "control") {
         const std::string best = closest_name(key, {"time", "control"});
-        throw InputError(at(here + "/" + key), "unknown key '" + key + "'" +
+        throw InputError(at(here + "/" + detail::json_excerpt(key)), "unknown key '" + detail::json_excerpt(key) + "'" +
                                                    (best.empty() ? "; expected time and control"
                                                                  : "; did you mean '" + best + "'?"));
       }

@@ -9,6 +9,8 @@
 #include "softmanip/mesh_io.hpp"
 #include "softmanip/scene.hpp"
 
+#include "core/json_tree.hpp"
+
 #include <Eigen/LU> // Matrix2d::inverse(); without it Eigen recurses forever at run time
 #include <nlohmann/json.hpp>
 
@@ -105,17 +107,15 @@ using ordered_json = nlohmann::ordered_json;
 // ---------------------------------------------------------------------------------------------
 // Paths and messages.
 
-/// Escapes a key for use in a JSON pointer (RFC 6901: '~' → "~0", '/' → "~1").
-std::string escape_key(const std::string& key) {
-  std::string out;
-  for (char c : key) {
-    if (c == '~')
-      out += "~0";
-    else if (c == '/')
-      out += "~1";
-    else
-      out += c;
-  }
+/// Escapes a key for use in a JSON pointer (RFC 6901: '~' → "~0", '/' → "~1"); a key too long
+/// for a message is cut (detail::json_excerpt: the known keys are short, so only an unknown one is).
+std::string escape_key(const std::string& key) { return detail::json_excerpt(detail::json_pointer_key(key)); }
+
+/// A value of the user's (a name, a key) quoted for a message, cut to about 80 bytes.
+std::string quote_value(const std::string& text) {
+  std::string out = "'"; // appended: GCC 12 flags "'" + std::string (an insert) with a false -Wrestrict
+  out += detail::json_excerpt(text);
+  out += "'";
   return out;
 }
 
@@ -143,7 +143,9 @@ using KeyList = std::initializer_list<const char*>;
 /// "unknown key 'desnity'; did you mean 'density'?" or, with no close match, the allowed keys.
 std::string unknown_key_message(const std::string& key, KeyList allowed) {
   const std::string best = closest_name(key, std::vector<std::string>(allowed.begin(), allowed.end()));
-  std::string message = "unknown key '" + key + "'";
+  // A key too long to repeat is shown cut in the path already.
+  std::string message =
+      key.size() > 80 ? "unknown key of " + std::to_string(key.size()) + " bytes" : "unknown key " + quote_value(key);
   if (!best.empty()) return message + "; did you mean '" + best + "'?";
   std::string list;
   for (const char* k : allowed)
@@ -361,7 +363,7 @@ std::vector<MeshGroup> read_groups(const json& j, const std::string& path, const
       }
     }
     const size_t count = group.points.size() + group.edges.size() + group.triangles.size();
-    if (count == 0) throw InputError(p, "group '" + group.name + "' is empty");
+    if (count == 0) throw InputError(p, "group " + quote_value(group.name) + " is empty");
     groups.push_back(std::move(group));
   }
   return groups;
@@ -455,7 +457,7 @@ MeshSource read_mesh(const json& j, const std::string& path, const std::string& 
 std::string read_material_model(const json& j, const std::string& path) {
   const std::string name = read_string(j, path);
   if (find_material_model(name)) return name;
-  std::string message = "unknown material model '" + name + "'";
+  std::string message = "unknown material model " + quote_value(name);
   std::vector<std::string> names;
   for (const MaterialModelInfo& info : material_models()) names.emplace_back(info.name);
   const std::string best = closest_name(name, names);
@@ -544,9 +546,9 @@ std::vector<const MeshGroup*> find_groups(const json& j, const std::string& path
   }
   if (!found.empty()) return found;
   if (names.empty())
-    throw InputError(path, "unknown group '" + name + "': the mesh has no groups (a Gmsh file's physical groups, an "
+    throw InputError(path, "unknown group " + quote_value(name) + ": the mesh has no groups (a Gmsh file's physical groups, an "
                                                       "outline's 'outline' and 'hole<k>', or an explicit mesh's 'groups')");
-  std::string message = "unknown group '" + name + "'";
+  std::string message = "unknown group " + quote_value(name);
   const std::string best = closest_name(name, names);
   if (!best.empty()) message += "; did you mean '" + best + "'?";
   std::string list;
@@ -884,12 +886,12 @@ std::vector<int> group_loop(const json& j, const std::string& path, const Body& 
     for (const auto& e : g->edges)
       if (e[0] != e[1]) edges.insert({std::min(e[0], e[1]), std::max(e[0], e[1])});
   if (edges.empty())
-    throw InputError(path, "group '" + name + "' has no edges: a cavity is a closed curve (a group of dimension 1)");
+    throw InputError(path, "group " + quote_value(name) + " has no edges: a cavity is a closed curve (a group of dimension 1)");
   std::map<int, std::vector<int>> next;
   for (const auto& [a, b] : edges) next[a].push_back(b), next[b].push_back(a);
   for (const auto& [i, n] : next)
     if (n.size() != 2)
-      throw InputError(path, "group '" + name + "' is not a closed curve: node " + std::to_string(i) + " has " +
+      throw InputError(path, "group " + quote_value(name) + " is not a closed curve: node " + std::to_string(i) + " has " +
                                  std::to_string(n.size()) + " of its edges (a closed curve has 2 at every node)");
   std::vector<int> loop{next.begin()->first};
   int previous = -1, current = loop[0];
@@ -901,7 +903,7 @@ std::vector<int> group_loop(const json& j, const std::string& path, const Body& 
     loop.push_back(current);
   }
   if (loop.size() != next.size())
-    throw InputError(path, "group '" + name + "' is several closed curves (" + std::to_string(loop.size()) + " of its " +
+    throw InputError(path, "group " + quote_value(name) + " is several closed curves (" + std::to_string(loop.size()) + " of its " +
                                std::to_string(next.size()) + " nodes form one); a cavity is one");
   double area = 0.0;
   for (size_t k = 0; k < loop.size(); ++k)
@@ -956,7 +958,7 @@ Enum read_name(const json& j, const std::string& path, const char* what,
   const std::string name = read_string(j, path);
   Enum e{};
   if (!value_of(table, name, e))
-    throw InputError(path, "unknown " + std::string(what) + " '" + name + "'; expected one of: " + name_list(table));
+    throw InputError(path, "unknown " + std::string(what) + " " + quote_value(name) + "; expected one of: " + name_list(table));
   return e;
 }
 
@@ -1012,92 +1014,23 @@ IkSettings read_ik(const json& j, const std::string& path) {
 // ---------------------------------------------------------------------------------------------
 // Whole documents.
 
-/// Follows the parse to know the JSON pointer of the value being read, for two errors nlohmann
-/// cannot place: a repeated key (which it would silently resolve to the last value, as suspicious
-/// as a typo) and a number overflowing a double (which it throws on without a location).
-class ParsePathTracker {
-public:
-  /// The nlohmann parser callback; throws InputError on a repeated key.
-  bool operator()(int /*depth*/, json::parse_event_t event, json& parsed) {
-    using E = json::parse_event_t;
-    switch (event) {
-    case E::object_start: open(false); break;
-    case E::array_start: open(true); break;
-    case E::key: {
-      Frame& f = frames_.back();
-      const std::string key = parsed.get<std::string>();
-      if (!f.keys.insert(key).second)
-        throw InputError(parent_path() + "/" + escape_key(key), "duplicate key '" + key + "'");
-      f.key = key;
-      break;
-    }
-    case E::value: advance(); break;
-    case E::object_end:
-    case E::array_end:
-      frames_.pop_back();
-      advance();
-      break;
-    }
-    return true;
-  }
-
-  /// Pointer to the value being parsed.
-  std::string current_path() const {
-    return frames_.empty() ? std::string() : parent_path() + component(frames_.back());
-  }
-
-private:
-  struct Frame {
-    bool is_array = false;
-    size_t index = 0;           // arrays: index of the element being parsed
-    std::string key;            // objects: key of the member being parsed
-    std::set<std::string> keys; // objects: keys seen so far
-  };
-  void open(bool is_array) {
-    frames_.emplace_back();
-    frames_.back().is_array = is_array;
-  }
-  void advance() {
-    if (!frames_.empty() && frames_.back().is_array) ++frames_.back().index;
-  }
-  static std::string component(const Frame& f) {
-    return "/" + (f.is_array ? std::to_string(f.index) : escape_key(f.key));
-  }
-  /// Pointer to the innermost open container.
-  std::string parent_path() const {
-    std::string path;
-    for (size_t k = 0; k + 1 < frames_.size(); ++k)
-      path += component(frames_[k]);
-    return path;
-  }
-  std::vector<Frame> frames_;
-};
-
-/// An nlohmann message without its "[json.exception.parse_error.101] " prefix, which means
-/// nothing to a user.
-std::string without_prefix(const json::exception& e) {
-  const std::string message = e.what();
-  const auto close = message.find("] ");
-  return message.rfind("[json.exception", 0) == 0 && close != std::string::npos ? message.substr(close + 2) : message;
-}
-
-/// Parses JSON text; syntax errors are reported at `source` ("" or the file name).
-json parse_json(const std::string& text, const std::string& source) {
+/// Parses JSON text into `doc` (detail::parse_json_tree: freed without allocating on every path,
+/// so running out of memory stays a std::bad_alloc). Syntax errors are reported at `source` ("" or
+/// the file name) with the byte; two errors nlohmann cannot place at the JSON pointer of the value
+/// being read: a repeated key (which it would silently resolve to the last value, as suspicious as
+/// a typo) and a number overflowing a double. Offending tokens are cut in the messages
+/// (detail::json_excerpt).
+void parse_json(const std::string& text, const std::string& source, detail::JsonTree<json>& doc) {
   // nlohmann stops at a NUL byte as at the end of input, so text after one would go unread.
   if (const auto nul = text.find('\0'); nul != std::string::npos)
     throw InputError(source, "malformed JSON (byte " + std::to_string(nul + 1) +
                                  "): a NUL byte; JSON text has none, and nothing may follow the value");
-  ParsePathTracker tracker;
-  try {
-    return json::parse(
-        text, [&tracker](int depth, json::parse_event_t event, json& parsed) { return tracker(depth, event, parsed); });
-  } catch (const json::parse_error& e) {
-    throw InputError(source, "malformed JSON (byte " + std::to_string(e.byte) + "): " + without_prefix(e));
-  } catch (const json::out_of_range& e) {
-    // A literal beyond double range (1e400): nlohmann refuses it rather than returning inf.
-    // The tracker knows where it was.
-    throw InputError(tracker.current_path(), "number is not finite (" + without_prefix(e) + ")");
-  }
+  detail::JsonSyntaxError error;
+  if (detail::parse_json_tree(text, doc, error)) return;
+  if (!error.duplicate.empty()) throw InputError(error.path, "duplicate key '" + error.duplicate + "'");
+  // A literal beyond double range (1e400): nlohmann refuses it rather than returning inf.
+  if (error.id == 406) throw InputError(error.path, "number is not finite (" + error.message + ")");
+  throw InputError(source, "malformed JSON (byte " + std::to_string(error.byte) + "): " + error.message);
 }
 
 /// Rest positions of the features: the default targets ("reach where you already are").
@@ -1170,7 +1103,9 @@ Scene scene_from_json(const json& doc, const std::string& base_dir, SceneLoadTim
 }
 
 Scene parse_scene_from(const std::string& text, const std::string& source, const std::string& base_dir) {
-  return scene_from_json(parse_json(text, source), base_dir);
+  detail::JsonTree<json> doc;
+  parse_json(text, source, doc);
+  return scene_from_json(doc.value, base_dir);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1322,6 +1257,8 @@ std::string closest_name(const std::string& word, const std::vector<std::string>
   std::string best;
   size_t best_distance = std::numeric_limits<size_t>::max();
   for (const std::string& c : candidates) {
+    // The distance is at least the difference in length: a long word (a 10 MB key) is not compared.
+    if (word.size() > c.size() + 2 || c.size() > word.size() + 2) continue;
     const size_t d = edit_distance(word, c);
     if (d < best_distance) best_distance = d, best = c;
   }
@@ -1341,10 +1278,13 @@ std::string read_text_file(const std::string& path) {
     if (!reason.empty()) reason[0] = static_cast<char>(std::tolower(static_cast<unsigned char>(reason[0])));
     throw InputError(path, problem + reason);
   }
-  std::ostringstream text;
-  text << in.rdbuf();
+  // Read in pieces into a string, not through an ostringstream: a stream swallows the bad_alloc
+  // of a file too large for the memory left and returns its start, a "malformed" scene.
+  std::string text;
+  char piece[1 << 16];
+  while (in.read(piece, sizeof piece) || in.gcount() > 0) text.append(piece, static_cast<std::size_t>(in.gcount()));
   if (in.bad()) throw InputError(path, problem + "read error");
-  return text.str();
+  return text;
 }
 
 Scene parse_scene(const std::string& json_text) { return parse_scene_from(json_text, "", ""); }
@@ -1374,8 +1314,9 @@ Scene load_scene(const std::string& path_or_default, SceneLoadTimings& timings) 
   const std::string text = read_text_file(path_or_default);
   timings.read_ms = ms_since(start);
   start = clock::now();
-  Scene s = scene_from_json(parse_json(text, path_or_default),
-                            std::filesystem::path(path_or_default).parent_path().string(), &timings);
+  detail::JsonTree<json> doc;
+  parse_json(text, path_or_default, doc);
+  Scene s = scene_from_json(doc.value, std::filesystem::path(path_or_default).parent_path().string(), &timings);
   timings.parse_ms = ms_since(start) - timings.mesh_ms;
   return s;
 }

@@ -744,7 +744,7 @@ TEST_F(Cli, IkBadInputIsStatus2AndWritesNothing) {
       {"default --tolerance -1", "--tolerance: must be a positive finite number"},
       {"default --control=0,0,0", "--control: expected 6 values (3 per handle), got 3"},
       {"default --png picture.jpg", "--png: unsupported extension"},
-      {"default --png plot.png", "--plot: \"plot.png\" is also the --png file"},
+      {"default --png plot.png", "--plot: \"plot.png\" is the same file as --png \"plot.png\""},
   };
   for (const Case& c : cases) {
     const Outcome r = run(std::string("ik ") + c.args + " --output result.json --plot plot.png");
