@@ -6,12 +6,14 @@
 #include <gtest/gtest.h>
 
 #include "cli_fixture.hpp"
+#include "core/json_tree.hpp"
 #include "ulimit.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
+#include <new>
 #include <filesystem>
 #include <initializer_list>
 #include <string>
@@ -23,9 +25,90 @@
 #include <unistd.h>
 #include <vector>
 
+// Allocations counted while `g_counting` (the JSON tree tests below): the replaceable global
+// operator new. Not under AddressSanitizer, which has its own.
+#if !defined(__SANITIZE_ADDRESS__)
+// GCC sees free() inlined where this file's new expressions are, not the operator new above.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+namespace {
+std::size_t g_allocations = 0;
+bool g_counting = false;
+} // namespace
+void* operator new(std::size_t size) {
+  if (g_counting) ++g_allocations;
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#endif
+
 namespace {
 
 using namespace softmanip::test;
+
+// ---- JSON trees freed without allocating ----------------------------------------------------------
+
+template <class Json>
+void expect_released_without_allocating(Json tree, const char* what) {
+#if !defined(__SANITIZE_ADDRESS__)
+  g_allocations = 0;
+  g_counting = true;
+#endif
+  softmanip::detail::release_json(tree);
+#if !defined(__SANITIZE_ADDRESS__)
+  g_counting = false;
+  EXPECT_EQ(g_allocations, 0u) << what;
+#endif
+  EXPECT_TRUE(tree.is_null()) << what;
+}
+
+TEST(JsonTree, AnyTreeIsFreedWithoutAllocating) {
+  using nlohmann::json;
+  // Deep: 200000 nested arrays, the innermost holding an object.
+  json deep = json::object({{"a", 1}, {"b", json::array({1, 2, 3})}});
+  for (int k = 0; k < 200000; ++k) {
+    json outer = json::array();
+    outer.push_back(std::move(deep));
+    outer.push_back(k);
+    deep = std::move(outer);
+  }
+  expect_released_without_allocating(std::move(deep), "deep");
+  // Wide, with objects and strings, in both object kinds.
+  json wide = json::array();
+  for (int k = 0; k < 100000; ++k) wide.push_back({{"name", std::string(40, 'x')}, {"values", {k, k + 1}}});
+  expect_released_without_allocating(json({{"wide", wide}, {"empty", json::object()}}), "wide");
+  expect_released_without_allocating(nlohmann::ordered_json::parse(wide.dump()), "ordered");
+  // nlohmann's own destructor allocates for the same tree: what release_json avoids.
+#if !defined(__SANITIZE_ADDRESS__)
+  {
+    json copy = wide;
+    g_allocations = 0;
+    g_counting = true;
+    copy = nullptr;
+    g_counting = false;
+    EXPECT_GT(g_allocations, 0u);
+  }
+#endif
+}
+
+TEST(JsonTree, ParsingNamesThePathOfADuplicateKeyOrAnOverflowingNumber) {
+  using nlohmann::json;
+  softmanip::detail::JsonTree<json> tree;
+  softmanip::detail::JsonSyntaxError error;
+  EXPECT_TRUE(softmanip::detail::parse_json_tree(R"({"a": [1, {"b": [2, 3]}], "c": "d"})", tree, error));
+  EXPECT_EQ(tree.value, json::parse(R"({"a": [1, {"b": [2, 3]}], "c": "d"})"));
+  EXPECT_FALSE(softmanip::detail::parse_json_tree(R"({"a": [1, {"b": [2, 3e400]}]})", tree, error));
+  EXPECT_EQ(error.id, 406);
+  EXPECT_EQ(error.path, "/a/1/b/1");
+  EXPECT_TRUE(tree.value.is_null());
+  EXPECT_FALSE(softmanip::detail::parse_json_tree(R"({"a": [[0], {"k~/": 1, "k~/": 2}]})", tree, error));
+  EXPECT_EQ(error.path, "/a/1/k~0~1");
+  EXPECT_EQ(error.duplicate, "k~/");
+  EXPECT_FALSE(softmanip::detail::parse_json_tree(R"([1, 2,)", tree, error));
+  EXPECT_EQ(error.id, 101);
+  EXPECT_EQ(error.byte, 7u);
+}
 
 class CliOutputs : public CliFixture {
 protected:
