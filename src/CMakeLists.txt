@@ -5,6 +5,7 @@ add_library(softmanip
   core/scene_json.cpp
   core/model.cpp
   io/gmsh_io.cpp
+  io/msh_reader.cpp
   core/memory.cpp
   core/memory_estimate.cpp
   core/scene_scales.cpp
@@ -40,7 +41,8 @@ find_package(TBB REQUIRED) # parallel assembly (Debian's libtbb-dev)
 target_link_libraries(softmanip
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json TBB::tbb
   PRIVATE softmanip_cholmod PkgConfig::CAIRO ${CMAKE_DL_LIBS})
-# Gmsh (Debian's libgmsh-dev) reads .msh files and meshes outlines (io/gmsh_io.cpp); it ships no
+# Gmsh (Debian's libgmsh-dev) meshes outlines (io/gmsh_io.cpp; .msh files are read by softmanip's own
+# io/msh_reader.cpp, so that no file can crash the process inside Gmsh's reader); it ships no
 # CMake config, so it is found by hand. Only its C API's declarations are compiled in: libgmsh
 # (GUI-free use, never its windows) is opened with dlopen when a mesh needs it, since linking it
 # would add ~0.1 s of start-up to every program. GMSH_LIBRARY is for tests that write fixtures.

@@ -1,8 +1,9 @@
-// Gmsh meshes in and out (include/softmanip/mesh_io.hpp): reading MSH files and meshing outlines
-// through the Gmsh C API (loaded at first use), and writing MSH 4.1 ASCII text by hand (no Gmsh
-// state needed).
+// Gmsh meshes in and out (include/softmanip/mesh_io.hpp): reading MSH files with softmanip's own
+// reader (io/msh_reader.cpp; libgmsh never reads a file), meshing outlines through the Gmsh C API
+// (loaded at first use), and writing MSH 4.1 ASCII text by hand (no Gmsh state needed).
 
 #include "softmanip/mesh_io.hpp"
+#include "io/msh_reader.hpp"
 #include "softmanip/scene.hpp"
 
 #include <gmshc.h> // declarations only: libgmsh is loaded at first use (see gm::api)
@@ -39,7 +40,6 @@ struct Api {
   decltype(&gmshInitialize) initialize = nullptr;
   decltype(&gmshFinalize) finalize = nullptr;
   decltype(&gmshOptionSetNumber) option_set_number = nullptr;
-  decltype(&gmshOpen) open = nullptr;
   decltype(&gmshModelAdd) model_add = nullptr;
   decltype(&gmshModelGetEntities) get_entities = nullptr;
   decltype(&gmshModelGetPhysicalGroups) get_physical_groups = nullptr;
@@ -49,7 +49,6 @@ struct Api {
   decltype(&gmshModelSetPhysicalName) set_physical_name = nullptr;
   decltype(&gmshModelMeshGetNodes) get_nodes = nullptr;
   decltype(&gmshModelMeshGetElements) get_elements = nullptr;
-  decltype(&gmshModelMeshGetElementProperties) get_element_properties = nullptr;
   decltype(&gmshModelMeshGenerate) generate = nullptr;
   decltype(&gmshModelGeoAddPoint) geo_add_point = nullptr;
   decltype(&gmshModelGeoAddLine) geo_add_line = nullptr;
@@ -84,7 +83,6 @@ const Api& api() {
       load(a.initialize, "gmshInitialize");
       load(a.finalize, "gmshFinalize");
       load(a.option_set_number, "gmshOptionSetNumber");
-      load(a.open, "gmshOpen");
       load(a.model_add, "gmshModelAdd");
       load(a.get_entities, "gmshModelGetEntities");
       load(a.get_physical_groups, "gmshModelGetPhysicalGroups");
@@ -94,7 +92,6 @@ const Api& api() {
       load(a.set_physical_name, "gmshModelSetPhysicalName");
       load(a.get_nodes, "gmshModelMeshGetNodes");
       load(a.get_elements, "gmshModelMeshGetElements");
-      load(a.get_element_properties, "gmshModelMeshGetElementProperties");
       load(a.generate, "gmshModelMeshGenerate");
       load(a.geo_add_point, "gmshModelGeoAddPoint");
       load(a.geo_add_line, "gmshModelGeoAddLine");
@@ -155,11 +152,6 @@ void setNumber(const char* name, double value) {
   check(e);
 }
 } // namespace option
-void open(const std::string& file) {
-  int e = 0;
-  api().open(file.c_str(), &e);
-  check(e);
-}
 
 namespace model {
 void add(const char* name) {
@@ -238,17 +230,6 @@ void getElements(std::vector<int>& types, std::vector<std::vector<std::size_t>>&
   api().free(et_n);
   api().free(nd);
   api().free(nd_n);
-}
-std::string elementName(int type) {
-  char* name = nullptr;
-  int dim = 0, order = 0, num_nodes = 0, num_primary = 0, e = 0;
-  double* local = nullptr;
-  std::size_t nlocal = 0;
-  api().get_element_properties(type, &name, &dim, &order, &num_nodes, &local, &nlocal, &num_primary, &e);
-  std::string out = e == 0 && name ? name : "";
-  if (name) api().free(name);
-  if (local) api().free(local);
-  return out;
 }
 void generate(int dim) {
   int e = 0;
@@ -385,29 +366,22 @@ std::string short_number(double v) {
   return text;
 }
 
-std::string element_type_name(int type) {
-  const std::string name = gm::model::mesh::elementName(type);
-  return "type " + std::to_string(type) + (name.empty() ? "" : " (" + name + ")");
-}
-
 // ---------------------------------------------------------------------------------------------
 // The current Gmsh model as an ImportedMesh.
 
-ImportedMesh extract_model(const std::string& where) {
-  std::vector<std::size_t> node_tags;
+/// The current Gmsh model (a meshed outline) in Gmsh's numbering, for msh::import.
+msh::Model gmsh_model() {
+  msh::Model m;
+  std::vector<std::size_t> tags;
   std::vector<double> coord;
-  gm::model::mesh::getNodes(node_tags, coord);
-  std::unordered_map<std::size_t, std::size_t> node_at; // Gmsh node tag -> position in node_tags
-  for (std::size_t k = 0; k < node_tags.size(); ++k) node_at[node_tags[k]] = k;
-
-  struct Element {
-    std::size_t tag;
-    std::vector<std::size_t> nodes;
-  };
-  std::vector<Element> triangles;
-  std::map<std::pair<int, int>, std::vector<Element>> lines_of, points_of; // entity -> its lines / points
-  std::map<int, int> ignored;                                              // element type -> count
-  std::map<int, int> all;                                                  // every type -> count (for messages)
+  gm::model::mesh::getNodes(tags, coord);
+  std::vector<std::size_t> order(tags.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return tags[a] < tags[b]; });
+  for (const std::size_t k : order) {
+    m.node_tags.push_back(tags[k]);
+    m.coords.insert(m.coords.end(), &coord[3 * k], &coord[3 * k] + 3);
+  }
   gm::vectorpair entities;
   gm::model::getEntities(entities);
   for (const auto& [dim, tag] : entities) {
@@ -415,134 +389,29 @@ ImportedMesh extract_model(const std::string& where) {
     std::vector<std::vector<std::size_t>> element_tags, element_nodes;
     gm::model::mesh::getElements(types, element_tags, element_nodes, dim, tag);
     for (std::size_t i = 0; i < types.size(); ++i) {
-      all[types[i]] += static_cast<int>(element_tags[i].size());
-      const std::size_t per = types[i] == 2 ? 3 : types[i] == 1 ? 2 : types[i] == 15 ? 1 : 0;
-      if (per == 0) {
-        ignored[types[i]] += static_cast<int>(element_tags[i].size());
-        continue;
-      }
+      const std::size_t per = static_cast<std::size_t>(msh::element_type_nodes(types[i]));
       for (std::size_t e = 0; e < element_tags[i].size(); ++e) {
-        Element el{element_tags[i][e], std::vector<std::size_t>(element_nodes[i].begin() + e * per,
-                                                                 element_nodes[i].begin() + (e + 1) * per)};
-        if (per == 3)
-          triangles.push_back(std::move(el));
-        else
-          (per == 2 ? lines_of : points_of)[{dim, tag}].push_back(std::move(el));
+        msh::Element el;
+        el.tag = element_tags[i][e];
+        el.type = types[i];
+        el.dim = dim;
+        el.entity = tag;
+        el.first = m.element_nodes.size();
+        if (per > 0) m.element_nodes.insert(m.element_nodes.end(), element_nodes[i].begin() + e * per,
+                                            element_nodes[i].begin() + (e + 1) * per);
+        m.elements.push_back(el);
       }
     }
   }
-
-  ImportedMesh out;
-  for (const auto& [type, count] : ignored) {
-    out.ignored_elements += count;
-    out.ignored_summary +=
-        (out.ignored_summary.empty() ? "" : ", ") + std::to_string(count) + " of " + element_type_name(type);
-  }
-  if (triangles.empty()) {
-    std::string problem = "the mesh has no linear triangles (element type 2)", found;
-    for (const auto& [type, count] : all)
-      found += (found.empty() ? "" : ", ") + std::to_string(count) + " of " + element_type_name(type);
-    problem += found.empty() ? "; it has no elements at all" : "; it has " + found;
-    throw InputError(where, problem + ". softmanip needs a 2D mesh of first-order triangles (Mesh.ElementOrder = 1, "
-                                      "no recombination); with physical groups defined, Gmsh saves only the elements "
-                                      "of physical groups, so put the surface in one (Physical Surface)");
-  }
-  std::sort(triangles.begin(), triangles.end(), [](const Element& a, const Element& b) { return a.tag < b.tag; });
-
-  // Compact renumbering: the nodes of triangles, in increasing tag.
-  std::vector<std::size_t> used;
-  for (const Element& t : triangles) used.insert(used.end(), t.nodes.begin(), t.nodes.end());
-  std::sort(used.begin(), used.end());
-  used.erase(std::unique(used.begin(), used.end()), used.end());
-  std::unordered_map<std::size_t, int> index_of;
-  out.mesh.rest.resize(2 * static_cast<Eigen::Index>(used.size()));
-  double z0 = 0.0, zmax_dev = 0.0;
-  std::size_t z_tag = 0;
-  Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = Eigen::Vector2d::Constant(-INFINITY);
-  for (std::size_t i = 0; i < used.size(); ++i) {
-    const auto it = node_at.find(used[i]);
-    if (it == node_at.end())
-      throw InputError(where, "a triangle uses node tag " + std::to_string(used[i]) + ", which the file does not define");
-    const double* p = &coord[3 * it->second];
-    index_of[used[i]] = static_cast<int>(i);
-    node(out.mesh.rest, static_cast<int>(i)) = Eigen::Vector2d(p[0], p[1]);
-    lo = lo.cwiseMin(Eigen::Vector2d(p[0], p[1]));
-    hi = hi.cwiseMax(Eigen::Vector2d(p[0], p[1]));
-    if (i == 0) z0 = p[2];
-    if (std::abs(p[2] - z0) > zmax_dev) zmax_dev = std::abs(p[2] - z0), z_tag = used[i];
-  }
-  const double diag = (hi - lo).norm();
-  for (const double v : out.mesh.rest)
-    if (!std::isfinite(v)) throw InputError(where, "a node coordinate is not finite");
-  if (zmax_dev > 1e-9 * std::max(diag, 1e-300))
-    throw InputError(where, "the mesh is not planar: node tag " + std::to_string(z_tag) + " lies " +
-                                short_number(zmax_dev) + " off the plane z = " + short_number(z0) +
-                                " of the first node; softmanip meshes are 2D (x, y)");
-
-  std::unordered_map<std::size_t, int> triangle_of; // element tag -> triangle index
-  const double min_area = 1e-14 * diag * diag;      // the tolerance of validate_scene
-  for (std::size_t t = 0; t < triangles.size(); ++t) {
-    std::array<int, 3> tri{index_of[triangles[t].nodes[0]], index_of[triangles[t].nodes[1]],
-                           index_of[triangles[t].nodes[2]]};
-    const double area = signed_area(out.mesh.rest, tri);
-    const std::string which = "triangle " + std::to_string(t) + " (element tag " + std::to_string(triangles[t].tag) + ")";
-    if (std::abs(area) <= min_area || !std::isfinite(area))
-      throw InputError(where, which + " has zero area (" + short_number(area) + ")");
-    if (area < 0) {
-      std::swap(tri[1], tri[2]); // clockwise in the file: same triangle, counter-clockwise
-      ++out.reoriented;
-    }
-    triangle_of[triangles[t].tag] = static_cast<int>(t);
-    out.mesh.triangles.push_back(tri);
-  }
-
-  // Physical groups.
   gm::vectorpair groups;
   gm::model::getPhysicalGroups(groups);
   for (const auto& [dim, ptag] : groups) {
-    if (dim > 2) continue; // volumes have no place in a 2D body
-    MeshGroup g;
-    g.dim = dim;
-    g.tag = ptag;
-    gm::model::getPhysicalName(dim, ptag, g.name);
-    if (g.name.empty()) g.name = "dim" + std::to_string(dim) + "_tag" + std::to_string(ptag);
+    gm::model::getPhysicalName(dim, ptag, m.names[{dim, ptag}]);
     std::vector<int> group_entities;
     gm::model::getEntitiesForPhysicalGroup(dim, ptag, group_entities);
-    const auto node_index = [&](std::size_t tag) {
-      const auto it = index_of.find(tag);
-      if (it == index_of.end())
-        throw InputError(where, "physical group '" + g.name + "' (dimension " + std::to_string(dim) + ") uses node tag " +
-                                    std::to_string(tag) + ", which no triangle uses");
-      return it->second;
-    };
-    std::vector<std::pair<std::size_t, std::array<int, 2>>> edges;
-    std::vector<std::pair<std::size_t, int>> items; // (element tag, point node or triangle index)
-    for (const int entity : group_entities) {
-      if (dim == 2) {
-        std::vector<int> types;
-        std::vector<std::vector<std::size_t>> element_tags, element_nodes;
-        gm::model::mesh::getElements(types, element_tags, element_nodes, 2, entity);
-        for (std::size_t i = 0; i < types.size(); ++i)
-          if (types[i] == 2)
-            for (const std::size_t tag : element_tags[i]) items.push_back({tag, triangle_of.at(tag)});
-      } else {
-        const auto& elements = (dim == 1 ? lines_of : points_of)[{dim, entity}];
-        for (const Element& e : elements) {
-          if (dim == 1)
-            edges.push_back({e.tag, {node_index(e.nodes[0]), node_index(e.nodes[1])}});
-          else
-            items.push_back({e.tag, node_index(e.nodes[0])});
-        }
-      }
-    }
-    std::sort(edges.begin(), edges.end());
-    std::sort(items.begin(), items.end());
-    for (const auto& e : edges) g.edges.push_back(e.second);
-    for (const auto& item : items) (dim == 0 ? g.points : g.triangles).push_back(item.second);
-    // A group of ignored elements only (say quadrangles) has nothing softmanip can select.
-    if (!g.points.empty() || !g.edges.empty() || !g.triangles.empty()) out.groups.push_back(std::move(g));
+    for (const int entity : group_entities) m.physicals[{dim, entity}].push_back(ptag);
   }
-  return out;
+  return m;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -629,34 +498,31 @@ bool polygons_meet(const std::vector<Eigen::Vector2d>& p, const std::vector<Eige
 
 // ---------------------------------------------------------------------------------------------
 
+ImportedMesh read_gmsh_data(std::string_view data, const std::string& name) {
+  return msh::import(msh::parse(data, name), name);
+}
+
 ImportedMesh read_gmsh_file(const std::string& path) {
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::file_status status = fs::status(path, ec);
   if (status.type() == fs::file_type::not_found) throw InputError(path, "cannot read file: no such file");
+  if (status.type() == fs::file_type::none) throw InputError(path, "cannot read file: " + ec.message());
   if (status.type() == fs::file_type::directory) throw InputError(path, "cannot read file: it is a directory");
   std::string ext = fs::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
   if (ext != ".msh") throw InputError(path, "not a Gmsh mesh file: expected the extension .msh, got \"" + ext + "\"");
-  {
-    // Gmsh falls back to its script parser for a .msh file that is not a mesh, which would run
-    // the file as a .geo script: only files that start like a mesh are handed to it.
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(path, "cannot read file: it cannot be opened");
-    std::string head(64, '\0');
-    in.read(head.data(), static_cast<std::streamsize>(head.size()));
-    head.resize(static_cast<std::size_t>(in.gcount()));
-    const std::size_t start = head.find_first_not_of(" \t\r\n");
-    if (start == std::string::npos || head.compare(start, 11, "$MeshFormat") != 0)
-      throw InputError(path, "not a Gmsh MSH file (it does not start with $MeshFormat)");
-  }
-  ImportedMesh out;
-  gmsh_call(path, "Gmsh cannot read the mesh: ", [&] {
-    GmshSession session;
-    gm::open(path);
-    out = extract_model(path);
-  });
-  return out;
+  if (status.type() != fs::file_type::regular)
+    throw InputError(path, "cannot read file: it is not a regular file (a device, FIFO or socket)");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "cannot read file: it cannot be opened");
+  // The whole file in memory: the reader checks each count against the bytes that remain.
+  std::string data;
+  const auto size = fs::file_size(path, ec);
+  if (!ec) data.reserve(static_cast<std::size_t>(size));
+  data.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  if (in.bad()) throw InputError(path, "cannot read file: a read error");
+  return read_gmsh_data(data, path);
 }
 
 ImportedMesh mesh_outline(const Outline& input, const std::string& path) {
@@ -721,7 +587,7 @@ ImportedMesh mesh_outline(const Outline& input, const std::string& path) {
       gm::model::setPhysicalName(1, tag, k == 0 ? "outline" : "hole" + std::to_string(k - 1));
     }
     gm::model::mesh::generate(2);
-    out = extract_model(path);
+    out = msh::import(gmsh_model(), path);
   });
   return out;
 }
