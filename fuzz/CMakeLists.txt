@@ -5,7 +5,7 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "SOFTMANIP_FUZZ needs clang (libFuzzer): CC=clang-14 CXX=clang++-14")
 endif()
 
-foreach(target scene statics)
+foreach(target scene statics msh)
   add_executable(fuzz_${target} fuzz_${target}.cpp)
   target_link_libraries(fuzz_${target} PRIVATE softmanip::softmanip)
   softmanip_warnings(fuzz_${target})

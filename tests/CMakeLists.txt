@@ -12,9 +12,11 @@ function(softmanip_test name)
 endfunction()
 
 softmanip_test(test_core core/test_mesh_model.cpp core/test_scene.cpp core/test_scene_scales.cpp core/test_mesh_io.cpp
-               core/test_selections.cpp)
-# The mesh tests write their MSH 2.2 / 4.1, ASCII / binary fixtures through Gmsh itself.
+               core/test_msh_corpus.cpp core/test_selections.cpp)
+# The mesh tests write their MSH 2.2 / 4.1, ASCII / binary fixtures through Gmsh itself, and compare
+# softmanip's reader with Gmsh's on them; the corrupted-file corpus uses the MSH fuzzer's check.
 target_include_directories(test_core SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
+target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)
 target_link_libraries(test_core PRIVATE ${GMSH_LIBRARY})
 softmanip_test(test_energy energy/test_energy.cpp energy/test_materials.cpp energy/test_fields.cpp)
 softmanip_test(test_solve solve/test_newton.cpp solve/test_dynamics.cpp solve/test_linear_solver.cpp
