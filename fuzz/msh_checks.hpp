@@ -75,6 +75,11 @@ inline std::string msh_finding(std::string_view bytes) {
     const std::string what = e.what();
     if (what.rfind(name + ": ", 0) != 0) return "an InputError that does not name the file: " + what;
     if (what.size() > 1000) return "an InputError message of " + std::to_string(what.size()) + " characters";
+    try {
+      static_cast<void>(nlohmann::json(what).dump()); // valid UTF-8: it reaches terminals, JSON and Python
+    } catch (const std::exception&) {
+      return "an InputError message that is not valid UTF-8: " + what;
+    }
     return "";
   } catch (const std::bad_alloc&) {
     return "std::bad_alloc on an input of " + std::to_string(bytes.size()) + " bytes";

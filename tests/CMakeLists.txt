@@ -27,7 +27,7 @@ target_link_libraries(test_render PRIVATE PkgConfig::CAIRO) # the test loads PNG
 
 # The command-line tool, run as a user would: exit codes, files written (or not), messages.
 if(TARGET softmanip_cli)
-  softmanip_test(test_cli cli/test_cli.cpp cli/test_cli_resources.cpp)
+  softmanip_test(test_cli cli/test_cli.cpp cli/test_cli_resources.cpp cli/test_cli_msh.cpp)
   target_compile_definitions(test_cli PRIVATE SOFTMANIP_CLI="$<TARGET_FILE:softmanip_cli>"
                                               SOFTMANIP_TEST_VERSION="${PROJECT_VERSION}")
   add_dependencies(test_cli softmanip_cli)

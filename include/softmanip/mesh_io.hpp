@@ -71,8 +71,10 @@ struct Outline {
   double size = 0.0;                                ///< target edge length h [L], > 0
 };
 
-/// The largest number of triangles mesh_outline accepts, estimated as 2·A / (√3/4 · h²) (A the area
-/// of the outline minus its holes: twice the count of equilateral triangles of side h).
+/// The largest number of triangles mesh_outline accepts, estimated as 2·A / (√3/4 · h²) + P / h (A
+/// the area of the outline minus its holes, P the length of all their edges: twice the count of
+/// equilateral triangles of side h, plus one triangle per boundary edge, which is what a long thin
+/// outline mostly has).
 constexpr double kMaxOutlineTriangles = 2e6;
 
 /// Meshes an outline with Gmsh's built-in kernel (one plane surface with a curve loop per hole;
@@ -81,7 +83,12 @@ constexpr double kMaxOutlineTriangles = 2e6;
 /// "hole1", … Throws InputError naming `path` (the JSON pointer of the mesh object) and its keys:
 /// `path`/outline (fewer than 3 vertices, a repeated vertex, self-intersecting, zero area),
 /// `path`/holes/k (the same, or not inside the outline, or crossing another hole), `path`/size
-/// (≤ 0, or more than kMaxOutlineTriangles estimated triangles), `path` (Gmsh failed).
+/// (≤ 0, or more than kMaxOutlineTriangles estimated triangles), `path` (Gmsh failed). Throws
+/// OutOfMemoryError (a std::bad_alloc; the CLI's exit status 4) naming `path`/size when the
+/// estimated triangles would not fit in the memory the process has left (0.65 kB each plus
+/// 0.12 GB for Gmsh, against the address space left under RLIMIT_AS and MemAvailable, both only
+/// read): Gmsh meshes inside an OpenMP region, where a failed allocation aborts the process, so
+/// it must not start. Also when libgmsh cannot be loaded for lack of memory.
 ImportedMesh mesh_outline(const Outline& outline, const std::string& path);
 
 /// The mesh and its groups as an MSH 4.1 ASCII file's text, which Gmsh opens and read_gmsh_file

@@ -4,6 +4,7 @@
 
 #include "softmanip/mesh_io.hpp"
 #include "io/msh_reader.hpp"
+#include "softmanip/linear_solver.hpp" // OutOfMemoryError
 #include "softmanip/scene.hpp"
 
 #include <gmshc.h> // declarations only: libgmsh is loaded at first use (see gm::api)
@@ -12,6 +13,8 @@
 #include <cmath>
 #include <cstdio>
 #include <dlfcn.h>
+#include <sys/resource.h>
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -60,19 +63,37 @@ struct Api {
 };
 
 /// The loaded API; throws std::runtime_error when libgmsh cannot be loaded. Called under the lock.
+/// A dlopen failure for lack of memory: mapping a library's segments failed (mmap's ENOMEM under an
+/// address-space limit; glibc's dlerror does not carry the errno), or an allocation did. Not
+/// "cannot allocate memory in static TLS block", which is about TLS space, not memory.
+bool out_of_memory_error(const std::string& e) {
+  return e.find("failed to map segment") != std::string::npos ||
+         (e.find("annot allocate memory") != std::string::npos && e.find("static TLS") == std::string::npos);
+}
+
 const Api& api() {
   static Api a;
   static std::string failure;
   static bool tried = false;
   if (!tried) {
-    tried = true;
     void* lib = nullptr;
-    for (const char* name : {"libgmsh.so.4.8", "libgmsh.so"})
+    std::string errors;
+    for (const char* name : {"libgmsh.so.4.8", "libgmsh.so"}) {
       // Local: the many symbols libgmsh carries must not capture those of libraries opened later.
       if ((lib = dlopen(name, RTLD_LAZY | RTLD_LOCAL))) break;
-    if (!lib) {
       const char* e = dlerror();
-      failure = std::string("Gmsh is not available: libgmsh cannot be loaded (") + (e ? e : "?") +
+      errors += (errors.empty() ? "" : "; ") + std::string(e ? e : "?");
+    }
+    if (!lib && out_of_memory_error(errors)) {
+      // Not remembered: with memory freed, a later call may load it.
+      throw OutOfMemoryError("out of memory: Gmsh's library (libgmsh and its OpenCASCADE libraries, about 0.12 GB "
+                             "of address space) cannot be loaded (" + errors +
+                             "): the process has too little memory left (ulimit -v, or the machine's)",
+                             120e6);
+    }
+    tried = true;
+    if (!lib) {
+      failure = "Gmsh is not available: libgmsh cannot be loaded (" + errors +
                 "); install Debian's libgmsh4.8 (scripts/setup.sh)";
     } else {
       a.library = lib;
@@ -117,6 +138,9 @@ void check(int ierr) {
     if (*text) message = text;
     api().free(text);
   }
+  // Gmsh's C API turns its exceptions into an error code; an allocation failure stays one.
+  if (message.find("bad_alloc") != std::string::npos || message.find("emory") != std::string::npos)
+    throw OutOfMemoryError("out of memory: Gmsh failed (" + message + ")", 0.0);
   throw std::runtime_error(message);
 }
 
@@ -342,6 +366,8 @@ template <class F> void gmsh_call(const std::string& where, const std::string& p
     return;
   } catch (const InputError&) {
     throw;
+  } catch (const std::bad_alloc&) {
+    throw; // out of memory (exit status 4), not a problem of the outline
   } catch (const std::exception& e) {
     message = e.what();
   } catch (const std::string& s) {
@@ -487,6 +513,76 @@ std::vector<Eigen::Vector2d> checked_polygon(std::vector<Eigen::Vector2d> p, con
   return p;
 }
 
+double polygon_perimeter(const std::vector<Eigen::Vector2d>& p) {
+  double length = 0.0;
+  for (std::size_t k = 0; k < p.size(); ++k) length += (p[(k + 1) % p.size()] - p[k]).norm();
+  return length;
+}
+
+/// Triangles of an outline of area A and boundary length P meshed at size h: 2A / (√3/4·h²), twice
+/// the equilateral triangles of side h that tile the area, plus P/h, one per boundary edge (which
+/// dominates for long thin shapes, whose area term alone stays small).
+double outline_triangles(double area, double perimeter, double h) {
+  return 2.0 * area / (std::sqrt(3.0) / 4.0 * h * h) + perimeter / h;
+}
+
+/// The size h at which outline_triangles(area, perimeter, h) = triangles: the positive root of
+/// a·u² + P·u − T = 0 in u = 1/h (a = 2A/(√3/4)), written without cancellation.
+double outline_size_for(double area, double perimeter, double triangles) {
+  const double a = 2.0 * area / (std::sqrt(3.0) / 4.0);
+  return (perimeter + std::sqrt(perimeter * perimeter + 4.0 * a * triangles)) / (2.0 * triangles);
+}
+
+/// Address space of Gmsh's libraries and its own state (libgmsh and OpenCASCADE map about 0.12 GB).
+/// With the next constant, fitted to `softmanip mesh` runs under ulimit -v on a 2 × 1 rectangle:
+/// 46 000 triangles (93 000 estimated) need 0.13–0.16 GB beyond the CLI's own address space,
+/// 185 000 (371 000 estimated) 0.27–0.32 GB; the fit, 0.12 GB + 0.65 kB per estimated triangle,
+/// gives 0.18 and 0.36 GB.
+constexpr double kGmshBytes = 0.12e9;
+/// Address space Gmsh's 2D meshing takes per estimated triangle (outline_triangles counts about
+/// twice the triangles Gmsh makes): its mesh, the Delaunay kernel's structures, softmanip's copy.
+constexpr double kMeshingBytesPerTriangle = 650.0;
+
+struct MemoryLeft {
+  double bytes = INFINITY;
+  std::string what;
+};
+
+/// What the process may still allocate: the smaller of the address space left under its limit
+/// (RLIMIT_AS, ulimit -v, less the mapped size from /proc/self/statm) and the machine's
+/// MemAvailable. Only read, never set.
+MemoryLeft memory_left() {
+  MemoryLeft left;
+  left.what = "no limit known";
+  rlimit limit{};
+  if (::getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY) {
+    std::ifstream statm("/proc/self/statm");
+    double pages = 0.0;
+    if (statm >> pages) {
+      left.bytes = static_cast<double>(limit.rlim_cur) - pages * static_cast<double>(::sysconf(_SC_PAGESIZE));
+      left.what = "the address-space limit, ulimit -v";
+    }
+  }
+  std::ifstream meminfo("/proc/meminfo");
+  std::string key;
+  double kb = 0.0;
+  while (meminfo >> key >> kb) {
+    if (key == "MemAvailable:") {
+      if (kb * 1024.0 < left.bytes) left = {kb * 1024.0, "MemAvailable"};
+      break;
+    }
+    meminfo.ignore(256, '\n');
+  }
+  left.bytes = std::max(left.bytes, 0.0);
+  return left;
+}
+
+std::string gigabytes(double bytes) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.2g GB", bytes / 1e9);
+  return text;
+}
+
 bool polygons_meet(const std::vector<Eigen::Vector2d>& p, const std::vector<Eigen::Vector2d>& q) {
   for (std::size_t i = 0; i < p.size(); ++i)
     for (std::size_t j = 0; j < q.size(); ++j)
@@ -548,14 +644,34 @@ ImportedMesh mesh_outline(const Outline& input, const std::string& path) {
         throw InputError(p, "the hole overlaps hole " + std::to_string(m));
     area -= std::abs(signed_polygon_area(hole));
   }
+  double perimeter = polygon_perimeter(outline);
+  for (const auto& hole : holes) perimeter += polygon_perimeter(hole);
   const double h = input.size;
   if (!(h > 0) || !std::isfinite(h)) throw InputError(spath, "must be positive, got " + short_number(h));
-  const double estimate = 2.0 * area / (std::sqrt(3.0) / 4.0 * h * h);
+  const double estimate = outline_triangles(area, perimeter, h);
   if (!(estimate <= kMaxOutlineTriangles))
     throw InputError(spath, "size " + short_number(h) + " would give about " + short_number(estimate) +
-                                " triangles (2·area/(√3/4·h²), area " + short_number(area) + "); at most " +
+                                " triangles (2·area/(√3/4·h²) + perimeter/h, area " + short_number(area) +
+                                ", perimeter " + short_number(perimeter) + "); at most " +
                                 short_number(kMaxOutlineTriangles) + " are allowed: choose a size of at least " +
-                                short_number(std::sqrt(2.0 * area / (std::sqrt(3.0) / 4.0 * kMaxOutlineTriangles))));
+                                short_number(outline_size_for(area, perimeter, kMaxOutlineTriangles)));
+  // Gmsh meshes inside an OpenMP region, where a failed allocation cannot be caught (the process
+  // aborts): a mesh that would not fit is refused here, before Gmsh starts.
+  const double needed = kGmshBytes + kMeshingBytesPerTriangle * estimate;
+  const MemoryLeft left = memory_left();
+  if (needed > left.bytes)
+    throw OutOfMemoryError(spath + ": meshing the outline at size " + short_number(h) + " gives about " +
+                               short_number(estimate) + " triangles and needs about " + gigabytes(needed) +
+                               " (Gmsh's libraries and " + short_number(kMeshingBytesPerTriangle / 1000) +
+                               " kB per estimated triangle); " + gigabytes(left.bytes) + " are available (" + left.what +
+                               ")" +
+                               (left.bytes > kGmshBytes
+                                    ? ": choose a size of at least " +
+                                          short_number(outline_size_for(area, perimeter,
+                                                                        (left.bytes - kGmshBytes) /
+                                                                            kMeshingBytesPerTriangle))
+                                    : ""),
+                           needed);
 
   ImportedMesh out;
   gmsh_call(path, "Gmsh could not mesh the outline: ", [&] {

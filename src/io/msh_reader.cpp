@@ -88,13 +88,15 @@ constexpr double kMaxCoordinate = 1e150; // the scene's limit for numbers (docs/
 
 bool is_space(char c) { return c == ' ' || c == '\n' || c == '\r' || c == '\t' || c == '\v' || c == '\f'; }
 
-/// A token for a message: quoted, cut to 40 characters.
-std::string quoted(std::string_view t) {
-  std::string s = t.size() > 40 ? std::string(t.substr(0, 40)) + "…" : std::string(t);
+/// Text from the file for a message: cut to 40 bytes, each byte that is not printable ASCII shown
+/// as '?' (a message must be valid UTF-8: it reaches terminals, JSON and Python strings).
+std::string printable(std::string_view t) {
+  std::string s(t.substr(0, 40));
   for (char& c : s)
-    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
-  return "\"" + s + "\"";
+    if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
+  return t.size() > 40 ? s + "…" : s;
 }
+std::string quoted(std::string_view t) { return "\"" + printable(t) + "\""; }
 
 /// Valid UTF-8 without control characters (a group name goes into JSON and onto terminals).
 bool printable_utf8(std::string_view s) {
@@ -142,7 +144,7 @@ public:
       section_ = "the file";
       if (name[0] != '$') fail("expected a section (a line starting with $), found " + quoted(name));
       if (name.size() > 64) fail("the section name " + quoted(name) + " is too long");
-      section_ = std::string(name);
+      section_ = printable(name);
       if (name.substr(0, 4) == "$End") fail(section_ + " ends a section that was not begun");
       if (name == "$MeshFormat") fail("a second $MeshFormat section");
       if (name == "$PhysicalNames") {
@@ -675,7 +677,7 @@ private:
   void skip_section(std::string_view name) {
     const std::string end = "$End" + std::string(name.substr(1));
     const std::size_t found = d_.find(end, pos_);
-    if (found == std::string_view::npos) fail("the section never ends: " + end + " is missing");
+    if (found == std::string_view::npos) fail("the section never ends: " + printable(end) + " is missing");
     if (!binary_) line_ += static_cast<std::size_t>(std::count(d_.begin() + pos_, d_.begin() + found, '\n'));
     pos_ = found + end.size();
   }
@@ -794,7 +796,7 @@ ImportedMesh import(const Model& m, const std::string& where) {
     if (entity.first <= 2)
       for (const int p : tags) groups[{entity.first, p}].push_back(entity);
   for (const auto& [key, entities] : groups) {
-    const auto [dim, ptag] = key;
+    const int dim = key.first, ptag = key.second;
     MeshGroup g;
     g.dim = dim;
     g.tag = ptag;

@@ -767,8 +767,13 @@ TEST(Outlines, BadOutlinesNameTheirPath) {
   EXPECT_EQ(mesh(R"({"outline": [[0, 0], [1, 0], [0, 1]]})"),
             "/mesh/size: missing (the target edge length of the outline's mesh)");
   const std::string tiny = mesh(R"({"outline": [[0, 0], [1, 0], [0, 1]], "size": 1e-5})");
-  EXPECT_EQ(tiny.rfind("/mesh/size: size 1e-05 would give about 2.3094e+10 triangles", 0), 0u) << tiny;
-  EXPECT_NE(tiny.find("choose a size of at least"), std::string::npos);
+  EXPECT_EQ(tiny, "/mesh/size: size 1e-05 would give about 2.30944e+10 triangles (2·area/(√3/4·h²) + perimeter/h, "
+                  "area 0.5, perimeter 3.41421); at most 2e+06 are allowed: choose a size of at least 0.00107542");
+  // A long thin strip has little area but a long boundary, one triangle per boundary edge: the
+  // area alone would estimate 1.2e4 triangles here.
+  EXPECT_EQ(mesh(R"({"outline": [[0, 0], [250000, 0], [250000, 0.001], [0, 0.001]], "size": 0.1})"),
+            "/mesh/size: size 0.1 would give about 5.11547e+06 triangles (2·area/(√3/4·h²) + perimeter/h, area 250, "
+            "perimeter 500000); at most 2e+06 are allowed: choose a size of at least 0.252288");
   EXPECT_EQ(mesh(R"({"outline": [[0, 0], [1, 0], [0, 1]], "holes": [], "size": 0.5, "bar": {}})"),
             "/mesh: give one of 'bar', 'vertices' and 'triangles', 'file' or 'outline', not several");
   EXPECT_EQ(mesh(R"({"bar": {}, "size": 0.5})"), "/mesh/size: 'size' belongs to 'outline'");

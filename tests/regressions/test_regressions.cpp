@@ -1,10 +1,12 @@
-// Replays the fuzzers' checks (fuzz/checks.hpp) on every input kept in tests/regressions/scene/
-// (scene text: parse, validate, round trip) and tests/regressions/statics/ (scene text, optionally
-// a NUL and control/load bytes: a capped Newton statics solve), and on the example scenes, the
-// fuzzers' seeds. An input found by fuzzing is added here with the fix of the bug it showed
+// Replays the fuzzers' checks (fuzz/checks.hpp, fuzz/msh_checks.hpp) on every input kept in
+// tests/regressions/scene/ (scene text: parse, validate, round trip), tests/regressions/statics/
+// (scene text, optionally a NUL and control/load bytes: a capped Newton statics solve) and
+// tests/regressions/msh/ (.msh bytes: read or rejected naming the file), and on the example scenes
+// and meshes, the fuzzers' seeds. An input found by fuzzing is added here with the fix of the bug it showed
 // (docs/reliability.md).
 
 #include "checks.hpp"
+#include "msh_checks.hpp"
 
 #include <gtest/gtest.h>
 
@@ -46,6 +48,14 @@ TEST(Regressions, SceneInputsFoundByFuzzing) {
 TEST(Regressions, StaticsInputsFoundByFuzzing) {
   for (const fs::path& f : files_in(kSource / "tests/regressions/statics"))
     EXPECT_EQ(softmanip::fuzz::statics_finding(slurp(f)), "") << f;
+}
+
+TEST(Regressions, MshInputsFoundByFuzzingAndTheExampleMeshes) {
+  std::vector<fs::path> files = files_in(kSource / "tests/regressions/msh");
+  for (const fs::path& f : files_in(kSource / "scenes"))
+    if (f.extension() == ".msh") files.push_back(f);
+  ASSERT_FALSE(files.empty());
+  for (const fs::path& f : files) EXPECT_EQ(softmanip::fuzz::msh_finding(slurp(f)), "") << f;
 }
 
 TEST(Regressions, ExampleScenesPassBothChecks) {
