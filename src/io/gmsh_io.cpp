@@ -23,7 +23,6 @@
 #include <sstream>
 #include <stdexcept>
 #include <type_traits>
-#include <unordered_map>
 
 namespace softmanip {
 

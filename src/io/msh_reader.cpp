@@ -25,7 +25,6 @@
 #include <limits>
 #include <numeric>
 #include <set>
-#include <unordered_map>
 
 namespace softmanip::msh {
 
@@ -188,6 +187,7 @@ private:
   std::set<std::pair<int, int>> entities_;    // (dim, tag) declared by $Entities or a node block (4.1)
   std::vector<std::uint64_t> node_at_;        // where each node was read (line or byte), in file order
   std::vector<std::uint64_t> element_at_;     // where each element was read
+  std::map<std::pair<int, int>, std::set<int>> physicals2_; // MSH 2.2: the physical tags its elements give an entity
 
   // ---- messages ---------------------------------------------------------------------------
 
@@ -576,9 +576,7 @@ private:
       else if (k == 1) entity = small("the elementary tag", 0, kMaxInt);
       else small("the partition tag", std::numeric_limits<std::int32_t>::min(), kMaxInt);
     }
-    std::vector<int>& phys = m_.physicals[{dim, entity}];
-    if (physical > 0 && std::find(phys.begin(), phys.end(), physical) == phys.end())
-      phys.insert(std::upper_bound(phys.begin(), phys.end(), physical), physical);
+    if (physical > 0) physicals2_[{dim, entity}].insert(physical);
   }
 
   void read_elements2() {
@@ -618,6 +616,7 @@ private:
       }
     }
     end_marker("$EndElements");
+    for (const auto& [entity, tags] : physicals2_) m_.physicals[entity].assign(tags.begin(), tags.end());
   }
 
   /// MSH 2.2 lists an element once per physical group of its entity (Gmsh numbers the copies
@@ -795,6 +794,18 @@ ImportedMesh import(const Model& m, const std::string& where) {
   for (const auto& [entity, tags] : m.physicals)
     if (entity.first <= 2)
       for (const int p : tags) groups[{entity.first, p}].push_back(entity);
+  // Each group holds every element of its entities: many groups on entities with many elements
+  // would multiply (a file of n elements, each on its own physical tag of one entity, gives n²).
+  double members = 0.0;
+  for (const auto& [key, entities] : groups)
+    for (const auto& entity : entities)
+      if (const auto it = of_entity.find(entity); it != of_entity.end()) members += static_cast<double>(it->second.size());
+  const double max_members = 16.0 * static_cast<double>(els.size()) + 1e6;
+  if (members > max_members)
+    throw InputError(where, "the physical groups would hold " + short_number(members) + " elements in all (" +
+                                std::to_string(groups.size()) + " groups on entities of " +
+                                std::to_string(els.size()) + " elements); softmanip reads at most " +
+                                short_number(max_members) + " (16 groups per element)");
   for (const auto& [key, entities] : groups) {
     const int dim = key.first, ptag = key.second;
     MeshGroup g;

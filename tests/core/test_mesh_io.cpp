@@ -619,6 +619,17 @@ TEST(GmshFiles, CorruptFilesAreInputErrorsNamingFileSectionAndLine) {
   EXPECT_EQ(error(replaced(s41, "1 5 \"bottom\"", "1 5 \"bot\xff\"")),
             "c.msh: $PhysicalNames, line 6: the name of physical group 5 is not printable UTF-8 text");
   EXPECT_EQ(error(replaced(kSquare22, "3 1 2 5 2 1 2", "3 1 2 5 2 2 2")), "c.msh: line element 3 has both ends at node 2");
+  // Groups that would multiply: 1100 line elements of one entity, each with its own physical tag
+  // (each group would hold all 1100 lines).
+  std::string many = "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n1104\n1 0 0 0\n2 1 0 0\n3 1 1 0\n4 0 1 0\n";
+  for (int k = 5; k <= 1104; ++k) many += std::to_string(k) + " " + std::to_string(k) + " 5 0\n";
+  many += "$EndNodes\n$Elements\n1101\n1 2 2 1 1 1 2 3\n";
+  for (int k = 1; k <= 1100; ++k)
+    many += std::to_string(k + 1) + " 1 2 " + std::to_string(k) + " 9 " + std::to_string(k + 4) + " " +
+            std::to_string(k + 5 > 1104 ? 5 : k + 5) + "\n";
+  many += "$EndElements\n";
+  EXPECT_EQ(error(many), "c.msh: the physical groups would hold 1.21e+06 elements in all (1101 groups on entities of "
+                         "1101 elements); softmanip reads at most 1.01762e+06 (16 groups per element)");
   // A long token is cut in the message.
   const std::string long_token = error(replaced(kSquare22, "3 1 1 0", "3 1 " + std::string(100000, '7') + "x 0"));
   EXPECT_LT(long_token.size(), 200u) << long_token;
