@@ -63,6 +63,12 @@ def ik_summary(r):
     }
 
 
+def with_angles(r):
+    """ik_summary with the two handle angles as the docs print them (a, b)."""
+    a, b = (signed(d, ".1f") for d in r["handle_angles_degrees"][:2])
+    return {**ik_summary(r), "a": a, "b": b}
+
+
 def joined(values, fmt):
     return ", ".join(format(v, fmt) for v in values)
 
@@ -165,8 +171,7 @@ FIGURES = [
     {
         "run": ["ik", *VERTICAL, "--method", "gradient-descent", "--max-iterations", "1000"],
         "expect": {"reachable": True},
-        "values": lambda r: {**ik_summary(r), "a": signed(r["handle_angles_degrees"][0], ".1f"),
-                             "b": signed(r["handle_angles_degrees"][1], ".1f")},
+        "values": with_angles,
         "quotes": {
             "docs/manipulation.md": [
                 "| gradient descent | — | {iterations} | yes, O = {O:.1e} | {a}, {b} | {rms:.3f} | crumpled (the course's figure) |"
@@ -176,8 +181,7 @@ FIGURES = [
     {
         "run": ["ik", *VERTICAL],
         "expect": {"reachable": True},
-        "values": lambda r: {**ik_summary(r), "a": signed(r["handle_angles_degrees"][0], ".1f"),
-                             "b": signed(r["handle_angles_degrees"][1], ".1f")},
+        "values": with_angles,
         "quotes": {
             "docs/manipulation.md": [
                 "| Gauss–Newton | — | {iterations} | yes, O = {O:.1e} | {a}, {b} | {rms:.3f} | crumpled the other way |"
@@ -187,8 +191,7 @@ FIGURES = [
     {
         "run": ["ik", *VERTICAL, "--method", "lbfgs"],
         "expect": {"reachable": True},
-        "values": lambda r: {**ik_summary(r), "a": signed(r["handle_angles_degrees"][0], ".1f"),
-                             "b": signed(r["handle_angles_degrees"][1], ".1f")},
+        "values": with_angles,
         "quotes": {
             "docs/manipulation.md": ["| L-BFGS | — | {iterations} | yes, O = {O:.1e} | {a}, {b} | {rms:.3f} | crumpled |"]
         },
@@ -196,8 +199,7 @@ FIGURES = [
     {
         "run": ["ik", *VERTICAL, "--regularize"],
         "expect": {"reachable": True},
-        "values": lambda r: {**ik_summary(r), "a": signed(r["handle_angles_degrees"][0], ".1f"),
-                             "b": signed(r["handle_angles_degrees"][1], ".1f")},
+        "values": with_angles,
         "quotes": {
             "docs/manipulation.md": [
                 "| **Gauss–Newton** | w = 1 | **{iterations}** | yes, O = {O:.1e} | **{a}, {b}** | **{rms:.4f}** | quarter turn |"
@@ -207,8 +209,7 @@ FIGURES = [
     {
         "run": ["ik", *VERTICAL, "--regularize", "--method", "lbfgs"],
         "expect": {"reachable": True},
-        "values": lambda r: {**ik_summary(r), "a": signed(r["handle_angles_degrees"][0], ".1f"),
-                             "b": signed(r["handle_angles_degrees"][1], ".1f")},
+        "values": with_angles,
         "quotes": {
             "docs/manipulation.md": [
                 "| L-BFGS | w = 1 | {iterations} | yes, O = {O:.1e} | {a}, {b} | {rms:.4f} | quarter turn |"

@@ -111,19 +111,19 @@ def test_ik_is_interrupted_and_keeps_its_state(root):
 def test_statics_is_interrupted_and_keeps_its_state():
     sim = softmanip.Simulator(bar(200, 20))
     u = np.zeros(sim.num_controls)
-    u[-3] = 0.1
-    warm, seconds = timed(lambda: sim.statics(0.1 * u))  # the symbolic analysis, done once
+    u[-3] = 0.01
+    warm, seconds = timed(lambda: sim.statics(u))  # the symbolic analysis, done once
     before = sim.last_positions.copy()
+    twist = np.zeros(sim.num_controls)
+    twist[-1] = 10.0  # the right handle turned by 10 rad: ~900 Newton iterations in automatic load steps
     sim.newton_max_iterations = 100000
-    sim.newton_tolerance = 1e-300  # never met: Newton iterates until interrupted (or the limit)
 
-    def statics():
-        sim.statics(u)
+    def statics():  # ~20 s uninterrupted in a Release build
+        sim.statics(twist, warm_start=False)
 
     assert interrupted(statics) < bound(seconds, warm.iterations)
     assert np.array_equal(sim.last_positions, before)
-    sim.newton_tolerance = 1e-9
-    assert sim.statics(u).converged
+    assert sim.statics(u).converged  # the next solve works
 
 
 def test_solves_off_the_main_thread_are_not_polled():
