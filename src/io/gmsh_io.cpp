@@ -512,6 +512,24 @@ std::vector<Eigen::Vector2d> checked_polygon(std::vector<Eigen::Vector2d> p, con
   return p;
 }
 
+/// Refuses an outline feature Gmsh cannot resolve. Gmsh merges points closer than its geometric
+/// tolerance, 10⁻⁸ of the model's size, and then throws inside its meshers, where nothing can catch
+/// it (the process aborts: a 250 000 × 0.001 strip at size 1 did). Every polygon edge and the mesh
+/// size must be at least kMinFeature (100× that tolerance) of the outline's bounding-box diagonal.
+constexpr double kMinFeature = 1e-6;
+
+void check_resolvable(const std::vector<Eigen::Vector2d>& poly, const std::string& path, double extent) {
+  for (std::size_t k = 0; k < poly.size(); ++k) {
+    const double edge = (poly[(k + 1) % poly.size()] - poly[k]).norm();
+    if (edge < kMinFeature * extent)
+      throw InputError(path + "/" + std::to_string(k),
+                       "the edge from vertex " + std::to_string(k) + " is " + short_number(edge) + " long, " +
+                           short_number(edge / extent) + " of the outline's extent " + short_number(extent) +
+                           "; Gmsh cannot resolve features below " + short_number(kMinFeature) +
+                           " of the extent (rescale the outline or remove the edge)");
+  }
+}
+
 double polygon_perimeter(const std::vector<Eigen::Vector2d>& p) {
   double length = 0.0;
   for (std::size_t k = 0; k < p.size(); ++k) length += (p[(k + 1) % p.size()] - p[k]).norm();
@@ -671,6 +689,16 @@ ImportedMesh mesh_outline(const Outline& input, const std::string& path) {
                                                                             kMeshingBytesPerTriangle))
                                     : ""),
                            needed);
+
+  Eigen::Vector2d lo = outline[0], hi = outline[0];
+  for (const auto& v : outline) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+  const double extent = (hi - lo).norm();
+  check_resolvable(outline, opath, extent);
+  for (std::size_t k = 0; k < holes.size(); ++k) check_resolvable(holes[k], hpath + "/" + std::to_string(k), extent);
+  if (h < kMinFeature * extent)
+    throw InputError(spath, "size " + short_number(h) + " is " + short_number(h / extent) + " of the outline's extent " +
+                                short_number(extent) + "; Gmsh cannot resolve features below " +
+                                short_number(kMinFeature) + " of the extent");
 
   ImportedMesh out;
   gmsh_call(path, "Gmsh could not mesh the outline: ", [&] {

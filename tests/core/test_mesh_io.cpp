@@ -785,6 +785,15 @@ TEST(Outlines, BadOutlinesNameTheirPath) {
   EXPECT_EQ(mesh(R"({"outline": [[0, 0], [250000, 0], [250000, 0.001], [0, 0.001]], "size": 0.1})"),
             "/mesh/size: size 0.1 would give about 5.11547e+06 triangles (2·area/(√3/4·h²) + perimeter/h, area 250, "
             "perimeter 500000); at most 2e+06 are allowed: choose a size of at least 0.252288");
+  // At a size the estimate lets through, the strip's short edges are below what Gmsh resolves at
+  // its length (Gmsh aborted the process on it): refused before Gmsh starts.
+  EXPECT_EQ(mesh(R"({"outline": [[0, 0], [250000, 0], [250000, 0.001], [0, 0.001]], "size": 1})"),
+            "/mesh/outline/1: the edge from vertex 1 is 0.001 long, 4e-09 of the outline's extent 250000; Gmsh "
+            "cannot resolve features below 1e-06 of the extent (rescale the outline or remove the edge)");
+  EXPECT_EQ(mesh(R"({"outline": [[0, 0], [1, 0], [1, 1], [0, 1]],
+                     "holes": [[[0.1, 0.1], [0.2, 0.1], [0.2, 0.2], [0.1, 0.2], [0.1, 0.1000001]]], "size": 0.1})"),
+            "/mesh/holes/0/4: the edge from vertex 4 is 1e-07 long, 7.07107e-08 of the outline's extent 1.41421; Gmsh "
+            "cannot resolve features below 1e-06 of the extent (rescale the outline or remove the edge)");
   EXPECT_EQ(mesh(R"({"outline": [[0, 0], [1, 0], [0, 1]], "holes": [], "size": 0.5, "bar": {}})"),
             "/mesh: give one of 'bar', 'vertices' and 'triangles', 'file' or 'outline', not several");
   EXPECT_EQ(mesh(R"({"bar": {}, "size": 0.5})"), "/mesh/size: 'size' belongs to 'outline'");
