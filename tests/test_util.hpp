@@ -4,9 +4,21 @@
 #include "softmanip/model.hpp"
 #include "softmanip/scene.hpp"
 
+#include <filesystem>
+#include <fstream>
 #include <random>
+#include <sstream>
+#include <string>
 
 namespace softmanip::test {
+
+/// The bytes of a file ("" when it cannot be read).
+inline std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
 
 /// Rest positions plus a uniform random displacement of the given amplitude (fixed seed).
 inline Eigen::VectorXd perturbed(const Eigen::VectorXd& rest, double amplitude, unsigned seed = 7) {

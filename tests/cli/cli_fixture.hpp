@@ -14,6 +14,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "test_util.hpp" // slurp
+
 namespace softmanip::test {
 
 namespace fs = std::filesystem;
@@ -22,13 +24,6 @@ struct Outcome {
   int status = -1;
   std::string out, err;
 };
-
-inline std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 inline std::string describe(const Outcome& r) {
   return "status " + std::to_string(r.status) + "\n--- stdout:\n" + r.out + "\n--- stderr:\n" + r.err;

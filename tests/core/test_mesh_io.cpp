@@ -5,6 +5,7 @@
 
 #include "softmanip/mesh_io.hpp"
 #include "softmanip/scene.hpp"
+#include "test_util.hpp"
 
 #include <gmsh.h>
 #include <gtest/gtest.h>
@@ -24,6 +25,7 @@ namespace softmanip {
 namespace {
 
 namespace fs = std::filesystem;
+using test::slurp;
 
 fs::path test_root() { return fs::temp_directory_path() / ("softmanip-mesh-io-" + std::to_string(::getpid())); }
 
@@ -92,13 +94,6 @@ void write_gmsh_fixture(const fs::path& path, double version, bool binary, const
   gmsh::option::setNumber("Mesh.SaveParametric", f.parametric ? 1 : 0);
   gmsh::write(path.string());
   gmsh::finalize();
-}
-
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 /// The mesh of a file as Gmsh's own reader sees it, made into an ImportedMesh the way softmanip did

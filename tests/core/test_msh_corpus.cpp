@@ -5,6 +5,7 @@
 // crash, never another exception.
 
 #include "msh_checks.hpp"
+#include "test_util.hpp"
 
 #include <gmsh.h>
 #include <gtest/gtest.h>
@@ -20,13 +21,7 @@ namespace softmanip {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::slurp;
 
 /// The shipped plate (scenes/plate-holes.geo) meshed coarsely by Gmsh and written in `version`,
 /// ASCII or binary: trusted input for Gmsh, bytes to corrupt for softmanip's reader.

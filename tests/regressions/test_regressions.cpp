@@ -7,6 +7,7 @@
 
 #include "checks.hpp"
 #include "msh_checks.hpp"
+#include "test_util.hpp"
 
 #include <gtest/gtest.h>
 
@@ -20,13 +21,7 @@
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using softmanip::test::slurp;
 
 /// The regular files in `dir` (sorted, for a stable order), or none if it does not exist.
 std::vector<fs::path> files_in(const fs::path& dir) {
