@@ -99,9 +99,10 @@ void print_error(std::string_view what, std::string_view prefix = {}) {
   progress_done();
   constexpr std::size_t max_bytes = 1000;
   std::fputs("softmanip: error: ", stderr);
-  std::fwrite(prefix.data(), 1, prefix.size(), stderr);
+  // An empty string_view's data() may be null, which fwrite must not be given even for 0 bytes.
+  if (!prefix.empty()) std::fwrite(prefix.data(), 1, prefix.size(), stderr);
   if (what.size() <= max_bytes) {
-    std::fwrite(what.data(), 1, what.size(), stderr);
+    if (!what.empty()) std::fwrite(what.data(), 1, what.size(), stderr);
   } else {
     std::size_t cut = max_bytes - 100;
     while (cut > 0 && (static_cast<unsigned char>(what[cut]) & 0xC0) == 0x80) --cut; // inside a UTF-8 character

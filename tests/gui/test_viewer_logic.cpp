@@ -379,6 +379,9 @@ TEST(ViewerLogic, AnIkThatCannotStartReportsAndKeepsTheState) {
 TEST(ViewerLogic, DynamicsStepsPauseAndSingleStep) {
   App a(x11_geometry(1.0));
   AppState& app = a.app;
+  // The stepping logic, not the frame budget: a loaded machine or a sanitizer build must not spread
+  // the first step (its symbolic analysis) over two frames.
+  app.set_frame_budget(1.0);
   app.set_dynamics(true);
   const double h = app.parameters().timestep;
   app.update(h); // exactly one implicit-Euler step
