@@ -6,6 +6,10 @@ add_library(softmanip
   core/model.cpp
   io/gmsh_io.cpp
   io/msh_reader.cpp
+  io/writers.cpp
+  io/json_writer.cpp
+  io/json_results.cpp
+  io/vtk_writer.cpp
   core/memory.cpp
   core/memory_estimate.cpp
   core/scene_scales.cpp

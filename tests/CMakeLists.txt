@@ -40,8 +40,8 @@ if(TARGET softmanip_cli)
   set_tests_properties(cli_vtk_readers PROPERTIES LABELS cli TIMEOUT 300
     ENVIRONMENT "SOFTMANIP_CLI=$<TARGET_FILE:softmanip_cli>")
   # Bitwise-identical outputs across runs and --threads counts (docs/reliability.md).
-  # The CLI's number writer, compiled in: a unit test of apps/cli/json_numbers.cpp.
-  softmanip_test(test_json_numbers cli/test_json_numbers.cpp ${PROJECT_SOURCE_DIR}/apps/cli/json_numbers.cpp)
+  # The number writer of the JSON outputs (src/io/json_writer.cpp), through the CLI's header.
+  softmanip_test(test_json_numbers cli/test_json_numbers.cpp)
   target_include_directories(test_json_numbers PRIVATE ${PROJECT_SOURCE_DIR}/apps/cli)
 
   softmanip_test(test_determinism cli/test_determinism.cpp)

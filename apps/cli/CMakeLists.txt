@@ -3,7 +3,6 @@ add_executable(softmanip_cli
   main.cpp
   options.cpp
   json_io.cpp
-  json_numbers.cpp
   commands.cpp
   ik_commands.cpp
   fields_io.cpp

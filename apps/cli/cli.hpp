@@ -22,6 +22,8 @@
 #include "softmanip/controls.hpp"
 #include "softmanip/scene.hpp"
 #include "softmanip/validate.hpp" // the argument checks the CLI shares with Python
+#include "softmanip/io/json_writer.hpp"
+#include "softmanip/io/writers.hpp" // the output formats' table
 
 #include <Eigen/Core>
 #include <chrono>
@@ -100,8 +102,7 @@ enum class OutputKind {
   mesh,    ///< .msh (Gmsh)
 };
 
-/// Lower-case extension of `path` including the dot ("" if none).
-std::string extension_of(const std::string& path);
+using io::extension_of; ///< lower-case extension with the dot (the output table's)
 
 /// A value of the user's (a path, an option's value, a JSON token) cut for a message to at most
 /// about 80 bytes: its start, "…" and its length ("aaaa… (10485760 bytes)"); unchanged when short.
@@ -219,15 +220,15 @@ void remove_temporaries_on_interrupt();
 /// A file being written in pieces through a buffer (a streamed output: simulate's frames, a VTU).
 /// Write errors throw InputError(option, "cannot write \"path\": reason"). close() flushes and
 /// closes; the destructor closes without throwing (the OutputTransaction removes the file).
-class Writer {
+class Writer : public io::Sink {
 public:
   Writer(std::string option, std::string path, const std::string& temporary);
   Writer(Writer&& other) noexcept;
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
-  ~Writer();
-  void write(const char* data, std::size_t size);
-  void write(std::string_view text) { write(text.data(), text.size()); }
+  ~Writer() override;
+  using io::Sink::write;
+  void write(const char* data, std::size_t size) override;
   /// Flushes the buffer and closes the file (throws on a write or close error).
   void close();
   /// close() also flushes the file to disk (fsync).
@@ -242,55 +243,14 @@ private:
   std::size_t used_ = 0;
 };
 
-/// Pretty-printed JSON with arrays of plain values on one line ("[0.5, 0.25]"), so positions stay
-/// one node per line; numbers at full (round-trip) precision; invalid UTF-8 replaced.
-std::string json_text(const nlohmann::ordered_json& j);
-
-/// json_text of a value nested `indent` spaces deep (no trailing newline), so a streamed document
-/// reads exactly as json_text of the whole would.
-std::string json_text_at(const nlohmann::ordered_json& j, int indent);
-
-/// Positions as [[x, y], …] (one pair per node).
-nlohmann::ordered_json positions_to_json(const Eigen::VectorXd& x);
-nlohmann::ordered_json vector_to_json(const Eigen::VectorXd& v);
-/// The scene as a JSON value (scene_to_json parsed back), for embedding under "scene".
-nlohmann::ordered_json scene_value(const Scene& scene);
-
-/// A JSON object written member by member to a Writer in json_text's layout (two spaces per
-/// level, arrays of plain values on one line), so that a document streamed through it reads
-/// exactly as json_text of the same tree would. Big arrays go through write_positions_json /
-/// write_numbers_json / write_fields_json instead of a nlohmann tree (a 200k-triangle result
-/// would otherwise build a tree of a million nodes before writing a byte).
-class JsonObjectWriter {
-public:
-  /// Opens the object ("{") at nesting depth `indent` (spaces).
-  JsonObjectWriter(Writer& w, int indent = 0);
-  /// Continues an object whose brace and first members were written by other means.
-  enum Continuing { continuing };
-  JsonObjectWriter(Writer& w, int indent, Continuing) : w_(w), indent_(indent), first_(false) {}
-  /// Writes member `key`'s separator, indentation and key; the caller then writes its value at
-  /// depth indent() (write_positions_json(w, x, o.indent()), …).
-  Writer& key(const std::string& key);
-  /// A member whose value is a (small) JSON value, written by json_text_at.
-  void member(const std::string& key, const nlohmann::ordered_json& value);
-  /// The depth of the members' values.
-  int indent() const { return indent_ + 2; }
-  /// Closes the object ("\n}", or "{}" when it has no member).
-  void close();
-
-private:
-  Writer& w_;
-  int indent_;
-  bool first_ = true;
-};
-
-/// Positions as [[x, y], …] (one pair per line) at depth `indent`, numbers by write_json_number.
-void write_positions_json(Writer& w, const Eigen::VectorXd& x, int indent);
-/// [v0, v1, …] on one line; non-finite entries are null.
-void write_numbers_json(Writer& w, const double* v, std::size_t n);
-inline void write_numbers_json(Writer& w, const Eigen::VectorXd& v) {
-  write_numbers_json(w, v.data(), static_cast<std::size_t>(v.size()));
-}
+// The library's JSON writing (softmanip/io/json_writer.hpp), used by the streamed outputs.
+using io::json_text;
+using io::json_text_at;
+using io::positions_to_json;
+using io::vector_to_json;
+using io::JsonObjectWriter;
+using io::write_positions_json;
+using io::write_numbers_json;
 
 /// Where a result's scene comes from. A scene file is referred to ("scene_file": its path
 /// relative to the result's folder, with "scene_file_size" and "scene_file_hash", and the same
@@ -425,27 +385,23 @@ void stage_picture(OutputTransaction& out, const std::string& option, const std:
 // ---------------------------------------------------------------------------------------------
 // fields_io.cpp: cell fields in the result JSON and the VTU / PVD outputs
 
-/// The names --fields accepts: the scalar fields (softmanip/fields.hpp), "cauchy_stress" and "all".
-std::vector<std::string> json_field_names();
+using io::json_field_names; ///< the names --fields accepts ("all" last)
 /// Parses --fields "energy_density,J,von_mises" (comma list, no duplicates; "all" for every field)
 /// into field names in the order given. Throws InputError(option, …) with a did-you-mean.
 std::vector<std::string> parse_field_list(const std::string& option, const std::string& text);
 /// Throws InputError(option, …) unless `name` is a scalar field, with a did-you-mean.
 void check_scalar_field_name(const std::string& option, const std::string& name);
-/// {"energy_density": [per triangle], "cauchy_stress": [[9 numbers row-major] per triangle], …} of
-/// the requested names; non-finite values (inverted triangles) are null.
-nlohmann::ordered_json fields_to_json(const CellFields& fields, const std::vector<std::string>& names);
-/// fields_to_json's object written straight to `w` at depth `indent` (no JSON tree).
-void write_fields_json(Writer& w, const CellFields& fields, const std::vector<std::string>& names, int indent);
+using io::fields_to_json;
+using io::write_fields_json;
 
-/// Writes a VTK XML UnstructuredGrid of the state x to an open Writer: points (z = 0), point data
-/// displacement and rest_position, cell data energy_density, J, cauchy_stress (9 components),
-/// von_mises; raw binary appended data with UInt64 headers.
-void write_vtu(Writer& w, const Model& model, const Eigen::VectorXd& x, const CellFields& fields, double time = 0.0,
-               bool has_time = false);
-/// Stages `path` in `out` and writes the VTU of (model, x) there.
-void stage_vtu(OutputTransaction& out, const std::string& option, const std::string& path, const Model& model,
-               const Eigen::VectorXd& x);
+using io::write_vtu; ///< the VTU of one state (softmanip/io/writers.hpp)
+/// Stages `path` in `out` for `option` and writes `data` there with the output table's entry for
+/// its extension (io/writers.hpp). A write error is InputError(option, "cannot write \"path\": …");
+/// a picture's render error InputError(option, "cannot write \"path\" (…)").
+void stage_output(OutputTransaction& out, const std::string& option, const std::string& path, const io::OutputData& data);
+/// stage_output of the state (model, x) alone (a .vtu; render's conversion, the last frame of a run).
+void stage_state(OutputTransaction& out, const std::string& option, const std::string& path, const Scene& scene,
+                 const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& u);
 
 /// The frame files of `pvd_path` ("dir/run.pvd" → "dir/run_0000.vtu", …), `count` of them, numbered
 /// 0 … count−1 with at least 4 digits.

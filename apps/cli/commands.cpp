@@ -158,15 +158,15 @@ RenderOptions picture_render_options(const Model& model, const Eigen::VectorXd& 
 
 void stage_picture(OutputTransaction& out, const std::string& option, const std::string& path, const Scene& scene,
                    const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& u, const std::string& title) {
-  RenderOptions ro = picture_render_options(model, x);
-  ro.title = title;
-  const std::string temporary = out.stage(option, path);
-  try {
-    render_scene(scene, model, x, u, temporary, ro);
-  } catch (const InputError& e) {
-    // The renderer names "--output" and the temporary file; report the option and file the user gave.
-    throw InputError(option, "cannot write \"" + path + "\" (" + e.what() + ")");
-  }
+  io::OutputData data;
+  data.content = io::state;
+  data.scene = &scene;
+  data.model = &model;
+  data.x = x;
+  data.u = u;
+  data.picture = picture_render_options(model, x);
+  data.picture.title = title;
+  stage_output(out, option, path, data);
 }
 
 namespace {
@@ -259,7 +259,8 @@ namespace {
 
 /// --embed-scene without a JSON --output would be silently ignored: refused instead.
 void require_json_output_for_embed(bool embed, const std::string& output) {
-  if (embed && (output.empty() || extension_of(output) != ".json"))
+  const io::OutputFormat* format = output.empty() ? nullptr : io::find_output_format(output);
+  if (embed && (format == nullptr || !format->record))
     throw InputError("--embed-scene", output.empty() ? "needs a JSON --output (there is none)"
                                                      : "needs a JSON --output; \"" + output +
                                                            "\" is not one (.vtu and .pvd outputs carry no scene)");
@@ -366,36 +367,36 @@ int run_statics(const StaticsOptions& o) {
   OutputTransaction out;
   if (!o.png.empty())
     stage_picture(out, "--png", o.png, scene, model, x, u, "statics: E = " + format_number(report.energy, 8));
-  if (!o.output.empty() && extension_of(o.output) == ".vtu") {
-    stage_vtu(out, "--output", o.output, model, x);
-  } else if (!o.output.empty()) {
-    // Streamed: the arrays go straight to the file, only the small members through nlohmann.
-    Writer w = out.open("--output", o.output);
-    JsonObjectWriter j(w);
-    write_positions_json(j.key("positions"), x, j.indent());
-    write_numbers_json(j.key("control"), u);
-    if (!field_names.empty()) write_fields_json(j.key("fields"), cell_fields(model, x), field_names, j.indent());
-    j.member("energy", report.energy);
-    j.member("converged", report.converged);
-    j.member("iterations", stepped.iterations);
-    j.member("gradient_norm", report.gradient_norm);
-    j.member("force_scale", report.force_scale);
-    j.member("residual", report.residual);
-    j.member("roundoff_floor", report.roundoff_floor);
-    j.member("message", stepped.automatic ? stepped.message : report.message);
-    j.member("tolerance", newton.tolerance);
-    j.member("max_iterations", newton.max_iterations);
-    j.member("load_steps", load_steps);
-    j.member("load_steps_automatic", stepped.automatic);
+  if (!o.output.empty()) {
+    // Through the output table: JSON streams the arrays straight to the file, only the small
+    // summary members go through nlohmann; a .vtu holds the state and every field.
+    io::OutputData data;
+    data.content = io::equilibrium;
+    data.scene = &scene;
+    data.model = &model;
+    data.x = x;
+    data.u = u;
+    data.json_fields = field_names;
+    ordered_json& j = data.summary;
+    j["energy"] = report.energy;
+    j["converged"] = report.converged;
+    j["iterations"] = stepped.iterations;
+    j["gradient_norm"] = report.gradient_norm;
+    j["force_scale"] = report.force_scale;
+    j["residual"] = report.residual;
+    j["roundoff_floor"] = report.roundoff_floor;
+    j["message"] = stepped.automatic ? stepped.message : report.message;
+    j["tolerance"] = newton.tolerance;
+    j["max_iterations"] = newton.max_iterations;
+    j["load_steps"] = load_steps;
+    j["load_steps_automatic"] = stepped.automatic;
     ordered_json per_step = ordered_json::array(), factors = ordered_json::array();
     for (const NewtonReport& r : stepped.steps) per_step.push_back(r.iterations);
     for (double s : stepped.load_factors) factors.push_back(s);
-    j.member("load_step_iterations", per_step);
-    j.member("load_factors", factors);
-    write_scene_members(j, scene, source, o.output);
-    j.close();
-    w.write("\n");
-    w.close();
+    j["load_step_iterations"] = per_step;
+    j["load_factors"] = factors;
+    data.scene_members = [&](JsonObjectWriter& w) { write_scene_members(w, scene, source, o.output); };
+    stage_output(out, "--output", o.output, data);
   }
   out.commit();
   progress_done();
@@ -460,8 +461,11 @@ int run_simulate(const SimulateOptions& o) {
   check_memory(scene);
   const std::vector<std::string> field_names = json_fields_for("--output", o.output, o.fields);
   require_json_output_for_embed(o.embed_scene, o.output);
-  const std::string output_ext = o.output.empty() ? std::string() : extension_of(o.output);
-  const bool to_json = output_ext == ".json", to_pvd = output_ext == ".pvd", to_vtu = output_ext == ".vtu";
+  // Frames are streamed for a record (JSON) and a one-file-per-frame series (.pvd); any other
+  // format of the table gets the last frame.
+  const io::OutputFormat* format = o.output.empty() ? nullptr : io::find_output_format(o.output);
+  const bool to_json = format && format->record, to_pvd = format && format->series_files;
+  const bool to_last = format && !to_json && !to_pvd;
 
   // Frames kept: k = 0, every, 2·every, … and always the last (k = steps).
   const auto kept = [&](int k) { return k % o.every == 0 || k == o.steps; };
@@ -561,8 +565,8 @@ int run_simulate(const SimulateOptions& o) {
     rest.close();
     json_out->write("\n");
     json_out->close();
-  } else if (to_vtu) {
-    stage_vtu(out, "--output", o.output, model, state.x);
+  } else if (to_last) {
+    stage_state(out, "--output", o.output, scene, model, state.x, u);
   } else if (to_pvd) {
     pvd->finish(); // renamed last
   }
@@ -735,24 +739,25 @@ int run_render(const RenderCommandOptions& o) {
   const Eigen::VectorXd x = loaded.x.size() ? loaded.x : model.rest;
 
   OutputTransaction out;
-  if (extension_of(o.output) == ".vtu") {
-    // The state the input holds (a scene at rest, a result, a simulation's last frame) as VTK.
-    stage_vtu(out, "--output", o.output, model, x);
+  if (!io::find_output_format(o.output)->picture) {
+    // The state the input holds (a scene at rest, a result, a simulation's last frame) as data.
+    stage_state(out, "--output", o.output, loaded.scene, model, x, loaded.u);
     out.commit();
     std::cout << "converted " << loaded.kind << " " << (o.input == "default" ? "default scene" : o.input) << "\n"
               << "wrote:   " << o.output << "\n";
     return exit_success;
   }
-  RenderOptions ro = picture_render_options(model, x);
-  ro.width = o.width;
-  ro.height = o.height;
-  ro.title = o.title;
-  const std::string temporary = out.stage("--output", o.output);
-  try {
-    render_scene(loaded.scene, model, x, loaded.u, temporary, ro);
-  } catch (const InputError& e) {
-    throw InputError("--output", "cannot write \"" + o.output + "\" (" + e.what() + ")");
-  }
+  io::OutputData data;
+  data.content = io::state;
+  data.scene = &loaded.scene;
+  data.model = &model;
+  data.x = x;
+  data.u = loaded.u;
+  data.picture = picture_render_options(model, x);
+  data.picture.width = o.width;
+  data.picture.height = o.height;
+  data.picture.title = o.title;
+  stage_output(out, "--output", o.output, data);
   out.commit();
   std::cout << "rendered " << loaded.kind << " " << (o.input == "default" ? "default scene" : o.input) << "\n"
             << "wrote:   " << o.output << "\n";
@@ -764,7 +769,10 @@ int run_mesh(const MeshCommandOptions& o) {
   const Scene scene = load_scene_file(o.scene); // notes the scene and its mesh file as inputs
   validate_output_path("--output", o.output, OutputKind::mesh);
   OutputTransaction out;
-  out.write_text("--output", o.output, gmsh_text(scene.mesh, scene.groups));
+  io::OutputData data;
+  data.content = io::mesh;
+  data.scene = &scene;
+  stage_output(out, "--output", o.output, data);
   out.commit();
   std::cout << "mesh of " << scene_label(o.scene) << ": " << scene.mesh.num_nodes() << " nodes, "
             << scene.mesh.num_triangles() << " triangles\n";

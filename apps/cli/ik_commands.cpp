@@ -107,17 +107,7 @@ std::string describe_regularizer(const RegularizerSettings& reg) {
   return s;
 }
 
-/// The movable handles' angles θ_h in degrees: as u holds them (`wrapped` false), or wrapped to
-/// (−180°, 180°] (the rotation they stand for).
-Eigen::VectorXd handle_angles_degrees(const Eigen::VectorXd& u, const Model& model, bool wrapped) {
-  std::vector<double> angles;
-  for (const auto& slots : model.controls.handles)
-    if (slots.movable()) {
-      const double theta = wrapped ? wrap_angle(u[slots.angle]) : u[slots.angle];
-      angles.push_back(theta * (180.0 / std::numbers::pi));
-    }
-  return Eigen::Map<const Eigen::VectorXd>(angles.data(), static_cast<Eigen::Index>(angles.size()));
-}
+using io::handle_angles_degrees;
 
 /// "[12.5, -90] degrees", and the angles u holds when a handle turned more than half a turn.
 std::string handle_angles_text(const Eigen::VectorXd& u, const Model& model) {
@@ -148,16 +138,6 @@ std::string active_bounds_text(const std::vector<ActiveBound>& bounds, const Mod
             (angle ? format_number(b.value * (180.0 / std::numbers::pi)) + " degrees" : format_number(b.value));
   }
   return text.empty() ? "none" : text;
-}
-
-ordered_json active_bounds_json(const std::vector<ActiveBound>& bounds, const Model& model) {
-  ordered_json a = ordered_json::array();
-  for (const ActiveBound& b : bounds)
-    a.push_back({{"control", b.control},
-                 {"name", model.controls.specs[b.control].name},
-                 {"bound", b.side < 0 ? "lower" : "upper"},
-                 {"value", b.value}});
-  return a;
 }
 
 /// The library's exception text without its "IK: " prefix; the CLI names the command itself.
@@ -232,19 +212,6 @@ void print_convergence_table(const std::vector<IkIteration>& history, bool gauss
               << (gauss_newton && k > 0 ? sci(it.damping, 2) : "-") << std::setw(9) << it.statics_solves
               << std::setw(8) << it.newton_iterations << "\n";
   }
-}
-
-ordered_json history_detail(const std::vector<IkIteration>& history) {
-  ordered_json a = ordered_json::array();
-  for (const IkIteration& it : history)
-    a.push_back({{"objective", it.objective},
-                 {"target_objective", it.target_objective},
-                 {"step_norm", it.step_norm},
-                 {"weight", it.weight},
-                 {"damping", it.damping},
-                 {"statics_solves", it.statics_solves},
-                 {"newton_iterations", it.newton_iterations}});
-  return a;
 }
 
 /// The convergence plot: O, and O_targets alone when a regularizer made the two differ.
@@ -330,44 +297,25 @@ int run_ik(const IkOptions& o) {
                   std::string("ik: ") + to_string(settings.method) + ", O = " + format_sci(result.objective) +
                       (result.reachable ? ", targets reached" : ", targets not reached"));
   if (!o.plot.empty()) stage_plot(out, o.plot, result, regularized, settings);
-  if (!o.output.empty() && extension_of(o.output) == ".vtu") {
-    stage_vtu(out, "--output", o.output, model, result.x); // the equilibrium at the solution u
-  } else if (!o.output.empty()) {
-    ordered_json history = ordered_json::array();
-    for (const IkIteration& it : result.history) history.push_back(it.objective);
-    ordered_json j;
-    j["control"] = vector_to_json(result.u);
-    j["positions"] = positions_to_json(result.x);
-    if (!field_names.empty()) j["fields"] = fields_to_json(cell_fields(model, result.x), field_names);
-    j["objective"] = result.objective;
-    j["max_feature_error"] = result.max_feature_error;
-    j["iterations"] = result.iterations;
-    j["converged"] = result.converged;
-    j["reachable"] = result.reachable;
-    j["outcome"] = outcome;
-    j["handle_angles_degrees"] = vector_to_json(handle_angles_degrees(result.u, model, true));
-    j["max_stretch"] = {{"value", stretch.max_stretch},
-                        {"triangle", stretch.max_triangle},
-                        {"threshold", o.max_stretch},
-                        {"exceeded", overstretched}};
-    j["active_bounds"] = active_bounds_json(result.active_bounds, model);
-    j["message"] = result.message;
-    if (!result.start_note.empty()) j["initial_statics"] = result.start_note;
-    j["history"] = std::move(history);
-    j["history_detail"] = history_detail(result.history);
-    j["method"] = to_string(settings.method);
-    j["gradient"] = to_string(settings.gradient);
-    j["regularizer"] = {{"kind", to_string(settings.regularizer.kind)},
-                        {"weight", settings.regularizer.weight},
-                        {"continuation", settings.regularizer.continuation}};
-    j["features"] = positions_to_json(features);
-    j["targets"] = points_to_json(scene.targets);
-    j["rigid_fit"] = {{"angle", fit.angle},
-                      {"rms", fit_rms},
-                      {"translation", ordered_json::array({fit.translation.x(), fit.translation.y()})}};
-    j["time_ms"] = ms;
-    j["scene"] = scene_value(scene);
-    out.write_json("--output", o.output, j);
+  if (!o.output.empty()) {
+    // The IK result record (io::ik_result_json, the one serialisation of an IK run), or the
+    // equilibrium at the solution u as a .vtu, through the output table.
+    io::IkRecord record;
+    record.scene = &scene;
+    record.model = &model;
+    record.result = &result;
+    record.settings = settings;
+    record.time_ms = ms;
+    record.max_stretch_threshold = o.max_stretch;
+    io::OutputData data;
+    data.content = io::ik_result;
+    data.scene = &scene;
+    data.model = &model;
+    data.x = result.x;
+    data.u = result.u;
+    data.ik = &record;
+    data.json_fields = field_names;
+    stage_output(out, "--output", o.output, data);
   }
   out.commit();
 

@@ -143,33 +143,31 @@ void require_distinct_outputs(const std::string& option_a, const std::string& a,
 void validate_output_path(const std::string& option, const std::string& path, OutputKind kind) {
   if (path.empty()) throw InputError(option, "empty output path");
   require_not_an_input(option, path);
-  const std::string ext = extension_of(path);
   const std::string shown = "\"" + path + "\"";
-  const bool picture = ext == ".png" || ext == ".svg" || ext == ".pdf";
-  const auto refuse = [&](const std::string& expected) {
-    return InputError(option, "unsupported extension \"" + ext + "\" of " + shown +
-                                  " (expected " + expected + ")");
+  // The formats each kind of output accepts come from the library's table (io/writers.hpp).
+  struct Accepts {
+    unsigned contents;
+    bool pictures, data;
   };
-  switch (kind) {
-  case OutputKind::json:
-    if (ext != ".json") throw refuse(".json");
-    break;
-  case OutputKind::mesh:
-    if (ext != ".msh") throw refuse(".msh");
-    break;
-  case OutputKind::picture:
-    if (!picture) throw refuse(".png, .svg or .pdf");
-    break;
-  case OutputKind::state:
-    if (ext != ".json" && ext != ".vtu") throw refuse(".json or .vtu");
-    break;
-  case OutputKind::frames:
-    if (ext != ".json" && ext != ".vtu" && ext != ".pvd") throw refuse(".json, .vtu or .pvd");
-    break;
-  case OutputKind::picture_or_vtu:
-    if (!picture && ext != ".vtu") throw refuse(".png, .svg, .pdf or .vtu");
-    break;
-  }
+  const Accepts accepts = [&]() -> Accepts {
+    switch (kind) {
+    case OutputKind::json: return {io::equilibrium | io::time_series | io::ik_result, false, true};
+    case OutputKind::mesh: return {io::mesh, false, true};
+    case OutputKind::picture: return {io::state, true, false};
+    case OutputKind::state: return {io::equilibrium | io::ik_result, false, true};
+    case OutputKind::frames: return {io::time_series, false, true};
+    case OutputKind::picture_or_vtu: return {io::state, true, true};
+    }
+    return {0, false, false};
+  }();
+  std::vector<const io::OutputFormat*> formats = io::output_formats_for(accepts.contents, accepts.pictures, accepts.data);
+  if (kind == OutputKind::json)
+    formats.erase(std::remove_if(formats.begin(), formats.end(), [](const io::OutputFormat* f) { return !f->record; }),
+                  formats.end());
+  const io::OutputFormat* format = io::find_output_format(path);
+  if (std::find(formats.begin(), formats.end(), format) == formats.end())
+    throw InputError(option, "unsupported extension \"" + extension_of(path) + "\" of " + shown + " (expected " +
+                                 io::extensions_text(formats) + ")");
 
   const std::filesystem::path p(path);
   std::error_code ec;
@@ -363,8 +361,8 @@ namespace {
 /// never an existing file, never through a symlink) and returns its name.
 std::string create_temporary(const std::string& option, const std::string& path) {
   const std::filesystem::path p(path);
-  const std::string ext = extension_of(path);
-  const std::string suffix = (ext == ".png" || ext == ".svg" || ext == ".pdf") ? ".tmp" + ext : ".tmp";
+  const io::OutputFormat* format = io::find_output_format(path);
+  const std::string suffix = format && format->picture ? ".tmp" + extension_of(path) : ".tmp";
   const std::filesystem::path dir = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
   std::random_device rd;
   static const char digits[] = "abcdefghijklmnopqrstuvwxyz0123456789";
@@ -610,141 +608,7 @@ Writer OutputTransaction::open_series_index() {
 // ---------------------------------------------------------------------------------------------
 // Values
 
-namespace {
-
-std::string dump_scalar(const ordered_json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
-
-bool is_flat(const ordered_json& j) {
-  return std::none_of(j.begin(), j.end(), [](const ordered_json& e) { return e.is_structured(); });
-}
-
-void write_compact(std::ostream& out, const ordered_json& j, int indent) {
-  const std::string pad(static_cast<std::size_t>(indent + 2), ' ');
-  if (!j.is_structured()) {
-    out << dump_scalar(j);
-  } else if (j.empty()) {
-    out << (j.is_array() ? "[]" : "{}");
-  } else if (j.is_array() && is_flat(j)) {
-    out << '[';
-    for (std::size_t k = 0; k < j.size(); ++k) out << (k ? ", " : "") << dump_scalar(j[k]);
-    out << ']';
-  } else if (j.is_array()) {
-    out << "[\n";
-    for (std::size_t k = 0; k < j.size(); ++k) {
-      out << (k ? ",\n" : "") << pad;
-      write_compact(out, j[k], indent + 2);
-    }
-    out << '\n' << std::string(static_cast<std::size_t>(indent), ' ') << ']';
-  } else {
-    out << "{\n";
-    bool first = true;
-    for (const auto& [key, value] : j.items()) {
-      out << (first ? "" : ",\n") << pad << dump_scalar(ordered_json(key)) << ": ";
-      write_compact(out, value, indent + 2);
-      first = false;
-    }
-    out << '\n' << std::string(static_cast<std::size_t>(indent), ' ') << '}';
-  }
-}
-
-} // namespace
-
-std::string json_text_at(const ordered_json& j, int indent) {
-  std::ostringstream out;
-  write_compact(out, j, indent);
-  return out.str();
-}
-
-std::string json_text(const ordered_json& j) {
-  std::ostringstream out;
-  write_compact(out, j, 0);
-  out << '\n';
-  return out.str();
-}
-
-ordered_json positions_to_json(const Eigen::VectorXd& x) {
-  ordered_json a = ordered_json::array();
-  for (Eigen::Index i = 0; i + 1 < x.size(); i += 2) a.push_back(ordered_json::array({x[i], x[i + 1]}));
-  return a;
-}
-
-ordered_json vector_to_json(const Eigen::VectorXd& v) {
-  ordered_json a = ordered_json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v[i]);
-  return a;
-}
-
 ordered_json scene_value(const Scene& scene) { return ordered_json::parse(scene_to_json(scene)); }
-
-JsonObjectWriter::JsonObjectWriter(Writer& w, int indent) : w_(w), indent_(indent) { w_.write("{"); }
-
-Writer& JsonObjectWriter::key(const std::string& key) {
-  w_.write(first_ ? "\n" : ",\n");
-  first_ = false;
-  w_.write(std::string(static_cast<std::size_t>(indent_ + 2), ' '));
-  w_.write(json_text_at(ordered_json(key), 0));
-  w_.write(": ");
-  return w_;
-}
-
-void JsonObjectWriter::member(const std::string& k, const ordered_json& value) {
-  key(k).write(json_text_at(value, indent()));
-}
-
-void JsonObjectWriter::close() {
-  if (first_) {
-    w_.write("}");
-    return;
-  }
-  w_.write("\n");
-  w_.write(std::string(static_cast<std::size_t>(indent_), ' '));
-  w_.write("}");
-}
-
-void write_positions_json(Writer& w, const Eigen::VectorXd& x, int indent) {
-  if (x.size() < 2) {
-    w.write("[]");
-    return;
-  }
-  const std::string pad(static_cast<std::size_t>(indent + 2), ' ');
-  char line[2 * kJsonNumberChars + 64];
-  w.write("[\n");
-  for (Eigen::Index i = 0; i + 1 < x.size(); i += 2) {
-    char* p = line;
-    if (i > 0) {
-      *p++ = ',';
-      *p++ = '\n';
-    }
-    w.write(line, static_cast<std::size_t>(p - line));
-    w.write(pad);
-    p = line;
-    *p++ = '[';
-    p = write_json_number(p, x[i]);
-    *p++ = ',';
-    *p++ = ' ';
-    p = write_json_number(p, x[i + 1]);
-    *p++ = ']';
-    w.write(line, static_cast<std::size_t>(p - line));
-  }
-  w.write("\n");
-  w.write(std::string(static_cast<std::size_t>(indent), ' '));
-  w.write("]");
-}
-
-void write_numbers_json(Writer& w, const double* v, std::size_t n) {
-  char item[kJsonNumberChars + 2];
-  w.write("[");
-  for (std::size_t i = 0; i < n; ++i) {
-    char* p = item;
-    if (i > 0) {
-      *p++ = ',';
-      *p++ = ' ';
-    }
-    p = write_json_number(p, v[i]);
-    w.write(item, static_cast<std::size_t>(p - item));
-  }
-  w.write("]");
-}
 
 std::string content_hash(std::string_view text) {
   std::uint64_t h = 14695981039346656037ull; // FNV-1a offset basis and prime (64 bits)
@@ -776,24 +640,7 @@ std::string path_relative_to_file(const std::string& target, const std::string& 
 
 void write_scene_members(JsonObjectWriter& o, const Scene& scene, const SceneSource& source, const std::string& output) {
   if (source.embed || source.path == "default") {
-    // scene_to_json's text, indented to its depth here: what json_text_at(scene_value(scene))
-    // gives, without parsing it back into a tree and writing it again (3 times faster at 200k
-    // triangles). A newline only ever appears between values in that text (never in a string,
-    // where JSON escapes it), so indenting after each newline is exact.
-    const std::string text = scene_to_json(scene);
-    const std::string pad(static_cast<std::size_t>(o.indent()), ' ');
-    Writer& w = o.key("scene");
-    std::size_t begin = 0;
-    const std::size_t end = text.size() - (text.empty() || text.back() != '\n' ? 0 : 1);
-    while (begin < end) {
-      const std::size_t newline = std::min(text.find('\n', begin), end);
-      w.write(text.data() + begin, newline - begin);
-      if (newline < end) {
-        w.write("\n");
-        w.write(pad);
-      }
-      begin = newline + 1;
-    }
+    io::write_embedded_scene(o, scene);
     return;
   }
   o.member("scene_file", path_relative_to_file(source.path, output));

@@ -136,10 +136,4 @@ Eigen::VectorXd parse_control(const std::string& text, bool given, const Scene& 
   return u;
 }
 
-std::string extension_of(const std::string& path) {
-  std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  return ext;
-}
-
 } // namespace softmanip::cli
