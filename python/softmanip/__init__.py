@@ -26,12 +26,14 @@ from ._core import (Cable, Cavity, Feature, Handle, Load, Material, StaticsResul
                     material_models, set_blas_threads)
 from ._errors import SolveError
 from ._results import DerivativeCheck, IkResult, SimulationResult
+from ._core import output_formats  # the formats result.write(path) picks from
 
 __all__ = [
     "Scene", "Simulator", "SolveError", "StaticsResult", "SimulationResult", "IkResult", "DerivativeCheck",
     "Material", "Handle", "Cable", "Cavity", "Feature", "Load", "check_derivatives", "render", "plot",
     "set_blas_threads", "blas_threads", "material_models", "GRADIENT_PATHS", "IK_METHODS",
 ]
+__all__.append("output_formats")
 __version__ = "0.1.0"
 
 #: The six ways to compute dO/du (Simulator.objective_gradient's ``path``).

@@ -34,6 +34,16 @@ class SimulationResult:
     def control(self):
         return self.controls[-1]
 
+    def write(self, path):
+        """Writes the run to ``path``, the format by its extension (softmanip.output_formats()):
+        .pvd (a ParaView time series: ``NAME_0000.vtu``, ... beside it, one per frame), .json (the
+        frames, as the CLI's ``simulate --output``), or the last frame alone (.vtu, .png, .svg,
+        .pdf). Atomic: a failure leaves nothing. Raises OSError naming the path when it cannot be
+        written, ValueError for an unsupported extension. Returns the path."""
+        path = str(path)
+        self.simulator._write_series(path, self.times, self.frames, self.controls, self.timestep)
+        return path
+
 
 @dataclass(frozen=True)
 class IkResult:
@@ -65,6 +75,19 @@ class IkResult:
     targets: np.ndarray
     rigid_fit: dict
     simulator: Any = field(repr=False)
+    time_ms: float = field(default=0.0, repr=False)  #: wall time of the solve
+    initial_statics: str = field(default="", repr=False)  #: how the first equilibrium was reached, if not in one solve
+    settings: dict = field(default_factory=dict, repr=False)  #: the optimizer's other settings (recorded by write)
+
+    def write(self, path):
+        """Writes the result to ``path``, the format by its extension (softmanip.output_formats()):
+        .json (the IK result record, the same as the CLI's ``ik --output result.json``), .vtu (the
+        equilibrium at the solution) or a picture (.png, .svg, .pdf). Atomic: a failure leaves
+        nothing. Raises OSError naming the path when it cannot be written, ValueError for an
+        unsupported extension. Returns the path."""
+        path = str(path)
+        self.simulator._write_ik(path, self)
+        return path
 
 
 @dataclass(frozen=True)

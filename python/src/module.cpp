@@ -20,6 +20,7 @@
 #include "softmanip/energy.hpp"
 #include "softmanip/fields.hpp"
 #include "softmanip/ik.hpp"
+#include "softmanip/io/writers.hpp"
 #include "softmanip/linear_solver.hpp"
 #include "softmanip/material.hpp"
 #include "softmanip/model.hpp"
@@ -667,12 +668,15 @@ py::dict ik(Simulator& s, const py::object& targets, const py::object& method, c
   const Eigen::VectorXd u0 = s.control(u0_obj, "u0");
   const Eigen::VectorXd x0 = x0_obj.is_none() ? s.model.rest : to_configuration(x0_obj, s.n(), "x0");
   IkResult r;
+  double time_ms = 0.0;
   std::string invalid, failed;
   const NewtonSettings newton = interruptible(s.newton);
   without_gil([&] {
     std::lock_guard<std::mutex> lock(s.mutex);
     try {
+      const auto start = std::chrono::steady_clock::now();
       r = solve_ik(s.model, goal, settings, u0, x0, newton);
+      time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
       if (all_finite(r.x)) s.x_last = r.x;
     } catch (const std::invalid_argument& e) {
       invalid = e.what();
@@ -729,7 +733,131 @@ py::dict ik(Simulator& s, const py::object& targets, const py::object& method, c
   d["features"] = points_array(features);
   d["targets"] = points_array(goal.targets);
   d["rigid_fit"] = py::dict(py::arg("angle") = fit.angle, py::arg("rms") = std::sqrt(fit.mean_square));
+  d["time_ms"] = time_ms;
+  d["initial_statics"] = r.start_note;
+  // The rest of the settings, so that IkResult.write records the run as the CLI does.
+  d["settings"] = py::dict(py::arg("max_iterations") = settings.max_iterations, py::arg("tolerance") = settings.tolerance,
+                           py::arg("fd_step") = settings.fd_step,
+                           py::arg("continuation_factor") = settings.regularizer.continuation_factor,
+                           py::arg("continuation_stages") = settings.regularizer.continuation_stages);
   return d;
+}
+
+// ---- result.write(path): the library's output table (softmanip/io/writers.hpp) -------------------
+
+/// Writes `d` (its content and data set by the caller) for the simulator's scene and model.
+void write_output(const Simulator& s, const std::string& path, io::OutputData& d) {
+  d.scene = d.scene ? d.scene : &s.scene;
+  d.model = &s.model;
+  py::gil_scoped_release nogil;
+  io::write_output(path, d);
+}
+
+void write_statics(const StaticsResult& r, const std::string& path) {
+  const Simulator& s = r.simulator.cast<const Simulator&>();
+  io::OutputData d;
+  d.content = io::equilibrium;
+  d.x = to_configuration(r.positions, s.model.num_nodes, "positions");
+  d.u = to_vector(r.control, "control");
+  d.summary["energy"] = r.energy;
+  d.summary["converged"] = r.converged;
+  d.summary["iterations"] = r.iterations;
+  d.summary["gradient_norm"] = r.gradient_norm;
+  d.summary["force_scale"] = r.force_scale;
+  d.summary["message"] = r.message;
+  d.summary["load_steps"] = r.load_steps;
+  write_output(s, path, d);
+}
+
+/// A SimulationResult's frames: frame k at times[k]; controls (steps, m), step k's control
+/// belonging to frame k + 1. Constant controls are written once, as the CLI does.
+void write_series(const Simulator& s, const std::string& path, const py::object& times_obj, const py::object& frames_obj,
+                  const py::object& controls_obj, double timestep) {
+  const Eigen::VectorXd times = to_vector(times_obj, "times");
+  auto frames = real_array(frames_obj, "frames");
+  auto U = real_array(controls_obj, "controls");
+  const int n = s.model.num_nodes;
+  if (frames.ndim() != 3 || frames.shape(0) != times.size() || frames.shape(1) != n || frames.shape(2) != 2)
+    throw InputError("frames", "expected shape (" + std::to_string(times.size()) + ", " + std::to_string(n) + ", 2)");
+  if (U.ndim() != 2 || U.shape(0) + 1 != times.size())
+    throw InputError("controls", "expected one row per step (" + std::to_string(times.size() - 1) + ")");
+  io::TimeSeries series;
+  series.timestep = timestep;
+  bool constant = true;
+  const Eigen::Index m = U.shape(1);
+  const auto row = [&](py::ssize_t k) { return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(U.data(k, 0), m)); };
+  for (py::ssize_t k = 1; k < U.shape(0); ++k) constant = constant && row(k) == row(0);
+  for (py::ssize_t k = 0; k < frames.shape(0); ++k) {
+    series.times.push_back(times[k]);
+    series.positions.emplace_back(Eigen::Map<const Eigen::VectorXd>(frames.data(k, 0, 0), 2 * n));
+    if (!constant) series.controls.push_back(row(k == 0 ? 0 : k - 1));
+  }
+  io::OutputData d;
+  d.content = io::time_series;
+  d.series = &series;
+  d.x = series.positions.back();
+  d.u = row(U.shape(0) - 1);
+  write_output(s, path, d);
+}
+
+/// An IkResult (the Python object): the IK result record of the library (io::ik_result_json).
+void write_ik(const Simulator& s, const std::string& path, const py::object& r) {
+  IkResult result;
+  result.u = to_vector(r.attr("control"), "control");
+  result.x = to_configuration(r.attr("positions"), s.model.num_nodes, "positions");
+  result.objective = r.attr("objective").cast<double>();
+  result.max_feature_error = r.attr("max_feature_error").cast<double>();
+  result.converged = r.attr("converged").cast<bool>();
+  result.reachable = r.attr("reachable").cast<bool>();
+  result.iterations = r.attr("iterations").cast<int>();
+  result.message = r.attr("message").cast<std::string>();
+  result.start_note = r.attr("initial_statics").cast<std::string>();
+  for (const py::handle row : r.attr("history_detail")) {
+    IkIteration it;
+    it.objective = row["objective"].cast<double>();
+    it.target_objective = row["target_objective"].cast<double>();
+    it.step_norm = row["step_norm"].cast<double>();
+    it.weight = row["weight"].cast<double>();
+    it.damping = row["damping"].cast<double>();
+    it.statics_solves = row["statics_solves"].cast<int>();
+    it.newton_iterations = row["newton_iterations"].cast<int>();
+    result.history.push_back(it);
+  }
+  for (const py::handle row : r.attr("active_bounds"))
+    result.active_bounds.push_back({row["control"].cast<int>(), row["bound"].cast<std::string>() == "lower" ? -1 : 1,
+                                    row["value"].cast<double>()});
+  io::IkRecord record;
+  const py::dict reg = r.attr("regularizer");
+  const py::dict settings = r.attr("settings");
+  from_string(r.attr("method").cast<std::string>(), record.settings.method);
+  from_string(r.attr("gradient").cast<std::string>(), record.settings.gradient);
+  from_string(reg["kind"].cast<std::string>(), record.settings.regularizer.kind);
+  record.settings.regularizer.weight = reg["weight"].cast<double>();
+  record.settings.regularizer.continuation = reg["continuation"].cast<bool>();
+  if (!settings.empty()) {
+    record.settings.max_iterations = settings["max_iterations"].cast<int>();
+    record.settings.tolerance = settings["tolerance"].cast<double>();
+    record.settings.fd_step = settings["fd_step"].cast<double>();
+    record.settings.regularizer.continuation_factor = settings["continuation_factor"].cast<double>();
+    record.settings.regularizer.continuation_stages = settings["continuation_stages"].cast<int>();
+  }
+  record.time_ms = r.attr("time_ms").cast<double>();
+  // The scene as solved, as the CLI records it: its targets and IK settings those of this run.
+  Scene scene = s.scene;
+  scene.targets.clear();
+  const auto t = real_array(r.attr("targets"), "targets");
+  for (py::ssize_t k = 0; k + 1 < t.size(); k += 2) scene.targets.emplace_back(t.data()[k], t.data()[k + 1]);
+  scene.ik = record.settings;
+  record.scene = &scene;
+  record.model = &s.model;
+  record.result = &result;
+  io::OutputData d;
+  d.content = io::ik_result;
+  d.scene = &scene;
+  d.x = result.x;
+  d.u = result.u;
+  d.ik = &record;
+  write_output(s, path, d);
 }
 
 void render(Simulator& s, const py::object& x_obj, const py::object& u_obj, const std::string& path,
@@ -833,12 +961,28 @@ PYBIND11_MODULE(_core, m) {
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
+    } catch (const io::WriteError& e) { // an output that could not be written: the path and why
+      PyErr_SetString(PyExc_OSError, e.what());
     } catch (const InputError& e) {
       PyErr_SetString(PyExc_ValueError, e.what());
     } catch (const OutOfMemoryError& e) { // the factorization ran out: say how much it needs
       PyErr_SetString(PyExc_MemoryError, e.what());
     }
   });
+
+  m.def("output_formats", [] {
+    py::list formats;
+    for (const io::OutputFormat& f : io::output_formats()) {
+      py::list contents;
+      for (const auto& [bit, name] : {std::pair{io::state, "state"}, {io::equilibrium, "statics"},
+                                      {io::time_series, "simulation"}, {io::ik_result, "ik"}, {io::mesh, "mesh"}})
+        if (f.writes(bit)) contents.append(name);
+      formats.append(py::dict(py::arg("extension") = std::string(f.extension),
+                              py::arg("description") = std::string(f.description), py::arg("writes") = contents));
+    }
+    return formats;
+  }, "The output formats result.write(path) picks from by extension: extension, description and "
+     "what each writes (state, statics, simulation, ik, mesh).");
 
   // ---- scene data ----------------------------------------------------------------------------
   py::class_<Material>(m, "Material", "The elastic material: model name and moduli mu, kappa (edited in place).")
@@ -1026,6 +1170,15 @@ PYBIND11_MODULE(_core, m) {
                     "so), else 1")
       .def_readonly("message", &StaticsResult::message)
       .def_readonly("simulator", &StaticsResult::simulator, "the Simulator that solved it")
+      .def("write", [](const StaticsResult& r, const py::object& path) {
+             const std::string p = py::str(path);
+             write_statics(r, p);
+             return p;
+           }, py::arg("path"),
+           "Writes the equilibrium to `path`, the format by its extension (softmanip.output_formats()): "
+           ".json (positions, control, the solve's summary, the scene), .vtu (the state with every cell "
+           "field) or a picture (.png, .svg, .pdf). Atomic: a failure leaves nothing. Raises OSError "
+           "naming the path when it cannot be written, ValueError for an unsupported extension.")
       .def(py::pickle(
           [](const StaticsResult& r) {
             return py::make_tuple(r.positions, r.control, r.converged, r.iterations, r.energy, r.gradient_norm,
@@ -1079,6 +1232,9 @@ PYBIND11_MODULE(_core, m) {
       .def("_render", &render, py::arg("positions"), py::arg("u"), py::arg("path"), py::arg("title"), py::arg("width"),
            py::arg("height"))
       .def("_time_statics", &time_statics, py::arg("u"), py::arg("repeats"))
+      .def("_write_series", &write_series, py::arg("path"), py::arg("times"), py::arg("frames"), py::arg("controls"),
+           py::arg("timestep"))
+      .def("_write_ik", &write_ik, py::arg("path"), py::arg("result"))
       .def("reset", [](Simulator& s) {
              py::gil_scoped_release nogil;
              std::lock_guard<std::mutex> lock(s.mutex);
