@@ -2,6 +2,8 @@
 
 #include "app_state.hpp"
 
+#include "softmanip/io/writers.hpp"
+
 #include "softmanip/energy.hpp"
 #include "softmanip/material.hpp"
 
@@ -195,20 +197,65 @@ std::string AppState::save_scene(const std::string& path) const {
   } catch (const std::exception& e) {
     return std::string("cannot serialize the scene: ") + e.what();
   }
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) return "cannot write '" + path + "'";
-    out << text;
-    out.close();
-    if (!out) {
-      std::remove(tmp.c_str());
-      return "cannot write '" + path + "': write failed";
-    }
+  try {
+    io::AtomicFile out(path); // a temporary beside it, renamed into place when complete
+    out.write(text);
+    out.commit();
+  } catch (const std::exception& e) {
+    return e.what();
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    return "cannot write '" + path + "'";
+  return "";
+}
+
+std::string AppState::save_result(const std::string& path) const {
+  try {
+    const Scene scene = current_scene(); // its targets and IK settings: the run as shown
+    io::OutputData data;
+    data.scene = &scene;
+    data.model = model_.get();
+    data.x = x_;
+    data.u = solved_u_;
+    data.picture.title = "softmanip-viewer: " + scene_name_;
+    IkResult result;
+    io::IkRecord record;
+    if (mode_ == Mode::manipulate && !scene_.features.empty()) {
+      result.u = solved_u_;
+      result.x = x_;
+      result.objective = target_objective();
+      for (const double e : state_json()["feature_errors"]) result.max_feature_error = std::max(result.max_feature_error, e);
+      result.converged = ik_status_.done;
+      result.reachable = result.objective < ik_settings_.tolerance;
+      result.iterations = ik_status_.iterations;
+      result.message = ik_status_.message;
+      if (ik_) {
+        result.history = ik_->history;
+        result.start_note = ik_->start_note;
+      } else {
+        for (const double O : objective_log_) result.history.push_back(IkIteration{O, O, 0.0, 0.0, 0.0, 0, 0});
+      }
+      const ControlLayout& layout = model_->controls;
+      for (int k = 0; k < static_cast<int>(layout.specs.size()); ++k) {
+        const Range& r = layout.specs[static_cast<std::size_t>(k)].range;
+        if (solved_u_[k] <= r.lower) result.active_bounds.push_back({k, -1, r.lower});
+        else if (solved_u_[k] >= r.upper) result.active_bounds.push_back({k, +1, r.upper});
+      }
+      record.scene = &scene;
+      record.model = model_.get();
+      record.result = &result;
+      record.settings = ik_settings_;
+      data.content = io::ik_result;
+      data.ik = &record;
+    } else {
+      data.content = io::equilibrium;
+      data.summary["converged"] = status_.ok;
+      data.summary["iterations"] = status_.iterations;
+      data.summary["gradient_norm"] = status_.gradient_norm;
+      data.summary["message"] = status_.message;
+      data.summary["dynamics"] = dynamics_;
+    }
+    io::write_output(path, data);
+  } catch (const std::exception& e) {
+    return e.what();
   }
   return "";
 }

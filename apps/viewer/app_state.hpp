@@ -232,6 +232,11 @@ public:
   Scene current_scene() const;
   /// Writes current_scene() as JSON (scene_to_json). Returns "" or the error.
   std::string save_scene(const std::string& path) const;
+  /// Writes the shown state to `path` through the library's output table (softmanip/io/writers.hpp),
+  /// the format by its extension: in manipulate mode the IK result record (.json, the record of
+  /// the CLI's `ik --output`), else the equilibrium with the last solve's summary; .vtu, .png,
+  /// .svg or .pdf for either. Atomic. Returns "" or the error.
+  std::string save_result(const std::string& path) const;
   /// Loads the scene named `name` (load_named_scene); on failure the current scene stays and the
   /// error is returned ("" on success).
   std::string load_file(const std::string& name);

@@ -4,6 +4,7 @@
 
 #include "softmanip/app_solver.hpp"
 #include "softmanip/memory.hpp"
+#include "softmanip/io/writers.hpp"
 #include "app_state.hpp"
 #include "gl_renderer.hpp"
 #include "ui.hpp"
@@ -43,6 +44,7 @@ struct Options {
   bool no_vsync = false;
   int benchmark_frames = 0;
   std::string state_out, screenshot, ready_file;
+  std::string result_out; ///< --result-out: the shown state through the library's output table
   std::string mode = "simulate";
   bool dynamics = false;
   double budget_ms = 10.0;
@@ -115,15 +117,14 @@ void on_glfw_error(int code, const char* description) {
 }
 
 bool write_text_file(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) return false;
-    out << text;
-    out.close();
-    if (!out) return false;
+  try {
+    io::AtomicFile out(path); // the library's atomic write: nothing half-written on failure
+    out.write(text);
+    out.commit();
+    return true;
+  } catch (const std::exception&) {
+    return false;
   }
-  return std::rename(tmp.c_str(), path.c_str()) == 0;
 }
 
 Geometry query_geometry(GLFWwindow* window) {
@@ -285,6 +286,9 @@ int main(int argc, char** argv) {
                  "on exit, write the state as JSON (control, positions, targets, mode, "
                  "handle angles, window coordinates of handles and targets)");
   cli.add_option("--screenshot", o.screenshot, "on exit, save a PNG of the last frame");
+  cli.add_option("--result-out", o.result_out,
+                 "on exit, write the shown state as a result, the format by its extension (.json: the IK "
+                 "result record in manipulate mode, else the equilibrium; .vtu; .png, .svg or .pdf drawn by Cairo)");
   cli.add_option("--ready-file", o.ready_file, "after the third frame, write the state JSON here (for GUI tests)");
   CLI11_PARSE(cli, argc, argv);
 
@@ -296,6 +300,17 @@ int main(int argc, char** argv) {
     if (path.empty()) continue;
     if (const std::string err = check_output_path(path, ext); !err.empty()) {
       std::cerr << "softmanip-viewer: " << option << ": " << err << "\n";
+      return 2;
+    }
+  }
+  if (!o.result_out.empty()) {
+    std::string err = check_output_path(o.result_out, "");
+    const io::OutputFormat* format = io::find_output_format(o.result_out);
+    if (err.empty() && (format == nullptr || !format->writes(io::equilibrium)))
+      err = "unsupported extension \"" + io::extension_of(o.result_out) + "\" of \"" + o.result_out + "\" (expected " +
+            io::extensions_text(io::output_formats_for(io::equilibrium)) + ")";
+    if (!err.empty()) {
+      std::cerr << "softmanip-viewer: --result-out: " << err << "\n";
       return 2;
     }
   }
@@ -492,6 +507,11 @@ int main(int argc, char** argv) {
         print_benchmark(app, gl, g, std::move(samples), o.benchmark_frames, settled_after);
       }
     }
+    if (!o.result_out.empty())
+      if (const std::string err = app.save_result(o.result_out); !err.empty()) {
+        std::cerr << "softmanip-viewer: --result-out: " << err << "\n";
+        exit_code = 1;
+      }
     if (!o.state_out.empty() && !write_text_file(o.state_out, app.state_json().dump(2) + "\n")) {
       std::cerr << "softmanip-viewer: cannot write --state-out " << o.state_out << "\n";
       exit_code = 1;

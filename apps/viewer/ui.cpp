@@ -799,6 +799,12 @@ void draw_panel(AppState& app, UiState& ui) {
       ui.message = err.empty() ? "saved " + ui.save_path : err;
       ui.message_is_error = !err.empty();
     });
+    ImGui::TextDisabled("the shown state as a result (.json, .vtu, .png, .svg, .pdf)");
+    file_row("result", ui.result_path, "Save result", s, [&] {
+      const std::string err = app.save_result(ui.result_path);
+      ui.message = err.empty() ? "saved " + ui.result_path : err;
+      ui.message_is_error = !err.empty();
+    });
     ImGui::TextDisabled("screenshot (PNG)");
     file_row("shot", ui.screenshot_path, "Save screenshot", s, [&] { ui.screenshot_requested = true; });
     if (!ui.message.empty()) {

@@ -15,6 +15,7 @@ struct UiState {
   std::string scene_path; ///< the Load field
   std::string save_path = "softmanip-scene.json";
   std::string screenshot_path = "softmanip-screenshot.png";
+  std::string result_path = "softmanip-result.json"; ///< AppState::save_result: the format by its extension
   MeshDrawOptions mesh;
   bool draw_pins = true;
   bool draw_features = true;

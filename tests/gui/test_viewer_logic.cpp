@@ -10,7 +10,11 @@
 
 #include <cmath>
 #include <cstdio>
+#include <algorithm>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <vector>
 #include <numbers>
 #include <string>
 
@@ -490,6 +494,50 @@ TEST(ViewerLogic, StateJsonAndSceneSave) {
   EXPECT_EQ(back.targets[1], Vector2d(0.7, 0.6));
   EXPECT_EQ(back.mesh.num_triangles(), app.scene().mesh.num_triangles());
   EXPECT_NE(app.save_scene("/nonexistent-dir/x.json"), "");
+}
+
+namespace {
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+} // namespace
+
+TEST(ViewerLogic, SaveResultGoesThroughTheLibrarysOutputTable) {
+  App a(x11_geometry(1.0));
+  AppState& app = a.app;
+  settle(app, 2);
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "softmanip-viewer-test-result";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  // Simulate mode: the equilibrium with the solve's summary.
+  ASSERT_EQ(app.save_result((dir / "s.json").string()), "");
+  const nlohmann::json s = nlohmann::json::parse(read_file((dir / "s.json").string()));
+  ASSERT_EQ(s["positions"].size(), static_cast<std::size_t>(app.model().num_nodes));
+  EXPECT_EQ(s["positions"][3][0].get<double>(), app.x()[6]);
+  EXPECT_EQ(s["converged"].get<bool>(), app.status().ok);
+  EXPECT_TRUE(s.contains("scene"));
+  ASSERT_EQ(app.save_result((dir / "s.vtu").string()), "");
+  EXPECT_EQ(read_file((dir / "s.vtu").string()).rfind("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\"", 0), 0u);
+  // Manipulate mode: the IK result record, the CLI's members.
+  app.set_mode(Mode::manipulate);
+  settle(app, 40);
+  ASSERT_EQ(app.save_result((dir / "ik.json").string()), "");
+  const nlohmann::json ik = nlohmann::json::parse(read_file((dir / "ik.json").string()));
+  for (const char* key : {"control", "positions", "objective", "outcome", "history", "method", "targets", "scene"})
+    EXPECT_TRUE(ik.contains(key)) << key;
+  EXPECT_EQ(ik["iterations"].get<int>(), app.ik_status().iterations);
+  EXPECT_NEAR(ik["objective"].get<double>(), app.target_objective(), 1e-15);
+  // Refused: an extension outside the table, a missing folder; nothing is left behind.
+  EXPECT_NE(app.save_result((dir / "r.txt").string()).find("unsupported extension \".txt\""), std::string::npos);
+  EXPECT_NE(app.save_result((dir / "missing" / "r.json").string()).find("cannot write"), std::string::npos);
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"ik.json", "s.json", "s.vtu"}));
+  std::filesystem::remove_all(dir);
 }
 
 TEST(ViewerLogic, DerivativeChecksRunInTheBackground) {
