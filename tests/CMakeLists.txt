@@ -63,7 +63,7 @@ if(TARGET softmanip_viewer)
   gtest_discover_tests(test_viewer_logic DISCOVERY_TIMEOUT 60 PROPERTIES LABELS viewer)
 
   add_executable(viewer_png_stats gui/png_stats.cpp)
-  target_include_directories(viewer_png_stats PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_include_directories(viewer_png_stats PRIVATE ${PROJECT_SOURCE_DIR}/include) # the public palette header
   target_link_libraries(viewer_png_stats PRIVATE PkgConfig::CAIRO)
   softmanip_warnings(viewer_png_stats)
 

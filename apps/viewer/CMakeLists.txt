@@ -32,9 +32,8 @@ endif()
 
 # The app state and logic: no GL, GLFW or ImGui, so tests/gui/test_viewer_logic.cpp links it alone.
 add_library(softmanip_viewer_logic STATIC app_state.cpp)
-target_include_directories(softmanip_viewer_logic
-  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
-  PRIVATE ${PROJECT_SOURCE_DIR}/src)
+# Only the library's public headers (include/softmanip): no src/ include path.
+target_include_directories(softmanip_viewer_logic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(softmanip_viewer_logic PUBLIC softmanip::softmanip)
 softmanip_warnings(softmanip_viewer_logic)
 softmanip_third_party_maybe_uninitialized(softmanip_viewer_logic) # <regex>
@@ -58,7 +57,6 @@ endif()
 add_executable(softmanip_viewer main.cpp gl_renderer.cpp ui.cpp ${_backend_sources})
 set_target_properties(softmanip_viewer PROPERTIES OUTPUT_NAME softmanip-viewer)
 # The backend sources include "imgui_impl_glfw.h" and friends from Debian's <imgui/backends/>.
-target_include_directories(softmanip_viewer PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(softmanip_viewer SYSTEM PRIVATE ${IMGUI_INCLUDEDIR}/backends) # third-party headers
 target_link_libraries(softmanip_viewer PRIVATE
   softmanip_viewer_logic softmanip::app_solver glfw PkgConfig::EPOXY PkgConfig::IMGUI PkgConfig::CAIRO CLI11::CLI11)

@@ -2,7 +2,7 @@
 
 #include "gl_renderer.hpp"
 
-#include "render/colormap.hpp" // the library's viridis table: the same colors as the Cairo renderer
+#include "softmanip/render/colormap.hpp" // the library's viridis table: the same colors as the Cairo renderer
 
 #include <cairo.h>
 #include <epoxy/gl.h>

@@ -4,7 +4,7 @@
 
 #include "softmanip/material.hpp"
 
-#include "render/colormap.hpp" // the library's viridis table, as in the Cairo renderer
+#include "softmanip/render/colormap.hpp" // the library's viridis table, as in the Cairo renderer
 
 #include <imgui.h>
 #include <imgui_stdlib.h>
@@ -25,7 +25,7 @@ namespace {
 
 using render_detail::Rgb;
 
-// The pictures' palette (src/render/colormap.hpp), plus the viewer's own highlight.
+// The pictures' palette (softmanip/render/colormap.hpp), plus the viewer's own highlight.
 using namespace render_detail;
 constexpr Rgb kHandleActive{1.0, 0.55, 0.20};
 const ImVec4 kErrorColor{0.80f, 0.05f, 0.05f, 1.0f};

@@ -5,7 +5,7 @@
 
 #include "softmanip/render.hpp"
 
-#include "render/colormap.hpp"
+#include "softmanip/render/colormap.hpp"
 #include "softmanip/energy.hpp"
 
 #include <cairo-pdf.h>

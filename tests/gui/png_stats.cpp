@@ -7,7 +7,7 @@
 // GUI tests use it to tell a screenshot that shows the mesh from a blank frame, and to find the
 // legend's swatches.
 
-#include "render/colormap.hpp"
+#include "softmanip/render/colormap.hpp"
 
 #include <cairo.h>
 

@@ -1,7 +1,7 @@
 // Rendering: pictures are checked by loading them back and probing pixels, not by comparing with
 // stored reference images (which would break on any font or anti-aliasing change).
 
-#include "render/colormap.hpp"
+#include "softmanip/render/colormap.hpp"
 #include "softmanip/energy.hpp"
 #include "softmanip/model.hpp"
 #include "softmanip/render.hpp"

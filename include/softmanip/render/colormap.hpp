@@ -1,7 +1,9 @@
 #pragma once
-/// @file colormap.hpp
+/// @file render/colormap.hpp
 /// A small perceptual colormap (viridis) for the energy coloring, plus the categorical palette of
 /// the convergence plots. Header-only: a table and a linear interpolation, nothing to link.
+/// Public so that every front end that draws (the Cairo renderer, the viewer's OpenGL shader and
+/// panel) shows the same colors for the same things; the namespace keeps the renderer's name.
 
 #include <algorithm>
 #include <array>
