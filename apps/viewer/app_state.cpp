@@ -149,9 +149,7 @@ void AppState::rebuild_model(bool topology_changed) {
   ik_.reset();
   live_.reset();
   pending_step_.resize(0);
-  benchmark_targets_.clear();
-  benchmark_x_.resize(0);
-  benchmark_path_failed_ = false;
+  ++model_version_;
   ik_dirty_ = true;
   invalidate_x();
 }
@@ -1370,65 +1368,6 @@ nlohmann::ordered_json AppState::state_json() const {
   return j;
 }
 
-Eigen::VectorXd AppState::benchmark_swing(int frame) const {
-  // The last movable handle swings: a translation and a turn of half a radian, period 120 frames.
-  int h = model_->num_handles() - 1;
-  while (h >= 0 && !handle_movable(h))
-    --h;
-  if (h < 0) return {};
-  const double extent = arrow_length_ / kArrowLengthFraction;
-  const double s = 2.0 * std::numbers::pi * frame / 120.0;
-  const ControlLayout::HandleSlots& slots = model_->controls.handles[h];
-  const int m = model_->num_controls();
-  const Eigen::VectorXd u0 = model_->controls.project(
-      scene_.control.size() == m ? scene_.control : Eigen::VectorXd(Eigen::VectorXd::Zero(m)));
-  Eigen::VectorXd u = u0;
-  u.segment<2>(slots.translation) += extent * Vector2d(-0.05 * (1.0 - std::cos(s)), 0.08 * std::sin(s));
-  u[slots.angle] += 0.5 * std::sin(s);
-  return model_->controls.project(u);
-}
-
-void AppState::prepare_benchmark_path(int frames) {
-  if (static_cast<int>(benchmark_targets_.size()) >= frames || benchmark_path_failed_) return;
-  // Statics along the swing, warm-started frame to frame, in a copy of the workspace (the
-  // analysis is shared; the viewer's own factorization is left alone).
-  StaticsWorkspace ws(*ws_);
-  Eigen::VectorXd x = benchmark_x_.size() == x_.size() ? benchmark_x_ : x_;
-  for (int k = static_cast<int>(benchmark_targets_.size()); k < frames; ++k) {
-    const Eigen::VectorXd u = benchmark_swing(k);
-    if (u.size() == 0) {
-      benchmark_path_failed_ = true;
-      return;
-    }
-    NewtonSettings settings = newton_;
-    settings.budget = {};
-    const SteppedStatics r = solve_statics_in_steps(*model_, u, x, ws, k == 0 ? 4 : 1, settings);
-    if (!r.converged) { // the path ends here; its targets hold
-      benchmark_path_failed_ = true;
-      return;
-    }
-    std::vector<Vector2d> t;
-    for (const Feature& f : scene_.features) t.push_back(f.position(x));
-    benchmark_targets_.push_back(std::move(t));
-    benchmark_x_ = x;
-  }
-}
-
-void AppState::benchmark_drive(int frame, int drag_frames) {
-  if (mode_ == Mode::simulate) {
-    const Eigen::VectorXd u = benchmark_swing(frame);
-    if (u.size() > 0) set_control(u);
-    return;
-  }
-  if (targets_.empty()) return;
-  const int k = std::min(frame, drag_frames - 1);
-  prepare_benchmark_path(k + 1);
-  if (benchmark_targets_.empty()) return;
-  const std::vector<Vector2d>& t = benchmark_targets_[std::min<std::size_t>(k, benchmark_targets_.size() - 1)];
-  for (std::size_t f = 0; f < t.size(); ++f)
-    if (targets_[f] != t[f]) set_target(static_cast<int>(f), t[f]);
-}
-
 const ShortcutHelp kShortcuts[8] = {
     {"Space", "toggle simulate / manipulate"},
     {"d", "dynamics (implicit Euler) on/off"},
@@ -1520,21 +1459,6 @@ ObjectivePlotAxes objective_plot_axes(const std::vector<double>& values, int max
   for (int k = 0; k <= a.x_max; k += x_step)
     a.x_ticks.push_back(k);
   return a;
-}
-
-TimingStats timing_stats(std::vector<double> v) {
-  TimingStats s;
-  if (v.empty()) return s;
-  std::sort(v.begin(), v.end());
-  double sum = 0.0;
-  for (double x : v)
-    sum += x;
-  const size_t n = v.size();
-  s.mean = sum / static_cast<double>(n);
-  s.median = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-  s.p95 = v[std::min(n - 1, static_cast<size_t>(std::ceil(0.95 * static_cast<double>(n))) - 1)];
-  s.max = v.back();
-  return s;
 }
 
 } // namespace softmanip::viewer

@@ -3,8 +3,8 @@
 /// The viewer's state and logic, free of any GL, GLFW or ImGui: the simulation and manipulation
 /// loops (per-frame statics / implicit Euler / IK within a time budget, last good state on failure),
 /// the view transform (pan, zoom, fit; window ↔ framebuffer ↔ world with the content scale), picking
-/// and dragging of handles and targets, derivative checks in the background, scene save and the
-/// JSON state dump. main.cpp, ui.cpp and gl_renderer.cpp only read it and call its actions, so all
+/// and dragging of handles and targets, derivative checks in the background, scene and result
+/// saves and the JSON state dump (the benchmark driver is benchmark.hpp). main.cpp, ui.cpp and gl_renderer.cpp only read it and call its actions, so all
 /// of this is unit-tested without a window (tests/gui/test_viewer_logic.cpp).
 ///
 /// Coordinates:
@@ -391,6 +391,12 @@ public:
   std::uint64_t x_version() const { return x_version_; }
   /// Bumped when the mesh topology changes (a new scene).
   std::uint64_t topology_version() const { return topology_version_; }
+  /// Bumped whenever the model is rebuilt (a new scene, new physics parameters).
+  std::uint64_t model_version() const { return model_version_; }
+  /// The statics workspace (Hessian pattern, analysis, factorization) of the shown state; a copy
+  /// shares the analysis (the benchmark driver solves its path in one).
+  const StaticsWorkspace& workspace() const { return *ws_; }
+  const NewtonSettings& newton_settings() const { return newton_; }
 
   // ---- derivative checks (run in a background thread on copies of the state) ----
   void start_energy_check();
@@ -409,16 +415,6 @@ public:
   /// errors, window coordinates of handle centers / arrow tips / targets, cable tensions and cavity
   /// pressures (with their ranges), view, content scale.
   nlohmann::ordered_json state_json() const;
-  /// The benchmark's scripted interaction at frame k: swings the last handle (simulate mode), or
-  /// (manipulate mode) moves every target along the features of the equilibria of that same
-  /// swing — reachable targets, precomputed on the first call — for frames k < drag_frames, and
-  /// holds them still after that (the settle phase).
-  void benchmark_drive(int frame, int drag_frames = std::numeric_limits<int>::max());
-  /// Solves the equilibria of the scripted swing for frames 0 … frames − 1 (benchmark_drive does
-  /// it lazily; the benchmark calls it before its first frame so that no frame pays for it).
-  void prepare_benchmark_path(int frames);
-  /// The controls of the scripted swing at frame k (empty without a movable handle).
-  Eigen::VectorXd benchmark_swing(int frame) const;
   /// ½ Σ ‖s_f(x) − t_f‖² at the shown state (no regularizer).
   double target_objective() const;
   /// Manipulate mode: the optimizer has settled at an equilibrium (targets reached or stationary).
@@ -485,9 +481,7 @@ private:
   double statics_factor_seconds_ = 0.0;       // one factorization of the last ordinary statics solve
   LiveIkFrame live_frame_;
   Eigen::VectorXd pending_step_;      // dynamics: the unfinished Newton iterate of the next step
-  std::vector<std::vector<Vector2d>> benchmark_targets_; // the scripted drag's reachable targets
-  Eigen::VectorXd benchmark_x_;                          // the last of the path's equilibria
-  bool benchmark_path_failed_ = false;
+  std::uint64_t model_version_ = 0; // bumped by rebuild_model
   bool ik_dirty_ = true;          // ik_start needed (mode, settings, model or controls changed)
   bool ik_targets_moved_ = false; // only the targets moved: a warm retarget of the optimizer state
   IkStatus ik_status_;
@@ -540,10 +534,5 @@ std::string check_output_path(const std::string& path, const std::string& extens
 /// Parses "COLSxROWS" (e.g. "250x21") into the default scene with that bar; throws InputError.
 Scene parse_bar_scene(const std::string& cols_x_rows);
 
-/// Frame-time statistics of a benchmark run.
-struct TimingStats {
-  double mean = 0.0, median = 0.0, p95 = 0.0, max = 0.0;
-};
-TimingStats timing_stats(std::vector<double> samples);
 
 } // namespace softmanip::viewer

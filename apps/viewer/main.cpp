@@ -6,6 +6,7 @@
 #include "softmanip/memory.hpp"
 #include "softmanip/io/writers.hpp"
 #include "app_state.hpp"
+#include "benchmark.hpp"
 #include "gl_renderer.hpp"
 #include "ui.hpp"
 
@@ -138,109 +139,6 @@ Geometry query_geometry(GLFWwindow* window) {
   g.framebuffer_size = {static_cast<double>(fw), static_cast<double>(fh)};
   g.content_scale = {static_cast<double>(xs), static_cast<double>(ys)};
   return g;
-}
-
-/// One frame of a benchmark run, seconds per phase.
-struct FrameSample {
-  double frame = 0.0;  ///< start of this frame to start of the next
-  double solver = 0.0; ///< AppState::update (statics / dynamics / IK)
-  double ui = 0.0;     ///< building the ImGui frame (panel, overlays) on the CPU
-  double draw = 0.0;   ///< mesh vertex upload + GL draw calls (mesh and ImGui)
-  double swap = 0.0;   ///< glfwSwapBuffers (a software rasterizer finishes the frame here)
-  int newton = 0;      ///< Newton iterations
-  double error = 0.0;  ///< manipulate: max_f ‖s_f − t_f‖ after the frame
-  LiveIkFrame live;    ///< manipulate with Gauss–Newton: the live IK's sub-steps and phases
-};
-
-/// The settle phase of a manipulate benchmark: frames after the drag until the optimizer settled.
-constexpr int kSettleFrames = 60;
-
-void print_benchmark(const AppState& app, const std::string& gl, const Geometry& g, std::vector<FrameSample> samples,
-                     int drag_frames, int settled_after) {
-  samples.pop_back(); // the last frame's length is not known
-  // The settle phase (manipulate mode) is reported apart from the drag.
-  std::vector<FrameSample> settle;
-  if (app.mode() == Mode::manipulate && static_cast<int>(samples.size()) > drag_frames) {
-    settle.assign(samples.begin() + drag_frames, samples.end());
-    samples.resize(static_cast<std::size_t>(drag_frames));
-  }
-  const size_t warmup = samples.size() >= 20 ? 5 : 0;
-  samples.erase(samples.begin(), samples.begin() + static_cast<long>(warmup));
-  auto stats = [&](double FrameSample::*field) {
-    std::vector<double> v;
-    for (const FrameSample& f : samples) v.push_back(1e3 * f.*field);
-    return timing_stats(std::move(v));
-  };
-  const TimingStats fs = stats(&FrameSample::frame), ss = stats(&FrameSample::solver);
-  const TimingStats us = stats(&FrameSample::ui), ds = stats(&FrameSample::draw), ws = stats(&FrameSample::swap);
-  double it_sum = 0;
-  int it_max = 0;
-  for (const FrameSample& f : samples) {
-    it_sum += f.newton;
-    it_max = std::max(it_max, f.newton);
-  }
-  const Model& m = app.model();
-  const char* what = app.mode() == Mode::manipulate ? "manipulate (IK, scripted target motion)"
-                     : app.dynamics()               ? "simulate (implicit Euler, scripted handle motion)"
-                                                    : "simulate (live statics, scripted handle motion)";
-  std::printf("softmanip-viewer benchmark: %s\n", app.scene_name().c_str());
-  std::printf("  mesh: %d triangles, %d nodes; %s\n", static_cast<int>(m.triangles.size()), m.num_nodes, what);
-  std::printf("  window %gx%g, framebuffer %gx%g, content scale %g, vsync off; %s\n", g.window_size.x(),
-              g.window_size.y(), g.framebuffer_size.x(), g.framebuffer_size.y(), g.content_scale.x(), gl.c_str());
-  std::printf("  frames measured: %zu (first %zu excluded as warm-up)\n", samples.size(), warmup);
-  std::printf("  frame time  [ms]: mean %.2f  median %.2f  p95 %.2f  max %.2f\n", fs.mean, fs.median, fs.p95, fs.max);
-  std::printf("  solver time [ms]: mean %.2f  median %.2f  p95 %.2f  max %.2f\n", ss.mean, ss.median, ss.p95, ss.max);
-  std::printf("  solver share of frame time: %.0f%%\n", fs.mean > 0 ? 100.0 * ss.mean / fs.mean : 0.0);
-  std::printf("  other phases, mean [ms]: ui %.2f, upload + draw calls %.2f, swap %.2f, rest %.2f\n", us.mean, ds.mean,
-              ws.mean, fs.mean - ss.mean - us.mean - ds.mean - ws.mean);
-  std::vector<double> its;
-  for (const FrameSample& f : samples) its.push_back(f.newton);
-  const TimingStats is = timing_stats(its);
-  std::printf("  Newton iterations per frame: mean %.2f, median %.0f, p95 %.0f, max %d; failed solves: %d\n",
-              samples.empty() ? 0.0 : it_sum / static_cast<double>(samples.size()), is.median, is.p95, it_max,
-              app.status().failures);
-  if (app.mode() != Mode::manipulate) return;
-  double sub = 0, fac = 0, bg = 0, tn = 0, ts = 0, tg = 0, tp = 0, err = 0;
-  for (const FrameSample& f : samples) {
-    sub += f.live.substeps;
-    fac += f.live.factorizations;
-    bg += f.live.background_factorizations;
-    tn += f.live.timings.newton;
-    ts += f.live.timings.sensitivity;
-    tg += f.live.timings.gauss_newton;
-    tp += f.live.timings.predictor;
-    err = std::max(err, f.error);
-  }
-  const double n = std::max<double>(1.0, static_cast<double>(samples.size()));
-  std::printf("  live IK per frame: %.2f sub-steps, %.2f factorizations in the frame, %.2f taken over from the "
-              "worker thread; mean [ms]: Newton %.2f, sensitivity %.2f, Gauss-Newton %.2f, predictor %.2f\n",
-              sub / n, fac / n, bg / n, 1e3 * tn / n, 1e3 * ts / n, 1e3 * tg / n, 1e3 * tp / n);
-  // The slowest frames and what they did: where the tail of the distribution comes from.
-  std::vector<std::size_t> order(samples.size());
-  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return samples[a].solver > samples[b].solver; });
-  std::printf("  slowest frames:");
-  for (std::size_t k = 0; k < std::min<std::size_t>(3, order.size()); ++k) {
-    const FrameSample& f = samples[order[k]];
-    std::printf(" #%zu %.1f ms (%d sub-steps, %d factorizations, %d taken over; Newton %.1f, sensitivity %.1f)%s",
-                order[k] + warmup, 1e3 * f.solver, f.live.substeps, f.live.factorizations,
-                f.live.background_factorizations, 1e3 * f.live.timings.newton, 1e3 * f.live.timings.sensitivity,
-                k + 1 < 3 ? ";" : "");
-  }
-  std::printf("\n");
-  const double size = m.rest.maxCoeff() - m.rest.minCoeff();
-  std::printf("  tracking: largest feature-target distance after a drag frame %.3g (%.2g of the body's extent)\n", err,
-              size > 0 ? err / size : 0.0);
-  std::vector<double> settle_solver;
-  for (const FrameSample& f : settle) settle_solver.push_back(1e3 * f.solver);
-  const TimingStats st = timing_stats(settle_solver);
-  std::printf("  settle phase (targets held): %zu frames, solver time [ms]: mean %.2f  p95 %.2f  max %.2f\n",
-              settle.size(), st.mean, st.p95, st.max);
-  if (settled_after >= 0)
-    std::printf("settled: O = %.3g after %d frames\n", app.target_objective(), settled_after);
-  else
-    std::printf("not settled: O = %.3g after %d frames (%s)\n", app.target_objective(), kSettleFrames,
-                app.ik_status().message.c_str());
 }
 
 } // namespace
@@ -383,6 +281,7 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   {
     AppState app(std::move(scene), name);
+    BenchmarkDriver bench(app); // --benchmark-frames: the scripted interaction
     app.set_mode(mode);
     app.set_dynamics(o.dynamics);
     app.set_frame_budget(1e-3 * o.budget_ms);
@@ -414,7 +313,7 @@ int main(int argc, char** argv) {
       bool fonts_uploaded = false;
       std::vector<FrameSample> samples;
       const bool settle_phase = benchmark && app.mode() == Mode::manipulate;
-      if (settle_phase) app.prepare_benchmark_path(o.benchmark_frames); // before the clock runs
+      if (settle_phase) bench.prepare_path(o.benchmark_frames); // before the clock runs
       int settled_after = -1; // settle-phase frames until the optimizer settled
       double previous = glfwGetTime();
       Geometry g;
@@ -450,7 +349,7 @@ int main(int argc, char** argv) {
         ImGui::NewFrame();
         fonts_uploaded = true;
 
-        if (benchmark) app.benchmark_drive(frame, o.benchmark_frames);
+        if (benchmark) bench.drive(frame, o.benchmark_frames);
         app.update(std::min(dt, 0.1));
         if (settle_phase && frame >= o.benchmark_frames && settled_after < 0 && app.ik_settled())
           settled_after = frame - o.benchmark_frames + 1;

@@ -4,6 +4,7 @@
 // IK following a dragged target, dynamics stepping, shortcuts, scene save, derivative checks.
 
 #include "app_state.hpp"
+#include "benchmark.hpp"
 #include "softmanip/material.hpp"
 
 #include <gtest/gtest.h>
@@ -338,6 +339,35 @@ TEST(ViewerLogic, StaticsOnADearFactorizationRunsLiveAndReachesTheEquilibrium) {
   EXPECT_LT((app.x() - x).lpNorm<Eigen::Infinity>(), 1e-8);
 }
 
+TEST(ViewerLogic, BenchmarkDriverScriptsTheSwingAndHoldsTheTargetsAfterTheDrag) {
+  App a(x11_geometry(1.0));
+  AppState& app = a.app;
+  BenchmarkDriver bench(app);
+  // Simulate mode: the last movable handle swings, starting from the scene's control.
+  EXPECT_EQ(bench.swing(0), app.model().controls.project(app.scene().control));
+  EXPECT_GT((bench.swing(30) - bench.swing(0)).norm(), 0.1);
+  bench.drive(30);
+  EXPECT_EQ(app.control(), bench.swing(30));
+  // Manipulate mode: the targets follow the features of the swing's equilibria, then hold.
+  app.set_mode(Mode::manipulate);
+  const std::vector<Vector2d> start = app.targets();
+  bench.drive(10, 20);
+  const std::vector<Vector2d> at10 = app.targets();
+  ASSERT_EQ(at10.size(), start.size());
+  EXPECT_GT((at10[0] - start[0]).norm(), 1e-6);
+  bench.drive(19, 20);
+  const std::vector<Vector2d> last = app.targets();
+  bench.drive(40, 20); // the settle phase: held at the drag's last frame
+  EXPECT_EQ(app.targets(), last);
+  // A rebuilt model (new physics) makes the driver solve its path again, on the new model.
+  const std::uint64_t model_before = app.model_version();
+  app.set_gravity(!app.parameters().gravity);
+  ASSERT_NE(app.model_version(), model_before);
+  bench.drive(10, 20);
+  EXPECT_TRUE(app.targets()[0].allFinite());
+  EXPECT_GT((app.targets()[0] - at10[0]).norm(), 1e-9); // gravity switched: other equilibria
+}
+
 TEST(ViewerLogic, ContinuousTargetDragNeverLeavesTheOptimizerStuck) {
   // A target dragged round a circle with one IK iteration per frame (deterministic): the plain
   // objective walks the bar onto stability limits, where a warm restart finds a saddle; the app
@@ -346,8 +376,9 @@ TEST(ViewerLogic, ContinuousTargetDragNeverLeavesTheOptimizerStuck) {
   AppState& app = a.app;
   app.set_mode(Mode::manipulate);
   app.set_frame_budget(1e-9);
+  BenchmarkDriver bench(app);
   for (int frame = 0; frame < 300; ++frame) {
-    app.benchmark_drive(frame);
+    bench.drive(frame);
     app.update(1.0 / 60.0);
     ASSERT_FALSE(app.ik_status().error) << "frame " << frame << ": " << app.ik_status().message;
   }
