@@ -31,7 +31,7 @@ if(_missing)
 endif()
 
 # The app state and logic: no GL, GLFW or ImGui, so tests/gui/test_viewer_logic.cpp links it alone.
-add_library(softmanip_viewer_logic STATIC app_state.cpp benchmark.cpp)
+add_library(softmanip_viewer_logic STATIC app_state.cpp view.cpp benchmark.cpp)
 # Only the library's public headers (include/softmanip): no src/ include path.
 target_include_directories(softmanip_viewer_logic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(softmanip_viewer_logic PUBLIC softmanip::softmanip)

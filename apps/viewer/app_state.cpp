@@ -34,8 +34,6 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 constexpr double kSlowMotionFactor = 0.2;
 /// At most this many implicit-Euler steps per frame (the rest of the time is dropped, not owed).
 constexpr int kMaxStepsPerFrame = 4;
-/// Zoom factor per wheel step, and the zoom range relative to the fitted view.
-constexpr double kZoomStep = 1.15;
 
 /// A fixed pseudo-random direction of length-scale 1 per entry (deterministic runs), for pushing a
 /// state off an unstable equilibrium (buckling fold) before re-solving.
@@ -45,13 +43,6 @@ Eigen::VectorXd push_direction(Eigen::Index n) {
   Eigen::VectorXd noise(n);
   for (Eigen::Index k = 0; k < n; ++k) noise[k] = unit(rng);
   return noise;
-}
-
-double wrap_angle(double a) {
-  constexpr double two_pi = 2.0 * std::numbers::pi;
-  a = std::fmod(a + std::numbers::pi, two_pi);
-  if (a < 0) a += two_pi;
-  return a - std::numbers::pi;
 }
 
 struct Box {
@@ -89,12 +80,6 @@ bool from_string(const std::string& s, Mode& m) {
   return true;
 }
 
-Vector2d Geometry::framebuffer_per_window() const {
-  if (!(window_size.x() > 0.0 && window_size.y() > 0.0 && framebuffer_size.x() > 0.0 && framebuffer_size.y() > 0.0))
-    return {1.0, 1.0};
-  return framebuffer_size.cwiseQuotient(window_size);
-}
-
 // ───────────────────────────── construction, scene ─────────────────────────────
 
 AppState::AppState(Scene scene, std::string name) { load(std::move(scene), std::move(name)); }
@@ -122,8 +107,7 @@ void AppState::load(Scene scene, std::string name) {
     rest.extend(node(model_->rest, i));
   arrow_length_ = kArrowLengthFraction * (rest.extent() > 0.0 ? rest.extent() : 1.0);
   reset_state();
-  view_fitted_ = false;
-  if (have_geometry_) fit_view();
+  view_.content_replaced();
 }
 
 Eigen::VectorXd AppState::gravity_vector() const {
@@ -173,7 +157,7 @@ void AppState::reset_state() {
   ik_status_ = {};
   objective_log_.clear();
   status_ = {};
-  drag_ = {};
+  view_.cancel_drag();
   invalidate_x();
 }
 
@@ -275,167 +259,6 @@ bool GradientCheckResult::all_passed() const {
   return paths.size() > 1;
 }
 
-// ───────────────────────────── geometry and view ─────────────────────────────
-
-void AppState::set_geometry(const Geometry& g) {
-  if (have_geometry_ && g == geometry_) return;
-  // A minimized window has no size: keep the view for when it comes back.
-  if (!(g.window_size.minCoeff() > 0.0 && g.framebuffer_size.minCoeff() > 0.0)) return;
-  const bool scale_changed = !have_geometry_ || g.content_scale != geometry_.content_scale ||
-                             g.framebuffer_per_window() != geometry_.framebuffer_per_window();
-  const Vector2d old_fb = geometry_.framebuffer_size;
-  geometry_ = g;
-  have_geometry_ = true;
-  if (!view_fitted_ || !view_user_ || scale_changed) {
-    fit_view();
-  } else {
-    // The user moved the view: keep the scale, keep the content where it was relative to the center.
-    view_.origin += 0.5 * (g.framebuffer_size - old_fb);
-  }
-}
-
-double AppState::default_panel_width() const {
-  const double ui = geometry_.ui_scale();
-  const double window_logical = geometry_.window_size.x() / (ui > 0.0 ? ui : 1.0);
-  return std::max(kMinPanelWidth, std::min(kPanelWidth, 0.375 * window_logical));
-}
-
-double AppState::panel_width() const {
-  const double ui = geometry_.ui_scale();
-  const double window_logical = geometry_.window_size.x() / (ui > 0.0 ? ui : 1.0);
-  const double w = panel_width_ > 0.0 ? panel_width_ : default_panel_width();
-  return std::max(std::min(kMinPanelWidth, window_logical), std::min(w, kMaxPanelFraction * window_logical));
-}
-
-void AppState::set_panel(double width_logical, bool collapsed) {
-  if (!std::isfinite(width_logical)) return;
-  const double before = panel_collapsed_ ? 0.0 : panel_width();
-  if (!collapsed) panel_width_ = width_logical; // a collapsed panel keeps its width for when it opens
-  panel_collapsed_ = collapsed;
-  const double after = panel_collapsed_ ? 0.0 : panel_width();
-  if (std::abs(after - before) > 0.5 && have_geometry_ && !view_user_) fit_view();
-}
-
-void AppState::set_keep_in_view(bool on) {
-  keep_in_view_ = on;
-  if (on) follow_content();
-}
-
-Rect AppState::panel_rect_window() const {
-  const double ui = geometry_.ui_scale();
-  const Vector2d W = geometry_.window_size;
-  const double w = (panel_collapsed_ ? kCollapsedPanelWidth : panel_width()) * ui;
-  const double h = panel_collapsed_ ? kCollapsedPanelHeight * ui : W.y() - kStatusHeight * ui;
-  return {{0.0, 0.0}, {std::min(w, W.x()), std::max(0.0, h)}};
-}
-
-Rect AppState::status_rect_window() const {
-  const double ui = geometry_.ui_scale();
-  const Vector2d W = geometry_.window_size;
-  return {{0.0, std::max(0.0, W.y() - kStatusHeight * ui)}, W};
-}
-
-Rect AppState::scene_rect_window() const {
-  const double ui = geometry_.ui_scale();
-  const Vector2d W = geometry_.window_size;
-  const double left = panel_collapsed_ ? 0.0 : panel_width() * ui;
-  const double top = panel_collapsed_ ? kCollapsedPanelHeight * ui : 0.0;
-  Rect r{{left, top}, {W.x() - kLegendWidth * ui, W.y() - kStatusHeight * ui}};
-  if (r.hi.x() - r.lo.x() < 0.2 * W.x()) r.lo.x() = 0.0, r.hi.x() = W.x(); // a tiny window: use all of it
-  if (r.hi.y() - r.lo.y() < 0.2 * W.y()) r.lo.y() = 0.0, r.hi.y() = W.y();
-  return r;
-}
-
-void AppState::follow_content() {
-  if (!keep_in_view_ || view_user_ || !have_geometry_ || drag_.kind != DragKind::none) return;
-  const Rect c = content_rect_window();
-  if (!(c.lo.x() <= c.hi.x()) || !c.lo.allFinite() || !c.hi.allFinite()) return;
-  const Rect r = scene_rect_window();
-  const double m = kKeepInViewMargin * geometry_.ui_scale();
-  const Vector2d lo = r.lo.array() + m, hi = r.hi.array() - m;
-  if ((c.hi - c.lo).x() > (hi - lo).x() || (c.hi - c.lo).y() > (hi - lo).y()) {
-    fit_view(); // it no longer fits: zoom out
-    return;
-  }
-  Vector2d shift = Vector2d::Zero(); // window units
-  for (int k = 0; k < 2; ++k) {
-    if (c.lo[k] < lo[k]) shift[k] = lo[k] - c.lo[k];
-    else if (c.hi[k] > hi[k]) shift[k] = hi[k] - c.hi[k];
-  }
-  if (shift.squaredNorm() > 0.0) view_.origin += window_to_framebuffer(shift);
-}
-
-Vector2d AppState::window_to_framebuffer(const Vector2d& p) const {
-  return p.cwiseProduct(geometry_.framebuffer_per_window());
-}
-
-Vector2d AppState::framebuffer_to_window(const Vector2d& p) const {
-  return p.cwiseQuotient(geometry_.framebuffer_per_window());
-}
-
-Rect AppState::content_world() const {
-  Box box;
-  for (int i = 0; i < model_->num_nodes; ++i)
-    box.extend(node(x_, i));
-  for (int h = 0; h < model_->num_handles(); ++h) {
-    box.extend(handle_center(h));
-    box.extend(handle_tip(h));
-  }
-  for (const auto& a : model_->actuators) // a cable's pull point may lie off the body
-    for (const Vector2d& p : a->polyline(x_))
-      box.extend(p);
-  for (const Vector2d& p : feature_positions())
-    box.extend(p);
-  for (const Vector2d& p : targets_)
-    box.extend(p);
-  return {box.lo, box.hi};
-}
-
-Rect AppState::content_rect_window() const {
-  const Rect w = content_world();
-  if (!(w.lo.x() <= w.hi.x())) return w;
-  const Vector2d a = world_to_window({w.lo.x(), w.hi.y()}), b = world_to_window({w.hi.x(), w.lo.y()});
-  return {a.cwiseMin(b), a.cwiseMax(b)};
-}
-
-void AppState::fit_view() {
-  Box box;
-  {
-    const Rect w = content_world();
-    box.extend(w.lo);
-    box.extend(w.hi);
-  }
-  const Rect rw = scene_rect_window();
-  const Vector2d lo = window_to_framebuffer(rw.lo), hi = window_to_framebuffer(rw.hi);
-  const Vector2d center_fb = 0.5 * (lo + hi);
-  if (box.empty()) {
-    view_.scale = 1.0;
-    view_.origin = center_fb;
-  } else {
-    double extent = box.extent();
-    if (!(extent > 0.0)) extent = 1.0;
-    const Vector2d size = (box.hi - box.lo).array() + 2.0 * kViewMargin * extent;
-    view_.scale = std::max(1e-12, std::min((hi.x() - lo.x()) / size.x(), (hi.y() - lo.y()) / size.y()));
-    const Vector2d c = 0.5 * (box.lo + box.hi);
-    view_.origin = center_fb - view_.scale * Vector2d(c.x(), -c.y());
-  }
-  view_fitted_ = true;
-  view_user_ = false;
-}
-
-void AppState::zoom(double steps, const Vector2d& window_pos) {
-  const Vector2d p = window_to_framebuffer(window_pos);
-  const Vector2d w = view_.framebuffer_to_world(p);
-  view_.scale = std::clamp(view_.scale * std::pow(kZoomStep, steps), 1e-9, 1e12);
-  view_.origin = p - view_.scale * Vector2d(w.x(), -w.y());
-  view_user_ = true;
-}
-
-void AppState::pan(const Vector2d& window_delta) {
-  view_.origin += window_to_framebuffer(window_delta);
-  view_user_ = true;
-}
-
 // ───────────────────────────── picking and dragging ─────────────────────────────
 
 Vector2d AppState::handle_translation(int h) const {
@@ -512,112 +335,13 @@ Range AppState::actuator_slider_range(int a) const {
   return r;
 }
 
-Pick AppState::pick(const Vector2d& window_pos) const {
-  const Vector2d p = window_to_framebuffer(window_pos);
-  Pick best;
-  best.distance = kPickRadius * geometry_.pixel_scale();
-  bool found = false;
-  auto consider = [&](PickKind kind, int index, const Vector2d& world) {
-    const double d = (view_.world_to_framebuffer(world) - p).norm();
-    if (d <= best.distance) {
-      best = {kind, index, d};
-      found = true;
-    }
-  };
-  if (mode_ == Mode::simulate)
-    for (int h = 0; h < model_->num_handles(); ++h) {
-      if (!handle_movable(h)) continue; // a clamp: nothing to drag
-      consider(PickKind::handle_tip, h, handle_tip(h));
-      consider(PickKind::handle_center, h, handle_center(h));
-    }
-  for (int f = 0; f < static_cast<int>(targets_.size()); ++f)
-    consider(PickKind::target, f, targets_[f]);
-  return found ? best : Pick{};
-}
-
-void AppState::mouse_down(MouseButton b, const Vector2d& window_pos) {
-  drag_ = {};
-  if (b != MouseButton::left) {
-    drag_.kind = DragKind::pan;
-    drag_.last_window = window_pos;
-    return;
-  }
-  const Pick pk = pick(window_pos);
-  const Vector2d w = window_to_world(window_pos);
-  drag_.index = pk.index;
-  switch (pk.kind) {
-  case PickKind::handle_center:
-    drag_.kind = DragKind::translate_handle;
-    drag_.grab_offset = handle_center(pk.index) - w;
-    break;
-  case PickKind::handle_tip: {
-    drag_.kind = DragKind::rotate_handle;
-    const Vector2d d = w - handle_center(pk.index);
-    drag_.cursor_angle = std::atan2(d.y(), d.x());
-    break;
-  }
-  case PickKind::target:
-    drag_.kind = DragKind::move_target;
-    drag_.grab_offset = targets_[pk.index] - w;
-    break;
-  case PickKind::none: drag_.index = -1; break;
-  }
-  hover_ = pk;
-}
-
-void AppState::mouse_move(const Vector2d& window_pos) {
-  if (drag_.kind == DragKind::none) {
-    hover_ = pick(window_pos);
-    return;
-  }
-  const Vector2d w = window_to_world(window_pos);
-  const ControlLayout& layout = model_->controls;
-  switch (drag_.kind) {
-  case DragKind::translate_handle: {
-    const int k = layout.handles[drag_.index].translation;
-    if (k < 0) break;
-    u_.segment<2>(k) = w + drag_.grab_offset - model_->handle_centers[drag_.index];
-    u_ = layout.project(u_); // a bounded handle stops at its range
-    ik_dirty_ = true;
-    break;
-  }
-  case DragKind::rotate_handle: {
-    const Vector2d d = w - handle_center(drag_.index);
-    if (d.norm() <= 1e-9 * arrow_length_) break; // on the center the angle is undefined
-    const double a = std::atan2(d.y(), d.x());
-    const int k = layout.handles[drag_.index].angle;
-    if (k < 0) break;
-    u_[k] = std::clamp(u_[k] + wrap_angle(a - drag_.cursor_angle), layout.lower[k], layout.upper[k]);
-    drag_.cursor_angle = a;
-    ik_dirty_ = true;
-    break;
-  }
-  case DragKind::move_target:
-    targets_[drag_.index] = w + drag_.grab_offset;
-    ik_targets_moved_ = true;
-    break;
-  case DragKind::pan:
-    pan(window_pos - drag_.last_window);
-    drag_.last_window = window_pos;
-    break;
-  case DragKind::none: break;
-  }
-}
-
-void AppState::mouse_up(MouseButton, const Vector2d& window_pos) {
-  if (drag_.kind != DragKind::none && drag_.kind != DragKind::pan) mouse_move(window_pos);
-  drag_ = {};
-  hover_ = pick(window_pos);
-  follow_content(); // a handle or target released over the panel comes back into sight
-}
-
 // ───────────────────────────── switches ─────────────────────────────
 
 void AppState::set_mode(Mode m) {
   if (m == mode_) return;
   if (mode_ == Mode::manipulate) v_.setZero(); // the optimizer's iterates are not a motion
   mode_ = m;
-  drag_ = {};
+  view_.cancel_drag();
   ik_.reset();
   live_.reset();
   live_statics_.reset();
@@ -728,7 +452,7 @@ void AppState::update(double frame_dt) {
   }
   single_step_ = false;
   solver_seconds_ = seconds_since(t0);
-  follow_content();
+  view_.follow_content();
 }
 
 bool AppState::step_live_statics() {
@@ -1273,12 +997,13 @@ nlohmann::ordered_json AppState::state_json() const {
   j["gravity"] = params_.gravity;
   j["paused"] = paused_;
   j["frames"] = frames_;
+  const Geometry& geometry_ = view_.geometry();
   j["content_scale"] = vec2(geometry_.content_scale);
   j["window_size"] = vec2(geometry_.window_size);
   j["framebuffer_size"] = vec2(geometry_.framebuffer_size);
-  j["view"] = {{"framebuffer_pixels_per_unit", view_.scale},
+  j["view"] = {{"framebuffer_pixels_per_unit", view_.transform().scale},
                {"window_pixels_per_unit", window_pixels_per_unit()},
-               {"origin_framebuffer", vec2(view_.origin)},
+               {"origin_framebuffer", vec2(view_.transform().origin)},
                {"scene_rect_window", json::array({vec2(scene_rect_window().lo), vec2(scene_rect_window().hi)})}};
   j["control"] = vector_json(u_);
   j["solved_control"] = vector_json(solved_u_);

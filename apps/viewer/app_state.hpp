@@ -23,6 +23,7 @@
 #include "softmanip/newton.hpp"
 #include "softmanip/render.hpp"
 #include "softmanip/scene.hpp"
+#include "view.hpp"
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
@@ -39,23 +40,6 @@
 namespace softmanip::viewer {
 
 using Eigen::Vector2d;
-
-// ───────────────────────────── window geometry and view ─────────────────────────────
-
-/// Sizes in logical pixels of the screen areas the UI reserves around the scene (ui.cpp draws them
-/// at exactly these sizes, the view is fitted into what remains).
-inline constexpr double kPanelWidth = 380.0;  ///< control panel on the left, at most (see default_panel_width)
-inline constexpr double kMinPanelWidth = 220.0; ///< the narrowest the panel can be dragged
-inline constexpr double kMaxPanelFraction = 0.7; ///< the widest, as a fraction of the window
-inline constexpr double kCollapsedPanelWidth = 160.0; ///< a collapsed panel: its title bar only
-inline constexpr double kCollapsedPanelHeight = 24.0;
-inline constexpr double kLegendWidth = 120.0; ///< energy color bar on the right
-inline constexpr double kStatusHeight = 30.0; ///< status line at the bottom
-/// Margin kept between the content and the scene rectangle's edges by "keep in view".
-inline constexpr double kKeepInViewMargin = 12.0;
-/// Pick radius around handle centers, arrow tips and targets.
-inline constexpr double kPickRadius = 12.0;
-// kViewMargin and kArrowLengthFraction: softmanip/render.hpp, shared with the Cairo pictures.
 
 /// The legend's vertical layout (window units from the legend's top): the heading's two lines
 /// above the color bar [bar_top, bar_bottom], under it the "max"/"at rest" line and the inverted
@@ -77,59 +61,11 @@ inline LegendLayout legend_layout(double height, double font, int rows) {
   return l;
 }
 
-struct Geometry {
-  Vector2d window_size{1280.0, 720.0};      ///< glfwGetWindowSize
-  Vector2d framebuffer_size{1280.0, 720.0}; ///< glfwGetFramebufferSize
-  Vector2d content_scale{1.0, 1.0};         ///< glfwGetWindowContentScale
-  /// Framebuffer pixels per window unit, per axis (1 when the window has no size yet).
-  Vector2d framebuffer_per_window() const;
-  /// Framebuffer pixels per logical pixel.
-  double pixel_scale() const { return content_scale.x() > 0.0 ? content_scale.x() : 1.0; }
-  /// Window units per logical pixel: what ImGui sizes (in window units) scale by.
-  double ui_scale() const { return pixel_scale() / framebuffer_per_window().x(); }
-  bool operator==(const Geometry&) const = default;
-};
-
-/// World (y up) → framebuffer pixels (y down), uniform scale.
-struct View {
-  double scale = 1.0;                 ///< framebuffer pixels per world unit
-  Vector2d origin = Vector2d::Zero(); ///< framebuffer position of the world origin
-  Vector2d world_to_framebuffer(const Vector2d& w) const {
-    return {origin.x() + scale * w.x(), origin.y() - scale * w.y()};
-  }
-  Vector2d framebuffer_to_world(const Vector2d& p) const {
-    return {(p.x() - origin.x()) / scale, (origin.y() - p.y()) / scale};
-  }
-};
-
-/// An axis-aligned rectangle (lo = top left in screen spaces).
-struct Rect {
-  Vector2d lo = Vector2d::Zero(), hi = Vector2d::Zero();
-};
-
 // ───────────────────────────── interaction ─────────────────────────────
 
 enum class Mode { simulate, manipulate };
 const char* to_string(Mode m);
 bool from_string(const std::string& s, Mode& m);
-
-enum class MouseButton { left, right, middle };
-
-enum class PickKind { none, handle_center, handle_tip, target };
-struct Pick {
-  PickKind kind = PickKind::none;
-  int index = -1;
-  double distance = 0.0; ///< framebuffer pixels from the cursor
-};
-
-enum class DragKind { none, translate_handle, rotate_handle, move_target, pan };
-struct Drag {
-  DragKind kind = DragKind::none;
-  int index = -1;
-  Vector2d grab_offset = Vector2d::Zero(); ///< world: grabbed point − cursor at press (translate, target)
-  double cursor_angle = 0.0;               ///< last angle of cursor − handle center (rotate)
-  Vector2d last_window = Vector2d::Zero(); ///< last cursor position (pan)
-};
 
 /// Parameters the panel's sliders change; set_parameters rebuilds the model when the physics change.
 struct Parameters {
@@ -241,53 +177,36 @@ public:
   /// error is returned ("" on success).
   std::string load_file(const std::string& name);
 
-  // ---- geometry and view ----
-  void set_geometry(const Geometry& g);
-  const Geometry& geometry() const { return geometry_; }
-  const View& view() const { return view_; }
-  /// The window-space rectangle the scene is fitted into (the window minus panel, legend, status).
-  Rect scene_rect_window() const;
-  /// The control panel (left, above the status line) and the status line (the window's whole
-  /// width at the bottom, so it is never cut off by the panel), in window units.
-  Rect panel_rect_window() const;
-  Rect status_rect_window() const;
-  /// The panel's width in logical pixels as the user dragged it (clamped to [kMinPanelWidth,
-  /// kMaxPanelFraction × window]); until then default_panel_width. A collapsed panel is a title
-  /// bar only and leaves the scene the whole width. The view refits when the panel changes and
-  /// the user has not moved the view.
-  double panel_width() const;
-  bool panel_collapsed() const { return panel_collapsed_; }
-  void set_panel(double width_logical, bool collapsed);
-  /// kPanelWidth, but at most 40% of a small window (300 of an 800 px wide one).
-  double default_panel_width() const;
-  /// "Keep in view" (on by default): while the user has not panned or zoomed, the view follows the
-  /// content (nodes, handles with their arrows, features, targets) once no drag is under way —
-  /// panning to bring it back inside the scene rectangle, or refitting when it no longer fits — so
-  /// a handle dragged over the panel comes back into sight on release.
-  bool keep_in_view() const { return keep_in_view_; }
-  void set_keep_in_view(bool on);
-  /// The content's bounding box in window units.
-  Rect content_rect_window() const;
-  Vector2d window_to_framebuffer(const Vector2d& p) const;
-  Vector2d framebuffer_to_window(const Vector2d& p) const;
-  Vector2d window_to_world(const Vector2d& p) const { return view_.framebuffer_to_world(window_to_framebuffer(p)); }
-  Vector2d world_to_window(const Vector2d& w) const { return framebuffer_to_window(view_.world_to_framebuffer(w)); }
-  /// Window units per world unit along x.
-  double window_pixels_per_unit() const { return view_.scale / geometry_.framebuffer_per_window().x(); }
-  /// Fits the current content (nodes, handle arrows, features, targets) into scene_rect_window().
-  void fit_view();
-  /// Zooms by 1.15^steps keeping the world point under the cursor fixed.
-  void zoom(double steps, const Vector2d& window_pos);
-  void pan(const Vector2d& window_delta);
-
-  // ---- picking and dragging ----
-  /// The closest handle center / arrow tip (simulate mode) or target within the pick radius.
-  Pick pick(const Vector2d& window_pos) const;
-  void mouse_down(MouseButton b, const Vector2d& window_pos);
-  void mouse_move(const Vector2d& window_pos);
-  void mouse_up(MouseButton b, const Vector2d& window_pos);
-  const Drag& drag() const { return drag_; }
-  const Pick& hover() const { return hover_; }
+  // ---- geometry, view, picking and dragging: the View (view.hpp), which the app owns ----
+  View& view_controller() { return view_; }
+  const View& view_controller() const { return view_; }
+  void set_geometry(const Geometry& g) { view_.set_geometry(g); }
+  const Geometry& geometry() const { return view_.geometry(); }
+  const ViewTransform& view() const { return view_.transform(); }
+  Rect scene_rect_window() const { return view_.scene_rect_window(); }
+  Rect panel_rect_window() const { return view_.panel_rect_window(); }
+  Rect status_rect_window() const { return view_.status_rect_window(); }
+  double panel_width() const { return view_.panel_width(); }
+  bool panel_collapsed() const { return view_.panel().collapsed; }
+  void set_panel(double width_logical, bool collapsed) { view_.set_panel(width_logical, collapsed); }
+  double default_panel_width() const { return view_.default_panel_width(); }
+  bool keep_in_view() const { return view_.panel().keep_in_view; }
+  void set_keep_in_view(bool on) { view_.set_keep_in_view(on); }
+  Rect content_rect_window() const { return view_.content_rect_window(); }
+  Vector2d window_to_framebuffer(const Vector2d& p) const { return view_.window_to_framebuffer(p); }
+  Vector2d framebuffer_to_window(const Vector2d& p) const { return view_.framebuffer_to_window(p); }
+  Vector2d window_to_world(const Vector2d& p) const { return view_.window_to_world(p); }
+  Vector2d world_to_window(const Vector2d& w) const { return view_.world_to_window(w); }
+  double window_pixels_per_unit() const { return view_.window_pixels_per_unit(); }
+  void fit_view() { view_.fit_view(); }
+  void zoom(double steps, const Vector2d& window_pos) { view_.zoom(steps, window_pos); }
+  void pan(const Vector2d& window_delta) { view_.pan(window_delta); }
+  Pick pick(const Vector2d& window_pos) const { return view_.pick(window_pos); }
+  void mouse_down(MouseButton b, const Vector2d& window_pos) { view_.mouse_down(b, window_pos); }
+  void mouse_move(const Vector2d& window_pos) { view_.mouse_move(window_pos); }
+  void mouse_up(MouseButton b, const Vector2d& window_pos) { view_.mouse_up(b, window_pos); }
+  const Drag& drag() const { return view_.drag(); }
+  const Pick& hover() const { return view_.hover(); }
 
   // ---- modes and switches ----
   Mode mode() const { return mode_; }
@@ -449,10 +368,6 @@ private:
   /// starts descends to a minimum). Returns true and sets eq when found.
   bool snap_to_stable(const Eigen::VectorXd& u, const Eigen::VectorXd& x0, StaticsWorkspace& ws, Equilibrium& eq);
   void log_objective(double O);
-  /// Applies keep-in-view (see keep_in_view()) now.
-  void follow_content();
-  /// What fit_view fits, world coordinates (lo.x > hi.x when there is nothing).
-  Rect content_world() const;
   Eigen::VectorXd gravity_vector() const;
   /// The loaded scene with the panel's physics parameters (what the model is built from).
   Scene physics_scene() const;
@@ -491,21 +406,13 @@ private:
   double solver_seconds_ = 0.0;
   int frames_ = 0;
 
-  Geometry geometry_;
-  bool have_geometry_ = false;
-  bool view_fitted_ = false;
-  bool view_user_ = false; // panned or zoomed since the last fit
-  View view_;
-  Drag drag_;
-  Pick hover_;
 
   std::uint64_t x_version_ = 1, topology_version_ = 1;
   mutable std::uint64_t psi_version_ = 0;
   mutable Eigen::VectorXd psi_;
   mutable EnergyColorRange psi_range_;
-  double panel_width_ = -1.0; // logical pixels; < 0: default_panel_width()
-  bool panel_collapsed_ = false;
-  bool keep_in_view_ = true;
+
+  View view_{*this}; // the transform, screen areas, picking and dragging of this state
 
   std::future<EnergyCheckResult> energy_job_;
   std::future<GradientCheckResult> gradient_job_;

@@ -224,7 +224,7 @@ void GlRenderer::draw(const AppState& app, const MeshDrawOptions& options) {
   if (program_ == 0) return;
   upload(app, options);
   const Geometry& g = app.geometry();
-  const View& v = app.view();
+  const ViewTransform& v = app.view();
   glUseProgram(program_);
   glUniform2f(loc_origin_, static_cast<float>(v.origin.x()), static_cast<float>(v.origin.y()));
   glUniform1f(loc_scale_, static_cast<float>(v.scale));

@@ -16,13 +16,6 @@
 
 namespace softmanip::viewer {
 
-struct MeshDrawOptions {
-  bool color_by_energy = true; ///< viridis over [0, max Ψ] (render.cpp's convention); plain fill otherwise
-  bool edges = true;           ///< drawn while the mean edge is at least edge_min_pixels long on screen
-  double edge_min_pixels = 4.0; ///< logical pixels; denser edges would hide the colors (0: always)
-  bool operator==(const MeshDrawOptions&) const = default;
-};
-
 class GlRenderer {
 public:
   GlRenderer() = default;

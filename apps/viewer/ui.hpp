@@ -11,23 +11,6 @@
 
 namespace softmanip::viewer {
 
-struct UiState {
-  std::string scene_path; ///< the Load field
-  std::string save_path = "softmanip-scene.json";
-  std::string screenshot_path = "softmanip-screenshot.png";
-  std::string result_path = "softmanip-result.json"; ///< AppState::save_result: the format by its extension
-  MeshDrawOptions mesh;
-  bool draw_pins = true;
-  bool draw_features = true;
-  bool draw_actuators = true; ///< cables and cavities with their tension / pressure labels
-  std::string message; ///< last file operation's result
-  bool message_is_error = false;
-  double frame_ms = 0.0;             ///< smoothed frame time
-  double solver_ms = 0.0;            ///< smoothed solver time
-  bool screenshot_requested = false; ///< main.cpp saves one at the end of this frame
-  bool quit_requested = false;
-};
-
 /// (Re)builds the font atlas and the style for a content scale and framebuffer/window ratio:
 /// fonts are rasterized at content_scale × their size in framebuffer pixels and displayed at
 /// 1 / ratio, so text has the same physical size on Retina (ratio 2) and on a 2× X11 desktop

@@ -339,6 +339,41 @@ TEST(ViewerLogic, StaticsOnADearFactorizationRunsLiveAndReachesTheEquilibrium) {
   EXPECT_LT((app.x() - x).lpNorm<Eigen::Infinity>(), 1e-8);
 }
 
+TEST(ViewerLogic, TheViewPicksAndDragsThroughTheAppsPublicActions) {
+  App a(x11_geometry(1.0));
+  AppState& app = a.app;
+  View& view = app.view_controller();
+  view.fit_view();
+  const Rect c = view.content_rect_window(), r = view.scene_rect_window();
+  EXPECT_GE(c.lo.x(), r.lo.x());
+  EXPECT_LE(c.hi.x(), r.hi.x());
+  EXPECT_GE(c.lo.y(), r.lo.y());
+  EXPECT_LE(c.hi.y(), r.hi.y());
+  // The last handle's center picks as a handle center; a drag translates it by the cursor's motion.
+  const int h = app.model().num_handles() - 1;
+  ASSERT_TRUE(app.handle_movable(h));
+  const Vector2d at = view.world_to_window(app.handle_center(h));
+  const Pick p = view.pick(at);
+  EXPECT_EQ(p.kind, PickKind::handle_center);
+  EXPECT_EQ(p.index, h);
+  const Vector2d before = app.handle_translation(h);
+  view.mouse_down(MouseButton::left, at);
+  view.mouse_move(at + Vector2d(20.0, 0.0));
+  EXPECT_EQ(view.drag().kind, DragKind::translate_handle);
+  view.mouse_up(MouseButton::left, at + Vector2d(20.0, 0.0));
+  EXPECT_NEAR((app.handle_translation(h) - before).x(), 20.0 / view.window_pixels_per_unit(), 1e-9);
+  EXPECT_NEAR((app.handle_translation(h) - before).y(), 0.0, 1e-9);
+  // A mode change ends a drag in progress (the View is told by the app).
+  view.mouse_down(MouseButton::left, view.world_to_window(app.handle_center(h)));
+  ASSERT_EQ(view.drag().kind, DragKind::translate_handle);
+  app.set_mode(Mode::manipulate);
+  EXPECT_EQ(view.drag().kind, DragKind::none);
+  // The panel layout is the View's: collapsing it gives the scene the whole width.
+  view.set_panel(300.0, true);
+  EXPECT_TRUE(view.panel().collapsed);
+  EXPECT_EQ(view.scene_rect_window().lo.x(), 0.0);
+}
+
 TEST(ViewerLogic, BenchmarkDriverScriptsTheSwingAndHoldsTheTargetsAfterTheDrag) {
   App a(x11_geometry(1.0));
   AppState& app = a.app;
@@ -914,7 +949,7 @@ TEST(ViewerLogic, KeepInViewBringsAHandleDraggedUnderThePanelBack) {
   // While the user has zoomed, keep in view does not fight them.
   App c(small_window());
   c.app.zoom(8.0, {550.0, 250.0});
-  const View zoomed = c.app.view();
+  const ViewTransform zoomed = c.app.view();
   settle(c.app, 3);
   EXPECT_EQ(c.app.view().scale, zoomed.scale);
   EXPECT_EQ(c.app.view().origin, zoomed.origin);
