@@ -232,6 +232,7 @@ void write_pvd_output(const OutputData& d, const OutputTarget& target) {
     index += pvd_dataset(time, name);
   }
   index += pvd_footer();
+  for (std::size_t k = 0; k < s.positions.size(); ++k) require_replaceable((dir / staging.files[k]).string());
   const std::string index_name = p.filename().string();
   std::string index_file = target.staged;
   if (index_file.empty()) {

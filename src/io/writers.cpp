@@ -80,11 +80,21 @@ void write_output(const std::string& path, const OutputData& data) {
   if (path.empty()) throw InputError("path", "empty output path");
   const OutputFormat& f = output_format_for(path, data.content);
   if (data.scene == nullptr || data.model == nullptr) throw InputError(path, "no scene and model to write");
+  require_replaceable(path);
   f.write(data, OutputTarget{path, {}});
 }
 
 // ---------------------------------------------------------------------------------------------
 // AtomicFile
+
+void require_replaceable(const std::string& path) {
+  // A file renamed into place replaces what is there: only a regular file ever is (a device, a
+  // FIFO or a socket, also through a symlink, would be replaced by a regular file).
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return; // a new file
+  if (S_ISDIR(st.st_mode)) throw WriteError(path, "it is a directory");
+  if (!S_ISREG(st.st_mode)) throw WriteError(path, "it is not a regular file; outputs are written to regular files only");
+}
 
 AtomicFile::AtomicFile(const OutputTarget& target) : path_(target.path), buffer_(std::size_t(1) << 20) {
   if (!target.staged.empty()) {
@@ -93,6 +103,7 @@ AtomicFile::AtomicFile(const OutputTarget& target) : path_(target.path), buffer_
     if (fd_ < 0) throw WriteError(path_, std::strerror(errno));
     return;
   }
+  require_replaceable(path_);
   const std::filesystem::path p(path_);
   const std::filesystem::path dir = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
   std::random_device rd;

@@ -142,6 +142,25 @@ def test_errors_name_the_path_and_leave_nothing(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == (["locked"] if os.geteuid() != 0 else [])
 
 
+def test_a_fifo_or_a_folder_is_never_replaced(tmp_path):
+    r = default_sim().statics()
+    fifo = tmp_path / "pipe.json"
+    os.mkfifo(fifo)
+    with pytest.raises(OSError, match="pipe.json.*not a regular file"):
+        r.write(fifo)
+    folder = tmp_path / "dir.vtu"
+    folder.mkdir()
+    with pytest.raises(OSError, match="dir.vtu.*is a directory"):
+        r.write(folder)
+    run = default_sim().simulate(steps=1)
+    os.mkfifo(tmp_path / "run_0001.vtu")
+    with pytest.raises(OSError, match="run_0001.vtu.*not a regular file"):
+        run.write(tmp_path / "run.pvd")
+    import stat
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode) and folder.is_dir()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dir.vtu", "pipe.json", "run_0001.vtu"]
+
+
 def test_an_existing_file_is_replaced_whole(tmp_path):
     target = tmp_path / "s.json"
     target.write_text("old")

@@ -134,8 +134,12 @@ std::string extensions_text(const std::vector<const OutputFormat*>& formats);
 const OutputFormat& output_format_for(const std::string& path, Content content);
 
 /// Writes `data` to `path` with the table's entry for its extension, atomically. Throws
-/// InputError (unsupported extension, missing data) or WriteError (I/O).
+/// InputError (unsupported extension, missing data) or WriteError (I/O; a destination that is a
+/// directory, a device, a FIFO or a socket: only regular files are ever replaced).
 void write_output(const std::string& path, const OutputData& data);
+
+/// Throws WriteError(path, …) when `path` exists and is not a regular file (also through a symlink).
+void require_replaceable(const std::string& path);
 
 /// A file written atomically (see the file comment), or, with a non-empty `staged`, into a file
 /// the caller staged. Buffered; commit() flushes, fsyncs, closes and renames; the destructor
