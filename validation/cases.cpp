@@ -314,7 +314,7 @@ NewtonSettings validation_newton_settings() {
 
 void add_node_handles(Scene& scene, const std::vector<int>& nodes) {
   for (int n : nodes) scene.handles.push_back(Handle{{n}, node(scene.mesh.rest, n)});
-  scene.control = Eigen::VectorXd::Zero(scene.num_controls());
+  scene.control = Eigen::VectorXd::Zero(make_control_layout(scene).size());
 }
 
 PrescribedReport solve_prescribed(const Model& model, StaticsWorkspace& ws, const std::vector<Eigen::Vector2d>& targets,

@@ -914,10 +914,11 @@ Eigen::VectorXd read_control(const json& j, const std::string& pointer, const Sc
   const json& a = j.at("control");
   const std::string here = pointer + "/control";
   if (!a.is_array()) throw InputError(here, "expected an array of numbers");
-  if (static_cast<int>(a.size()) != scene.num_controls())
-    throw InputError(here, "expected " + std::to_string(scene.num_controls()) + " values (" +
-                               control_length_text(scene) + "), got " + std::to_string(a.size()));
-  Eigen::VectorXd u(scene.num_controls());
+  const int expected = make_control_layout(scene).size();
+  if (static_cast<int>(a.size()) != expected)
+    throw InputError(here, "expected " + std::to_string(expected) + " values (" + control_length_text(scene) +
+                               "), got " + std::to_string(a.size()));
+  Eigen::VectorXd u(expected);
   for (std::size_t i = 0; i < a.size(); ++i) {
     if (!a[i].is_number()) throw InputError(here + "/" + std::to_string(i), "expected a number");
     u[static_cast<Eigen::Index>(i)] = a[i].get<double>();

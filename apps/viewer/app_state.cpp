@@ -412,27 +412,29 @@ Vector2d AppState::handle_tip(int h) const {
 
 // ───────────────────────────── energy actuators ─────────────────────────────
 
-double AppState::actuator_value(int a) const {
-  if (a < 0 || a >= num_actuators() || model_->controls.actuators[a].empty()) return 0.0;
-  return u_[model_->controls.actuators[a].front()];
+int AppState::num_actuator_controls(int a) const {
+  return a < 0 || a >= num_actuators() ? 0 : static_cast<int>(model_->controls.actuators[a].size());
 }
 
-const ControlSpec& AppState::actuator_spec(int a) const {
-  return model_->controls.specs[model_->controls.actuators[a].front()];
+double AppState::actuator_value(int a, int c) const {
+  if (c < 0 || c >= num_actuator_controls(a)) return 0.0;
+  return u_[model_->controls.actuators[a][c]];
 }
 
-void AppState::set_actuator_value(int a, double value) {
-  if (mode_ != Mode::simulate || a < 0 || a >= num_actuators() || model_->controls.actuators[a].empty() ||
-      !std::isfinite(value))
-    return;
-  const int k = model_->controls.actuators[a].front();
+const ControlSpec& AppState::actuator_spec(int a, int c) const {
+  return model_->controls.specs[model_->controls.actuators[a][c]];
+}
+
+void AppState::set_actuator_value(int a, double value, int c) {
+  if (mode_ != Mode::simulate || c < 0 || c >= num_actuator_controls(a) || !std::isfinite(value)) return;
+  const int k = model_->controls.actuators[a][c];
   u_[k] = std::clamp(value, model_->controls.lower[k], model_->controls.upper[k]);
   ik_dirty_ = true;
 }
 
 double AppState::force_scale() const { return body_weight(*model_, scene_gravity_); }
 
-Range AppState::actuator_slider_range(int a) const {
+Range AppState::actuator_slider_range(int a, int c) const {
   // A range end that is infinite (a cable's tension has none above, a cavity's pressure none at
   // all by default) still needs a slider end. The natural force scale of a scene is the body's
   // weight W = Σ m |g|: a cable at T = W lifts the body's weight, so a span of
@@ -441,7 +443,7 @@ Range AppState::actuator_slider_range(int a) const {
   // p × length: the same force spread over the cavity's size ℓ = √|A| (rest area A), so its span
   // is factor · W / ℓ, both ways (inflate and deflate) when the range has neither end. The
   // factor is adjustable in the panel for stiffer or heavier scenes.
-  const Range range = actuator_spec(a).range;
+  const Range range = actuator_spec(a, c).range;
   double span = actuator_span_factor_ * force_scale();
   const Actuator& act = *model_->actuators[a];
   if (act.closed()) {
@@ -461,7 +463,7 @@ Range AppState::actuator_slider_range(int a) const {
   if (!lo && !hi) r = {-span, span};
   else if (!hi) r.upper = std::max(range.lower, 0.0) + span;
   else if (!lo) r.lower = std::min(range.upper, 0.0) - span;
-  const double v = actuator_value(a); // within the true range: u_ is kept in the box
+  const double v = actuator_value(a, c); // within the true range: u_ is kept in the box
   r.lower = std::min(r.lower, v);
   r.upper = std::max(r.upper, v);
   return r;
@@ -1254,29 +1256,38 @@ nlohmann::ordered_json AppState::state_json() const {
   }
   j["handle_angles"] = angles;
   j["handles"] = handles;
-  // Cable tensions and cavity pressures, through the layout (model.actuators: cables, then cavities).
-  json cables = json::array(), cavities = json::array();
+  // The actuators' controls through the layout, one list per kind under its scene key ("cables":
+  // [{"tension": …}], "cavities": [{"pressure": …}], …); the first control under the kind's word,
+  // every one in "controls".
+  for (const ActuatorKind* kind : actuator_kinds()) j[kind->json_key] = json::array();
   for (int a = 0; a < num_actuators(); ++a) {
     const Actuator& act = *model_->actuators[a];
-    const ControlSpec& spec = actuator_spec(a);
-    const int k = layout.actuators[a].front();
-    const Range slider = actuator_slider_range(a);
+    const ActuatorKind& kind = act.kind_info();
     json points = json::array();
     for (const Vector2d& p : act.polyline(x_))
       points.push_back(vec2(p));
-    const bool cable = std::string(act.kind()) == "cable";
-    json entry;
-    entry[cable ? "tension" : "pressure"] = actuator_value(a);
-    entry["name"] = spec.name;
-    entry["control_index"] = k;
-    entry["range"] = vector_json(Eigen::Vector2d(spec.range.lower, spec.range.upper));
-    entry["slider_range"] = vector_json(Eigen::Vector2d(slider.lower, slider.upper));
-    entry["solved"] = std::isfinite(solved_u_[k]) ? json(solved_u_[k]) : json(nullptr);
+    json entry, controls = json::array();
+    for (int c = 0; c < num_actuator_controls(a); ++c) {
+      const ControlSpec& spec = actuator_spec(a, c);
+      const int k = layout.actuators[a][c];
+      const Range slider = actuator_slider_range(a, c);
+      json control;
+      control["value"] = actuator_value(a, c);
+      control["name"] = spec.name;
+      control["control_index"] = k;
+      control["range"] = vector_json(Eigen::Vector2d(spec.range.lower, spec.range.upper));
+      control["slider_range"] = vector_json(Eigen::Vector2d(slider.lower, slider.upper));
+      control["solved"] = std::isfinite(solved_u_[k]) ? json(solved_u_[k]) : json(nullptr);
+      if (c == 0) { // the first control also at the top of the entry, named by its kind's word
+        entry[kind.control_word] = control["value"];
+        for (const char* key : {"name", "control_index", "range", "slider_range", "solved"}) entry[key] = control[key];
+      }
+      controls.push_back(std::move(control));
+    }
+    entry["controls"] = std::move(controls);
     entry["points"] = points;
-    (cable ? cables : cavities).push_back(std::move(entry));
+    j[kind.json_key].push_back(std::move(entry));
   }
-  j["cables"] = cables;
-  j["cavities"] = cavities;
   j["arrow_length"] = arrow_length_;
   json positions = json::array(), rest = json::array();
   for (int i = 0; i < model_->num_nodes; ++i) {

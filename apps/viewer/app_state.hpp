@@ -355,19 +355,21 @@ public:
   Vector2d handle_translation(int h) const;
   double handle_angle(int h) const;
 
-  // ---- energy actuators (model.actuators: cables, then cavities) ----
+  // ---- energy actuators (model.actuators, in the scene's order; each owns one or more controls) ----
   int num_actuators() const { return static_cast<int>(model_->actuators.size()); }
-  /// Actuator a's control in the requested u: a cable's tension or a cavity's pressure.
-  double actuator_value(int a) const;
-  /// Sets actuator a's control, clamped to its range; the next update re-solves the statics
+  /// How many controls actuator a owns (model.controls.actuators[a]).
+  int num_actuator_controls(int a) const;
+  /// Actuator a's control c in the requested u: a cable's tension, a cavity's pressure, …
+  double actuator_value(int a, int c = 0) const;
+  /// Sets actuator a's control c, clamped to its range; the next update re-solves the statics
   /// (as a handle drag does). Ignored in manipulate mode, where the optimizer owns u.
-  void set_actuator_value(int a, double value);
-  /// The control's spec (name, unit, range) from model.controls.
-  const ControlSpec& actuator_spec(int a) const;
+  void set_actuator_value(int a, double value, int c = 0);
+  /// The spec (name, unit, range) of actuator a's control c, from model.controls.
+  const ControlSpec& actuator_spec(int a, int c = 0) const;
   /// Bounds of actuator a's slider: its range where finite; an infinite end is replaced by a span
   /// of actuator_span_factor() × the body weight in force (see app_state.cpp), and the slider
   /// always reaches the current value.
-  Range actuator_slider_range(int a) const;
+  Range actuator_slider_range(int a, int c = 0) const;
   /// The span of the sliders' infinite ends in body weights (default 10; the panel adjusts it).
   double actuator_span_factor() const { return actuator_span_factor_; }
   void set_actuator_span_factor(double f) {

@@ -144,23 +144,30 @@ void clamp_marker(ImDrawList* dl, const Vector2d& p, double ui) {
               static_cast<float>(2.2 * ui));
 }
 
-/// The label "T = …" / "p = …" (render.cpp's: 3 significant digits).
+/// An actuator kind's color (its draw style, as in the pictures).
+Rgb kind_color(const ActuatorKind& kind) { return {kind.style.color[0], kind.style.color[1], kind.style.color[2]}; }
+
+/// The label "T = …" / "p = …" from the kind's style (render.cpp's: 3 significant digits), every
+/// control of the actuator listed.
 std::string actuator_label(const AppState& app, int a) {
-  const bool cable = std::string(app.model().actuators[a]->kind()) == "cable";
-  return std::string(cable ? "T = " : "p = ") + format_g(app.actuator_value(a));
+  std::string label = std::string(app.model().actuators[a]->kind_info().style.label) + " = ";
+  for (int c = 0; c < app.num_actuator_controls(a); ++c) label += (c ? ", " : "") + format_g(app.actuator_value(a, c));
+  return label;
 }
 
-/// Cavities (translucent fill and outline) and cables (polyline from the pull point through the
-/// body points, wider with tension), with their labels; render.cpp draws them alike.
+/// Closed actuators (cavities: translucent fill and outline) under open ones (cables: polyline
+/// from the pull point through the body points, wider with tension), with their labels, in their
+/// kinds' draw styles; render.cpp draws them alike.
 void draw_actuators(const AppState& app, ImDrawList* dl, double s) {
   const Model& m = app.model();
   const Eigen::VectorXd& x = app.x();
   std::vector<std::pair<Vector2d, int>> labels;
-  for (int pass = 0; pass < 2; ++pass) // cavities under the cables
+  for (int pass = 0; pass < 2; ++pass) // closed ones under the open ones
     for (int a = 0; a < app.num_actuators(); ++a) {
       const Actuator& act = *m.actuators[a];
-      const bool cable = std::string(act.kind()) == "cable";
-      if (cable != (pass == 1)) continue;
+      const bool open = !act.kind_info().style.closed;
+      const Rgb kind = kind_color(act.kind_info());
+      if (open != (pass == 1)) continue;
       std::vector<Vector2d> p;
       bool finite = true;
       for (const Vector2d& w : act.polyline(x)) {
@@ -171,9 +178,9 @@ void draw_actuators(const AppState& app, ImDrawList* dl, double s) {
       std::vector<ImVec2> pts;
       for (const Vector2d& q : p)
         pts.push_back(iv(q));
-      if (!cable) {
-        fill_polygon(dl, p, color(kCavity, kCavityFillAlpha));
-        dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), color(kCavity), ImDrawFlags_Closed,
+      if (!open) {
+        fill_polygon(dl, p, color(kind, kCavityFillAlpha));
+        dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), color(kind), ImDrawFlags_Closed,
                         static_cast<float>(2.2 * s));
         Vector2d centroid = Vector2d::Zero();
         for (const Vector2d& q : p)
@@ -182,10 +189,10 @@ void draw_actuators(const AppState& app, ImDrawList* dl, double s) {
         continue;
       }
       const double width = cable_line_width(app.actuator_value(a), app.force_scale()) * s;
-      dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), color(kCable), ImDrawFlags_None,
+      dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), color(kind), ImDrawFlags_None,
                       static_cast<float>(width));
       for (const Vector2d& q : p)
-        dl->AddCircleFilled(iv(q), static_cast<float>(3.0 * s), color(kCable), 12);
+        dl->AddCircleFilled(iv(q), static_cast<float>(3.0 * s), color(kind), 12);
       // The label above the middle of the polyline (by arc length).
       double total = 0.0;
       for (size_t k = 0; k + 1 < p.size(); ++k)
@@ -202,10 +209,7 @@ void draw_actuators(const AppState& app, ImDrawList* dl, double s) {
       }
       labels.push_back({mid - Vector2d(0.0, 14.0 * s), a});
     }
-  for (const auto& [at, a] : labels) {
-    const bool cable = std::string(m.actuators[a]->kind()) == "cable";
-    tag_text(dl, at, actuator_label(app, a), cable ? kCable : kCavity, s);
-  }
+  for (const auto& [at, a] : labels) tag_text(dl, at, actuator_label(app, a), kind_color(m.actuators[a]->kind_info()), s);
 }
 
 void draw_overlays(const AppState& app, const UiState& ui) {
@@ -285,16 +289,21 @@ void draw_legend(const AppState& app, const UiState& ui) {
   const ImVec2 o = ImGui::GetWindowPos();
   const float font = ImGui::GetFontSize();
   const float bar_w = static_cast<float>(18.0 * s), x0 = o.x + static_cast<float>(16.0 * s);
-  // What else the scene shows: cables, cavities, fixed handles (one row each under the bar).
-  bool cables = false, cavities = false, clamps = false;
-  for (const auto& a : app.model().actuators)
-    (std::string(a->kind()) == "cable" ? cables : cavities) = true;
+  // What else the scene shows: each actuator kind present (in table order), fixed handles (one row
+  // each under the bar).
+  std::vector<const ActuatorKind*> kinds;
+  bool clamps = false;
+  if (ui.draw_actuators)
+    for (const ActuatorKind* kind : actuator_kinds())
+      for (const auto& a : app.model().actuators)
+        if (&a->kind_info() == kind) {
+          kinds.push_back(kind);
+          break;
+        }
   for (int hh = 0; hh < app.model().num_handles(); ++hh)
     clamps = clamps || !app.handle_movable(hh);
-  cables = cables && ui.draw_actuators;
-  cavities = cavities && ui.draw_actuators;
   // The bar leaves room for those rows, so a short window does not cut them off.
-  const LegendLayout layout = legend_layout(h, font, int(cables) + int(cavities) + int(clamps));
+  const LegendLayout layout = legend_layout(h, font, static_cast<int>(kinds.size()) + int(clamps));
   const float top = o.y + static_cast<float>(layout.bar_top), bottom = o.y + static_cast<float>(layout.bar_bottom);
   if (ui.mesh.color_by_energy) {
     dl->AddText({x0, top - 3.2f * font}, color(kText), "energy");
@@ -332,16 +341,17 @@ void draw_legend(const AppState& app, const UiState& ui) {
   }
   float y = o.y + static_cast<float>(layout.rows_top);
   const float text_x = x0 + bar_w + 5.0f * static_cast<float>(s);
-  if (cables) {
-    dl->AddLine({x0 - 4.0f * static_cast<float>(s), y + 0.5f * font}, {x0 + bar_w, y + 0.5f * font}, color(kCable),
-                static_cast<float>(3.0 * s));
-    dl->AddText({text_x, y}, color(kText), "cable, T");
-    y += static_cast<float>(kLegendRow) * font;
-  }
-  if (cavities) {
-    dl->AddRectFilled({x0, y}, {x0 + bar_w, y + font}, color(kCavity, kCavityFillAlpha));
-    dl->AddRect({x0, y}, {x0 + bar_w, y + font}, color(kCavity), 0.0f, 0, static_cast<float>(2.0 * s));
-    dl->AddText({text_x, y}, color(kText), "cavity, p");
+  for (const ActuatorKind* kind : kinds) { // "cable, T": a line for an open kind, a box for a closed one
+    const Rgb c = kind_color(*kind);
+    if (!kind->style.closed) {
+      dl->AddLine({x0 - 4.0f * static_cast<float>(s), y + 0.5f * font}, {x0 + bar_w, y + 0.5f * font}, color(c),
+                  static_cast<float>(3.0 * s));
+    } else {
+      dl->AddRectFilled({x0, y}, {x0 + bar_w, y + font}, color(c, kCavityFillAlpha));
+      dl->AddRect({x0, y}, {x0 + bar_w, y + font}, color(c), 0.0f, 0, static_cast<float>(2.0 * s));
+    }
+    const std::string text = std::string(kind->name) + ", " + kind->style.label;
+    dl->AddText({text_x, y}, color(kText), text.c_str());
     y += static_cast<float>(kLegendRow) * font;
   }
   if (clamps) {
@@ -613,16 +623,19 @@ void draw_panel(AppState& app, UiState& ui) {
     const bool simulate = app.mode() == Mode::simulate;
     if (!simulate) ImGui::TextDisabled("set by the optimizer (read-only while manipulating)");
     ImGui::BeginDisabled(!simulate);
-    for (int a = 0; a < app.num_actuators(); ++a) {
-      const ControlSpec& spec = app.actuator_spec(a);
-      const Range r = app.actuator_slider_range(a);
-      double v = app.actuator_value(a);
-      ImGui::PushID(a);
-      // Each slider sets its entry of u; the next frame re-solves, as a handle drag does.
-      if (ImGui::SliderScalar(spec.name.c_str(), ImGuiDataType_Double, &v, &r.lower, &r.upper, "%.4g"))
-        app.set_actuator_value(a, v);
-      ImGui::PopID();
-    }
+    for (int a = 0; a < app.num_actuators(); ++a)
+      for (int c = 0; c < app.num_actuator_controls(a); ++c) { // one slider per control
+        const ControlSpec& spec = app.actuator_spec(a, c);
+        const Range r = app.actuator_slider_range(a, c);
+        double v = app.actuator_value(a, c);
+        ImGui::PushID(a);
+        ImGui::PushID(c);
+        // Each slider sets its entry of u; the next frame re-solves, as a handle drag does.
+        if (ImGui::SliderScalar(spec.name.c_str(), ImGuiDataType_Double, &v, &r.lower, &r.upper, "%.4g"))
+          app.set_actuator_value(a, v, c);
+        ImGui::PopID();
+        ImGui::PopID();
+      }
     ImGui::EndDisabled();
     double factor = app.actuator_span_factor();
     static constexpr double kFactorMin = 0.1, kFactorMax = 1e4;
@@ -685,7 +698,7 @@ void draw_panel(AppState& app, UiState& ui) {
     ImGui::Checkbox("pins", &ui.draw_pins);
     ImGui::SameLine();
     ImGui::Checkbox("features and targets", &ui.draw_features);
-    ImGui::Checkbox("cables and cavities", &ui.draw_actuators);
+    ImGui::Checkbox("actuators", &ui.draw_actuators);
     bool keep = app.keep_in_view();
     if (ImGui::Checkbox("keep in view", &keep)) app.set_keep_in_view(keep);
     if (ImGui::IsItemHovered())

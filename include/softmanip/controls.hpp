@@ -4,7 +4,9 @@
 /// name, a group and bounds); the layout orders them by group, then by actuator, then in the
 /// actuator's own order:
 ///
-///   u = [t of each movable handle (2 each), θ of each movable handle, cable tensions, cavity pressures]
+///   u = [t of each movable handle (2 each), θ of each movable handle, then the energy actuators'
+///        controls: kinds in the order of their table (cable tensions, cavity pressures, forces),
+///        actuators of a kind in Scene::actuators order]
 ///
 /// Scenes with only movable handles keep the course's u = [t_1 … t_H, θ_1 … θ_H]. Code outside
 /// an actuator reads u through the layout (ControlLayout::handles, ::actuators), never by index
@@ -18,8 +20,9 @@
 
 namespace softmanip {
 
-/// Groups fix the order of u across actuators (lower groups first).
-enum class ControlGroup : int { translation = 0, angle = 1, tension = 2, pressure = 3 };
+/// What a control moves: a handle's translation or angle, or an energy actuator (whose kind says
+/// which quantity, ActuatorKind::work_name).
+enum class ControlGroup : int { translation = 0, angle = 1, actuator = 2 };
 
 /// One control an actuator owns.
 struct ControlSpec {
@@ -53,8 +56,9 @@ struct ControlLayout {
   std::vector<int> at_bound(const Eigen::VectorXd& u, double tol = 0.0) const;
 };
 
-/// The controls of a scene's handles, cables and cavities. Handles: t_x, t_y (group translation)
-/// and θ (group angle) unless fixed; a cable: its tension; a cavity: its pressure.
+/// The controls of a scene's handles and actuators; its size() is the length of u. Handles: t_x,
+/// t_y (group translation) and θ (group angle) unless fixed; an energy actuator: the controls its
+/// kind declares (ActuatorKind::controls: a cable its tension, a cavity its pressure, …).
 ControlLayout make_control_layout(const Scene& scene);
 
 /// The human name of entry k of u ("handle 1 angle", "cable 0 tension").

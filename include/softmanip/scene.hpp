@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 #include <optional>
 #include <string>
@@ -68,6 +69,8 @@ struct Feature {
   }
 };
 
+struct ActuatorKind; // actuator.hpp: the table of kinds
+
 /// A cable: a polyline of body points, optionally leaving the body towards a point fixed in the
 /// world. Its tension T ≥ 0 is a control; the energy E_c = T · L(x) with
 /// L = |p₁ − pull| (when there is a pull point) + Σ_k |p_{k+1} − p_k| (docs/model.md).
@@ -76,6 +79,7 @@ struct Cable {
   bool has_pull = false;                   ///< whether `pull` is used
   Eigen::Vector2d pull = Eigen::Vector2d::Zero(); ///< world point where the cable leaves the body
   Range tension_range{0.0, std::numeric_limits<double>::infinity()}; ///< [force]; lower ≥ 0
+  static const ActuatorKind& actuator_kind(); ///< "cable" (src/actuators/cable.cpp)
 };
 
 /// A pressure cavity: a closed loop of nodes (in order). Its pressure p is a control; the energy
@@ -83,6 +87,43 @@ struct Cable {
 struct Cavity {
   std::vector<int> nodes;                  ///< ≥ 3 distinct nodes, in order along the loop
   Range pressure_range;                    ///< [force / length] (default unbounded)
+  static const ActuatorKind& actuator_kind(); ///< "cavity" (src/actuators/cavity.cpp)
+};
+
+/// One actuator of a scene: its kind (an entry of actuator_kinds(), actuator.hpp) and that kind's
+/// plain data (Cable, Cavity, Force, …), held by value: copying a spec copies the data (a few
+/// node indices and numbers, small beside the mesh), so copies of a Scene never share state.
+/// A data type T names its kind with `static const ActuatorKind& actuator_kind()`.
+class ActuatorSpec {
+public:
+  ActuatorSpec() = default;
+  template <class T, class = decltype(T::actuator_kind())>
+  ActuatorSpec(T data) // NOLINT: implicit, so that scene.actuators.push_back(Cable{…}) reads naturally
+      : kind_(&T::actuator_kind()), data_(std::make_shared<T>(std::move(data))),
+        clone_([](const void* p) -> std::shared_ptr<void> { return std::make_shared<T>(*static_cast<const T*>(p)); }) {}
+  ActuatorSpec(const ActuatorSpec& o) : kind_(o.kind_), data_(o.data_ ? o.clone_(o.data_.get()) : nullptr), clone_(o.clone_) {}
+  ActuatorSpec(ActuatorSpec&&) noexcept = default;
+  ActuatorSpec& operator=(const ActuatorSpec& o) { return *this = ActuatorSpec(o); }
+  ActuatorSpec& operator=(ActuatorSpec&&) noexcept = default;
+
+  /// Its kind; a default-constructed spec has none (validate_scene refuses it).
+  const ActuatorKind* kind() const { return kind_; }
+  template <class T> bool is() const { return kind_ == &T::actuator_kind(); }
+  /// The data as a T, or nullptr when the spec is of another kind.
+  template <class T> const T* get() const { return is<T>() ? static_cast<const T*>(data_.get()) : nullptr; }
+  template <class T> T* get() { return is<T>() ? static_cast<T*>(data_.get()) : nullptr; }
+  /// The data as a T; throws std::logic_error when the spec is of another kind.
+  template <class T> const T& as() const { return *checked<T>(); }
+  template <class T> T& as() { return *const_cast<T*>(checked<T>()); }
+
+private:
+  template <class T> const T* checked() const {
+    if (!is<T>()) throw std::logic_error("ActuatorSpec: not of the requested kind");
+    return static_cast<const T*>(data_.get());
+  }
+  const ActuatorKind* kind_ = nullptr;
+  std::shared_ptr<void> data_;
+  std::shared_ptr<void> (*clone_)(const void*) = nullptr;
 };
 
 struct Scene {
@@ -102,13 +143,15 @@ struct Scene {
   double pin_stiffness = 1e6;                    ///< k of every handle pin [energy / length²], > 0
   PinMode pin_mode = PinMode::penalty;           ///< springs (penalty) or Dirichlet conditions (exact)
   std::vector<Handle> handles;                   ///< any number, including zero
-  std::vector<Cable> cables;                     ///< cable actuators (tension controls)
-  std::vector<Cavity> cavities;                  ///< pressure cavities (pressure controls)
+  /// The energy actuators (cables, cavities, forces, …), each of the kind it names. u holds their
+  /// controls after the handles', kinds in table order, then in this list's order.
+  std::vector<ActuatorSpec> actuators;
   std::vector<Load> loads;
   std::vector<Feature> features;                 ///< IK feature points
   std::vector<Eigen::Vector2d> targets;          ///< one target per feature
   /// Initial controls u = [t of each movable handle (2 each), θ of each movable handle, cable
-  /// tensions, cavity pressures] (controls.hpp); with only movable handles u = [t_1 … t_H, θ_1 … θ_H].
+  /// tensions, cavity pressures, forces] (controls.hpp: make_control_layout gives its length and
+  /// names); with only movable handles u = [t_1 … t_H, θ_1 … θ_H].
   Eigen::VectorXd control;
   double timestep = 0.01;                        ///< implicit-Euler step h [time], > 0
   IkSettings ik;                                 ///< manipulation settings (the scene's "ik" object)
@@ -117,8 +160,13 @@ struct Scene {
   std::optional<BarSpec> bar;
 
   int num_handles() const { return static_cast<int>(handles.size()); }
-  /// Length of u: 3 per movable handle, 1 per cable and 1 per cavity.
-  int num_controls() const;
+  /// The actuators of data type T (Cable, Cavity, …), in list order.
+  template <class T> std::vector<const T*> actuators_of() const {
+    std::vector<const T*> out;
+    for (const ActuatorSpec& a : actuators)
+      if (const T* t = a.get<T>()) out.push_back(t);
+    return out;
+  }
 };
 
 /// The course setup: a 1 × 0.1 bar of 30 × 3 nodes, μ = κ = 1024, ρ = 1, g = (0, −10), k = 1e6,
@@ -211,7 +259,7 @@ constexpr double kMinResolution = 1e4;
 void check_scene_scales(const Scene& scene);
 /// The same for a time step h given elsewhere (the CLI's --timestep): reported at `where`.
 void check_timestep_scales(const Scene& scene, double h, const std::string& where);
-/// The same for a control u (length scene.num_controls()): translations keep the mesh resolved
+/// The same for a control u (of the length of make_control_layout(scene)): translations keep the mesh resolved
 /// (ℓ ≥ kMinResolution·ulp(M + |t|)) and the pin energy k·|t|²·n_p ≤ 10¹⁵⁰; tensions T·D and
 /// pressures p·A ≤ 10¹⁵⁰. Reported at `where` + "/k" for a JSON path ("/control"), or as
 /// "<where>: entry k (handle 0 x) …" for an option ("--control").

@@ -6,8 +6,9 @@ import numpy as np
 def plot(result, ax=None, *, color_by_energy=True, edges=True, colorbar=True, cmap="viridis", title=None,
          legend=True):
     """Draws the deformed mesh colored by energy density Psi(F_t) per triangle, the handles (pinned
-    nodes and their anchors; fixed handles in gray), cables (blue polylines to the pull point, with
-    their tension "T = ..." above the middle) and cavities (translucent purple loops, "p = ..."),
+    nodes and their anchors; fixed handles in gray), the actuators in their kinds' draw styles
+    (softmanip._core.actuator_kinds(): cables blue polylines to the pull point with their tension
+    "T = ..." above the middle, cavities translucent purple loops with "p = ...", …),
     features (green) and targets (red rings, with correspondence lines). The colors and the label
     placement are the Cairo pictures' (softmanip.render, `softmanip render`), read from
     softmanip._core.render_style().
@@ -59,29 +60,31 @@ def plot(result, ax=None, *, color_by_energy=True, edges=True, colorbar=True, cm
             ax.scatter(x[nodes, 0], x[nodes, 1], s=14, marker="s", color=colors["fixed_handle"], zorder=4,
                        label="fixed handle", gid="fixed handle")
 
-    # Actuators at x, in the pictures' styles (_core.render_style): cables blue polylines with
-    # their "T = ..." tag above the middle of the polyline, cavities translucent purple loops with
-    # "p = ..." at their centroid.
-    names = sim.control_names
-    u = np.asarray(u, dtype=float)
-    cable_k = cavity_k = 0
-    for kind, pts, closed in sim.actuator_polylines(x):
+    # Actuators at x, in their kinds' draw styles (_core.actuator_kinds(): label, closed, color; as
+    # the pictures draw them): open ones (cables) as polylines with their "T = ..." tag above the
+    # middle, closed ones (cavities) as translucent loops with "p = ..." at their centroid.
+    kinds = {k["name"]: k for k in _core.actuator_kinds()}
+    u = np.asarray(u, dtype=float).reshape(-1)
+    slots = sim.actuator_controls
+    shown = set()
+    for a, (kind, pts, closed) in enumerate(sim.actuator_polylines(x)):
         pts = np.asarray(pts)
-        if kind == "cavity" or closed:
-            ax.add_patch(Polygon(pts, closed=True, facecolor=(*colors["cavity"], style["cavity_fill_alpha"]),
-                                 edgecolor=colors["cavity"], linewidth=1.6,
-                                 label="cavity, p" if cavity_k == 0 else None))
-            value = _control_of(names, u, f"cavity {cavity_k} pressure")
-            if value is not None:
-                _tag(ax, f"p = {value:.3g}", pts.mean(axis=0), 0.0, colors["cavity"], style)
-            cavity_k += 1
+        info = kinds[kind]
+        color = tuple(info["color"])
+        legend_label = None if kind in shown else f"{kind}, {info['label']}"
+        shown.add(kind)
+        values = [float(u[k]) for k in slots[a] if k < len(u)]
+        text = f"{info['label']} = " + ", ".join(f"{v:.3g}" for v in values) if values else None
+        if closed:
+            ax.add_patch(Polygon(pts, closed=True, facecolor=(*color, style["cavity_fill_alpha"]),
+                                 edgecolor=color, linewidth=1.6, label=legend_label))
+            if text is not None:
+                _tag(ax, text, pts.mean(axis=0), 0.0, color, style)
         else:
-            ax.plot(pts[:, 0], pts[:, 1], color=colors["cable"], linewidth=2.0, marker="o", markersize=2.5,
-                    solid_capstyle="round", label="cable, T" if cable_k == 0 else None)
-            value = _control_of(names, u, f"cable {cable_k} tension")
-            if value is not None:
-                _tag(ax, f"T = {value:.3g}", _middle(pts), style["cable_label_offset"], colors["cable"], style)
-            cable_k += 1
+            ax.plot(pts[:, 0], pts[:, 1], color=color, linewidth=2.0, marker="o", markersize=2.5,
+                    solid_capstyle="round", label=legend_label)
+            if text is not None:
+                _tag(ax, text, _middle(pts), style["cable_label_offset"], color, style)
 
     # Features (green dots) and targets (red rings), with dashed correspondence lines.
     features = list(scene.features)
@@ -105,13 +108,6 @@ def plot(result, ax=None, *, color_by_energy=True, edges=True, colorbar=True, cm
     if legend and ax.get_legend_handles_labels()[0]:
         ax.legend(loc="best", fontsize=7)
     return ax
-
-
-def _control_of(names, u, name):
-    try:
-        return float(u[list(names).index(name)])
-    except (ValueError, IndexError):
-        return None
 
 
 def _middle(pts):

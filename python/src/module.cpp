@@ -14,6 +14,7 @@
 //    (NewtonSettings::progress): Ctrl-C raises KeyboardInterrupt within one iteration, and the
 //    Simulator keeps the state it had before the call.
 
+#include "softmanip/actuator.hpp"
 #include "softmanip/controls.hpp"
 #include "softmanip/derivative_check.hpp"
 #include "softmanip/dynamics.hpp"
@@ -34,6 +35,8 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl_bind.h>
 
+#include <nlohmann/json.hpp>
+
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -50,14 +53,76 @@ namespace py = pybind11;
 using namespace softmanip;
 
 PYBIND11_MAKE_OPAQUE(std::vector<softmanip::Handle>)
-PYBIND11_MAKE_OPAQUE(std::vector<softmanip::Cable>)
-PYBIND11_MAKE_OPAQUE(std::vector<softmanip::Cavity>)
 PYBIND11_MAKE_OPAQUE(std::vector<softmanip::Feature>)
 PYBIND11_MAKE_OPAQUE(std::vector<softmanip::Load>)
 
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// scene.cables, scene.cavities: a live list-like view of the scene's actuators of data type T
+/// (Scene::actuators holds every kind in one list). Items are the scene's own data, edited in place.
+template <class T> struct KindList {
+  Scene* scene;
+  std::vector<size_t> positions() const {
+    std::vector<size_t> at;
+    for (size_t a = 0; a < scene->actuators.size(); ++a)
+      if (scene->actuators[a].is<T>()) at.push_back(a);
+    return at;
+  }
+  size_t at(py::ssize_t i) const {
+    const std::vector<size_t> p = positions();
+    const py::ssize_t n = static_cast<py::ssize_t>(p.size());
+    if (i < 0) i += n;
+    if (i < 0 || i >= n) throw py::index_error("list index out of range");
+    return p[static_cast<size_t>(i)];
+  }
+  /// Replaces every actuator of this kind by `items` (after the other kinds' actuators).
+  void assign(const std::vector<T>& items) const {
+    std::vector<ActuatorSpec> kept;
+    for (ActuatorSpec& a : scene->actuators)
+      if (!a.is<T>()) kept.push_back(std::move(a));
+    for (const T& t : items) kept.push_back(t);
+    scene->actuators = std::move(kept);
+  }
+};
+
+template <class T> void bind_kind_list(py::module_& m, const char* name) {
+  using L = KindList<T>;
+  py::class_<L>(m, name)
+      .def("__len__", [](const L& l) { return l.positions().size(); })
+      .def("__getitem__", [](const L& l, py::ssize_t i) -> T& { return l.scene->actuators[l.at(i)].template as<T>(); },
+           py::return_value_policy::reference_internal)
+      .def("__setitem__", [](const L& l, py::ssize_t i, const T& t) { l.scene->actuators[l.at(i)] = t; })
+      .def("__delitem__", [](const L& l, py::ssize_t i) {
+        l.scene->actuators.erase(l.scene->actuators.begin() + static_cast<std::ptrdiff_t>(l.at(i)));
+      })
+      .def("append", [](const L& l, const T& t) { l.scene->actuators.push_back(t); })
+      .def("clear", [](const L& l) { l.assign({}); })
+      .def("__iter__", [](const L& l) {
+        py::list items;
+        for (size_t a : l.positions()) items.append(py::cast(&l.scene->actuators[a].template as<T>(),
+                                                             py::return_value_policy::reference));
+        return py::iter(items);
+      }, py::keep_alive<0, 1>());
+}
+
+/// A Python dict or JSON text as nlohmann JSON (through Python's json module).
+nlohmann::json json_of(const py::object& entry) {
+  const std::string text =
+      py::isinstance<py::str>(entry) ? entry.cast<std::string>() : py::module_::import("json").attr("dumps")(entry).cast<std::string>();
+  return nlohmann::json::parse(text);
+}
+
+const ActuatorKind& kind_named(const std::string& name) {
+  const ActuatorKind* kind = find_actuator_kind(name);
+  if (!kind) {
+    std::string names;
+    for (const ActuatorKind* k : actuator_kinds()) names += (names.empty() ? "" : ", ") + std::string(k->name);
+    throw py::value_error("unknown actuator kind '" + name + "'; expected one of: " + names);
+  }
+  return *kind;
+}
 
 // ---- conversions -----------------------------------------------------------------------------
 
@@ -928,10 +993,35 @@ PYBIND11_MODULE(_core, m) {
 
   py::bind_vector<std::vector<Handle>>(m, "HandleList");
   py::implicitly_convertible<py::list, std::vector<Handle>>();
-  py::bind_vector<std::vector<Cable>>(m, "CableList");
-  py::implicitly_convertible<py::list, std::vector<Cable>>();
-  py::bind_vector<std::vector<Cavity>>(m, "CavityList");
-  py::implicitly_convertible<py::list, std::vector<Cavity>>();
+  bind_kind_list<Cable>(m, "CableList");
+  bind_kind_list<Cavity>(m, "CavityList");
+
+  py::class_<ActuatorSpec>(m, "Actuator",
+                           "One energy actuator of a scene, of any registered kind (softmanip.actuator_kinds()): "
+                           "made from its scene-format entry by Scene.add_actuator, read back with to_dict().")
+      .def_property_readonly("kind", [](const ActuatorSpec& a) { return std::string(a.kind()->name); },
+                             "the kind's name ('cable', 'cavity', ...)")
+      .def("to_json", [](const ActuatorSpec& a) { return a.kind()->write(a).dump(); },
+           "its entry in the scene format (explicit nodes and weights), as JSON text")
+      .def("to_dict", [](const ActuatorSpec& a) {
+             return py::module_::import("json").attr("loads")(a.kind()->write(a).dump());
+           }, "its entry in the scene format, as a dict")
+      .def("__repr__", [](const ActuatorSpec& a) { return "Actuator(" + std::string(a.kind()->name) + ")"; });
+
+  m.def("actuator_kinds", [] {
+    py::list kinds;
+    for (const ActuatorKind* k : actuator_kinds()) {
+      py::list measures;
+      for (const ActuatorMeasure& mm : k->measures) measures.append(py::make_tuple(mm.name, mm.unit));
+      kinds.append(py::dict(py::arg("name") = k->name, py::arg("json_key") = k->json_key,
+                            py::arg("description") = k->description, py::arg("control_word") = k->control_word,
+                            py::arg("label") = k->style.label, py::arg("closed") = k->style.closed,
+                            py::arg("color") = py::make_tuple(k->style.color[0], k->style.color[1], k->style.color[2]),
+                            py::arg("measures") = measures));
+    }
+    return kinds;
+  }, "The registered actuator kinds in the order of u: [{'name', 'json_key', 'description', 'control_word', "
+     "'label', 'closed', 'color', 'measures'}]; label, closed and color are the pictures' draw style.");
   py::bind_vector<std::vector<Load>>(m, "LoadList");
   py::implicitly_convertible<py::list, std::vector<Load>>();
 
@@ -980,8 +1070,25 @@ PYBIND11_MODULE(_core, m) {
                     })
       .def_readwrite("timestep", &Scene::timestep)
       .def_readwrite("handles", &Scene::handles, "list-like of Handle, edited in place")
-      .def_readwrite("cables", &Scene::cables, "list-like of Cable, edited in place")
-      .def_readwrite("cavities", &Scene::cavities, "list-like of Cavity, edited in place")
+      .def_property("cables", [](Scene& s) { return KindList<Cable>{&s}; },
+                    [](Scene& s, const std::vector<Cable>& c) { KindList<Cable>{&s}.assign(c); },
+                    py::keep_alive<0, 1>(), "list-like of Cable (the scene's cable actuators), edited in place")
+      .def_property("cavities", [](Scene& s) { return KindList<Cavity>{&s}; },
+                    [](Scene& s, const std::vector<Cavity>& c) { KindList<Cavity>{&s}.assign(c); },
+                    py::keep_alive<0, 1>(), "list-like of Cavity (the scene's cavities), edited in place")
+      .def_property("actuators", [](const Scene& s) { return s.actuators; },
+                    [](Scene& s, const std::vector<ActuatorSpec>& a) { s.actuators = a; },
+                    "every energy actuator, of any kind (a list of copies: assign to change, or add_actuator)")
+      .def("add_actuator", [](Scene& s, const std::string& kind_name, const py::object& entry) {
+             const ActuatorKind& kind = kind_named(kind_name);
+             size_t index = 0;
+             for (const ActuatorSpec& a : s.actuators) index += a.kind() == &kind;
+             s.actuators.push_back(
+                 kind.parse(json_of(entry), "/" + std::string(kind.json_key) + "/" + std::to_string(index), s));
+             return s.actuators.back();
+           }, py::arg("kind"), py::arg("entry"),
+           "Appends an actuator of `kind` ('cable', 'cavity', 'force', ...) from its scene-format entry (a dict or "
+           "JSON text), read against this scene's mesh; ValueError naming the JSON path on bad input.")
       .def_readwrite("loads", &Scene::loads, "list-like of Load, edited in place")
       .def_readwrite("features", &Scene::features, "list-like of Feature, edited in place")
       .def_property("targets", [](const Scene& s) { return points_array(s.targets); },
@@ -991,7 +1098,10 @@ PYBIND11_MODULE(_core, m) {
                     [](Scene& s, const py::object& u) { s.control = to_vector(u, "control"); },
                     "the initial controls u (a copy: assign to change)")
       .def_property_readonly("num_nodes", [](const Scene& s) { return s.mesh.num_nodes(); })
-      .def_property_readonly("num_controls", &Scene::num_controls)
+      .def_property_readonly("num_controls", [](Scene& s) {
+        complete_handles(s);
+        return make_control_layout(s).size();
+      })
       .def_property_readonly("rest_positions", [](const Scene& s) { return rest_positions(s.mesh); },
                              "(N, 2) rest positions (a copy)")
       .def_property_readonly("triangles", [](const Scene& s) { return triangle_array(s.mesh.triangles); },
@@ -1005,8 +1115,9 @@ PYBIND11_MODULE(_core, m) {
       })
       .def("__repr__", [](const Scene& s) {
         return "Scene(" + std::to_string(s.mesh.num_nodes()) + " nodes, " + std::to_string(s.mesh.num_triangles()) +
-               " triangles, " + std::to_string(s.handles.size()) + " handles, " + std::to_string(s.cables.size()) +
-               " cables, " + std::to_string(s.cavities.size()) + " cavities, " + std::to_string(s.features.size()) +
+               " triangles, " + std::to_string(s.handles.size()) + " handles, " +
+               std::to_string(s.actuators_of<Cable>().size()) + " cables, " +
+               std::to_string(s.actuators_of<Cavity>().size()) + " cavities, " + std::to_string(s.features.size()) +
                " features)";
       });
 
@@ -1167,7 +1278,9 @@ PYBIND11_MODULE(_core, m) {
              for (const auto& a : s.model.actuators)
                out.append(py::make_tuple(a->kind(), points_array(a->polyline(x)), a->closed()));
              return out;
-           }, py::arg("x"), "[(kind, (K, 2) points, closed)] per cable and cavity")
+           }, py::arg("x"), "[(kind, (K, 2) points, closed)] per energy actuator (model order)")
+      .def_property_readonly("actuator_controls", [](const Simulator& s) { return s.model.controls.actuators; },
+                             "per energy actuator (model order): the indices of its controls in u")
       .def("pin_anchors", [](Simulator& s, const py::object& u) {
              Eigen::VectorXd p = pin_anchors(s.model, s.control(u));
              return positions_array(std::move(p));

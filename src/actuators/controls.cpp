@@ -15,12 +15,6 @@
 
 namespace softmanip {
 
-int Scene::num_controls() const {
-  int n = 0;
-  for (const Handle& h : handles) n += h.fixed ? 0 : 3;
-  return n + static_cast<int>(cables.size() + cavities.size());
-}
-
 std::string ControlLayout::names_text() const {
   std::string names;
   for (const ControlSpec& spec : specs) names += (names.empty() ? "" : ", ") + spec.name;
@@ -47,33 +41,39 @@ std::vector<int> ControlLayout::at_bound(const Eigen::VectorXd& u, double tol) c
 }
 
 ControlLayout make_control_layout(const Scene& scene) {
-  // Collect (group, owner, local index, spec), owner −1 − h for handle h, a ≥ 0 for actuator a.
+  // Collect (group, owner, local index, spec), owner −1 − h for handle h, a ≥ 0 for actuator a;
+  // actuators' controls are ordered by their kind's place in the table (cables, cavities, …).
   struct Entry {
     ControlSpec spec;
     int owner;
     int local;
+    int order;
   };
   std::vector<Entry> entries;
   for (int h = 0; h < scene.num_handles(); ++h) {
     const Handle& handle = scene.handles[h];
     if (handle.fixed) continue;
     const std::string name = "handle " + std::to_string(h);
-    entries.push_back({{ControlGroup::translation, name + " x", "length", handle.x_range}, -1 - h, 0});
-    entries.push_back({{ControlGroup::translation, name + " y", "length", handle.y_range}, -1 - h, 1});
-    entries.push_back({{ControlGroup::angle, name + " angle", "rad", handle.angle_range}, -1 - h, 2});
+    entries.push_back({{ControlGroup::translation, name + " x", "length", handle.x_range}, -1 - h, 0, 0});
+    entries.push_back({{ControlGroup::translation, name + " y", "length", handle.y_range}, -1 - h, 1, 0});
+    entries.push_back({{ControlGroup::angle, name + " angle", "rad", handle.angle_range}, -1 - h, 2, 1});
   }
-  const auto actuators = make_actuators(scene);
-  for (size_t a = 0; a < actuators.size(); ++a) {
-    const std::vector<ControlSpec> specs = actuators[a]->controls();
-    for (size_t k = 0; k < specs.size(); ++k) entries.push_back({specs[k], static_cast<int>(a), static_cast<int>(k)});
-  }
-  std::stable_sort(entries.begin(), entries.end(),
-                   [](const Entry& a, const Entry& b) { return a.spec.group < b.spec.group; });
-
+  const size_t num_actuators = scene.actuators.size();
+  std::vector<int> per_kind(actuator_kinds().size() + 1, 0);
   ControlLayout L;
+  L.actuators.resize(num_actuators);
+  for (size_t a = 0; a < num_actuators; ++a) {
+    const ActuatorSpec& actuator = scene.actuators[a];
+    if (!actuator.kind()) continue; // validate_scene refuses it
+    const int kind = actuator_kind_index(*actuator.kind());
+    const std::vector<ControlSpec> specs = actuator.kind()->controls(actuator, per_kind[static_cast<size_t>(kind)]++);
+    L.actuators[a].assign(specs.size(), -1);
+    for (size_t k = 0; k < specs.size(); ++k)
+      entries.push_back({specs[k], static_cast<int>(a), static_cast<int>(k), 2 + kind});
+  }
+  std::stable_sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) { return a.order < b.order; });
+
   L.handles.assign(scene.handles.size(), {});
-  L.actuators.resize(actuators.size());
-  for (size_t a = 0; a < actuators.size(); ++a) L.actuators[a].assign(actuators[a]->controls().size(), -1);
   const int n = static_cast<int>(entries.size());
   L.lower.resize(n);
   L.upper.resize(n);

@@ -1,8 +1,11 @@
 // The built-in default scene and the invariants every Scene must satisfy before a Model is built.
 
+#include "softmanip/actuator.hpp"
 #include "softmanip/controls.hpp"
 #include "softmanip/material.hpp"
 #include "softmanip/scene.hpp"
+
+#include "core/scene_parse.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -48,7 +51,7 @@ std::vector<Handle> default_bar_handles(const BarSpec& bar, const Mesh& mesh) {
 
 } // namespace detail
 
-namespace {
+namespace detail {
 
 std::string index_path(const std::string& base, size_t i) { return base + "/" + std::to_string(i); }
 
@@ -92,7 +95,9 @@ double bbox_diagonal_squared(const Mesh& mesh) {
   return (xy.rowwise().maxCoeff() - xy.rowwise().minCoeff()).squaredNorm();
 }
 
-} // namespace
+} // namespace detail
+
+using namespace detail;
 
 namespace detail {
 
@@ -178,59 +183,14 @@ void validate_handles(const Scene& s) {
     }
 }
 
-void validate_cables(const Scene& s) {
-  const int n = s.mesh.num_nodes();
-  for (size_t c = 0; c < s.cables.size(); ++c) {
-    const Cable& cable = s.cables[c];
-    const std::string path = index_path("/cables", c);
-    if (cable.points.size() < 2)
-      throw InputError(path + "/points",
-                       "a cable needs at least 2 points, got " + std::to_string(cable.points.size()));
-    for (size_t k = 0; k < cable.points.size(); ++k) {
-      for (int a = 0; a < 3; ++a) require_node(cable.points[k].nodes[a], n, index_path(path + "/points", k) + "/nodes");
-      require_finite(cable.points[k].weights, index_path(path + "/points", k) + "/weights");
-    }
-    require_finite(cable.pull, path + "/pull");
-    validate_range(cable.tension_range, path + "/tension_range");
-    if (cable.tension_range.lower < 0)
-      throw InputError(path + "/tension_range", "lower bound " + format_number(cable.tension_range.lower) +
-                                                    " is negative: a cable can pull but not push");
-    // A segment of zero rest length has no direction: its force would be undefined.
-    const double scale = std::sqrt(bbox_diagonal_squared(s.mesh));
-    auto check_segment = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b, const std::string& where) {
-      if ((b - a).norm() <= 1e-12 * scale) throw InputError(where, "cable segment has zero rest length");
-    };
-    if (cable.has_pull) check_segment(cable.pull, cable.points[0].position(s.mesh.rest), path + "/pull");
-    for (size_t k = 0; k + 1 < cable.points.size(); ++k)
-      check_segment(cable.points[k].position(s.mesh.rest), cable.points[k + 1].position(s.mesh.rest),
-                    index_path(path + "/points", k + 1));
-  }
-}
-
-void validate_cavities(const Scene& s) {
-  const int n = s.mesh.num_nodes();
-  for (size_t c = 0; c < s.cavities.size(); ++c) {
-    const Cavity& cavity = s.cavities[c];
-    const std::string path = index_path("/cavities", c);
-    if (cavity.nodes.size() < 3)
-      throw InputError(path + "/nodes",
-                       "a cavity loop needs at least 3 nodes, got " + std::to_string(cavity.nodes.size()));
-    std::vector<bool> seen(n, false);
-    for (size_t k = 0; k < cavity.nodes.size(); ++k) {
-      const int i = cavity.nodes[k];
-      require_node(i, n, index_path(path + "/nodes", k));
-      if (seen[i]) throw InputError(index_path(path + "/nodes", k), "node " + std::to_string(i) + " is listed twice");
-      seen[i] = true;
-    }
-    double area = 0.0;
-    for (size_t k = 0; k < cavity.nodes.size(); ++k) {
-      const Eigen::Vector2d a = node(s.mesh.rest, cavity.nodes[k]);
-      const Eigen::Vector2d b = node(s.mesh.rest, cavity.nodes[(k + 1) % cavity.nodes.size()]);
-      area += 0.5 * (a.x() * b.y() - a.y() * b.x());
-    }
-    if (std::abs(area) <= 1e-14 * bbox_diagonal_squared(s.mesh))
-      throw InputError(path + "/nodes", "the cavity loop has zero rest area (" + format_number(area) + ")");
-    validate_range(cavity.pressure_range, path + "/pressure_range");
+void validate_actuators(const Scene& s) {
+  std::vector<int> per_kind(actuator_kinds().size(), 0);
+  for (size_t a = 0; a < s.actuators.size(); ++a) {
+    const ActuatorKind* kind = s.actuators[a].kind();
+    if (!kind) throw InputError(index_path("/actuators", a), "actuator has no kind (a default-constructed ActuatorSpec)");
+    // The path the entry has in the scene's JSON: "/cables/1" for the second cable.
+    const int index = per_kind[static_cast<size_t>(actuator_kind_index(*kind))]++;
+    kind->validate(s.actuators[a], s, index_path(std::string("/") + kind->json_key, static_cast<size_t>(index)));
   }
 }
 
@@ -280,9 +240,15 @@ std::string control_counts(const Scene& s) {
   const int fixed = s.num_handles() - movable;
   std::string text = "3 per handle, " + std::to_string(movable) + " handle" + (movable == 1 ? "" : "s");
   if (fixed > 0) text += " (and " + std::to_string(fixed) + " fixed, with none)";
-  if (!s.cables.empty()) text += ", 1 per cable, " + std::to_string(s.cables.size()) + (s.cables.size() == 1 ? " cable" : " cables");
-  if (!s.cavities.empty())
-    text += ", 1 per cavity, " + std::to_string(s.cavities.size()) + (s.cavities.size() == 1 ? " cavity" : " cavities");
+  for (const ActuatorKind* kind : actuator_kinds()) {
+    size_t count = 0, controls = 0;
+    for (const ActuatorSpec& a : s.actuators)
+      if (a.kind() == kind) ++count, controls += kind->controls(a, 0).size();
+    if (count == 0) continue;
+    const std::string actuators = std::to_string(count) + " " + (count == 1 ? kind->name : kind->json_key);
+    if (controls == count) text += std::string(", 1 per ") + kind->name + ", " + actuators;
+    else text += ", " + std::to_string(controls) + " for " + actuators;
+  }
   return text;
 }
 
@@ -319,7 +285,7 @@ Scene bar_scene(const BarSpec& bar) {
   s.features = detail::default_bar_features(bar);
   for (const Feature& f : s.features)
     s.targets.push_back(f.position(s.mesh.rest));
-  s.control = Eigen::VectorXd::Zero(s.num_controls());
+  s.control = Eigen::VectorXd::Zero(make_control_layout(s).size());
   s.timestep = 0.01;
   s.ik = IkSettings{};
   return s;
@@ -345,13 +311,12 @@ void validate_scene(const Scene& s) {
     require_node(s.loads[l].node, s.mesh.num_nodes(), index_path("/loads", l) + "/node");
     require_finite(s.loads[l].force, index_path("/loads", l) + "/force");
   }
-  validate_cables(s);
-  validate_cavities(s);
+  validate_actuators(s);
   validate_features(s);
-  if (s.control.size() != s.num_controls())
-    throw InputError("/control", "expected " + std::to_string(s.num_controls()) + " numbers (" +
-                                     control_counts(s) + "), got " + std::to_string(s.control.size()));
   const ControlLayout layout = make_control_layout(s);
+  if (s.control.size() != layout.size())
+    throw InputError("/control", "expected " + std::to_string(layout.size()) + " numbers (" + control_counts(s) +
+                                     "), got " + std::to_string(s.control.size()));
   for (Eigen::Index k = 0; k < s.control.size(); ++k) {
     require_finite(s.control.segment(k, 1), index_path("/control", k));
     const ControlSpec& spec = layout.specs[k];
@@ -374,13 +339,20 @@ void check_statics_held(const Scene& s) {
       if (i >= 0 && i < n) held[static_cast<size_t>(i)] = 1, any_held = true;
   if (!any_held) {
     bool pulled = false;
-    for (const Cable& c : s.cables) pulled = pulled || c.has_pull;
+    for (const Cable* c : s.actuators_of<Cable>()) pulled = pulled || c->has_pull;
+    std::string kinds;
+    for (const ActuatorKind* kind : actuator_kinds())
+      for (const ActuatorSpec& a : s.actuators)
+        if (a.kind() == kind) {
+          kinds += (kinds.empty() ? "" : " and ") + std::string(kind->json_key);
+          break;
+        }
     std::string why;
     if (pulled)
       why = " (a cable with a pull point holds the body only under tension, in one direction, and not at all at "
             "zero tension)";
-    else if (!s.cables.empty() || !s.cavities.empty())
-      why = " (cables and cavities act within the body and hold nothing)";
+    else if (!kinds.empty())
+      why = " (" + kinds + " act within the body and hold nothing)";
     throw InputError("/handles", problem + why);
   }
   // The parts of the mesh joined by triangles (union-find); each needs a pinned node.

@@ -3,6 +3,7 @@
 // Every reader below takes the JSON value and its JSON pointer, and throws InputError(pointer, …)
 // on the first problem, so that a user sees exactly which entry of which list is wrong.
 
+#include "softmanip/actuator.hpp"
 #include "softmanip/controls.hpp"
 #include "softmanip/ik_settings.hpp"
 #include "softmanip/material.hpp"
@@ -10,6 +11,7 @@
 #include "softmanip/scene.hpp"
 
 #include "core/json_tree.hpp"
+#include "core/scene_parse.hpp"
 
 #include <Eigen/LU> // Matrix2d::inverse(); without it Eigen recurses forever at run time
 #include <nlohmann/json.hpp>
@@ -99,7 +101,7 @@ void check_mesh_scales(const Scene& s);                                 // scene
 void check_scene_scales(const Scene& s, const std::string& material_key); // scene_scales.cpp
 } // namespace detail
 
-namespace {
+namespace scene_parse {
 
 using json = nlohmann::json;
 using ordered_json = nlohmann::ordered_json;
@@ -130,7 +132,15 @@ std::string number_text(double v) {
   return text;
 }
 
-std::string point_text(const Eigen::Vector2d& p) { return "(" + number_text(p.x()) + ", " + number_text(p.y()) + ")"; }
+std::string point_text(const Eigen::Vector2d& p) {
+  // Appended piecewise: GCC 12 flags "(" + … with a false -Wrestrict.
+  std::string text = "(";
+  text += number_text(p.x());
+  text += ", ";
+  text += number_text(p.y());
+  text += ")";
+  return text;
+}
 
 std::string type_name(const json& j) { return j.type_name(); }
 
@@ -141,15 +151,15 @@ std::string type_name(const json& j) { return j.type_name(); }
 using KeyList = std::initializer_list<const char*>;
 
 /// "unknown key 'desnity'; did you mean 'density'?" or, with no close match, the allowed keys.
-std::string unknown_key_message(const std::string& key, KeyList allowed) {
-  const std::string best = closest_name(key, std::vector<std::string>(allowed.begin(), allowed.end()));
+std::string unknown_key_message(const std::string& key, const std::vector<std::string>& allowed) {
+  const std::string best = closest_name(key, allowed);
   // A key too long to repeat is shown cut in the path already.
   std::string message =
       key.size() > 80 ? "unknown key of " + std::to_string(key.size()) + " bytes" : "unknown key " + quote_value(key);
   if (!best.empty()) return message + "; did you mean '" + best + "'?";
   std::string list;
-  for (const char* k : allowed)
-    list += (list.empty() ? "" : ", ") + std::string(k);
+  for (const std::string& k : allowed)
+    list += (list.empty() ? "" : ", ") + k;
   return message + "; expected one of: " + list;
 }
 
@@ -165,12 +175,16 @@ void expect_array(const json& j, const std::string& path) {
 }
 
 /// Rejects keys outside `allowed`: a typo must not silently fall back to a default.
-void check_keys(const json& obj, const std::string& path, KeyList allowed) {
+void check_keys(const json& obj, const std::string& path, const std::vector<std::string>& allowed) {
   for (const auto& item : obj.items()) {
     const std::string& key = item.key(); // not a structured binding: clang 14 cannot capture those
-    const bool known = std::any_of(allowed.begin(), allowed.end(), [&](const char* k) { return key == k; });
+    const bool known = std::any_of(allowed.begin(), allowed.end(), [&](const std::string& k) { return key == k; });
     if (!known) throw InputError(child(path, key), unknown_key_message(key, allowed));
   }
+}
+
+void check_keys(const json& obj, const std::string& path, KeyList allowed) {
+  check_keys(obj, path, std::vector<std::string>(allowed.begin(), allowed.end()));
 }
 
 /// The member `key` of an object, or nullptr when absent.
@@ -179,7 +193,7 @@ const json* member(const json& obj, const char* key) {
   return it == obj.end() ? nullptr : &*it;
 }
 
-const json& required_member(const json& obj, const std::string& path, const char* key, const std::string& why = "") {
+const json& required_member(const json& obj, const std::string& path, const char* key, const std::string& why) {
   const json* j = member(obj, key);
   if (!j) throw InputError(child(path, key), "missing" + (why.empty() ? std::string() : " (" + why + ")"));
   return *j;
@@ -505,12 +519,6 @@ Material read_material(const json& j, const std::string& path) {
 
 bool read_bool(const json& j, const std::string& path);
 
-/// The mesh with its groups, as the readers below see it.
-struct Body {
-  const Mesh& mesh;
-  const std::vector<MeshGroup>& groups;
-  int num_nodes() const { return mesh.num_nodes(); }
-};
 
 std::vector<int> read_node_list(const json& j, const std::string& path, int num_nodes) {
   expect_array(j, path);
@@ -856,90 +864,6 @@ std::vector<Feature> read_features(const json& j, const std::string& path, const
   return features;
 }
 
-// ---------------------------------------------------------------------------------------------
-// "cables", "cavities"
-
-Cable read_cable(const json& j, const std::string& path, const Body& body) {
-  expect_object(j, path);
-  check_keys(j, path, {"points", "pull", "tension_range"});
-  Cable c;
-  const std::string ppath = child(path, "points");
-  const json& points = required_member(j, path, "points");
-  expect_array(points, ppath);
-  for (size_t k = 0; k < points.size(); ++k) c.points.push_back(read_feature(points[k], child(ppath, k), body));
-  if (const json* v = member(j, "pull")) {
-    c.has_pull = true;
-    c.pull = read_vec2(*v, child(path, "pull"));
-  }
-  if (const json* v = member(j, "tension_range")) c.tension_range = read_range(*v, child(path, "tension_range"));
-  return c;
-}
-
-/// The nodes of the closed curve formed by the edges of the dimension-1 groups named by `j`, in
-/// order along it, counter-clockwise (positive rest area; the cavity's energy uses s = sign A(X),
-/// so either direction would do, but one is fixed for reproducibility), starting at its smallest node.
-std::vector<int> group_loop(const json& j, const std::string& path, const Body& body) {
-  const std::vector<const MeshGroup*> groups = find_groups(j, path, body);
-  const std::string name = j.get<std::string>();
-  std::set<std::pair<int, int>> edges;
-  for (const MeshGroup* g : groups)
-    for (const auto& e : g->edges)
-      if (e[0] != e[1]) edges.insert({std::min(e[0], e[1]), std::max(e[0], e[1])});
-  if (edges.empty())
-    throw InputError(path, "group " + quote_value(name) + " has no edges: a cavity is a closed curve (a group of dimension 1)");
-  std::map<int, std::vector<int>> next;
-  for (const auto& [a, b] : edges) next[a].push_back(b), next[b].push_back(a);
-  for (const auto& [i, n] : next)
-    if (n.size() != 2)
-      throw InputError(path, "group " + quote_value(name) + " is not a closed curve: node " + std::to_string(i) + " has " +
-                                 std::to_string(n.size()) + " of its edges (a closed curve has 2 at every node)");
-  std::vector<int> loop{next.begin()->first};
-  int previous = -1, current = loop[0];
-  while (true) {
-    const std::vector<int>& n = next[current];
-    const int step = n[0] != previous ? n[0] : n[1];
-    if (step == loop[0]) break;
-    previous = current, current = step;
-    loop.push_back(current);
-  }
-  if (loop.size() != next.size())
-    throw InputError(path, "group " + quote_value(name) + " is several closed curves (" + std::to_string(loop.size()) + " of its " +
-                               std::to_string(next.size()) + " nodes form one); a cavity is one");
-  double area = 0.0;
-  for (size_t k = 0; k < loop.size(); ++k)
-    area += cross2(node(body.mesh.rest, loop[k]), node(body.mesh.rest, loop[(k + 1) % loop.size()]));
-  if (area < 0) std::reverse(loop.begin() + 1, loop.end());
-  return loop;
-}
-
-Cavity read_cavity(const json& j, const std::string& path, const Body& body) {
-  expect_object(j, path);
-  check_keys(j, path, {"nodes", "group", "pressure_range"});
-  if (j.contains("nodes") == j.contains("group"))
-    throw InputError(path, "give exactly one of 'nodes' (the loop in order) or 'group' (a closed curve)");
-  Cavity c;
-  if (const json* v = member(j, "group")) {
-    c.nodes = group_loop(*v, child(path, "group"), body);
-  } else if (j["nodes"].is_object()) { // "nodes": {"group": "hole0"}
-    const std::string p = child(path, "nodes");
-    check_keys(j["nodes"], p, {"group"});
-    c.nodes = group_loop(required_member(j["nodes"], p, "group", "a cavity's loop is a group's closed curve"),
-                         child(p, "group"), body);
-  } else {
-    c.nodes = read_node_list(j["nodes"], child(path, "nodes"), body.num_nodes());
-  }
-  if (const json* v = member(j, "pressure_range")) c.pressure_range = read_range(*v, child(path, "pressure_range"));
-  return c;
-}
-
-template <class T, class Read>
-std::vector<T> read_list(const json& j, const std::string& path, const Body& body, const Read& read) {
-  expect_array(j, path);
-  std::vector<T> out;
-  for (size_t k = 0; k < j.size(); ++k) out.push_back(read(j[k], child(path, k), body));
-  return out;
-}
-
 Eigen::VectorXd read_control(const json& j, const std::string& path) {
   expect_array(j, path);
   Eigen::VectorXd u(j.size());
@@ -1043,9 +967,11 @@ std::vector<Eigen::Vector2d> rest_positions(const std::vector<Feature>& features
 
 Scene scene_from_json(const json& doc, const std::string& base_dir, SceneLoadTimings* timings = nullptr) {
   expect_object(doc, "");
-  check_keys(doc, "",
-             {"name", "description", "mesh", "material", "density", "gravity", "pin_stiffness", "pin_mode", "handles",
-              "cables", "cavities", "loads", "features", "targets", "control", "timestep", "ik"});
+  std::vector<std::string> keys{"name",         "description", "mesh",     "material", "density", "gravity",
+                                "pin_stiffness", "pin_mode",    "handles"};
+  for (const ActuatorKind* kind : actuator_kinds()) keys.push_back(kind->json_key); // "cables", "cavities", …
+  keys.insert(keys.end(), {"loads", "features", "targets", "control", "timestep", "ik"});
+  check_keys(doc, "", keys);
   for (const char* key : {"name", "description"})
     if (const json* v = member(doc, key)) read_string(*v, child("", key));
 
@@ -1078,8 +1004,13 @@ Scene scene_from_json(const json& doc, const std::string& base_dir, SceneLoadTim
   s.handles = handles      ? read_handles(*handles, "/handles", body)
               : source.bar ? detail::default_bar_handles(*source.bar, s.mesh)
                            : std::vector<Handle>{};
-  if (const json* v = member(doc, "cables")) s.cables = read_list<Cable>(*v, "/cables", body, read_cable);
-  if (const json* v = member(doc, "cavities")) s.cavities = read_list<Cavity>(*v, "/cavities", body, read_cavity);
+  for (const ActuatorKind* kind : actuator_kinds()) {
+    const json* v = member(doc, kind->json_key);
+    if (!v) continue;
+    const std::string path = child("", kind->json_key);
+    expect_array(*v, path);
+    for (size_t k = 0; k < v->size(); ++k) s.actuators.push_back(kind->parse((*v)[k], child(path, k), s));
+  }
   const json* loads = member(doc, "loads");
   s.loads = loads ? read_loads(*loads, "/loads", body) : std::vector<Load>{};
   const json* features = member(doc, "features");
@@ -1091,7 +1022,10 @@ Scene scene_from_json(const json& doc, const std::string& base_dir, SceneLoadTim
   const json* control = member(doc, "control");
   // Without "control": u = 0 moved into the bounds (a cable whose tension must be ≥ 1 starts at 1).
   s.control = control ? read_control(*control, "/control")
-                      : make_control_layout(s).project(Eigen::VectorXd::Zero(s.num_controls()));
+                      : [&] {
+                          const ControlLayout layout = make_control_layout(s);
+                          return layout.project(Eigen::VectorXd::Zero(layout.size()));
+                        }();
   if (const json* v = member(doc, "ik")) s.ik = read_ik(*v, "/ik");
 
   const json* material = member(doc, "material");
@@ -1111,7 +1045,6 @@ Scene parse_scene_from(const std::string& text, const std::string& source, const
 // ---------------------------------------------------------------------------------------------
 // Writing.
 
-ordered_json vec2_json(const Eigen::Vector2d& v) { return ordered_json::array({v.x(), v.y()}); }
 
 ordered_json scene_json(const Scene& s) {
   ordered_json mesh;
@@ -1133,11 +1066,6 @@ ordered_json scene_json(const Scene& s) {
     }
   }
 
-  auto range_json = [](const Range& r) {
-    ordered_json j = ordered_json::array();
-    for (double v : {r.lower, r.upper}) j.push_back(std::isfinite(v) ? ordered_json(v) : ordered_json(nullptr));
-    return j;
-  };
   auto bounded = [](const Range& r) { return std::isfinite(r.lower) || std::isfinite(r.upper); };
   ordered_json handles = ordered_json::array();
   for (const Handle& h : s.handles) {
@@ -1148,20 +1076,6 @@ ordered_json scene_json(const Scene& s) {
     if (bounded(h.angle_range)) hj["angle_range"] = range_json(h.angle_range);
     handles.push_back(hj);
   }
-  auto point_json = [](const Feature& f) {
-    return ordered_json{{"nodes", f.nodes}, {"weights", {f.weights[0], f.weights[1], f.weights[2]}}};
-  };
-  ordered_json cables = ordered_json::array();
-  for (const Cable& c : s.cables) {
-    ordered_json cj;
-    cj["points"] = ordered_json::array();
-    for (const Feature& f : c.points) cj["points"].push_back(point_json(f));
-    if (c.has_pull) cj["pull"] = vec2_json(c.pull);
-    cj["tension_range"] = range_json(c.tension_range);
-    cables.push_back(cj);
-  }
-  ordered_json cavities = ordered_json::array();
-  for (const Cavity& c : s.cavities) cavities.push_back({{"nodes", c.nodes}, {"pressure_range", range_json(c.pressure_range)}});
   ordered_json loads = ordered_json::array();
   for (const Load& l : s.loads)
     loads.push_back({{"node", l.node}, {"force", vec2_json(l.force)}});
@@ -1180,8 +1094,12 @@ ordered_json scene_json(const Scene& s) {
   doc["pin_stiffness"] = s.pin_stiffness;
   doc["pin_mode"] = to_string(s.pin_mode);
   doc["handles"] = handles;
-  if (!s.cables.empty()) doc["cables"] = cables;
-  if (!s.cavities.empty()) doc["cavities"] = cavities;
+  for (const ActuatorKind* kind : actuator_kinds()) { // "cables", "cavities", …: in table order
+    ordered_json list = ordered_json::array();
+    for (const ActuatorSpec& a : s.actuators)
+      if (a.kind() == kind) list.push_back(kind->write(a));
+    if (!list.empty()) doc[kind->json_key] = list;
+  }
   doc["loads"] = loads;
   doc["features"] = features;
   doc["targets"] = targets;
@@ -1236,7 +1154,21 @@ void write_compact(std::ostream& out, const ordered_json& j, int indent) {
   out << '\n' << std::string(indent, ' ') << (j.is_array() ? ']' : '}');
 }
 
-} // namespace
+ordered_json vec2_json(const Eigen::Vector2d& v) { return ordered_json::array({v.x(), v.y()}); }
+
+ordered_json range_json(const Range& r) {
+  ordered_json j = ordered_json::array();
+  for (double v : {r.lower, r.upper}) j.push_back(std::isfinite(v) ? ordered_json(v) : ordered_json(nullptr));
+  return j;
+}
+
+ordered_json point_json(const Feature& f) {
+  return ordered_json{{"nodes", f.nodes}, {"weights", {f.weights[0], f.weights[1], f.weights[2]}}};
+}
+
+} // namespace scene_parse
+
+using namespace scene_parse;
 
 size_t edit_distance(const std::string& a, const std::string& b) {
   std::vector<std::vector<size_t>> d(a.size() + 1, std::vector<size_t>(b.size() + 1));

@@ -3,6 +3,7 @@
 // wrote, before anything is solved, instead of surfacing later as an "inverted triangle" (an
 // energy that overflowed to +inf) or a degenerate triangle the input never listed.
 
+#include "softmanip/actuator.hpp"
 #include "softmanip/controls.hpp"
 #include "softmanip/scene.hpp"
 
@@ -195,8 +196,12 @@ int pin_count(const Scene& s) {
 }
 
 void check_controls(const Scene& s, const Geometry& g, const Eigen::VectorXd& u, const std::string& where) {
-  if (u.size() != s.num_controls()) return; // validate_scene reports the length
   const ControlLayout layout = make_control_layout(s);
+  if (u.size() != layout.size()) return; // validate_scene reports the length
+  // The kind owning each actuator control (nullptr for the handles').
+  std::vector<const ActuatorKind*> owner(static_cast<size_t>(layout.size()), nullptr);
+  for (size_t a = 0; a < layout.actuators.size(); ++a)
+    for (int k : layout.actuators[a]) owner[static_cast<size_t>(k)] = s.actuators[a].kind();
   const bool option = where.empty() || where[0] != '/';
   const double size = std::max(g.max_coordinate, g.diagonal);
   for (Eigen::Index k = 0; k < u.size(); ++k) {
@@ -216,10 +221,12 @@ void check_controls(const Scene& s, const Geometry& g, const Eigen::VectorXd& u,
         check_product(entry + "the pin energy", {{"/pin_stiffness", "k", s.pin_stiffness}, {path, "t", v, 2.0},
                                                  {"/handles", "pins", static_cast<double>(pin_count(s))}},
                       true);
-    } else if (spec.group == ControlGroup::tension) {
-      check_product(entry + "the cable's work", {{path, "T", v}, {g.extent_path, "D", size}}, true);
-    } else if (spec.group == ControlGroup::pressure) {
-      check_product(entry + "the cavity's work", {{path, "p", v}, {g.area_path, "A", g.total_area}}, true);
+    } else if (const ActuatorKind* kind = owner[static_cast<size_t>(k)]) {
+      // The control's work over the body: times its extent (a cable's tension) or area (a pressure).
+      if (kind->work_scale == ControlWorkScale::extent)
+        check_product(entry + kind->work_name, {{path, kind->work_symbol, v}, {g.extent_path, "D", size}}, true);
+      else
+        check_product(entry + kind->work_name, {{path, kind->work_symbol, v}, {g.area_path, "A", g.total_area}}, true);
     }
   }
 }

@@ -70,7 +70,7 @@ void check_timestep(const Scene& scene, double h, const std::string& argument) {
 }
 
 std::string control_length_text(const Scene& scene) {
-  if (scene.cables.empty() && scene.cavities.empty()) {
+  if (scene.actuators.empty()) {
     bool any_fixed = false;
     for (const Handle& h : scene.handles) any_fixed = any_fixed || h.fixed;
     if (!any_fixed) return "3 per handle";
@@ -79,11 +79,11 @@ std::string control_length_text(const Scene& scene) {
 }
 
 void check_control(const Scene& scene, const Eigen::VectorXd& u, const std::string& argument) {
-  const int expected = scene.num_controls();
+  const ControlLayout layout = make_control_layout(scene);
+  const int expected = layout.size();
   if (u.size() != expected)
     throw ArgumentError(argument, "expected " + std::to_string(expected) + " values (" + control_length_text(scene) +
                                       "), got " + std::to_string(u.size()));
-  const ControlLayout layout = make_control_layout(scene);
   for (int k = 0; k < layout.size(); ++k) {
     if (!std::isfinite(u[k])) throw ArgumentError(argument, "value " + std::to_string(k + 1) + " is not finite");
     if (u[k] < layout.lower[k] || u[k] > layout.upper[k])

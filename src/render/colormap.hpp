@@ -25,10 +25,8 @@ inline constexpr Rgb kFeature{0.10, 0.68, 0.20};
 inline constexpr Rgb kFeatureOutline{0.02, 0.30, 0.06};
 inline constexpr Rgb kTarget{0.86, 0.08, 0.10};
 inline constexpr Rgb kCorrespondence{0.30, 0.30, 0.30};
-/// Actuators, from the Okabe–Ito palette (apart from viridis, the handles, features and targets):
-/// cables blue, cavities reddish purple (outline; the fill is the same color, translucent).
-inline constexpr Rgb kCable{0.00, 0.45, 0.70};
-inline constexpr Rgb kCavity{0.80, 0.47, 0.65};
+/// Actuators take their color from their kind's draw style (ActuatorKind::style, from the Okabe–Ito
+/// palette: cables blue, cavities reddish purple); a closed one's fill is that color at this opacity.
 inline constexpr double kCavityFillAlpha = 0.28;
 /// A darker shade of c (labels in an actuator's color that read on white).
 inline constexpr Rgb darker(const Rgb& c, double f = 0.7) { return {f * c.r, f * c.g, f * c.b}; }

@@ -6,6 +6,7 @@
 #include "softmanip/render.hpp"
 
 #include "render/colormap.hpp"
+#include "softmanip/actuator.hpp"
 #include "softmanip/energy.hpp"
 
 #include <cairo-pdf.h>
@@ -37,8 +38,6 @@ namespace {
 
 using render_detail::Rgb;
 // The scene palette shared with the viewer (colormap.hpp).
-using render_detail::kCable;
-using render_detail::kCavity;
 using render_detail::kCavityFillAlpha;
 using render_detail::kCorrespondence;
 using render_detail::kFixedHandle;
@@ -319,9 +318,10 @@ std::vector<HandleArrow> handle_arrows(const Model& model, const Eigen::VectorXd
   return arrows;
 }
 
-/// A cable or cavity as drawn: its polyline at x, the value of its control and the label.
+/// An energy actuator as drawn: its polyline at x, the value of its control and the label; how,
+/// its kind's draw style says (an open polyline like a cable, a closed loop like a cavity).
 struct ActuatorShape {
-  bool cable = true;            ///< else a cavity
+  const ActuatorKind* kind = nullptr;
   bool closed = false;
   std::vector<Vector2d> points; ///< world
   double value = 0.0;           ///< tension or pressure
@@ -404,13 +404,14 @@ SceneContent scene_content(const Scene& scene, const Model& model, const Eigen::
   for (size_t a = 0; a < model.actuators.size(); ++a) {
     const Actuator& act = *model.actuators[a];
     ActuatorShape shape;
-    shape.cable = std::string(act.kind()) == "cable";
-    shape.closed = act.closed();
+    shape.kind = &act.kind_info();
+    shape.closed = shape.kind->style.closed;
     shape.points = act.polyline(x);
-    // Cables and cavities own one control each (their tension / pressure), read through the layout.
+    // Its controls through the layout: the first sets an open actuator's width, the tag lists all.
     const std::vector<int>& slots = model.controls.actuators[a];
     shape.value = slots.empty() ? 0.0 : u[slots.front()];
-    shape.label = std::string(shape.cable ? "T = " : "p = ") + format_number(shape.value);
+    shape.label = std::string(shape.kind->style.label) + " = ";
+    for (size_t k = 0; k < slots.size(); ++k) shape.label += (k ? ", " : "") + format_number(u[slots[k]]);
     c.actuators.push_back(std::move(shape));
   }
   const size_t F = std::min(scene.features.size(), scene.targets.size());
@@ -527,27 +528,29 @@ void actuator_path(cairo_t* cr, const View& view, const ActuatorShape& a) {
   if (a.closed) cairo_close_path(cr);
 }
 
-/// Cavities under the pins and cables: translucent fill, solid outline.
-void draw_cavities(cairo_t* cr, const View& view, const SceneContent& c, const Style& s) {
+Rgb kind_color(const ActuatorKind& kind) { return {kind.style.color[0], kind.style.color[1], kind.style.color[2]}; }
+
+/// Closed actuators (cavities) under the pins and open ones: translucent fill, solid outline.
+void draw_closed_actuators(cairo_t* cr, const View& view, const SceneContent& c, const Style& s) {
   for (const ActuatorShape& a : c.actuators) {
-    if (a.cable || !finite_points(a.points)) continue;
+    if (!a.closed || !finite_points(a.points)) continue;
     actuator_path(cr, view, a);
-    set_color(cr, kCavity, kCavityFillAlpha);
+    set_color(cr, kind_color(*a.kind), kCavityFillAlpha);
     cairo_fill_preserve(cr);
-    set_color(cr, kCavity);
+    set_color(cr, kind_color(*a.kind));
     cairo_set_line_width(cr, s.px(2.2));
     cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
     cairo_stroke(cr);
   }
 }
 
-/// Cables: a polyline from the pull point (when there is one) through the body points, wider with
-/// tension (cable_line_width), the body points marked with small dots.
-void draw_cables(cairo_t* cr, const View& view, const SceneContent& c, const Style& s) {
+/// Open actuators (cables): a polyline (a cable's from its pull point, when it has one, through the
+/// body points), wider with its control (cable_line_width), the points marked with small dots.
+void draw_open_actuators(cairo_t* cr, const View& view, const SceneContent& c, const Style& s) {
   for (const ActuatorShape& a : c.actuators) {
-    if (!a.cable || !finite_points(a.points)) continue;
+    if (a.closed || !finite_points(a.points)) continue;
     actuator_path(cr, view, a);
-    set_color(cr, kCable);
+    set_color(cr, kind_color(*a.kind));
     cairo_set_line_width(cr, s.px(render_detail::cable_line_width(a.value, c.force_scale)));
     cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
     cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
@@ -567,7 +570,7 @@ constexpr double kLabelShade = 0.7;
 Vector2d label_anchor(const View& view, const ActuatorShape& a, const Style& s) {
   std::vector<Vector2d> p;
   for (const Vector2d& w : a.points) p.push_back(view(w));
-  if (!a.cable) {
+  if (a.closed) {
     Vector2d sum = Vector2d::Zero();
     for (const Vector2d& q : p) sum += q;
     return sum / static_cast<double>(p.size());
@@ -599,7 +602,7 @@ void draw_actuator_labels(cairo_t* cr, const View& view, const SceneContent& c, 
     cairo_rectangle(cr, p.x() - 0.5 * w - pad, p.y() - 0.5 * h - pad, w + 2.0 * pad, h + 2.0 * pad);
     set_color(cr, kWhite, 0.88);
     cairo_fill_preserve(cr);
-    const Rgb color = a.cable ? kCable : kCavity;
+    const Rgb color = kind_color(*a.kind);
     set_color(cr, color);
     cairo_set_line_width(cr, s.px(1.2));
     cairo_stroke(cr);
@@ -822,25 +825,32 @@ std::vector<LegendEntry> legend_entries(const SceneContent& c, const RenderOptio
     e.push_back({"load", [](cairo_t* cr, double x, double y, double w, const Style& s) {
                    draw_arrow(cr, {x, y}, {x + w, y}, s, render_detail::kLoad, 2.2, 11.0);
                  }});
-  bool cables = false, cavities = false;
-  for (const ActuatorShape& a : c.actuators) (a.cable ? cables : cavities) = true;
-  if (o.draw_actuators && cables)
-    e.push_back({"cable, T", [](cairo_t* cr, double x, double y, double w, const Style& s) {
-                   cairo_move_to(cr, x, y);
-                   cairo_line_to(cr, x + w, y);
-                   set_color(cr, kCable);
-                   cairo_set_line_width(cr, s.px(3.0));
-                   cairo_stroke(cr);
-                 }});
-  if (o.draw_actuators && cavities)
-    e.push_back({"cavity, p", [](cairo_t* cr, double x, double y, double w, const Style& s) {
-                   cairo_rectangle(cr, x, y - s.px(7.0), w, s.px(14.0));
-                   set_color(cr, kCavity, kCavityFillAlpha);
-                   cairo_fill_preserve(cr);
-                   set_color(cr, kCavity);
-                   cairo_set_line_width(cr, s.px(2.0));
-                   cairo_stroke(cr);
-                 }});
+  // One entry per kind shown ("cable, T"), in table order: open ones as a line, closed as a box.
+  for (const ActuatorKind* kind : actuator_kinds()) {
+    if (!o.draw_actuators) break;
+    const bool shown = std::any_of(c.actuators.begin(), c.actuators.end(),
+                                   [&](const ActuatorShape& a) { return a.kind == kind; });
+    if (!shown) continue;
+    const Rgb color = kind_color(*kind);
+    const std::string text = std::string(kind->name) + ", " + kind->style.label;
+    if (!kind->style.closed)
+      e.push_back({text, [color](cairo_t* cr, double x, double y, double w, const Style& s) {
+                     cairo_move_to(cr, x, y);
+                     cairo_line_to(cr, x + w, y);
+                     set_color(cr, color);
+                     cairo_set_line_width(cr, s.px(3.0));
+                     cairo_stroke(cr);
+                   }});
+    else
+      e.push_back({text, [color](cairo_t* cr, double x, double y, double w, const Style& s) {
+                     cairo_rectangle(cr, x, y - s.px(7.0), w, s.px(14.0));
+                     set_color(cr, color, kCavityFillAlpha);
+                     cairo_fill_preserve(cr);
+                     set_color(cr, color);
+                     cairo_set_line_width(cr, s.px(2.0));
+                     cairo_stroke(cr);
+                   }});
+  }
   if (!c.rest_outline.empty())
     e.push_back({"rest shape", [](cairo_t* cr, double x, double y, double w, const Style& s) {
                    cairo_move_to(cr, x, y);
@@ -1131,9 +1141,9 @@ void draw_scene(cairo_t* cr, const SceneContent& c, const RenderOptions& options
   draw_triangles(cr, view, c, range, s);
   if (options.draw_edges) draw_edges(cr, view, c, s);
   if (!c.rest_outline.empty()) draw_rest_outline(cr, view, c, s);
-  if (options.draw_actuators) draw_cavities(cr, view, c, s);
+  if (options.draw_actuators) draw_closed_actuators(cr, view, c, s);
   if (options.draw_pins) draw_pins(cr, view, c, s);
-  if (options.draw_actuators) draw_cables(cr, view, c, s);
+  if (options.draw_actuators) draw_open_actuators(cr, view, c, s);
   if (options.draw_loads) draw_loads(cr, view, c, s);
   if (options.draw_features) draw_features(cr, view, c, s);
   if (options.draw_handles) {
@@ -1567,12 +1577,14 @@ RenderStyle render_style() {
   using namespace render_detail;
   RenderStyle style;
   for (const auto& [name, c] : std::initializer_list<std::pair<const char*, Rgb>>{
-           {"cable", kCable}, {"cavity", kCavity}, {"handle", kHandle}, {"fixed_handle", kFixedHandle},
+           {"handle", kHandle}, {"fixed_handle", kFixedHandle},
            {"pin", kPin}, {"feature", kFeature}, {"feature_outline", kFeatureOutline}, {"target", kTarget},
            {"correspondence", kCorrespondence}, {"load", kLoad}, {"rest_shape", kRestShape}, {"text", kText},
            {"inverted", kInverted}})
     style.colors.emplace_back(name, std::array<double, 3>{c.r, c.g, c.b});
-  style.cavity_fill_alpha = kCavityFillAlpha;
+  for (const ActuatorKind* kind : actuator_kinds()) // "cable", "cavity", …: each kind's draw style
+    style.colors.emplace_back(kind->name, std::array<double, 3>{kind->style.color[0], kind->style.color[1],
+                                                                kind->style.color[2]});  style.cavity_fill_alpha = kCavityFillAlpha;
   style.cable_label_offset = kCableLabelOffset;
   style.label_shade = kLabelShade;
   return style;

@@ -32,11 +32,11 @@ Scene actuated_bar(PinMode mode = PinMode::penalty) {
   c.points = {node_point(3 * 2), node_point(3 * 10), Feature{{3 * 15, 3 * 16, 3 * 16 + 1}, {0.5, 0.3, 0.2}},
               node_point(3 * 27)};
   c.tension_range = {0.0, 8.0};
-  s.cables.push_back(c);
+  s.actuators.push_back(c);
   Cavity v;
   v.nodes = {3 * 18 + 1, 3 * 19 + 1, 3 * 20 + 1, 3 * 20 + 2, 3 * 19 + 2, 3 * 18 + 2}; // counter-clockwise
   v.pressure_range = {-50.0, 200.0};
-  s.cavities.push_back(v);
+  s.actuators.push_back(v);
   // u = [t_x, t_y, θ of the right handle, tension, pressure]
   s.control = Eigen::VectorXd(5);
   s.control << 0.02, -0.03, 0.2, 3.0, 40.0;
@@ -55,7 +55,7 @@ double cable_length(const Cable& c, const Eigen::VectorXd& x) {
 TEST(ControlLayout, OrdersTranslationsAnglesTensionsPressures) {
   Scene s = actuated_bar();
   s.handles[0].fixed = false;
-  s.control = Eigen::VectorXd::Zero(s.num_controls());
+  s.control = Eigen::VectorXd::Zero(make_control_layout(s).size());
   const ControlLayout L = make_control_layout(s);
   ASSERT_EQ(L.size(), 8);
   EXPECT_EQ(L.handles[0].translation, 0);
@@ -97,26 +97,26 @@ TEST(Actuators, EnergiesMatchTheirDefinitions) {
   const HessianLayout layout = make_hessian_layout(m);
   const Eigen::VectorXd x = test::perturbed(m.rest, 0.004);
   const double E = Energy(m, layout, s.control, nullptr, term_actuators).value(x);
-  const double area = cavity_area(s.cavities[0], x);
-  EXPECT_GT(cavity_area(s.cavities[0], m.rest), 0.0);
-  const double expected = s.control[3] * cable_length(s.cables[0], x) - s.control[4] * area;
+  const double area = cavity_area((*s.actuators_of<Cavity>()[0]), x);
+  EXPECT_GT(cavity_area((*s.actuators_of<Cavity>()[0]), m.rest), 0.0);
+  const double expected = s.control[3] * cable_length((*s.actuators_of<Cable>()[0]), x) - s.control[4] * area;
   EXPECT_NEAR(E, expected, 1e-13 * std::abs(expected));
 }
 
 TEST(Actuators, CavityPressureInflatesWhateverTheLoopDirection) {
   Scene s = actuated_bar();
-  s.cables.clear();
+  std::erase_if(s.actuators, [](const ActuatorSpec& a) { return a.is<Cable>(); });
   s.control = Eigen::VectorXd(4);
   s.control << 0, 0, 0, 100.0;
   s.gravity.setZero();
   Scene reversed = s;
-  std::reverse(reversed.cavities[0].nodes.begin(), reversed.cavities[0].nodes.end());
+  std::reverse(reversed.actuators[0].as<Cavity>().nodes.begin(), reversed.actuators[0].as<Cavity>().nodes.end());
   for (const Scene* sc : {&s, &reversed}) {
     const Model m = build_model(*sc);
     StaticsWorkspace ws(m);
     Eigen::VectorXd x = m.rest;
     ASSERT_TRUE(solve_statics(m, sc->control, x, ws).converged);
-    EXPECT_GT(std::abs(cavity_area(sc->cavities[0], x)), 1.001 * std::abs(cavity_area(sc->cavities[0], m.rest)));
+    EXPECT_GT(std::abs(cavity_area((*sc->actuators_of<Cavity>()[0]), x)), 1.001 * std::abs(cavity_area((*sc->actuators_of<Cavity>()[0]), m.rest)));
   }
 }
 
@@ -128,7 +128,7 @@ TEST(Actuators, CableTensionShortensTheCable) {
   StaticsWorkspace ws(m);
   Eigen::VectorXd x = m.rest;
   ASSERT_TRUE(solve_statics(m, s.control, x, ws).converged);
-  EXPECT_LT(cable_length(s.cables[0], x), cable_length(s.cables[0], m.rest) - 1e-4);
+  EXPECT_LT(cable_length((*s.actuators_of<Cable>()[0]), x), cable_length((*s.actuators_of<Cable>()[0]), m.rest) - 1e-4);
 }
 
 class ActuatorDerivatives : public ::testing::TestWithParam<PinMode> {};
@@ -276,14 +276,14 @@ TEST(BoundedIk, PressuresOfThePneumaticActuatorStayInTheirRange) {
 TEST(ActuatorScenes, ParseValidateAndRoundTrip) {
   const Scene s = actuated_bar();
   const Scene back = parse_scene(scene_to_json(s));
-  ASSERT_EQ(back.cables.size(), 1u);
-  ASSERT_EQ(back.cavities.size(), 1u);
+  ASSERT_EQ(back.actuators_of<Cable>().size(), 1u);
+  ASSERT_EQ(back.actuators_of<Cavity>().size(), 1u);
   EXPECT_TRUE(back.handles[0].fixed);
-  EXPECT_EQ(back.cables[0].points.size(), 4u);
-  EXPECT_TRUE(back.cables[0].has_pull);
-  EXPECT_EQ(back.cables[0].tension_range.upper, 8.0);
-  EXPECT_EQ(back.cavities[0].nodes, s.cavities[0].nodes);
-  EXPECT_EQ(back.cavities[0].pressure_range.lower, -50.0);
+  EXPECT_EQ((*back.actuators_of<Cable>()[0]).points.size(), 4u);
+  EXPECT_TRUE((*back.actuators_of<Cable>()[0]).has_pull);
+  EXPECT_EQ((*back.actuators_of<Cable>()[0]).tension_range.upper, 8.0);
+  EXPECT_EQ((*back.actuators_of<Cavity>()[0]).nodes, (*s.actuators_of<Cavity>()[0]).nodes);
+  EXPECT_EQ((*back.actuators_of<Cavity>()[0]).pressure_range.lower, -50.0);
   EXPECT_EQ(back.control, s.control);
   EXPECT_EQ(scene_to_json(back), scene_to_json(s));
 }

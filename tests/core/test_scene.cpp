@@ -738,11 +738,11 @@ TEST(StaticsHeld, CablesPullOnlyUnderTensionAndHoldNothing) {
   c.points = {a, b};
   c.has_pull = true;
   c.pull = Eigen::Vector2d(0.5, 1.0);
-  s.cables.push_back(c);
+  s.actuators.push_back(c);
   s.control = Eigen::VectorXd::Constant(1, 5.0);
   validate_scene(s);
   expect_not_held(s, {"the body is not held", "only under tension"});
-  s.cables[0].has_pull = false;
+  s.actuators[0].as<Cable>().has_pull = false;
   expect_not_held(s, {"the body is not held", "act within the body"});
 }
 
@@ -753,7 +753,7 @@ TEST(StaticsHeld, EveryPartOfTheMeshNeedsAHandle) {
                             "handles": [{"nodes": [0, 1]}]})");
   expect_not_held(s, {"the body is not held", "connected to node 4 (4 of 8 nodes)", "add a handle (or pins)"});
   s.handles.push_back(Handle{{6}, node(s.mesh.rest, 6)});
-  s.control = Eigen::VectorXd::Zero(s.num_controls());
+  s.control = Eigen::VectorXd::Zero(make_control_layout(s).size());
   EXPECT_NO_THROW(check_statics_held(s));
 }
 

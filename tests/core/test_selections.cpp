@@ -135,7 +135,7 @@ TEST(Selections, FeaturesAndCablePointsTakeASelectionOfOneNode) {
   ASSERT_EQ(s.features.size(), 2u);
   EXPECT_EQ(s.features[0].nodes[0], 8);
   EXPECT_EQ(s.features[1].nodes[0], 0);
-  EXPECT_EQ(s.cables[0].points[0].nodes[0], 8);
+  EXPECT_EQ((*s.actuators_of<Cable>()[0]).points[0].nodes[0], 8);
   EXPECT_EQ(error_of(R"("features": [{"group": "top"}])"),
             "/features/0/group: group selects 3 nodes; a point is one node (select one, e.g. a Gmsh physical point, or "
             "use 'point')");
@@ -143,8 +143,9 @@ TEST(Selections, FeaturesAndCablePointsTakeASelectionOfOneNode) {
 
 TEST(Selections, ACavityGroupGivesItsLoopInOrderCounterClockwise) {
   const Scene s = scene_with(R"("handles": [{"group": "left"}], "cavities": [{"group": "ring"}])");
-  EXPECT_EQ(s.cavities[0].nodes, (std::vector<int>{0, 1, 2, 5, 8, 7, 6, 3}));
-  EXPECT_EQ(scene_with(R"("cavities": [{"nodes": {"group": "ring"}}])").cavities[0].nodes, s.cavities[0].nodes);
+  EXPECT_EQ((*s.actuators_of<Cavity>()[0]).nodes, (std::vector<int>{0, 1, 2, 5, 8, 7, 6, 3}));
+  const Scene nested = scene_with(R"("cavities": [{"nodes": {"group": "ring"}}])");
+  EXPECT_EQ((*nested.actuators_of<Cavity>()[0]).nodes, (*s.actuators_of<Cavity>()[0]).nodes);
   EXPECT_EQ(scene_with(R"("loads": [{"nodes": {"group": "top"}, "traction": [0, -2]}])").loads.size(), 3u);
   EXPECT_EQ(error_of(R"("cavities": [{"group": "top"}])"),
             "/cavities/0/group: group 'top' is not a closed curve: node 6 has 1 of its edges (a closed curve has 2 at "
@@ -159,7 +160,7 @@ TEST(Selections, ACavityAroundAnOutlineHoleFollowsTheHole) {
   const Scene s = parse_scene(R"({"mesh": {"outline": [[0, 0], [3, 0], [3, 2], [0, 2]],
       "holes": [[[1, 0.5], [2, 0.5], [2, 1.5], [1, 1.5]]], "size": 0.2},
       "handles": [{"box": [[-0.01, -0.01], [0.01, 2.01]]}], "cavities": [{"group": "hole0"}]})");
-  const std::vector<int>& loop = s.cavities[0].nodes;
+  const std::vector<int>& loop = (*s.actuators_of<Cavity>()[0]).nodes;
   const MeshGroup& hole = s.groups[1];
   ASSERT_EQ(hole.name, "hole0");
   EXPECT_EQ(loop.size(), hole.edges.size()); // a closed curve: as many nodes as edges
@@ -266,7 +267,7 @@ TEST(Loads, TheRoundTripKeepsResolvedLoadsAndGroups) {
     EXPECT_EQ(back.groups[g].edges, s.groups[g].edges);
     EXPECT_EQ(back.groups[g].triangles, s.groups[g].triangles);
   }
-  EXPECT_EQ(back.cavities[0].nodes, s.cavities[0].nodes);
+  EXPECT_EQ((*back.actuators_of<Cavity>()[0]).nodes, (*s.actuators_of<Cavity>()[0]).nodes);
   EXPECT_EQ(scene_to_json(back), scene_to_json(s));
 }
 

@@ -2,6 +2,7 @@
 // stored reference images (which would break on any font or anti-aliasing change).
 
 #include "render/colormap.hpp"
+#include "softmanip/actuator.hpp"
 #include "softmanip/energy.hpp"
 #include "softmanip/model.hpp"
 #include "softmanip/render.hpp"
@@ -335,6 +336,11 @@ Scene actuator_scene(bool fixed = true) {
     "cavities": [{"nodes": [)" + loop + R"(]}]})");
 }
 
+/// The cable's and the cavity's colors: their kinds' draw styles (actuator.hpp).
+render_detail::Rgb kind_color(const ActuatorKind& k) { return {k.style.color[0], k.style.color[1], k.style.color[2]}; }
+const render_detail::Rgb kCableColor = kind_color(Cable::actuator_kind());
+const render_detail::Rgb kCavityColor = kind_color(Cavity::actuator_kind());
+
 int pixels_near(const Image& img, const render_detail::Rgb& c, int tolerance = 12) {
   int n = 0;
   for (std::uint32_t p : img.pixels) n += channel_distance(p & 0xFFFFFF, packed(c)) <= tolerance;
@@ -360,8 +366,8 @@ TEST_F(RenderTest, CablesAndCavitiesAreDrawnInTheirColors) {
   const Image img = load_png(path);
   ASSERT_EQ(img.width, 1200);
   // The cable (polyline, dots, label "T = 3.2" and legend sample) and the cavity outline.
-  EXPECT_GT(pixels_near(img, render_detail::kCable), 1500);
-  EXPECT_GT(pixels_near(img, render_detail::kCavity), 800);
+  EXPECT_GT(pixels_near(img, kCableColor), 1500);
+  EXPECT_GT(pixels_near(img, kCavityColor), 800);
   // No arrow: the only handle is fixed.
   EXPECT_LT(pixels_near(img, render_detail::kHandle), 5);
 
@@ -370,8 +376,8 @@ TEST_F(RenderTest, CablesAndCavitiesAreDrawnInTheirColors) {
   off.draw_actuators = false;
   render_scene(scene, model, model.rest, actuator_controls(model, 3.2, 120.0), file("off.png"), off);
   const Image none = load_png(file("off.png"));
-  EXPECT_LT(pixels_near(none, render_detail::kCable), 5);
-  EXPECT_LT(pixels_near(none, render_detail::kCavity), 5);
+  EXPECT_LT(pixels_near(none, kCableColor), 5);
+  EXPECT_LT(pixels_near(none, kCavityColor), 5);
 
   // The SVG picture renders too.
   render_scene(scene, model, model.rest, actuator_controls(model, 3.2, 120.0), file("actuators.svg"));
@@ -385,8 +391,8 @@ TEST_F(RenderTest, CableWidthGrowsWithTension) {
   options.color_by_energy = false; // no legend (its samples have a fixed width), plain fill
   render_scene(scene, model, model.rest, actuator_controls(model, 0.0, 0.0), file("slack.png"), options);
   render_scene(scene, model, model.rest, actuator_controls(model, 5.0, 0.0), file("taut.png"), options);
-  const int slack = pixels_near(load_png(file("slack.png")), render_detail::kCable);
-  const int taut = pixels_near(load_png(file("taut.png")), render_detail::kCable);
+  const int slack = pixels_near(load_png(file("slack.png")), kCableColor);
+  const int taut = pixels_near(load_png(file("taut.png")), kCableColor);
   EXPECT_GT(slack, 500);
   EXPECT_GT(taut, 1.3 * slack) << "slack " << slack << ", taut " << taut;
   // Mildly: at most the width rule's 5 / 2.
