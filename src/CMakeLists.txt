@@ -20,6 +20,7 @@ add_library(softmanip
   actuators/handles.cpp
   actuators/cable.cpp
   actuators/cavity.cpp
+  actuators/force.cpp
   actuators/registry.cpp
   solve/cholmod_solver.cpp
   solve/sparse_kernels.cpp

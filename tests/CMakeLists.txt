@@ -52,7 +52,8 @@ softmanip_test(test_ik ik/test_ik.cpp ik/test_live_ik.cpp)
 # The fuzzers' checks (fuzz/checks.hpp) replayed on the inputs they found and on the example scenes.
 softmanip_test(test_regressions regressions/test_regressions.cpp)
 target_include_directories(test_regressions PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)
-softmanip_test(test_actuators actuators/test_actuators.cpp actuators/test_actuator_conformance.cpp)
+softmanip_test(test_actuators actuators/test_actuators.cpp actuators/test_actuator_conformance.cpp
+  actuators/test_force_actuator.cpp)
 
 # The interactive viewer (apps/viewer): its logic without a window (label viewer), and GUI tests
 # that drive the real program under their own Xvfb with xdotool (label gui; see tests/gui/gui_test.py).

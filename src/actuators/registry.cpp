@@ -5,6 +5,7 @@
 // self-registering kind would silently disappear.)
 
 #include "actuators/kinds.hpp"
+#include "softmanip/actuators/force.hpp"
 
 #include <array>
 
@@ -15,6 +16,7 @@ const auto& table() {
   static const std::array kTable{
       &Cable::actuator_kind(),
       &Cavity::actuator_kind(),
+      &Force::actuator_kind(),
   };
   return kTable;
 }
