@@ -287,7 +287,8 @@ def run_screenshot(args):
         check(panel["non_background"] > 0.5 * panel["pixels"], f"{mode}: the panel is not in the screenshot")
 
 
-# The legend's swatches (src/render/colormap.hpp): kCable, kCavity (outline), kFixedHandle.
+# The legend's swatches: the cable and cavity kinds' draw-style colors (src/actuators/cable.cpp,
+# cavity.cpp; the cavity's outline) and kFixedHandle (src/render/colormap.hpp).
 CABLE, CAVITY, FIXED = "0073B2", "CC78A6", "6B6B6B"
 
 
