@@ -92,14 +92,15 @@ Eigen::VectorXd parse_number_list(const std::string& option, const std::string& 
 /// InputError("--control", …).
 Eigen::VectorXd parse_control(const std::string& text, bool given, const Scene& scene);
 
-/// Kinds of output file, by accepted extension.
+/// Kinds of output of the CLI's options. The extensions each accepts come from the library's
+/// output table (softmanip/io/writers.hpp) by what the format writes; with today's table:
 enum class OutputKind {
-  json,    ///< .json
-  picture, ///< .png, .svg or .pdf
-  state,   ///< .json or .vtu: one state (statics, ik)
-  frames,  ///< .json, .vtu (last frame) or .pvd (a .vtu per kept frame): simulate
-  picture_or_vtu, ///< .png, .svg, .pdf or .vtu: render
-  mesh,    ///< .msh (Gmsh)
+  json,    ///< a record (JSON): .json
+  picture, ///< a picture of a state: .png, .svg or .pdf (--png, --plot)
+  state,   ///< data of a statics or IK result: .json or .vtu (statics, ik --output)
+  frames,  ///< data of a time series: .json, .vtu (last frame) or .pvd (simulate --output)
+  picture_or_vtu, ///< a state without a solve record, drawn or as data: .png, .svg, .pdf or .vtu (render)
+  mesh,    ///< a mesh: .msh (mesh --output)
 };
 
 using io::extension_of; ///< lower-case extension with the dot (the output table's)
