@@ -113,7 +113,7 @@ inline std::string statics_finding(const std::string& input) {
     for (Eigen::Index k = 0; k < u.size(); ++k) u[k] = params.value(size_scale);
     const int loads = static_cast<int>(params.byte() % (kMaxLoads + 1));
     // Force scale: the shear modulus times the body's size (a load that strains it ~100%).
-    const double force_scale = scene.material.mu * size_scale;
+    const double force_scale = scene.material.stiffness_scale() * size_scale;
     for (int l = 0; l < loads; ++l) {
       Load load;
       const unsigned hi = params.byte(), lo = params.byte();

@@ -9,6 +9,7 @@ add_library(softmanip
   core/memory.cpp
   core/memory_estimate.cpp
   core/scene_scales.cpp
+  core/material_info.cpp
   core/validate.cpp
   energy/material.cpp
   energy/neo_hookean.cpp

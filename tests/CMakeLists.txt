@@ -18,7 +18,8 @@ softmanip_test(test_core core/test_mesh_model.cpp core/test_scene.cpp core/test_
 target_include_directories(test_core SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
 target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)
 target_link_libraries(test_core PRIVATE ${GMSH_LIBRARY})
-softmanip_test(test_energy energy/test_energy.cpp energy/test_materials.cpp energy/test_fields.cpp)
+softmanip_test(test_energy energy/test_energy.cpp energy/test_materials.cpp energy/test_fields.cpp
+  energy/test_material_conformance.cpp energy/test_regions.cpp)
 softmanip_test(test_solve solve/test_newton.cpp solve/test_dynamics.cpp solve/test_linear_solver.cpp
                solve/test_exact_pins.cpp solve/test_convergence_scale.cpp solve/test_newton_progress.cpp
                solve/test_continuation.cpp solve/test_scene_controls.cpp)

@@ -103,13 +103,13 @@ double psi(const Eigen::Matrix2d& F, const Material& m) {
   const double J = F.determinant();
   if (!(J > 0)) return std::numeric_limits<double>::infinity();
   const double lnJ = std::log(J);
-  return 0.5 * m.mu * (F.squaredNorm() - 2.0) - m.mu * lnJ + 0.5 * m.kappa * lnJ * lnJ;
+  return 0.5 * m.mu() * (F.squaredNorm() - 2.0) - m.mu() * lnJ + 0.5 * m.kappa() * lnJ * lnJ;
 }
 
 Eigen::Matrix2d first_piola(const Eigen::Matrix2d& F, const Material& m) {
   require_neo_hookean(m, "first_piola");
   const double J = F.determinant();
-  return m.mu * F + (m.kappa * std::log(J) - m.mu) * F.inverse().transpose();
+  return m.mu() * F + (m.kappa() * std::log(J) - m.mu()) * F.inverse().transpose();
 }
 
 Moduli2D small_strain_moduli(const Material& m) {
@@ -124,7 +124,7 @@ Moduli2D small_strain_moduli(const Material& m) {
 double lateral_stretch(double lambda, const Material& m) {
   require_neo_hookean(m, "lateral_stretch");
   // g(l2) = κ ln(λ l2) + μ (l2² − 1) is increasing in l2 > 0, −∞ at 0+, so it has one root.
-  auto g = [&](double l2) { return m.kappa * std::log(lambda * l2) + m.mu * (l2 * l2 - 1.0); };
+  auto g = [&](double l2) { return m.kappa() * std::log(lambda * l2) + m.mu() * (l2 * l2 - 1.0); };
   double lo = 1e-12, hi = 1.0;
   while (g(hi) < 0) hi *= 2.0;
   double l2 = 1.0 / std::sqrt(lambda); // initial guess: the incompressible value
@@ -132,7 +132,7 @@ double lateral_stretch(double lambda, const Material& m) {
   for (int it = 0; it < 200; ++it) { // safeguarded Newton
     const double v = g(l2);
     if (v < 0) lo = l2; else hi = l2;
-    const double dv = m.kappa / l2 + 2.0 * m.mu * l2;
+    const double dv = m.kappa() / l2 + 2.0 * m.mu() * l2;
     double next = l2 - v / dv;
     if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
     if (std::abs(next - l2) <= 1e-16 * l2) { l2 = next; break; }
@@ -143,7 +143,7 @@ double lateral_stretch(double lambda, const Material& m) {
 
 double uniaxial_traction(double lambda, const Material& m) {
   const double l2 = lateral_stretch(lambda, m);
-  return m.mu * (lambda * lambda - l2 * l2) / lambda;
+  return m.mu() * (lambda * lambda - l2 * l2) / lambda;
 }
 
 namespace {
@@ -454,7 +454,7 @@ std::vector<UniaxialPoint> run_uniaxial(const std::vector<double>& lambdas, cons
   s.mesh = jittered_square(setup.cells, 1.0, setup.jitter, setup.seed);
   s.material = setup.material;
   s.gravity.setZero();
-  s.pin_stiffness = setup.soft_pin * setup.material.mu;
+  s.pin_stiffness = setup.soft_pin * setup.material.mu();
   // One soft pin at the node nearest the center removes the translations.
   int center = 0;
   for (int i = 0; i < s.mesh.num_nodes(); ++i)

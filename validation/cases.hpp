@@ -140,7 +140,7 @@ struct PatchResult {
   double energy_relative_error() const;
 };
 struct PatchSetup {
-  Material material{1000.0, 3000.0};
+  Material material = Material::neo_hookean(1000.0, 3000.0);
   int cells = 8;
   double jitter = 0.3;
   unsigned long long seed = 2024;
@@ -168,7 +168,7 @@ struct UniaxialPoint {
   double lateral_error() const { return std::abs(lambda2_fem - lambda2) / lambda2; }
 };
 struct UniaxialSetup {
-  Material material{1000.0, 3000.0};
+  Material material = Material::neo_hookean(1000.0, 3000.0);
   int cells = 8;
   double jitter = 0.3;
   unsigned long long seed = 77;
@@ -282,7 +282,7 @@ struct PendulumRun {
 struct PendulumSpec {
   double length = 1.0, height = 0.1;
   int columns = 21, rows = 3;
-  Material material{1e7, 1e7};
+  Material material = Material::neo_hookean(1e7, 1e7);
   double pin_stiffness = 1e8;
   double gravity = 10.0;
   double duration = 4.0;

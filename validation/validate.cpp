@@ -165,7 +165,7 @@ void patch_section(Report& R, const Options& o, const fs::path& img) {
     plain.pin_stiffness = k;
     for (const auto& c : patch_cases()) {
       const PatchResult r = run_patch(c, plain);
-      p.rows.push_back({r.name, sci(k / plain.material.mu, 0), sci(r.boundary_error), sci(r.predicted_boundary_error),
+      p.rows.push_back({r.name, sci(k / plain.material.mu(), 0), sci(r.boundary_error), sci(r.predicted_boundary_error),
                         sci(r.interior_error), sci(r.energy_relative_error())});
     }
   }
@@ -242,7 +242,7 @@ void uniaxial_section(Report& R, const fs::path& img) {
     worst = std::max({worst, p.stretch_error(), p.lateral_error()});
     worst_inh = std::max(worst_inh, p.inhomogeneity);
     worst_pin = std::max(worst_pin, p.pin_reaction);
-    t.rows.push_back({fmt("%.7g", p.lambda), fix(p.lambda2, 10), fix(p.traction / setup.material.mu, 10), fix(p.lambda_fem, 12),
+    t.rows.push_back({fmt("%.7g", p.lambda), fix(p.lambda2, 10), fix(p.traction / setup.material.mu(), 10), fix(p.lambda_fem, 12),
                       fix(p.lambda2_fem, 12), sci(p.stretch_error()), sci(p.lateral_error()), sci(p.shear_fem), sci(p.rotation),
                       sci(p.inhomogeneity), sci(p.pin_reaction), std::to_string(p.iterations)});
   }
@@ -259,19 +259,19 @@ void uniaxial_section(Report& R, const fs::path& img) {
   R.check("Small-strain moduli E₂, ν₂", "4μ(μ+κ)/(2μ+κ), κ/(2μ+κ)",
           "rel. differences " + sci(std::abs(E_num / e.E - 1.0)) + ", " + sci(std::abs(nu_num / e.nu - 1.0)), "1e-5 (O(ε) = 1e-6 expected)",
           std::abs(E_num / e.E - 1.0) < 1e-5 && std::abs(nu_num / e.nu - 1.0) < 1e-5);
-  R.set("UNIAXIAL_MATERIAL", "μ = " + fmt("%g", setup.material.mu) + ", κ = " + fmt("%g", setup.material.kappa));
+  R.set("UNIAXIAL_MATERIAL", "μ = " + fmt("%g", setup.material.mu()) + ", κ = " + fmt("%g", setup.material.kappa()));
 
   Series curve{"P₁₁/μ closed form"}, lat{"λ₂ closed form"}, fem{"P₁₁/μ applied, at FEM λ"}, fem2{"λ₂ FEM"};
   for (int i = 0; i <= 200; ++i) {
     const double l = 1.0 + 1.05 * i / 200.0;
     curve.x.push_back(l);
-    curve.y.push_back(uniaxial_traction(l, setup.material) / setup.material.mu);
+    curve.y.push_back(uniaxial_traction(l, setup.material) / setup.material.mu());
     lat.x.push_back(l);
     lat.y.push_back(lateral_stretch(l, setup.material));
   }
   for (const auto& p : pts) {
     fem.x.push_back(p.lambda_fem);
-    fem.y.push_back(p.traction / setup.material.mu);
+    fem.y.push_back(p.traction / setup.material.mu());
     fem2.x.push_back(p.lambda_fem);
     fem2.y.push_back(p.lambda2_fem);
   }
@@ -292,7 +292,7 @@ void cantilever_section(Report& R, const Options& o, const fs::path& img) {
   const auto t0 = Clock::now();
   const Material mat{};
   const Moduli2D e = small_strain_moduli(mat);
-  R.set("CANT_MATERIAL", "μ = κ = " + fmt("%g", mat.mu) + " (the default scene's material): E₂ = " + fix(e.E, 4) +
+  R.set("CANT_MATERIAL", "μ = κ = " + fmt("%g", mat.mu()) + " (the default scene's material): E₂ = " + fix(e.E, 4) +
                              ", ν₂ = " + fix(e.nu, 6) + ", G = μ = " + fmt("%g", e.G));
   // The exact-solution runs need several solves per mesh (anchor corrections): 33 rows only at L/H = 10.
   std::vector<int> rows10{3, 5, 9, 17}, rows20{3, 5, 9, 17}, handle_rows{3, 5, 9, 17};

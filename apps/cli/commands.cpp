@@ -10,6 +10,7 @@
 #include "softmanip/derivative_check.hpp"
 #include "softmanip/dynamics.hpp"
 #include "softmanip/energy.hpp"
+#include "softmanip/material.hpp"
 #include "softmanip/model.hpp"
 #include "softmanip/newton.hpp"
 #include "softmanip/render.hpp"
@@ -144,8 +145,13 @@ RenderOptions picture_render_options(const Model& model, const Eigen::VectorXd& 
   if (g_picture_field.empty()) return ro;
   ro.field = scalar_field(cell_fields(model, x), g_picture_field);
   std::tie(ro.field_label, ro.field_unit) = field_label(g_picture_field);
-  if (g_picture_field != "J") // stresses: round-off is of size 1e-9 of the moduli, as for Ψ
-    ro.field_round_off = 1e-9 * std::max({model.material.mu, model.material.kappa, 1.0});
+  if (g_picture_field != "J") { // stresses: round-off is of size 1e-9 of the moduli, as for Ψ
+    ro.field_round_off = 0.0;
+    for (int r = 0; r < model.num_regions(); ++r) { // the largest small-strain modulus (μ, κ of neo-Hookean)
+      const LameParameters lame = model.region_model(r).small_strain();
+      ro.field_round_off = std::max(ro.field_round_off, 1e-9 * std::max({lame.mu, lame.lambda, 1.0}));
+    }
+  }
   // J sits near 1 and stress components take either sign: their automatic range is the 2nd to
   // 98th percentile rather than Ψ's [0, 98th percentile]. von Mises is ≥ 0 like Ψ.
   if (!g_picture_range_given && g_picture_field != "von_mises") {

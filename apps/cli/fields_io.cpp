@@ -216,6 +216,11 @@ void write_vtu(Writer& w, const Model& model, const Eigen::VectorXd& x, const Ce
     cell_data.push_back(make_array("type=\"Float64\" Name=\"cauchy_stress\" NumberOfComponents=\"9\"", s));
   }
   cell_data.push_back(make_array("type=\"Float64\" Name=\"von_mises\"", values_of(fields.von_mises)));
+  { // the material region of each triangle (0: the scene's "material"; r: "materials"[r − 1])
+    std::vector<std::int64_t> region(T);
+    for (std::size_t t = 0; t < T; ++t) region[t] = model.region(t);
+    cell_data.push_back(make_array("type=\"Int64\" Name=\"region\"", region));
+  }
   points.push_back(make_array("type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"", points3(x)));
   {
     std::vector<std::int64_t> connectivity(3 * T), offsets(T);

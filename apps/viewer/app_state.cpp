@@ -591,9 +591,12 @@ void AppState::set_dynamics(bool on) {
 
 void AppState::set_parameters(const Parameters& p) {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  if (!positive(p.material.mu) || !positive(p.material.kappa) || !positive(p.pin_stiffness) || !positive(p.timestep) ||
-      !find_material_model(p.material.model))
+  if (!positive(p.pin_stiffness) || !positive(p.timestep)) return;
+  try { // the model's declared parameter bounds
+    validate_material(p.material, "/material");
+  } catch (const InputError&) {
     return;
+  }
   const bool pins = p.exact_pins != params_.exact_pins;
   if (pins && p.exact_pins) { // a node on two handles cannot sit on two anchors
     Scene s = current_scene();
@@ -606,8 +609,7 @@ void AppState::set_parameters(const Parameters& p) {
     }
   }
   parameter_notice_.clear();
-  const bool physics = p.material.mu != params_.material.mu || p.material.kappa != params_.material.kappa ||
-                       p.material.model != params_.material.model ||
+  const bool physics = p.material != params_.material ||
                        p.pin_stiffness != params_.pin_stiffness || p.gravity != params_.gravity;
   params_ = p;
   // The Hessian layout depends on the pin mode (exact pins decouple their rows): a new workspace.

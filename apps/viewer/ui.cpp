@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace softmanip::viewer {
@@ -28,6 +29,7 @@ using render_detail::Rgb;
 // The pictures' palette (src/render/colormap.hpp), plus the viewer's own highlight.
 using namespace render_detail;
 constexpr Rgb kHandleActive{1.0, 0.55, 0.20};
+constexpr Rgb kRegionOutline{0.12, 0.12, 0.12};
 const ImVec4 kErrorColor{0.80f, 0.05f, 0.05f, 1.0f};
 const ImVec4 kOkColor{0.05f, 0.50f, 0.10f, 1.0f};
 
@@ -208,6 +210,36 @@ void draw_actuators(const AppState& app, ImDrawList* dl, double s) {
   }
 }
 
+/// The outlines of the material regions: every edge between triangles of different regions, and
+/// the boundary edges of triangles outside region 0, in a dark grey over the energy colours.
+void draw_region_outlines(const AppState& app, ImDrawList* dl, double s) {
+  const Model& m = app.model();
+  if (m.num_regions() < 2) return;
+  const Eigen::VectorXd& x = app.x();
+  struct Side {
+    int a, b, region;
+    bool operator<(const Side& o) const { return std::tie(a, b, region) < std::tie(o.a, o.b, o.region); }
+  };
+  std::vector<Side> sides;
+  sides.reserve(3 * m.triangles.size());
+  for (std::size_t t = 0; t < m.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const int a = m.triangles[t][k], b = m.triangles[t][(k + 1) % 3];
+      sides.push_back({std::min(a, b), std::max(a, b), m.region(t)});
+    }
+  std::sort(sides.begin(), sides.end());
+  for (std::size_t i = 0; i < sides.size();) {
+    std::size_t j = i + 1;
+    while (j < sides.size() && sides[j].a == sides[i].a && sides[j].b == sides[i].b) ++j;
+    // An interior edge inside one region has two equal sides; draw the rest.
+    const bool outline = j - i == 1 ? sides[i].region != 0 : sides[i].region != sides[j - 1].region;
+    if (outline)
+      dl->AddLine(iv(app.world_to_window(node(x, sides[i].a))), iv(app.world_to_window(node(x, sides[i].b))),
+                  color(kRegionOutline, 0.9), static_cast<float>(1.6 * s));
+    i = j;
+  }
+}
+
 void draw_overlays(const AppState& app, const UiState& ui) {
   ImDrawList* dl = ImGui::GetBackgroundDrawList();
   const double s = app.geometry().ui_scale();
@@ -215,6 +247,7 @@ void draw_overlays(const AppState& app, const UiState& ui) {
   const Eigen::VectorXd& x = app.x();
   auto W = [&](const Vector2d& world) { return app.world_to_window(world); };
 
+  if (ui.draw_regions) draw_region_outlines(app, dl, s);
   if (ui.draw_actuators) draw_actuators(app, dl, s);
 
   if (ui.draw_pins && !m.pins.empty()) {
@@ -585,15 +618,18 @@ void draw_panel(AppState& app, UiState& ui) {
       for (const MaterialModelInfo& m : material_models())
         if (ImGui::Selectable(m.name, p.material.model == m.name)) {
           changed |= p.material.model != m.name;
-          p.material.model = m.name;
+          if (p.material.model != m.name) p.material = p.material.with_model(m.name); // keeps μ, κ by name
         }
       ImGui::EndCombo();
     }
-    // κ is Lamé's λ at small strain (docs/model.md §3), not the bulk modulus (λ + μ in 2D).
-    changed |= log_slider("mu (shear)", p.material.mu, 1.0, 1e6);
-    changed |= log_slider("kappa (Lam\u00E9 \u03BB)", p.material.kappa, 1.0, 1e6);
-    if (ImGui::IsItemHovered())
-      ImGui::SetTooltip("kappa is Lam\u00E9's first parameter \u03BB at small strain (not the bulk modulus, \u03BB + \u03BC in 2D)");
+    // One slider per declared parameter of the model (its name and unit; the description on hover).
+    if (const MaterialModelInfo* info = p.material.info())
+      for (std::size_t i = 0; i < info->parameters.size() && i < p.material.values.size(); ++i) {
+        const MaterialParameter& param = info->parameters[i];
+        const std::string label = std::string(param.name) + " [" + param.unit + "]";
+        changed |= log_slider(label.c_str(), p.material.values[i], 1.0, 1e6);
+        if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s (%s)", param.description, param.bounds_text().c_str());
+      }
     ImGui::BeginDisabled(p.exact_pins); // springs only
     changed |= log_slider("pin stiffness", p.pin_stiffness, 1e1, 1e9);
     ImGui::EndDisabled();
@@ -686,6 +722,10 @@ void draw_panel(AppState& app, UiState& ui) {
     ImGui::SameLine();
     ImGui::Checkbox("features and targets", &ui.draw_features);
     ImGui::Checkbox("cables and cavities", &ui.draw_actuators);
+    if (app.model().num_regions() > 1) {
+      ImGui::SameLine();
+      ImGui::Checkbox("material regions", &ui.draw_regions);
+    }
     bool keep = app.keep_in_view();
     if (ImGui::Checkbox("keep in view", &keep)) app.set_keep_in_view(keep);
     if (ImGui::IsItemHovered())

@@ -19,6 +19,7 @@ struct UiState {
   bool draw_pins = true;
   bool draw_features = true;
   bool draw_actuators = true; ///< cables and cavities with their tension / pressure labels
+  bool draw_regions = true;   ///< outlines of the material regions ("materials"), when there are any
   std::string message; ///< last file operation's result
   bool message_is_error = false;
   double frame_ms = 0.0;             ///< smoothed frame time

@@ -36,8 +36,30 @@ struct Model {
   Eigen::VectorXd stiffness_weight;
   double element_size = 0.0;                   ///< ℓ = sqrt(Σ_t A_t / #triangles), the mean element size
   Eigen::VectorXd external_force;              ///< gravity m_i g plus loads, length 2N
-  Material material;
+  Material material;                           ///< the scene's "material": region 0
   std::shared_ptr<const MaterialModel> material_model; ///< the density of `material` (build_model)
+  /// Regions 1 … R (the scene's "materials", in order) and their densities.
+  std::vector<Material> region_materials;
+  std::vector<std::shared_ptr<const MaterialModel>> region_models;
+  /// Per triangle, its region (0: `material`; r ≥ 1: region_materials[r − 1]); the last scene
+  /// region covering a triangle wins. Empty when the scene has no regions (every triangle in 0),
+  /// so that the single-material case reads no table.
+  std::vector<int> triangle_region;
+  /// The region of triangle e (the VTU "region" cell field).
+  int region(std::size_t e) const { return triangle_region.empty() ? 0 : triangle_region[e]; }
+  /// The density of triangle e.
+  const MaterialModel& triangle_material(std::size_t e) const {
+    const int r = region(e);
+    return r == 0 ? *material_model : *region_models[static_cast<std::size_t>(r - 1)];
+  }
+  int num_regions() const { return 1 + static_cast<int>(region_models.size()); }
+  /// The density of region r (0: `material`).
+  const MaterialModel& region_model(int r) const {
+    return r == 0 ? *material_model : *region_models[static_cast<std::size_t>(r - 1)];
+  }
+  /// The scale of the elastic forces: the small-strain shear modulus of `material`
+  /// (MaterialModel::stiffness_scale; μ for neo-Hookean and StVK).
+  double stiffness_scale() const;
   double pin_stiffness = 0.0;
   PinMode pin_mode = PinMode::penalty; ///< exact: pinned nodes sit on their anchors (Dirichlet)
   std::vector<Pin> pins;

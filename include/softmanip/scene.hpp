@@ -5,6 +5,7 @@
 /// what every front end (CLI, viewer, tests, benchmarks) hands to the library.
 
 #include "softmanip/ik_settings.hpp"
+#include "softmanip/material_info.hpp"
 #include "softmanip/mesh.hpp"
 
 #include <Eigen/Core>
@@ -17,13 +18,15 @@
 
 namespace softmanip {
 
-/// The elastic material: a registered density (softmanip/material.hpp) and its two moduli. The
-/// default "neo-hookean" is Ψ(F) = μ/2 (‖F‖²_F − 2) − μ ln J + κ/2 (ln J)²; "stvk" is
-/// St. Venant–Kirchhoff. For both, μ and κ are the small-strain Lamé μ and λ.
-struct Material {
-  double mu = 1024.0;    ///< shear modulus μ [energy / area], > 0
-  double kappa = 1024.0; ///< κ [energy / area], > 0: Lamé's λ at small strain (not the bulk modulus λ + μ)
-  std::string model = "neo-hookean"; ///< registered model name (material_models())
+/// The elastic material (softmanip/material_info.hpp): a registered model name and its values.
+/// The default "neo-hookean" is Ψ(F) = μ/2 (‖F‖²_F − 2) − μ ln J + κ/2 (ln J)²; "stvk" is
+/// St. Venant–Kirchhoff. docs/scene-format.md lists every model's parameters.
+
+/// A material region: the triangles of `triangles` take `material` instead of the scene's
+/// "material" (the scene's "materials" list; later regions override earlier ones).
+struct MaterialRegion {
+  Material material;
+  std::vector<int> triangles; ///< indices into Mesh::triangles, sorted, without repeats, never empty
 };
 
 /// How handle nodes are held. penalty: zero-length springs of stiffness pin_stiffness to their
@@ -96,7 +99,8 @@ struct Scene {
   /// Notes from parsing that are not errors (elements of a mesh file that were ignored, clockwise
   /// triangles reoriented); front ends show them (the CLI on stderr). Not written by scene_to_json.
   std::vector<std::string> warnings;
-  Material material;
+  Material material;                             ///< the whole body's material
+  std::vector<MaterialRegion> regions;           ///< per-triangle overrides ("materials"), in order
   double density = 1.0;                          ///< mass per area ρ, > 0
   Eigen::Vector2d gravity{0.0, -10.0};           ///< gravitational acceleration g [length / time²]
   double pin_stiffness = 1e6;                    ///< k of every handle pin [energy / length²], > 0

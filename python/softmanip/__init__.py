@@ -23,14 +23,14 @@ import numpy as _np
 
 from . import _core
 from ._core import (Cable, Cavity, Feature, Handle, Load, Material, StaticsResult, blas_threads,
-                    material_models, set_blas_threads)
+                    material_models, material_parameters, set_blas_threads)
 from ._errors import SolveError
 from ._results import DerivativeCheck, IkResult, SimulationResult
 
 __all__ = [
     "Scene", "Simulator", "SolveError", "StaticsResult", "SimulationResult", "IkResult", "DerivativeCheck",
     "Material", "Handle", "Cable", "Cavity", "Feature", "Load", "check_derivatives", "render", "plot",
-    "set_blas_threads", "blas_threads", "material_models", "GRADIENT_PATHS", "IK_METHODS",
+    "set_blas_threads", "blas_threads", "material_models", "material_parameters", "GRADIENT_PATHS", "IK_METHODS",
 ]
 __version__ = "0.1.0"
 

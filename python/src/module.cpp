@@ -841,15 +841,96 @@ PYBIND11_MODULE(_core, m) {
   });
 
   // ---- scene data ----------------------------------------------------------------------------
-  py::class_<Material>(m, "Material", "The elastic material: model name and moduli mu, kappa (edited in place).")
-      .def(py::init([](double mu, double kappa, const std::string& model) { return Material{mu, kappa, model}; }),
-           py::arg("mu") = 1024.0, py::arg("kappa") = 1024.0, py::arg("model") = "neo-hookean")
-      .def_readwrite("mu", &Material::mu, "shear modulus [energy/area], > 0")
-      .def_readwrite("kappa", &Material::kappa, "kappa: Lame's lambda at small strain (not the bulk modulus lambda + mu) [energy/area], > 0")
-      .def_readwrite("model", &Material::model, "registered model name (softmanip.material_models())")
+  // Parameters by name from the model's declared list (softmanip.material_parameters(model)).
+  auto material_get = [](const Material& mat, const std::string& name) {
+    if (mat.index(name) < 0)
+      throw py::key_error("material '" + mat.model + "' has no parameter '" + name + "'");
+    return mat.value(name);
+  };
+  auto material_set = [](Material& mat, const std::string& name, double v) {
+    if (mat.index(name) < 0)
+      throw py::key_error("material '" + mat.model + "' has no parameter '" + name + "'");
+    mat.set(name, v);
+  };
+  auto material_attr = [material_get](const char* name) {
+    return [material_get, name](const Material& mat) {
+      if (mat.index(name) < 0)
+        throw py::attribute_error("material '" + mat.model + "' has no parameter '" + name + "'");
+      return material_get(mat, name);
+    };
+  };
+  auto material_set_attr = [material_set](const char* name) {
+    return [material_set, name](Material& mat, double v) {
+      if (mat.index(name) < 0)
+        throw py::attribute_error("material '" + mat.model + "' has no parameter '" + name + "'");
+      material_set(mat, name, v);
+    };
+  };
+  py::class_<Material>(m, "Material",
+                       "The elastic material: a registered model and its parameters (edited in place). "
+                       "material['c10'] reads or writes a parameter by name; .parameters lists the names.")
+      .def(py::init([](py::object mu, py::object kappa, const std::string& model, py::object values,
+                       const py::kwargs& params) {
+             if (!find_material_model(model))
+               throw py::value_error("unknown material model '" + model + "'; expected one of: " +
+                                     material_model_names());
+             Material mat = Material::defaults(model);
+             if (!values.is_none()) {
+               const auto v = values.cast<std::vector<double>>();
+               if (v.size() != mat.values.size())
+                 throw py::value_error("material '" + model + "' has " + std::to_string(mat.values.size()) +
+                                       " parameters, got " + std::to_string(v.size()) + " values");
+               mat.values = v;
+             }
+             std::vector<std::pair<std::string, py::handle>> given;
+             if (!mu.is_none()) given.emplace_back("mu", mu);
+             if (!kappa.is_none()) given.emplace_back("kappa", kappa);
+             for (const auto& [key, value] : params) given.emplace_back(key.cast<std::string>(), value);
+             for (const auto& [name, value] : given) {
+               if (mat.index(name) < 0)
+                 throw py::type_error("material '" + model + "' has no parameter '" + name + "'");
+               mat.set(name, value.cast<double>());
+             }
+             return mat;
+           }),
+           py::arg("mu") = py::none(), py::arg("kappa") = py::none(), py::arg("model") = "neo-hookean",
+           py::arg("values") = py::none(),
+           "Material(mu, kappa, model='neo-hookean', values=None, **parameters): the model's declared defaults, "
+           "then values (in parameter order), then mu, kappa and the named parameters")
+      .def_property("mu", material_attr("mu"), material_set_attr("mu"), "shear modulus [energy/area], > 0")
+      .def_property("kappa", material_attr("kappa"), material_set_attr("kappa"),
+                    "kappa: Lame's lambda at small strain (not the bulk modulus lambda + mu) [energy/area], > 0")
+      .def_property(
+          "model", [](const Material& mat) { return mat.model; },
+          [](Material& mat, const std::string& model) {
+            // A registered model keeps the parameters of the same name (mu, kappa), others take defaults.
+            if (find_material_model(model)) mat = mat.with_model(model);
+            else mat.model = model; // reported by validation, at /material/model
+          },
+          "registered model name (softmanip.material_models()); switching keeps parameters of the same name")
+      .def_property(
+          "values", [](const Material& mat) { return mat.values; },
+          [](Material& mat, const std::vector<double>& v) { mat.values = v; },
+          "the parameter values in the model's order (.parameters)")
+      .def_property_readonly(
+          "parameters",
+          [](const Material& mat) {
+            std::vector<std::string> names;
+            if (const MaterialModelInfo* info = mat.info())
+              for (const MaterialParameter& p : info->parameters) names.emplace_back(p.name);
+            return names;
+          },
+          "the model's parameter names, in order")
+      .def("__getitem__", material_get, py::arg("name"))
+      .def("__setitem__", material_set, py::arg("name"), py::arg("value"))
       .def("__repr__", [](const Material& mat) {
         std::ostringstream s;
-        s << "Material(mu=" << mat.mu << ", kappa=" << mat.kappa << ", model='" << mat.model << "')";
+        s << "Material(";
+        const MaterialModelInfo* info = mat.info();
+        for (std::size_t i = 0; i < mat.values.size(); ++i)
+          s << (info && i < info->parameters.size() ? info->parameters[i].name : "value" + std::to_string(i)) << "="
+            << mat.values[i] << ", ";
+        s << "model='" << mat.model << "')";
         return s.str();
       });
 
@@ -1199,6 +1280,25 @@ PYBIND11_MODULE(_core, m) {
     for (const auto& info : material_models()) names.push_back(info.name);
     return names;
   });
+  m.def(
+      "material_parameters",
+      [](const std::string& model) {
+        const MaterialModelInfo* info = find_material_model(model);
+        if (!info)
+          throw py::value_error("unknown material model '" + model + "'; expected one of: " + material_model_names());
+        py::list out;
+        for (const MaterialParameter& p : info->parameters) {
+          py::dict d;
+          d["name"] = p.name;
+          d["unit"] = p.unit;
+          d["bounds"] = p.bounds_text();
+          d["default"] = p.default_value;
+          d["description"] = p.description;
+          out.append(d);
+        }
+        return out;
+      },
+      py::arg("model"), "The declared parameters of a material model: name, unit, bounds, default, description.");
   m.attr("default_regularizer_weight") = kDefaultRegularizerWeight;
   m.def("render_style", [] {
     const RenderStyle style = render_style();

@@ -1,6 +1,6 @@
 #include "softmanip/model.hpp"
 
-#include "softmanip/material.hpp"
+#include "softmanip/material_info.hpp"
 
 #include <Eigen/LU>
 #include <algorithm>
@@ -14,6 +14,16 @@
 
 namespace softmanip {
 
+namespace {
+/// The density of `mat` through the registry's `make` (the core never includes the densities).
+std::shared_ptr<const MaterialModel> make_density(const Material& mat, const std::string& path) {
+  validate_material(mat, path);
+  return mat.info()->make(mat);
+}
+} // namespace
+
+double Model::stiffness_scale() const { return material.stiffness_scale(); }
+
 Model build_model(const Scene& scene) {
   Model m;
   const Mesh& mesh = scene.mesh;
@@ -21,7 +31,16 @@ Model build_model(const Scene& scene) {
   m.rest = mesh.rest;
   m.triangles = mesh.triangles;
   m.material = scene.material;
-  m.material_model = make_material_model(scene.material);
+  m.material_model = make_density(scene.material, "/material");
+  if (!scene.regions.empty()) {
+    m.triangle_region.assign(mesh.triangles.size(), 0);
+    for (std::size_t r = 0; r < scene.regions.size(); ++r) {
+      const MaterialRegion& region = scene.regions[r];
+      m.region_materials.push_back(region.material);
+      m.region_models.push_back(make_density(region.material, "/materials/" + std::to_string(r)));
+      for (const int t : region.triangles) m.triangle_region[static_cast<std::size_t>(t)] = static_cast<int>(r + 1);
+    }
+  }
   m.pin_stiffness = scene.pin_stiffness;
   m.pin_mode = scene.pin_mode;
   m.mass = Eigen::VectorXd::Zero(m.num_nodes);

@@ -1,7 +1,7 @@
 // The built-in default scene and the invariants every Scene must satisfy before a Model is built.
 
 #include "softmanip/controls.hpp"
-#include "softmanip/material.hpp"
+#include "softmanip/material_info.hpp"
 #include "softmanip/scene.hpp"
 
 #include <algorithm>
@@ -311,7 +311,7 @@ Scene bar_scene(const BarSpec& bar) {
   Scene s;
   s.mesh = make_bar(bar);
   s.bar = bar;
-  s.material = Material{1024.0, 1024.0};
+  s.material = Material::neo_hookean(1024.0, 1024.0);
   s.density = 1.0;
   s.gravity = Eigen::Vector2d(0.0, -10.0);
   s.pin_stiffness = 1e6;
@@ -330,11 +330,18 @@ Scene default_scene() { return bar_scene(BarSpec{}); } // the course bar: 1 × 0
 void validate_scene(const Scene& s) {
   detail::check_mesh_scales(s); // a bar's geometry at its keys, before its triangles are judged
   detail::validate_mesh(s.mesh);
-  require_positive(s.material.mu, "/material/mu");
-  require_positive(s.material.kappa, "/material/kappa");
-  if (!find_material_model(s.material.model))
-    throw InputError("/material/model", "unknown material model '" + s.material.model +
-                                            "'; expected one of: " + material_model_names());
+  validate_material(s.material, "/material");
+  for (std::size_t r = 0; r < s.regions.size(); ++r) {
+    const std::string path = "/materials/" + std::to_string(r);
+    validate_material(s.regions[r].material, path);
+    const std::vector<int>& tris = s.regions[r].triangles;
+    if (tris.empty()) throw InputError(path, "selects no triangle");
+    for (std::size_t k = 0; k < tris.size(); ++k)
+      if (tris[k] < 0 || tris[k] >= s.mesh.num_triangles())
+        throw InputError(path + "/triangles/" + std::to_string(k),
+                         "triangle " + std::to_string(tris[k]) + " out of range [0, " +
+                             std::to_string(s.mesh.num_triangles()) + ")");
+  }
   require_positive(s.density, "/density");
   require_finite(s.gravity, "/gravity");
   require_positive(s.pin_stiffness, "/pin_stiffness");

@@ -5,7 +5,7 @@
 
 #include "softmanip/controls.hpp"
 #include "softmanip/ik_settings.hpp"
-#include "softmanip/material.hpp"
+#include "softmanip/material_info.hpp"
 #include "softmanip/mesh_io.hpp"
 #include "softmanip/scene.hpp"
 
@@ -465,15 +465,45 @@ std::string read_material_model(const json& j, const std::string& path) {
   throw InputError(path, message + "; expected one of: " + material_model_names());
 }
 
-Material read_material(const json& j, const std::string& path) {
+/// The material object at `path`: {"model": name, <its declared parameters>…} or {"model": name,
+/// "youngs_modulus": E, "poisson_ratio": ν}. A missing parameter takes `base`'s value when `base`
+/// has the same model (a region inherits the body's values), else the declared default.
+Material read_material(const json& j, const std::string& path, const Material* base = nullptr) {
   expect_object(j, path);
-  check_keys(j, path, {"model", "mu", "kappa", "youngs_modulus", "poisson_ratio"});
-  const bool lame = j.contains("mu") || j.contains("kappa");
-  const bool engineering = j.contains("youngs_modulus") || j.contains("poisson_ratio");
-  if (lame && engineering)
-    throw InputError(path, "give either 'mu' and 'kappa' or 'youngs_modulus' and 'poisson_ratio', not a mix");
-  Material m; // defaults μ = κ = 1024, neo-Hookean
+  Material m = base ? *base : Material{};
   if (const json* v = member(j, "model")) m.model = read_material_model(*v, child(path, "model"));
+  const MaterialModelInfo* info = find_material_model(m.model);
+  if (!info) throw InputError(child(path, "model"), "unknown material model " + quote_value(m.model));
+  if (!base || base->model != m.model) m = Material::defaults(m.model);
+  // The keys come from the model's parameter list; a key of another model is named as such.
+  std::vector<std::string> allowed{"model", "youngs_modulus", "poisson_ratio"};
+  for (const MaterialParameter& p : info->parameters) allowed.emplace_back(p.name);
+  for (const auto& item : j.items()) {
+    const std::string& key = item.key();
+    if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
+    std::string message = key.size() > 80 ? "unknown key of " + std::to_string(key.size()) + " bytes"
+                                          : "unknown key " + quote_value(key);
+    std::string params;
+    for (const MaterialParameter& p : info->parameters) params += (params.empty() ? "" : ", ") + std::string(p.name);
+    const std::string best = closest_name(key, allowed);
+    if (!best.empty()) message += "; did you mean '" + best + "'?";
+    else message += "; expected one of: model, " + params + ", youngs_modulus, poisson_ratio";
+    for (const MaterialModelInfo& other : material_models())
+      if (&other != info && other.index(key) >= 0) {
+        message += " ('" + key + "' is a parameter of '" + other.name + "'; '" + info->name + "' has " + params + ")";
+        break;
+      }
+    throw InputError(child(path, key), message);
+  }
+  bool lame = false;
+  for (const MaterialParameter& p : info->parameters) lame |= j.contains(p.name);
+  const bool engineering = j.contains("youngs_modulus") || j.contains("poisson_ratio");
+  if (lame && engineering) {
+    std::string params;
+    for (const MaterialParameter& p : info->parameters)
+      params += (params.empty() ? "'" : (&p == &info->parameters.back() ? "' and '" : "', '")) + std::string(p.name);
+    throw InputError(path, "give either " + params + "' or 'youngs_modulus' and 'poisson_ratio', not a mix");
+  }
   if (engineering) {
     const double E = read_number(required_member(j, path, "youngs_modulus", "required with 'poisson_ratio'"),
                                  child(path, "youngs_modulus"));
@@ -483,22 +513,45 @@ Material read_material(const json& j, const std::string& path) {
     // ν ≤ 0 gives κ ≤ 0 (the energy would not be convex in ln J); ν → 0.5 makes κ blow up.
     if (!(nu > 0 && nu < 0.5))
       throw InputError(child(path, "poisson_ratio"), "must lie strictly between 0 and 0.5, got " + number_text(nu));
-    const Material converted = material_from_youngs(m.model, E, nu); // each model's own small-strain (μ, κ)
+    // Each model's own small-strain inverse, straight from the registry's table.
+    const Material converted{m.model, info->from_lame(lame_from_youngs(E, nu))};
     // E near the largest double, or ν near 0.5, overflows the conversion; report it here, at E.
-    for (const double modulus : {converted.mu, converted.kappa})
-      if (!(std::isfinite(modulus) && modulus <= std::pow(10.0, kScaleLimitExponent) &&
-            modulus >= std::pow(10.0, -kScaleLimitExponent)))
-        throw InputError(child(path, "youngs_modulus"),
-                         "E = " + number_text(E) + " with ν = " + number_text(nu) + " gives μ = " +
-                             number_text(converted.mu) + " and κ = " + number_text(converted.kappa) +
-                             " (plane strain), outside 1e±150: the elastic forces and stiffnesses would "
-                             "overflow or underflow");
+    std::string values;
+    bool in_range = true;
+    for (std::size_t i = 0; i < converted.values.size(); ++i) {
+      const double modulus = converted.values[i];
+      const std::string name = info->parameters[i].name;
+      values += (values.empty() ? "" : (i + 1 == converted.values.size() ? " and " : ", ")) +
+                (name == "mu" ? std::string("μ") : name == "kappa" ? std::string("κ") : name) + " = " +
+                number_text(modulus);
+      in_range &= std::isfinite(modulus) && (modulus == 0.0 && info->parameters[i].min_inclusive
+                                                 ? true
+                                                 : modulus <= std::pow(10.0, kScaleLimitExponent) &&
+                                                       modulus >= std::pow(10.0, -kScaleLimitExponent));
+    }
+    if (!in_range)
+      throw InputError(child(path, "youngs_modulus"),
+                       "E = " + number_text(E) + " with ν = " + number_text(nu) + " gives " + values +
+                           " (plane strain), outside 1e±150: the elastic forces and stiffnesses would "
+                           "overflow or underflow");
     return converted;
   }
-  if (const json* v = member(j, "mu")) m.mu = read_positive(*v, child(path, "mu"));
-  if (const json* v = member(j, "kappa")) m.kappa = read_positive(*v, child(path, "kappa"));
+  for (std::size_t i = 0; i < info->parameters.size(); ++i) {
+    const MaterialParameter& p = info->parameters[i];
+    const json* v = member(j, p.name);
+    if (!v) continue;
+    const double value = read_number(*v, child(path, p.name));
+    if (!p.accepts(value)) {
+      const bool positive = p.min == 0.0 && !p.min_inclusive && !std::isfinite(p.max);
+      throw InputError(child(path, p.name),
+                       positive ? "must be positive, got " + number_text(value)
+                                : "must be " + p.bounds_text() + ", got " + number_text(value));
+    }
+    m.values[i] = value;
+  }
   return m;
 }
+
 
 // ---------------------------------------------------------------------------------------------
 // Selections: the node sets handles, loads, features, cable points and cavities choose.
@@ -630,6 +683,94 @@ std::vector<int> read_selection(const json& obj, const std::string& path, const 
   }
   if (nodes.empty()) throw InputError(p, key + " selects no node");
   return nodes;
+}
+
+/// The triangles of a region's selection: {"triangles": [t, …]}, {"group": name} (a Gmsh physical
+/// surface's triangles; a point or line group selects the triangles whose three nodes it holds),
+/// {"box": …} or {"polygon": …} (the triangles whose centroid lies inside). Sorted, never empty.
+std::vector<int> read_region_triangles(const json& obj, const std::string& path, const std::string& key,
+                                       const Body& body) {
+  const Mesh& mesh = body.mesh;
+  const std::string p = child(path, key);
+  const json& j = obj[key];
+  std::vector<int> tris;
+  auto centroid = [&](int t) {
+    const auto& tri = mesh.triangles[static_cast<std::size_t>(t)];
+    return ((node(mesh.rest, tri[0]) + node(mesh.rest, tri[1]) + node(mesh.rest, tri[2])) / 3.0).eval();
+  };
+  if (key == "triangles") {
+    expect_array(j, p);
+    for (std::size_t k = 0; k < j.size(); ++k) {
+      const int t = read_int(j[k], child(p, k));
+      if (t < 0 || t >= mesh.num_triangles())
+        throw InputError(child(p, k), "triangle " + std::to_string(t) + " out of range [0, " +
+                                          std::to_string(mesh.num_triangles()) + ")");
+      tris.push_back(t);
+    }
+  } else if (key == "group") {
+    for (const MeshGroup* g : find_groups(j, p, body)) {
+      if (g->dim == 2) {
+        tris.insert(tris.end(), g->triangles.begin(), g->triangles.end());
+        continue;
+      }
+      std::vector<char> in(static_cast<std::size_t>(mesh.num_nodes()), 0);
+      for (const int i : group_nodes(*g, mesh)) in[static_cast<std::size_t>(i)] = 1;
+      for (int t = 0; t < mesh.num_triangles(); ++t) {
+        const auto& tri = mesh.triangles[static_cast<std::size_t>(t)];
+        if (in[tri[0]] && in[tri[1]] && in[tri[2]]) tris.push_back(t);
+      }
+    }
+  } else if (key == "box") {
+    expect_array_of(j, p, 2, "[[xmin, ymin], [xmax, ymax]]");
+    const Eigen::Vector2d lo = read_vec2(j[0], child(p, 0)), hi = read_vec2(j[1], child(p, 1));
+    if (lo.x() > hi.x() || lo.y() > hi.y())
+      throw InputError(p, "min corner " + point_text(lo) + " exceeds max corner " + point_text(hi));
+    for (int t = 0; t < mesh.num_triangles(); ++t) {
+      const Eigen::Vector2d c = centroid(t);
+      if ((c.array() >= lo.array()).all() && (c.array() <= hi.array()).all()) tris.push_back(t);
+    }
+  } else { // polygon
+    const std::vector<Eigen::Vector2d> poly = read_vec2_list(j, p);
+    if (poly.size() < 3) throw InputError(p, "a polygon needs at least 3 vertices, got " + std::to_string(poly.size()));
+    const double tol = 1e-12 * mesh_scale(mesh);
+    for (int t = 0; t < mesh.num_triangles(); ++t)
+      if (in_polygon(poly, centroid(t), tol)) tris.push_back(t);
+  }
+  std::sort(tris.begin(), tris.end());
+  tris.erase(std::unique(tris.begin(), tris.end()), tris.end());
+  if (tris.empty()) throw InputError(p, key + " selects no triangle");
+  return tris;
+}
+
+/// "materials": [{selection, "model": …, parameters…}, …]: per-region materials. A region's
+/// parameters default to the body's "material" when the model is the same, else to the model's
+/// declared defaults.
+std::vector<MaterialRegion> read_regions(const json& j, const std::string& path, const Body& body,
+                                         const Material& base) {
+  expect_array(j, path);
+  std::vector<MaterialRegion> regions;
+  for (std::size_t r = 0; r < j.size(); ++r) {
+    const std::string p = child(path, r);
+    const json& e = j[r];
+    expect_object(e, p);
+    std::string key;
+    json material = json::object();
+    for (const auto& item : e.items()) {
+      const std::string& k = item.key();
+      if (k == "triangles" || k == "group" || k == "box" || k == "polygon") {
+        if (!key.empty()) throw InputError(p, "give one selection, not both '" + key + "' and '" + k + "'");
+        key = k;
+      } else {
+        material[k] = item.value();
+      }
+    }
+    if (key.empty()) throw InputError(p, "missing the triangles: give 'group', 'box', 'polygon' or 'triangles'");
+    MaterialRegion region;
+    region.triangles = read_region_triangles(e, p, key, body);
+    region.material = read_material(material, p, &base);
+    regions.push_back(std::move(region));
+  }
+  return regions;
 }
 
 /// "nodes": [i, …] or one selection key: the node set of a handle or a load.
@@ -1044,7 +1185,7 @@ std::vector<Eigen::Vector2d> rest_positions(const std::vector<Feature>& features
 Scene scene_from_json(const json& doc, const std::string& base_dir, SceneLoadTimings* timings = nullptr) {
   expect_object(doc, "");
   check_keys(doc, "",
-             {"name", "description", "mesh", "material", "density", "gravity", "pin_stiffness", "pin_mode", "handles",
+             {"name", "description", "mesh", "material", "materials", "density", "gravity", "pin_stiffness", "pin_mode", "handles",
               "cables", "cavities", "loads", "features", "targets", "control", "timestep", "ik"});
   for (const char* key : {"name", "description"})
     if (const json* v = member(doc, key)) read_string(*v, child("", key));
@@ -1067,6 +1208,7 @@ Scene scene_from_json(const json& doc, const std::string& base_dir, SceneLoadTim
   const Body body{s.mesh, s.groups};
 
   if (const json* v = member(doc, "material")) s.material = read_material(*v, "/material");
+  if (const json* v = member(doc, "materials")) s.regions = read_regions(*v, "/materials", body, s.material);
   if (const json* v = member(doc, "density")) s.density = read_positive(*v, "/density");
   if (const json* v = member(doc, "gravity")) s.gravity = read_vec2(*v, "/gravity");
   if (const json* v = member(doc, "pin_stiffness")) s.pin_stiffness = read_positive(*v, "/pin_stiffness");
@@ -1112,6 +1254,15 @@ Scene parse_scene_from(const std::string& text, const std::string& source, const
 // Writing.
 
 ordered_json vec2_json(const Eigen::Vector2d& v) { return ordered_json::array({v.x(), v.y()}); }
+
+/// {"model": name, <parameter>: value, …} in the model's parameter order.
+ordered_json material_json(const Material& m) {
+  ordered_json j = {{"model", m.model}};
+  const MaterialModelInfo* info = m.info();
+  for (std::size_t i = 0; i < m.values.size(); ++i)
+    j[info && i < info->parameters.size() ? info->parameters[i].name : "value" + std::to_string(i)] = m.values[i];
+  return j;
+}
 
 ordered_json scene_json(const Scene& s) {
   ordered_json mesh;
@@ -1174,7 +1325,16 @@ ordered_json scene_json(const Scene& s) {
 
   ordered_json doc;
   doc["mesh"] = mesh;
-  doc["material"] = {{"model", s.material.model}, {"mu", s.material.mu}, {"kappa", s.material.kappa}};
+  doc["material"] = material_json(s.material);
+  if (!s.regions.empty()) {
+    ordered_json regions = ordered_json::array();
+    for (const MaterialRegion& r : s.regions) {
+      ordered_json e = material_json(r.material);
+      e["triangles"] = r.triangles;
+      regions.push_back(e);
+    }
+    doc["materials"] = regions;
+  }
   doc["density"] = s.density;
   doc["gravity"] = vec2_json(s.gravity);
   doc["pin_stiffness"] = s.pin_stiffness;

@@ -4,6 +4,7 @@
 // energy that overflowed to +inf) or a degenerate triangle the input never listed.
 
 #include "softmanip/controls.hpp"
+#include "softmanip/material_info.hpp"
 #include "softmanip/scene.hpp"
 
 #include <algorithm>
@@ -173,10 +174,6 @@ Geometry mesh_geometry(const Scene& s) {
   return g;
 }
 
-std::string material_path(const std::string& material_key, bool kappa) {
-  if (!material_key.empty()) return material_key;
-  return kappa ? "/material/kappa" : "/material/mu";
-}
 
 void check_timestep(const Scene& s, const Geometry& g, double h, const std::string& where) {
   if (!(h >= kLow))
@@ -237,19 +234,34 @@ void check_mesh_scales(const Scene& s) { mesh_geometry(s); }
 void check_scene_scales(const Scene& s, const std::string& material_key) {
   const Geometry g = mesh_geometry(s);
   if (g.total_area == 0.0) return; // validate_mesh reports the mesh
-  const double mu = s.material.mu, kappa = s.material.kappa;
-  if (mu > 0.0 && kappa > 0.0 && std::isfinite(mu) && std::isfinite(kappa)) {
-    for (const auto& [value, name, is_kappa] : {std::tuple{mu, "μ", false}, std::tuple{kappa, "κ", true}})
-      if (value > kHigh || value < kLow)
-        throw InputError(material_path(material_key, is_kappa),
-                         std::string(name) + " = " + sci(value) +
+  // Every material (the body's and each region's): each declared parameter within 1e±150, and the
+  // elastic energy and stiffness scales (μ + λ, the small-strain Lamé constants) times the areas.
+  auto check_material = [&](const Material& mat, const std::string& path, const std::string& key) {
+    const MaterialModelInfo* info = mat.info();
+    if (!info || mat.values.size() != info->parameters.size()) return; // validate_scene reports it
+    double largest = 0.0;
+    std::string largest_path = path + "/" + info->parameters[0].name;
+    for (std::size_t i = 0; i < mat.values.size(); ++i) {
+      const MaterialParameter& p = info->parameters[i];
+      const double value = mat.values[i];
+      if (!p.accepts(value)) return; // validate_scene reports it
+      const std::string name = p.name == std::string("mu") ? "μ" : p.name == std::string("kappa") ? "κ" : p.name;
+      if (value != 0.0 && (std::abs(value) > kHigh || std::abs(value) < kLow))
+        throw InputError(key.empty() ? path + "/" + p.name : key,
+                         name + " = " + sci(value) +
                              " lies outside 1e±150: the elastic forces and stiffnesses would overflow or underflow");
-    const std::string moduli = material_path(material_key, kappa > mu);
-    check_product("the elastic energy scale", {{moduli, "(μ + κ)", mu + kappa}, {g.area_path, "A", g.total_area}},
-                  true);
+      if (std::abs(value) > largest) largest = std::abs(value), largest_path = path + "/" + p.name;
+    }
+    const LameParameters lame = info->small_strain(mat.values);
+    const std::string moduli = key.empty() ? largest_path : key;
+    check_product("the elastic energy scale",
+                  {{moduli, "(μ + λ)", lame.mu + lame.lambda}, {g.area_path, "A", g.total_area}}, true);
     check_product("the smallest triangle's stiffness",
-                  {{moduli, "(μ + κ)", mu + kappa}, {g.area_path, "A_min", g.min_area}}, false);
-  }
+                  {{moduli, "(μ + λ)", lame.mu + lame.lambda}, {g.area_path, "A_min", g.min_area}}, false);
+  };
+  check_material(s.material, "/material", material_key);
+  for (std::size_t r = 0; r < s.regions.size(); ++r)
+    check_material(s.regions[r].material, "/materials/" + std::to_string(r), "");
   if (!(s.density > 0.0 && std::isfinite(s.density))) return; // validate_scene reports it
   check_product("the mass", {{"/density", "ρ", s.density}, {g.area_path, "A", g.total_area}}, true);
   check_product("the smallest triangle's mass", {{"/density", "ρ", s.density}, {g.area_path, "A_min", g.min_area}},

@@ -100,7 +100,7 @@ void project_psd_in_place(Eigen::MatrixXd& A) {
 
 void add_triangle_gradient(const Model& model, const Eigen::VectorXd& x, double scale, size_t e, Eigen::VectorXd& g) {
   const auto& t = model.triangles[e];
-  const Vector6d ge = triangle_gradient(gather(x, t), model.Dm_inv[e], model.area[e], *model.material_model);
+  const Vector6d ge = triangle_gradient(gather(x, t), model.Dm_inv[e], model.area[e], model.triangle_material(e));
   for (int a = 0; a < 3; ++a) g.segment<2>(2 * t[a]) += scale * ge.segment<2>(2 * a);
 }
 
@@ -140,7 +140,7 @@ std::shared_ptr<const AssemblyPlan> make_plan(const Model& model) {
 
 double elastic_energy(const Model& model, const Eigen::VectorXd& x) {
   return chunked_sum(model.triangles.size(), [&](size_t e) {
-    return triangle_energy(gather(x, model.triangles[e]), model.Dm_inv[e], model.area[e], *model.material_model);
+    return triangle_energy(gather(x, model.triangles[e]), model.Dm_inv[e], model.area[e], model.triangle_material(e));
   });
 }
 
@@ -241,7 +241,7 @@ void Energy::hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>& H, b
     // Straight into the CSC values through the precomputed slots: no search, no allocation.
     auto add_element = [&](size_t e) {
       const Matrix6d He = triangle_hessian(gather(x, model_.triangles[e]), model_.Dm_inv[e], model_.area[e],
-                                           *model_.material_model, project);
+                                           model_.triangle_material(e), project);
       const auto& slots = layout_.triangle_slots[e];
       int k = 0;
       for (int a = 0; a < 6; ++a)
@@ -277,8 +277,9 @@ void Energy::hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>& H, b
   if (exact_pins()) {
     // Decoupled pinned dofs: μ on the diagonal keeps H's scale (its entries are O(μ) in 2D).
     for (int k : layout_.pinned_offdiagonal_slots) val[k] = 0.0;
+    const double mu = model_.stiffness_scale();
     for (const Pin& pin : model_.pins)
-      for (int d = 0; d < 2; ++d) val[layout_.diagonal_slots[2 * pin.node + d]] = model_.material.mu;
+      for (int d = 0; d < 2; ++d) val[layout_.diagonal_slots[2 * pin.node + d]] = mu;
   }
 }
 
@@ -336,8 +337,13 @@ ForceScale Energy::force_scale(const Eigen::VectorXd& x) const {
   ForceScale s;
   s.loads = external + std::sqrt(inertial) + std::sqrt(pins) + actuators;
   // Per-dof stiffness k_i and the round-off of ∇E it implies.
-  const LameParameters lame = model_.material_model->small_strain();
-  const double modulus = (terms_ & term_elastic) ? 2.0 * lame.mu + lame.lambda : 0.0;
+  // With material regions, the stiffest region's 2μ + λ bounds every node's.
+  double modulus = 0.0;
+  for (int r = 0; r < model_.num_regions(); ++r) {
+    const LameParameters lame = model_.region_model(r).small_strain();
+    modulus = std::max(modulus, 2.0 * lame.mu + lame.lambda);
+  }
+  if (!(terms_ & term_elastic)) modulus = 0.0;
   const double ell = model_.element_size;
   Eigen::VectorXd k = modulus * model_.stiffness_weight;
   if (inertia) k += model_.mass / h2;
@@ -364,7 +370,7 @@ Eigen::VectorXd energy_densities(const Model& model, const Eigen::VectorXd& x) {
   Eigen::VectorXd psi(model.triangles.size());
   for (size_t e = 0; e < model.triangles.size(); ++e)
     psi[e] =
-        element_density(deformation_gradient(gather(x, model.triangles[e]), model.Dm_inv[e]), *model.material_model);
+        element_density(deformation_gradient(gather(x, model.triangles[e]), model.Dm_inv[e]), model.triangle_material(e));
   return psi;
 }
 

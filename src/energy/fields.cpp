@@ -47,12 +47,12 @@ CellFields cell_fields(const Model& model, const Eigen::VectorXd& x) {
   c.J.resize(T);
   c.von_mises.resize(T);
   c.cauchy_stress.resize(static_cast<std::size_t>(T));
-  const MaterialModel& material = *model.material_model;
   for (int t = 0; t < T; ++t) {
     const auto& tri = model.triangles[static_cast<std::size_t>(t)];
     Vector6d q;
     for (int a = 0; a < 3; ++a) q.segment<2>(2 * a) = x.segment<2>(2 * tri[static_cast<std::size_t>(a)]);
-    const TriangleFields f = triangle_fields(deformation_gradient(q, model.Dm_inv[static_cast<std::size_t>(t)]), material);
+    const TriangleFields f = triangle_fields(deformation_gradient(q, model.Dm_inv[static_cast<std::size_t>(t)]),
+                                             model.triangle_material(static_cast<std::size_t>(t)));
     c.energy_density[t] = f.energy_density;
     c.J[t] = f.J;
     c.cauchy_stress[static_cast<std::size_t>(t)] = f.cauchy_stress;

@@ -1,12 +1,9 @@
-// The registry of material models (softmanip/material.hpp). A new material is a new file with its
-// MaterialModelInfo and one line in kRegistry below. (An explicit table rather than registration
+// The registry of material models (softmanip/material_info.hpp). A new material is a new file with
+// its MaterialModelInfo and one line in SOFTMANIP_MATERIAL_MODELS below. (An explicit table rather than registration
 // by static initializers: in a static library the linker drops object files that nothing
 // references, and a self-registering material would silently disappear.)
 
 #include "softmanip/material.hpp"
-
-#include "energy/neo_hookean.hpp"
-#include "energy/stvk.hpp"
 
 #include <Eigen/LU>
 #include <array>
@@ -22,43 +19,38 @@ double MaterialModel::out_of_plane_stress(const Eigen::Matrix2d& F) const {
   return nu * sigma.trace();
 }
 
+// The table: one line per model, the default ("neo-hookean", Material::model) first. X(name)
+// stands for the function `const MaterialModelInfo& name_material_info()` that the model's file
+// src/energy/<name>.cpp defines (declared and called below from this one list).
+#define SOFTMANIP_MATERIAL_MODELS(X) \
+  X(neo_hookean)                     \
+  X(stvk)                            \
+  /* end of the table */
+
+#define SOFTMANIP_DECLARE_MATERIAL(name) const MaterialModelInfo& name##_material_info();
+SOFTMANIP_MATERIAL_MODELS(SOFTMANIP_DECLARE_MATERIAL)
+#undef SOFTMANIP_DECLARE_MATERIAL
+
 namespace {
 const auto& registry() {
-  static const std::array kRegistry{
-      neo_hookean_material_info(), // the default (Material::model)
-      stvk_material_info(),
-  };
+#define SOFTMANIP_MATERIAL_ENTRY(name) name##_material_info(),
+  static const std::array kRegistry{SOFTMANIP_MATERIAL_MODELS(SOFTMANIP_MATERIAL_ENTRY)};
+#undef SOFTMANIP_MATERIAL_ENTRY
   return kRegistry;
 }
 } // namespace
 
 std::span<const MaterialModelInfo> material_models() { return registry(); }
 
-const MaterialModelInfo* find_material_model(const std::string& name) {
-  for (const MaterialModelInfo& info : registry())
-    if (name == info.name) return &info;
-  return nullptr;
-}
-
-std::string material_model_names() {
-  std::string list;
-  for (const MaterialModelInfo& info : registry()) list += (list.empty() ? "" : ", ") + std::string(info.name);
-  return list;
-}
-
 std::shared_ptr<const MaterialModel> make_material_model(const Material& m) {
   const MaterialModelInfo* info = find_material_model(m.model);
   if (!info)
     throw InputError("/material/model", "unknown material model '" + m.model + "'; expected one of: " +
                                             material_model_names());
+  if (m.values.size() != info->parameters.size())
+    throw InputError("/material", "material '" + m.model + "' has " + std::to_string(info->parameters.size()) +
+                                      " parameters, got " + std::to_string(m.values.size()) + " values");
   return info->make(m);
-}
-
-Material material_from_youngs(const std::string& name, double E, double nu) {
-  const MaterialModelInfo* info = find_material_model(name);
-  if (!info) throw InputError("/material/model", "unknown material model '" + name + "'");
-  // Plane strain (the 2D body is a slice of a long prism).
-  return info->from_lame({E / (2.0 * (1.0 + nu)), E * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))});
 }
 
 } // namespace softmanip

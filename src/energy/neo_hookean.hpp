@@ -18,11 +18,21 @@
 namespace softmanip {
 
 /// Ψ(F); +∞ when J ≤ 0 (inverted or degenerate), so line searches back away from inversion.
-double psi_neohookean(const Eigen::Matrix2d& F, const Material& mat);
+double psi_neohookean(const Eigen::Matrix2d& F, double mu, double kappa);
 /// P = ∂Ψ/∂F. Precondition: det F > 0.
-Eigen::Matrix2d dpsi_neohookean_dF(const Eigen::Matrix2d& F, const Material& mat);
+Eigen::Matrix2d dpsi_neohookean_dF(const Eigen::Matrix2d& F, double mu, double kappa);
 /// ∂²Ψ/∂F² as a 4×4 matrix over vec(F). Precondition: det F > 0.
-Eigen::Matrix4d d2psi_neohookean_dF2(const Eigen::Matrix2d& F, const Material& mat);
+Eigen::Matrix4d d2psi_neohookean_dF2(const Eigen::Matrix2d& F, double mu, double kappa);
+/// The same with (μ, κ) of a neo-Hookean `mat`.
+inline double psi_neohookean(const Eigen::Matrix2d& F, const Material& mat) {
+  return psi_neohookean(F, mat.mu(), mat.kappa());
+}
+inline Eigen::Matrix2d dpsi_neohookean_dF(const Eigen::Matrix2d& F, const Material& mat) {
+  return dpsi_neohookean_dF(F, mat.mu(), mat.kappa());
+}
+inline Eigen::Matrix4d d2psi_neohookean_dF2(const Eigen::Matrix2d& F, const Material& mat) {
+  return d2psi_neohookean_dF2(F, mat.mu(), mat.kappa());
+}
 
 /// The registry entry of "neo-hookean" (small strain: Lamé μ, λ = κ).
 const MaterialModelInfo& neo_hookean_material_info();

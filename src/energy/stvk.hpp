@@ -20,11 +20,20 @@
 namespace softmanip {
 
 /// Ψ(F) = μ tr(E²) + κ/2 (tr E)² (finite for every F).
-double psi_stvk(const Eigen::Matrix2d& F, const Material& mat);
+double psi_stvk(const Eigen::Matrix2d& F, double mu, double kappa);
+inline double psi_stvk(const Eigen::Matrix2d& F, const Material& mat) {
+  return psi_stvk(F, mat.mu(), mat.kappa());
+}
 /// P = F S.
-Eigen::Matrix2d dpsi_stvk_dF(const Eigen::Matrix2d& F, const Material& mat);
+Eigen::Matrix2d dpsi_stvk_dF(const Eigen::Matrix2d& F, double mu, double kappa);
+inline Eigen::Matrix2d dpsi_stvk_dF(const Eigen::Matrix2d& F, const Material& mat) {
+  return dpsi_stvk_dF(F, mat.mu(), mat.kappa());
+}
 /// ∂²Ψ/∂F² as a 4×4 matrix over vec(F) (exactly symmetric).
-Eigen::Matrix4d d2psi_stvk_dF2(const Eigen::Matrix2d& F, const Material& mat);
+Eigen::Matrix4d d2psi_stvk_dF2(const Eigen::Matrix2d& F, double mu, double kappa);
+inline Eigen::Matrix4d d2psi_stvk_dF2(const Eigen::Matrix2d& F, const Material& mat) {
+  return d2psi_stvk_dF2(F, mat.mu(), mat.kappa());
+}
 
 /// The registry entry of "stvk" (small strain: Lamé μ, λ = κ).
 const MaterialModelInfo& stvk_material_info();

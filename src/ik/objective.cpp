@@ -65,7 +65,7 @@ double regularizer_value(const Model& model, const RegularizerSettings& reg, dou
   if (w == 0.0) return 0.0;
   switch (reg.kind) {
   case RegularizerKind::rigidity: return 0.5 * w * rigid_fit(model, x).mean_square;
-  case RegularizerKind::elastic: return w * elastic_energy(model, x) / model.material.mu;
+  case RegularizerKind::elastic: return w * elastic_energy(model, x) / model.stiffness_scale();
   }
   return 0.0;
 }
@@ -88,7 +88,7 @@ Eigen::VectorXd objective_gradient_x(const Model& model, const IkTargets& goal, 
     const double M = model.mass.sum();
     for (int i = 0; i < model.num_nodes; ++i) node(g, i) += w * model.mass[i] / M * node(fit.deviation, i);
   } else {
-    add_elastic_gradient(model, x, w / model.material.mu, g);
+    add_elastic_gradient(model, x, w / model.stiffness_scale(), g);
   }
   return g;
 }

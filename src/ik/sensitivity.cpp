@@ -27,7 +27,7 @@ Matrix6d element_hessian(const Model& model, const Eigen::VectorXd& x, int e) {
   const auto& t = model.triangles[e];
   Vector6d q;
   for (int a = 0; a < 3; ++a) q.segment<2>(2 * a) = node(x, t[a]);
-  return triangle_hessian(q, model.Dm_inv[e], model.area[e], *model.material_model, false);
+  return triangle_hessian(q, model.Dm_inv[e], model.area[e], model.triangle_material(static_cast<std::size_t>(e)), false);
 }
 
 /// Calls f(free node, pin index, 2 × 2 block of H(x)) for every coupling of a free node to a pinned
@@ -94,8 +94,8 @@ Eigen::MatrixXd force_control_jacobian(const Model& model, const Eigen::VectorXd
   }
   require_equilibrium(model, x);
   for (size_t j = 0; j < model.pins.size(); ++j)
-    G.middleRows<2>(2 * model.pins[j].node) = model.material.mu * dp.middleRows<2>(2 * j);
-  // The pinned rows keep μ ∂p′/∂u; the free rows get −H_fp ∂p′/∂u.
+    G.middleRows<2>(2 * model.pins[j].node) = model.stiffness_scale() * dp.middleRows<2>(2 * j);
+  // The pinned rows keep μ ∂p′/∂u (μ: the stiffness scale of the exact pins' diagonal, as in the assembly); the free rows get −H_fp ∂p′/∂u.
   for_each_pin_coupling(model, x, u, [&](int a, int pin, const Eigen::Matrix2d& block) {
     G.middleRows<2>(2 * a) -= block * dp.middleRows<2>(2 * pin);
   });
@@ -124,7 +124,8 @@ Eigen::VectorXd force_control_jacobian_transpose_times(const Model& model, const
     return out;
   }
   require_equilibrium(model, x);
-  for (const Pin& pin : model.pins) add(pin, model.material.mu * node(lambda, pin.node));
+  const double mu = model.stiffness_scale();
+  for (const Pin& pin : model.pins) add(pin, mu * node(lambda, pin.node));
   // −(H_fp ∂p′/∂u)ᵀ λ_f, block by block.
   for_each_pin_coupling(model, x, u, [&](int a, int pin, const Eigen::Matrix2d& block) {
     add(model.pins[pin], -block.transpose() * node(lambda, a));

@@ -1469,7 +1469,8 @@ double EnergyColorRange::value_at(double t) const {
 }
 
 EnergyColorRange energy_color_range(const Eigen::VectorXd& psi, const Material& material, const ColorScale& scale) {
-  return color_range(psi, scale, kRoundOffFactor * std::max({material.mu, material.kappa, 1.0}));
+  const LameParameters lame = material.small_strain(); // the moduli's scale (μ, κ for neo-Hookean and StVK)
+  return color_range(psi, scale, kRoundOffFactor * std::max({lame.mu, lame.lambda, 1.0}));
 }
 
 EnergyColorRange color_range(const Eigen::VectorXd& psi, const ColorScale& scale, double noise) {

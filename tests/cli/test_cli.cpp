@@ -1399,7 +1399,7 @@ TEST_F(Cli, StaticsWritesABinaryAppendedVtu) {
   EXPECT_NE(head.find("type=\"UnstructuredGrid\""), std::string::npos) << head;
   EXPECT_NE(head.find("header_type=\"UInt64\""), std::string::npos) << head;
   EXPECT_NE(head.find("NumberOfPoints=\"90\" NumberOfCells=\"116\""), std::string::npos) << head;
-  for (const char* name : {"displacement", "rest_position", "energy_density", "\"J\"", "cauchy_stress", "von_mises"})
+  for (const char* name : {"displacement", "rest_position", "energy_density", "\"J\"", "cauchy_stress", "von_mises", "\"region\""})
     EXPECT_NE(head.find(name), std::string::npos) << name;
   EXPECT_EQ(head.find("format=\"ascii\""), std::string::npos) << head;
   EXPECT_NE(bytes.find("<AppendedData encoding=\"raw\">"), std::string::npos);

@@ -27,8 +27,8 @@ bool same(const Eigen::VectorXd& a, const Eigen::VectorXd& b) { return a.size() 
 void expect_same_scene(const Scene& a, const Scene& b) {
   EXPECT_TRUE(same(a.mesh.rest, b.mesh.rest));
   EXPECT_EQ(a.mesh.triangles, b.mesh.triangles);
-  EXPECT_EQ(a.material.mu, b.material.mu);
-  EXPECT_EQ(a.material.kappa, b.material.kappa);
+  EXPECT_EQ(a.material.mu(), b.material.mu());
+  EXPECT_EQ(a.material.kappa(), b.material.kappa());
   EXPECT_EQ(a.material.model, b.material.model);
   EXPECT_EQ(a.density, b.density);
   EXPECT_EQ(a.gravity, b.gravity);
@@ -91,8 +91,8 @@ TEST(DefaultScene, CourseSetup) {
   const Scene s = default_scene();
   EXPECT_EQ(s.mesh.num_nodes(), 90);
   EXPECT_EQ(s.mesh.num_triangles(), 116);
-  EXPECT_EQ(s.material.mu, 1024.0);
-  EXPECT_EQ(s.material.kappa, 1024.0);
+  EXPECT_EQ(s.material.mu(), 1024.0);
+  EXPECT_EQ(s.material.kappa(), 1024.0);
   EXPECT_EQ(s.density, 1.0);
   EXPECT_EQ(s.gravity, Eigen::Vector2d(0, -10));
   EXPECT_EQ(s.pin_stiffness, 1e6);
@@ -160,7 +160,7 @@ TEST(ValidateScene, RejectsBrokenScenesBuiltInCode) {
   s.targets.pop_back();
   expect_invalid(s, "/targets", "one per feature");
   s = default_scene();
-  s.material.kappa = 0;
+  s.material.set("kappa", 0);
   expect_invalid(s, "/material/kappa", "positive");
   s = default_scene();
   s.timestep = std::numeric_limits<double>::infinity();
@@ -192,21 +192,21 @@ TEST(ParseScene, ScalarsOverrideTheDefaults) {
   EXPECT_EQ(s.gravity, Eigen::Vector2d(1, -3));
   EXPECT_EQ(s.pin_stiffness, 5e5);
   EXPECT_EQ(s.timestep, 0.02);
-  EXPECT_EQ(s.material.mu, 10.0);
-  EXPECT_EQ(s.material.kappa, 1024.0); // missing key: the default's value
+  EXPECT_EQ(s.material.mu(), 10.0);
+  EXPECT_EQ(s.material.kappa(), 1024.0); // missing key: the default's value
   EXPECT_EQ(s.mesh.num_nodes(), 90);
 }
 
 TEST(ParseScene, YoungsModulusToPlaneStrainLame) {
   const Scene s = parse_scene(R"({"material": {"youngs_modulus": 3000, "poisson_ratio": 0.3}})");
-  EXPECT_NEAR(s.material.mu, 3000 / 2.6, 1e-12);           // E / (2(1+ν)) = 1153.846…
-  EXPECT_NEAR(s.material.kappa, 900 / (1.3 * 0.4), 1e-12); // Eν / ((1+ν)(1−2ν)) = 1730.769…
-  EXPECT_NEAR(s.material.mu, 1153.8461538461538, 1e-9);
-  EXPECT_NEAR(s.material.kappa, 1730.7692307692307, 1e-9);
+  EXPECT_NEAR(s.material.mu(), 3000 / 2.6, 1e-12);           // E / (2(1+ν)) = 1153.846…
+  EXPECT_NEAR(s.material.kappa(), 900 / (1.3 * 0.4), 1e-12); // Eν / ((1+ν)(1−2ν)) = 1730.769…
+  EXPECT_NEAR(s.material.mu(), 1153.8461538461538, 1e-9);
+  EXPECT_NEAR(s.material.kappa(), 1730.7692307692307, 1e-9);
   // ν = 0.25 gives λ = μ.
   const Scene t = parse_scene(R"({"material": {"youngs_modulus": 2.5, "poisson_ratio": 0.25}})");
-  EXPECT_NEAR(t.material.mu, 1.0, 1e-15);
-  EXPECT_NEAR(t.material.kappa, 1.0, 1e-15);
+  EXPECT_NEAR(t.material.mu(), 1.0, 1e-15);
+  EXPECT_NEAR(t.material.kappa(), 1.0, 1e-15);
 }
 
 TEST(ParseScene, OtherBarGetsTheDefaultRuleApplied) {
@@ -390,7 +390,7 @@ TEST(ExampleScenes, ThreeHandles) {
   EXPECT_EQ(s.features[2].nodes, (std::array<int, 3>{16, 16, 16}));
   EXPECT_EQ(s.targets.size(), 3u);
   EXPECT_EQ(s.control.size(), 9);
-  EXPECT_NEAR(s.material.mu, 3000 / 2.6, 1e-12);
+  EXPECT_NEAR(s.material.mu(), 3000 / 2.6, 1e-12);
   EXPECT_EQ(s.ik.method, IkMethod::lbfgs);
 }
 

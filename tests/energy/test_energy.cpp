@@ -29,7 +29,7 @@ Eigen::Matrix2d random_F(std::mt19937& rng) {
   }
 }
 
-const Material kMat{1024.0, 1024.0};
+const Material kMat = Material::neo_hookean(1024.0, 1024.0);
 const std::shared_ptr<const MaterialModel> kNH = make_material_model(kMat);
 
 } // namespace

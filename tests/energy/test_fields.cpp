@@ -22,11 +22,7 @@ using namespace softmanip;
 namespace {
 
 Material material(const std::string& model, double mu, double kappa) {
-  Material m;
-  m.mu = mu;
-  m.kappa = kappa;
-  m.model = model;
-  return m;
+  return Material{model, {mu, kappa}};
 }
 
 Eigen::Matrix2d random_F(std::mt19937& rng, double spread = 0.5) {

@@ -36,11 +36,7 @@ Eigen::Matrix2d random_F(std::mt19937& rng, double spread = 0.6) {
 }
 
 Material material(const std::string& model, double mu = 1024.0, double kappa = 1024.0) {
-  Material m;
-  m.mu = mu;
-  m.kappa = kappa;
-  m.model = model;
-  return m;
+  return Material{model, {mu, kappa}};
 }
 
 const Material kStvk = material("stvk", 700.0, 1900.0);
@@ -111,9 +107,9 @@ TEST(Stvk, DensityMatchesItsDefinition) {
   for (int k = 0; k < 20; ++k) {
     const Eigen::Matrix2d F = random_F(rng);
     const Eigen::Matrix2d E = 0.5 * (F.transpose() * F - Eigen::Matrix2d::Identity());
-    const double expected = kStvk.mu * (E * E).trace() + 0.5 * kStvk.kappa * E.trace() * E.trace();
+    const double expected = kStvk.mu() * (E * E).trace() + 0.5 * kStvk.kappa() * E.trace() * E.trace();
     EXPECT_NEAR(psi_stvk(F, kStvk), expected, 1e-12 * std::max(1.0, expected));
-    const Eigen::Matrix2d S = 2 * kStvk.mu * E + kStvk.kappa * E.trace() * Eigen::Matrix2d::Identity();
+    const Eigen::Matrix2d S = 2 * kStvk.mu() * E + kStvk.kappa() * E.trace() * Eigen::Matrix2d::Identity();
     EXPECT_LT((dpsi_stvk_dF(F, kStvk) - F * S).norm(), 1e-12 * std::max(1.0, S.norm()));
   }
 }
@@ -200,7 +196,7 @@ TEST(Materials, BothLinearizeToTheSameHookeTensorWithLambdaEqualKappa) {
 
 TEST(Materials, FromLameInvertsSmallStrain) {
   for (const MaterialModelInfo& info : material_models()) {
-    const Material m = info.from_lame({300.0, 450.0});
+    const Material m = info.material(info.from_lame({300.0, 450.0}));
     EXPECT_EQ(m.model, info.name);
     const LameParameters l = info.make(m)->small_strain();
     EXPECT_DOUBLE_EQ(l.mu, 300.0) << info.name;
@@ -265,14 +261,14 @@ TEST(StvkEnergy, InvertedTriangleGivesInfiniteEnergyAndDensity) {
 TEST(StvkScene, ModelRoundTripsThroughJson) {
   const Scene s = parse_scene(R"({"material": {"model": "stvk", "mu": 500, "kappa": 2000}})");
   EXPECT_EQ(s.material.model, "stvk");
-  EXPECT_EQ(s.material.mu, 500.0);
-  EXPECT_EQ(s.material.kappa, 2000.0);
+  EXPECT_EQ(s.material.mu(), 500.0);
+  EXPECT_EQ(s.material.kappa(), 2000.0);
   const std::string text = scene_to_json(s);
   EXPECT_NE(text.find("\"model\": \"stvk\""), std::string::npos) << text.substr(0, 200);
   const Scene t = parse_scene(text);
   EXPECT_EQ(t.material.model, "stvk");
-  EXPECT_EQ(t.material.mu, 500.0);
-  EXPECT_EQ(t.material.kappa, 2000.0);
+  EXPECT_EQ(t.material.mu(), 500.0);
+  EXPECT_EQ(t.material.kappa(), 2000.0);
   EXPECT_EQ(scene_to_json(t), text);
   EXPECT_EQ(parse_scene("{}").material.model, "neo-hookean");
   EXPECT_EQ(parse_scene(R"({"material": {"mu": 3}})").material.model, "neo-hookean");
@@ -281,8 +277,8 @@ TEST(StvkScene, ModelRoundTripsThroughJson) {
 TEST(StvkScene, YoungsModulusGivesTheModelsSmallStrainLameConstants) {
   const Scene s = parse_scene(R"({"material": {"model": "stvk", "youngs_modulus": 3000, "poisson_ratio": 0.3}})");
   EXPECT_EQ(s.material.model, "stvk");
-  EXPECT_NEAR(s.material.mu, 3000 / 2.6, 1e-12);           // E / (2(1+ν))
-  EXPECT_NEAR(s.material.kappa, 900 / (1.3 * 0.4), 1e-12); // λ = Eν / ((1+ν)(1−2ν))
+  EXPECT_NEAR(s.material.mu(), 3000 / 2.6, 1e-12);           // E / (2(1+ν))
+  EXPECT_NEAR(s.material.kappa(), 900 / (1.3 * 0.4), 1e-12); // λ = Eν / ((1+ν)(1−2ν))
 }
 
 TEST(StvkScene, UnknownModelIsAnErrorAtTheModelKey) {

@@ -429,16 +429,16 @@ TEST(ViewerLogic, ShortcutsAndParameters) {
   EXPECT_EQ(app.x(), x);
   // A material change takes effect at once (new model, same x).
   Parameters p = app.parameters();
-  p.material.mu *= 2.0;
+  p.material.set("mu", 2.0 * p.material.mu());
   p.pin_stiffness = 1e5;
   app.set_parameters(p);
-  EXPECT_DOUBLE_EQ(app.model().material.mu, 2048.0);
+  EXPECT_DOUBLE_EQ(app.model().material.mu(), 2048.0);
   EXPECT_DOUBLE_EQ(app.model().pin_stiffness, 1e5);
   EXPECT_EQ(app.x(), x);
   // Invalid values are ignored.
-  p.material.kappa = -1.0;
+  p.material.set("kappa", -1.0);
   app.set_parameters(p);
-  EXPECT_DOUBLE_EQ(app.model().material.kappa, 1024.0);
+  EXPECT_DOUBLE_EQ(app.model().material.kappa(), 1024.0);
   // The material model switches the density (a new model); an unknown name is ignored.
   p = app.parameters();
   p.material.model = "stvk";

@@ -16,8 +16,8 @@ namespace {
 /// one Newton solve from rest needs about 150 iterations, more than the default 100.
 Scene folding_bar() {
   Scene s = default_scene();
-  s.material.mu = 1.0;
-  s.material.kappa = 1e4;
+  s.material.set("mu", 1.0);
+  s.material.set("kappa", 1e4);
   return s;
 }
 

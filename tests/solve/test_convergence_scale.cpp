@@ -33,8 +33,8 @@ Scene bar_with(double mu, double kappa, double k, PinMode mode, LoadKind load) {
   spec.columns = 24;
   spec.rows = 3;
   Scene s = bar_scene(spec);
-  s.material.mu = mu;
-  s.material.kappa = kappa;
+  s.material.set("mu", mu);
+  s.material.set("kappa", kappa);
   s.pin_stiffness = k;
   s.pin_mode = mode;
   // Loads that keep the strain moderate whatever the stiffness (a soft body under the default

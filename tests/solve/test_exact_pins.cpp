@@ -165,8 +165,8 @@ TEST(ExactPins, DerivativesCheckOnTheConstraintSet) {
     for (int d = 0; d < 2; ++d) {
       const int i = 2 * pin.node + d;
       EXPECT_EQ(g[i], 0.0);
-      EXPECT_EQ(dense(i, i), model.material.mu);
-      EXPECT_EQ(dense.row(i).cwiseAbs().sum(), model.material.mu);
+      EXPECT_EQ(dense(i, i), model.material.mu());
+      EXPECT_EQ(dense.row(i).cwiseAbs().sum(), model.material.mu());
     }
 }
 

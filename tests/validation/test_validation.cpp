@@ -22,7 +22,7 @@ double order(double e1, double e2, double h1, double h2) { return std::log(std::
 // ───────────────────────────── closed forms (no FEM) ─────────────────────────────
 
 TEST(ValidationClosedForm, PiolaIsTheDerivativeOfPsi) {
-  const Material m{1000.0, 3000.0};
+  const Material m = Material::neo_hookean(1000.0, 3000.0);
   Eigen::Matrix2d F;
   F << 1.3, 0.4, -0.2, 0.7;
   const Eigen::Matrix2d P = first_piola(F, m);
@@ -37,15 +37,15 @@ TEST(ValidationClosedForm, PiolaIsTheDerivativeOfPsi) {
 }
 
 TEST(ValidationClosedForm, UniaxialStateHasFreeSidesAndTheStatedTraction) {
-  const Material m{1000.0, 3000.0};
+  const Material m = Material::neo_hookean(1000.0, 3000.0);
   for (double lambda : {0.7, 1.0, 1.3, 2.0}) {
     const double l2 = lateral_stretch(lambda, m);
     Eigen::Matrix2d F = Eigen::Matrix2d::Zero();
     F(0, 0) = lambda;
     F(1, 1) = l2;
     const Eigen::Matrix2d P = first_piola(F, m);
-    EXPECT_NEAR(P(1, 1), 0.0, 1e-12 * m.mu) << lambda;
-    EXPECT_NEAR(P(0, 0), uniaxial_traction(lambda, m), 1e-12 * m.mu) << lambda;
+    EXPECT_NEAR(P(1, 1), 0.0, 1e-12 * m.mu()) << lambda;
+    EXPECT_NEAR(P(0, 0), uniaxial_traction(lambda, m), 1e-12 * m.mu()) << lambda;
   }
   EXPECT_DOUBLE_EQ(lateral_stretch(1.0, m), 1.0);
 }
