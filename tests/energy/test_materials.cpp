@@ -71,7 +71,8 @@ TEST(MaterialRegistry, ListsNeoHookeanFirstAndStvk) {
   ASSERT_NE(find_material_model("stvk"), nullptr);
   EXPECT_STREQ(find_material_model("stvk")->name, "stvk");
   EXPECT_EQ(find_material_model("StVK"), nullptr);
-  EXPECT_EQ(material_model_names(), "neo-hookean, stvk");
+  // The names in registry order (a model registered later is appended).
+  EXPECT_EQ(material_model_names().rfind("neo-hookean, stvk", 0), 0u) << material_model_names();
 }
 
 TEST(MaterialRegistry, UnknownModelIsAnInputErrorListingTheNames) {
@@ -297,7 +298,7 @@ TEST(StvkScene, UnknownModelIsAnErrorAtTheModelKey) {
   EXPECT_NE(what.find("unknown material model 'stkv'"), std::string::npos) << what;
   EXPECT_NE(what.find("did you mean 'stvk'?"), std::string::npos) << what;
   EXPECT_NE(what.find("expected one of: neo-hookean, stvk"), std::string::npos) << what;
-  const InputError far = error_of(R"({"material": {"model": "mooney-rivlin"}})");
+  const InputError far = error_of(R"({"material": {"model": "hypothetical-foam"}})");
   EXPECT_EQ(far.path, "/material/model");
   EXPECT_EQ(std::string(far.what()).find("did you mean"), std::string::npos) << far.what();
   EXPECT_NE(std::string(far.what()).find("expected one of: neo-hookean, stvk"), std::string::npos) << far.what();
