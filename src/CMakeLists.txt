@@ -14,6 +14,7 @@ add_library(softmanip
   energy/material.cpp
   energy/neo_hookean.cpp
   energy/stvk.cpp
+  energy/mooney_rivlin.cpp
   energy/triangle.cpp
   energy/assembly.cpp
   energy/fields.cpp

@@ -25,6 +25,7 @@ double MaterialModel::out_of_plane_stress(const Eigen::Matrix2d& F) const {
 #define SOFTMANIP_MATERIAL_MODELS(X) \
   X(neo_hookean)                     \
   X(stvk)                            \
+  X(mooney_rivlin)                   \
   /* end of the table */
 
 #define SOFTMANIP_DECLARE_MATERIAL(name) const MaterialModelInfo& name##_material_info();
