@@ -524,10 +524,9 @@ Material read_material(const json& j, const std::string& path, const Material* b
       values += (values.empty() ? "" : (i + 1 == converted.values.size() ? " and " : ", ")) +
                 (name == "mu" ? std::string("μ") : name == "kappa" ? std::string("κ") : name) + " = " +
                 number_text(modulus);
-      in_range &= std::isfinite(modulus) && (modulus == 0.0 && info->parameters[i].min_inclusive
-                                                 ? true
-                                                 : modulus <= std::pow(10.0, kScaleLimitExponent) &&
-                                                       modulus >= std::pow(10.0, -kScaleLimitExponent));
+      const bool allowed_zero = modulus == 0.0 && info->parameters[i].min_inclusive; // c01 = 0, say
+      in_range &= std::isfinite(modulus) && (allowed_zero || (modulus <= std::pow(10.0, kScaleLimitExponent) &&
+                                                              modulus >= std::pow(10.0, -kScaleLimitExponent)));
     }
     if (!in_range)
       throw InputError(child(path, "youngs_modulus"),

@@ -239,9 +239,11 @@ void Energy::hessian(const Eigen::VectorXd& x, Eigen::SparseMatrix<double>& H, b
   std::fill(val, val + H.nonZeros(), 0.0);
   if (terms_ & term_elastic) {
     // Straight into the CSC values through the precomputed slots: no search, no allocation.
+    // One material (no regions): the density read once, as before regions existed.
+    const MaterialModel* single = model_.triangle_region.empty() ? model_.material_model.get() : nullptr;
     auto add_element = [&](size_t e) {
       const Matrix6d He = triangle_hessian(gather(x, model_.triangles[e]), model_.Dm_inv[e], model_.area[e],
-                                           model_.triangle_material(e), project);
+                                           single ? *single : model_.triangle_material(e), project);
       const auto& slots = layout_.triangle_slots[e];
       int k = 0;
       for (int a = 0; a < 6; ++a)
