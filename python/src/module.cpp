@@ -1052,6 +1052,19 @@ PYBIND11_MODULE(_core, m) {
       .def("validate", [](Scene& s) { complete_handles(s); validate_scene(s); },
            "Checks the scene; raises ValueError naming the JSON path of the first problem.")
       .def_readwrite("material", &Scene::material, "the Material (edit its fields in place)")
+      .def_property(
+          "material_regions",
+          [](const Scene& s) {
+            py::list out;
+            for (const MaterialRegion& r : s.regions) out.append(py::make_tuple(r.material, r.triangles));
+            return out;
+          },
+          [](Scene& s, const std::vector<std::pair<Material, std::vector<int>>>& regions) {
+            s.regions.clear();
+            for (const auto& [material, triangles] : regions) s.regions.push_back({material, triangles});
+          },
+          "the \"materials\" regions as a list of (Material, triangle indices) pairs, later ones overriding "
+          "earlier ones (a copy: assign a new list to change them)")
       .def_readwrite("density", &Scene::density)
       .def_readwrite("gravity", &Scene::gravity, "g as a read-only (2,) view; assign a new pair to change it")
       .def_readwrite("pin_stiffness", &Scene::pin_stiffness)

@@ -61,3 +61,16 @@ def test_regions_through_the_scene_json(root):
     assert r.converged
     with pytest.raises(ValueError, match=r"^/materials/0/box: box selects no triangle"):
         softmanip.Scene.from_dict({"materials": [{"box": [[5, 5], [6, 6]], "mu": 1}]})
+
+
+def test_material_regions_in_code(root):
+    s = softmanip.Scene.load(str(root / "scenes" / "pneunet-layer.json"))
+    (mat, tris), = s.material_regions
+    assert mat.mu == 20480.0 and len(tris) > 0
+    plain = softmanip.Scene.load(str(root / "scenes" / "pneumatic-actuator.json"))
+    assert plain.material_regions == []
+    plain.material_regions = [(softmanip.Material(20480.0, 81920.0), tris)]
+    assert plain.to_dict()["materials"] == s.to_dict()["materials"]
+    plain.material_regions = [(softmanip.Material(1.0, 1.0), [])]
+    with pytest.raises(ValueError, match=r"^/materials/0: selects no triangle"):
+        plain.validate()
