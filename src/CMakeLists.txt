@@ -13,10 +13,12 @@ add_library(softmanip
   core/memory.cpp
   core/memory_estimate.cpp
   core/scene_scales.cpp
+  core/material_info.cpp
   core/validate.cpp
   energy/material.cpp
   energy/neo_hookean.cpp
   energy/stvk.cpp
+  energy/mooney_rivlin.cpp
   energy/triangle.cpp
   energy/assembly.cpp
   energy/fields.cpp
