@@ -30,8 +30,8 @@ if(_missing)
   return()
 endif()
 
-# The app state and logic: no GL, GLFW or ImGui, so tests/gui/test_viewer_logic.cpp links it alone.
-add_library(softmanip_viewer_logic STATIC app_state.cpp view.cpp benchmark.cpp)
+# The session, view, benchmark driver and their App: no GL, GLFW or ImGui, so tests/gui/test_viewer_logic.cpp links it alone.
+add_library(softmanip_viewer_logic STATIC session.cpp view.cpp benchmark.cpp app.cpp)
 # Only the library's public headers (include/softmanip): no src/ include path.
 target_include_directories(softmanip_viewer_logic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(softmanip_viewer_logic PUBLIC softmanip::softmanip)

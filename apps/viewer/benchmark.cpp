@@ -97,7 +97,7 @@ TimingStats timing_stats(std::vector<double> v) {
 }
 
 
-void print_benchmark(const AppState& app, const std::string& gl, const Geometry& g, std::vector<FrameSample> samples,
+void print_benchmark(const Session& app, const std::string& gl, const Geometry& g, std::vector<FrameSample> samples,
                      int drag_frames, int settled_after) {
   samples.pop_back(); // the last frame's length is not known
   // The settle phase (manipulate mode) is reported apart from the drag.

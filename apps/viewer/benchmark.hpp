@@ -3,9 +3,10 @@
 /// The viewer's benchmark driver (--benchmark-frames): a scripted interaction per frame (the last
 /// movable handle swings in simulate mode; in manipulate mode the targets follow the features of
 /// the equilibria of that same swing, so they stay reachable), and the frame-time report. It only
-/// uses AppState's public actions, so it is unit-tested without a window like the rest.
+/// uses the Session's public actions, so it is unit-tested without a window like the rest.
 
-#include "app_state.hpp"
+#include "session.hpp"
+#include "view.hpp" // Geometry
 
 #include "softmanip/live_ik.hpp"
 
@@ -19,7 +20,7 @@ namespace softmanip::viewer {
 
 class BenchmarkDriver {
 public:
-  explicit BenchmarkDriver(AppState& app) : app_(app) {}
+  explicit BenchmarkDriver(Session& app) : app_(app) {}
   /// The controls of the scripted swing at frame k (empty without a movable handle).
   Eigen::VectorXd swing(int frame) const;
   /// Solves the equilibria of the scripted swing for frames 0 … frames − 1 (drive does it
@@ -34,7 +35,7 @@ private:
   /// Forgets the path when the app's model was rebuilt since it was solved.
   void follow_model();
 
-  AppState& app_;
+  Session& app_;
   std::uint64_t model_version_ = 0;
   std::vector<std::vector<Vector2d>> targets_; ///< the scripted drag's reachable targets, per frame
   Eigen::VectorXd x_;                          ///< the last of the path's equilibria
@@ -50,7 +51,7 @@ TimingStats timing_stats(std::vector<double> samples);
 /// One frame of a benchmark run, seconds per phase.
 struct FrameSample {
   double frame = 0.0;  ///< start of this frame to start of the next
-  double solver = 0.0; ///< AppState::update (statics / dynamics / IK)
+  double solver = 0.0; ///< Session::update (statics / dynamics / IK)
   double ui = 0.0;     ///< building the ImGui frame (panel, overlays) on the CPU
   double draw = 0.0;   ///< mesh vertex upload + GL draw calls (mesh and ImGui)
   double swap = 0.0;   ///< glfwSwapBuffers (a software rasterizer finishes the frame here)
@@ -65,7 +66,7 @@ constexpr int kSettleFrames = 60;
 /// Prints the benchmark's report on stdout: frame and solver times (the first frames excluded as
 /// warm-up), Newton iterations, and in manipulate mode the live IK's phases, the slowest frames,
 /// the tracking error and the settle phase.
-void print_benchmark(const AppState& app, const std::string& gl, const Geometry& g, std::vector<FrameSample> samples,
+void print_benchmark(const Session& app, const std::string& gl, const Geometry& g, std::vector<FrameSample> samples,
                      int drag_frames, int settled_after);
 
 } // namespace softmanip::viewer

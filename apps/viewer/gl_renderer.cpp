@@ -158,10 +158,10 @@ std::string GlRenderer::init() {
   return "";
 }
 
-void GlRenderer::upload(const AppState& app, const MeshDrawOptions& /*options*/) {
+void GlRenderer::upload(const App& app, const MeshDrawOptions& /*options*/) {
   last_upload_ = 0;
-  const Model& m = app.model();
-  if (uploaded_topology_ != app.topology_version()) {
+  const Model& m = app.session.model();
+  if (uploaded_topology_ != app.session.topology_version()) {
     std::vector<GLuint> tri;
     tri.reserve(3 * m.triangles.size());
     // Unique edges of the triangle mesh (each interior edge once).
@@ -191,19 +191,19 @@ void GlRenderer::upload(const AppState& app, const MeshDrawOptions& /*options*/)
     glBindVertexArray(0);
     tri_indices_ = static_cast<int>(tri.size());
     edge_indices_ = static_cast<int>(idx.size());
-    uploaded_topology_ = app.topology_version();
+    uploaded_topology_ = app.session.topology_version();
     uploaded_x_ = 0; // force the rest
     last_upload_ += (tri.size() + idx.size()) * sizeof(GLuint);
   }
-  if (uploaded_x_ == app.x_version()) return;
+  if (uploaded_x_ == app.session.x_version()) return;
 
-  const Eigen::VectorXd& x = app.x();
+  const Eigen::VectorXd& x = app.session.x();
   std::vector<float> nodes(static_cast<size_t>(x.size()));
   for (Eigen::Index k = 0; k < x.size(); ++k) nodes[static_cast<size_t>(k)] = static_cast<float>(x[k]);
   upload_buffer(GL_ARRAY_BUFFER, node_vbo_, nodes.data(), nodes.size() * sizeof(float), node_capacity_);
   glBindBuffer(GL_ARRAY_BUFFER, 0);
 
-  const Eigen::VectorXd& psi = app.energy_densities();
+  const Eigen::VectorXd& psi = app.session.energy_densities();
   std::vector<float> values(static_cast<size_t>(psi.size()));
   for (Eigen::Index t = 0; t < psi.size(); ++t)
     values[static_cast<size_t>(t)] =
@@ -216,15 +216,15 @@ void GlRenderer::upload(const AppState& app, const MeshDrawOptions& /*options*/)
     glBindTexture(GL_TEXTURE_BUFFER, 0);
   }
   glBindBuffer(GL_TEXTURE_BUFFER, 0);
-  uploaded_x_ = app.x_version();
+  uploaded_x_ = app.session.x_version();
   last_upload_ += (nodes.size() + values.size()) * sizeof(float);
 }
 
-void GlRenderer::draw(const AppState& app, const MeshDrawOptions& options) {
+void GlRenderer::draw(const App& app, const MeshDrawOptions& options) {
   if (program_ == 0) return;
   upload(app, options);
-  const Geometry& g = app.geometry();
-  const ViewTransform& v = app.view();
+  const Geometry& g = app.view.geometry();
+  const ViewTransform& v = app.view.transform();
   glUseProgram(program_);
   glUniform2f(loc_origin_, static_cast<float>(v.origin.x()), static_cast<float>(v.origin.y()));
   glUniform1f(loc_scale_, static_cast<float>(v.scale));
@@ -239,7 +239,7 @@ void GlRenderer::draw(const AppState& app, const MeshDrawOptions& options) {
   glBindTexture(GL_TEXTURE_BUFFER, psi_texture_);
   if (options.color_by_energy) {
     glUniform1i(loc_mode_, 1);
-    glUniform1f(loc_hi_, static_cast<float>(app.energy_range_hi()));
+    glUniform1f(loc_hi_, static_cast<float>(app.session.energy_range_hi()));
   } else {
     glUniform1i(loc_mode_, 0);
     glUniform4fv(loc_color_, 1, kPlainFill);

@@ -9,7 +9,7 @@
 /// does. The fragment shader colors each triangle from Ψ[gl_PrimitiveID] with the viridis table,
 /// so a 10k-triangle frame uploads ~80 kB instead of a vertex per triangle corner.
 
-#include "app_state.hpp"
+#include "app.hpp"
 
 #include <cstdint>
 #include <string>
@@ -27,14 +27,14 @@ public:
   std::string init();
   /// Draws the mesh into the current framebuffer (viewport = the whole framebuffer), uploading
   /// positions and colors first if the state changed since the last call.
-  void draw(const AppState& app, const MeshDrawOptions& options);
+  void draw(const App& app, const MeshDrawOptions& options);
   /// Bytes uploaded by the last draw (0 when nothing changed).
   std::size_t last_upload_bytes() const { return last_upload_; }
   /// Whether the last draw drew the edges (see MeshDrawOptions::edge_min_pixels).
   bool edges_drawn() const { return edges_drawn_; }
 
 private:
-  void upload(const AppState& app, const MeshDrawOptions& options);
+  void upload(const App& app, const MeshDrawOptions& options);
 
   unsigned program_ = 0;
   int loc_origin_ = -1, loc_scale_ = -1, loc_fb_size_ = -1, loc_mode_ = -1, loc_color_ = -1, loc_hi_ = -1;

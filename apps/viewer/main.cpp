@@ -1,11 +1,12 @@
 // softmanip-viewer: one window to simulate (drag the handles; statics or implicit-Euler dynamics
 // live) and manipulate (drag the targets; the IK optimizer follows live) a soft 2D neo-Hookean bar.
-// GLFW window + OpenGL 3.3 core (libepoxy) + Dear ImGui. The logic lives in app_state.cpp.
+// GLFW window + OpenGL 3.3 core (libepoxy) + Dear ImGui. The logic lives in app.hpp's pieces
+// (session.cpp, view.cpp, benchmark.cpp).
 
 #include "softmanip/app_solver.hpp"
 #include "softmanip/memory.hpp"
 #include "softmanip/io/writers.hpp"
-#include "app_state.hpp"
+#include "app.hpp"
 #include "benchmark.hpp"
 #include "gl_renderer.hpp"
 #include "ui.hpp"
@@ -54,7 +55,7 @@ struct Options {
 
 /// What the GLFW callbacks reach through the window's user pointer.
 struct Context {
-  AppState* app = nullptr;
+  App* app = nullptr;
   bool quit = false;
   /// The cursor position of the last motion event. Not glfwGetCursorPos: under X11 that asks the
   /// server for the pointer's position now, which, when frames are slow and events queue up, is
@@ -78,23 +79,23 @@ void on_mouse_button(GLFWwindow* w, int button, int action, int /*mods*/) {
     b = MouseButton::middle;
   else
     return;
-  AppState& app = *context(w).app;
+  App& app = *context(w).app;
   if (action == GLFW_PRESS) {
     if (ImGui::GetIO().WantCaptureMouse) return;
-    app.mouse_down(b, cursor(w));
+    app.view.mouse_down(b, cursor(w));
   } else if (action == GLFW_RELEASE) {
-    app.mouse_up(b, cursor(w));
+    app.view.mouse_up(b, cursor(w));
   }
 }
 
 void on_cursor(GLFWwindow* w, double x, double y) {
   context(w).cursor = {x, y};
-  context(w).app->mouse_move({x, y});
+  context(w).app->view.mouse_move({x, y});
 }
 
 void on_scroll(GLFWwindow* w, double /*dx*/, double dy) {
   if (ImGui::GetIO().WantCaptureMouse) return;
-  context(w).app->zoom(dy, cursor(w));
+  context(w).app->view.zoom(dy, cursor(w));
 }
 
 void on_key(GLFWwindow* w, int key, int /*scancode*/, int action, int mods) {
@@ -280,12 +281,12 @@ int main(int argc, char** argv) {
 
   int exit_code = 0;
   {
-    AppState app(std::move(scene), name);
-    BenchmarkDriver bench(app); // --benchmark-frames: the scripted interaction
-    app.set_mode(mode);
-    app.set_dynamics(o.dynamics);
-    app.set_frame_budget(1e-3 * o.budget_ms);
-    UiState ui;
+    App app(std::move(scene), name);
+    BenchmarkDriver& bench = app.benchmark; // --benchmark-frames: the scripted interaction
+    app.session.set_mode(mode);
+    app.session.set_dynamics(o.dynamics);
+    app.session.set_frame_budget(1e-3 * o.budget_ms);
+    UiState& ui = app.ui;
     ui.scene_path = name; // "bar 250x21" for --scene-bar: Load reads that name back (load_named_scene)
     Context ctx{&app};
     glfwGetCursorPos(window, &ctx.cursor.x(), &ctx.cursor.y());
@@ -312,7 +313,7 @@ int main(int argc, char** argv) {
       float font_scale = 0.0f, font_ratio = 0.0f;
       bool fonts_uploaded = false;
       std::vector<FrameSample> samples;
-      const bool settle_phase = benchmark && app.mode() == Mode::manipulate;
+      const bool settle_phase = benchmark && app.session.mode() == Mode::manipulate;
       if (settle_phase) bench.prepare_path(o.benchmark_frames); // before the clock runs
       int settled_after = -1; // settle-phase frames until the optimizer settled
       double previous = glfwGetTime();
@@ -333,7 +334,7 @@ int main(int argc, char** argv) {
         }
 
         g = query_geometry(window);
-        app.set_geometry(g);
+        app.view.set_geometry(g);
         const float ratio = static_cast<float>(g.framebuffer_per_window().x());
         if (static_cast<float>(g.content_scale.x()) != font_scale || ratio != font_ratio) {
           font_scale = static_cast<float>(g.content_scale.x());
@@ -350,20 +351,20 @@ int main(int argc, char** argv) {
         fonts_uploaded = true;
 
         if (benchmark) bench.drive(frame, o.benchmark_frames);
-        app.update(std::min(dt, 0.1));
-        if (settle_phase && frame >= o.benchmark_frames && settled_after < 0 && app.ik_settled())
+        app.session.update(std::min(dt, 0.1));
+        if (settle_phase && frame >= o.benchmark_frames && settled_after < 0 && app.session.ik_settled())
           settled_after = frame - o.benchmark_frames + 1;
         FrameSample sample;
-        sample.solver = app.solver_seconds();
-        sample.newton = app.status().frame_iterations;
-        sample.live = app.live_frame();
-        if (app.mode() == Mode::manipulate) {
-          const std::vector<Vector2d> fp = app.feature_positions();
-          for (std::size_t f = 0; f < fp.size() && f < app.targets().size(); ++f)
-            sample.error = std::max(sample.error, (fp[f] - app.targets()[f]).norm());
+        sample.solver = app.session.solver_seconds();
+        sample.newton = app.session.status().frame_iterations;
+        sample.live = app.session.live_frame();
+        if (app.session.mode() == Mode::manipulate) {
+          const std::vector<Vector2d> fp = app.session.feature_positions();
+          for (std::size_t f = 0; f < fp.size() && f < app.session.targets().size(); ++f)
+            sample.error = std::max(sample.error, (fp[f] - app.session.targets()[f]).norm());
         }
         double t = glfwGetTime();
-        ui.solver_ms = frame == 0 ? 1e3 * app.solver_seconds() : 0.9 * ui.solver_ms + 0.1 * 1e3 * app.solver_seconds();
+        ui.solver_ms = frame == 0 ? 1e3 * app.session.solver_seconds() : 0.9 * ui.solver_ms + 0.1 * 1e3 * app.session.solver_seconds();
 
         draw_ui(app, ui);
         ImGui::Render();
@@ -394,7 +395,7 @@ int main(int argc, char** argv) {
         glfwSwapBuffers(window);
         sample.swap = glfwGetTime() - t;
         samples.push_back(sample);
-        if (frame == 2 && !o.ready_file.empty() && !write_text_file(o.ready_file, app.state_json().dump(2) + "\n"))
+        if (frame == 2 && !o.ready_file.empty() && !write_text_file(o.ready_file, state_json(app.session, app.view).dump(2) + "\n"))
           std::cerr << "softmanip-viewer: cannot write --ready-file " << o.ready_file << "\n";
         if (last) break;
       }
@@ -403,15 +404,15 @@ int main(int argc, char** argv) {
         glGetIntegerv(GL_SAMPLES, &msaa_samples);
         const char* r = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
         const std::string gl = std::string("GL renderer ") + (r ? r : "?") + ", " + std::to_string(msaa_samples) + "x MSAA";
-        print_benchmark(app, gl, g, std::move(samples), o.benchmark_frames, settled_after);
+        print_benchmark(app.session, gl, g, std::move(samples), o.benchmark_frames, settled_after);
       }
     }
     if (!o.result_out.empty())
-      if (const std::string err = app.save_result(o.result_out); !err.empty()) {
+      if (const std::string err = app.session.save_result(o.result_out); !err.empty()) {
         std::cerr << "softmanip-viewer: --result-out: " << err << "\n";
         exit_code = 1;
       }
-    if (!o.state_out.empty() && !write_text_file(o.state_out, app.state_json().dump(2) + "\n")) {
+    if (!o.state_out.empty() && !write_text_file(o.state_out, state_json(app.session, app.view).dump(2) + "\n")) {
       std::cerr << "softmanip-viewer: cannot write --state-out " << o.state_out << "\n";
       exit_code = 1;
     }

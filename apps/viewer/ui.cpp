@@ -149,21 +149,21 @@ Rgb kind_color(const ActuatorKind& kind) { return {kind.style.color[0], kind.sty
 
 /// The label "T = …" / "p = …" from the kind's style (render.cpp's: 3 significant digits), every
 /// control of the actuator listed.
-std::string actuator_label(const AppState& app, int a) {
-  std::string label = std::string(app.model().actuators[a]->kind_info().style.label) + " = ";
-  for (int c = 0; c < app.num_actuator_controls(a); ++c) label += (c ? ", " : "") + format_g(app.actuator_value(a, c));
+std::string actuator_label(const App& app, int a) {
+  std::string label = std::string(app.session.model().actuators[a]->kind_info().style.label) + " = ";
+  for (int c = 0; c < app.session.num_actuator_controls(a); ++c) label += (c ? ", " : "") + format_g(app.session.actuator_value(a, c));
   return label;
 }
 
 /// Closed actuators (cavities: translucent fill and outline) under open ones (cables: polyline
 /// from the pull point through the body points, wider with tension), with their labels, in their
 /// kinds' draw styles; render.cpp draws them alike.
-void draw_actuators(const AppState& app, ImDrawList* dl, double s) {
-  const Model& m = app.model();
-  const Eigen::VectorXd& x = app.x();
+void draw_actuators(const App& app, ImDrawList* dl, double s) {
+  const Model& m = app.session.model();
+  const Eigen::VectorXd& x = app.session.x();
   std::vector<std::pair<Vector2d, int>> labels;
   for (int pass = 0; pass < 2; ++pass) // closed ones under the open ones
-    for (int a = 0; a < app.num_actuators(); ++a) {
+    for (int a = 0; a < app.session.num_actuators(); ++a) {
       const Actuator& act = *m.actuators[a];
       const bool open = !act.kind_info().style.closed;
       const Rgb kind = kind_color(act.kind_info());
@@ -171,7 +171,7 @@ void draw_actuators(const AppState& app, ImDrawList* dl, double s) {
       std::vector<Vector2d> p;
       bool finite = true;
       for (const Vector2d& w : act.polyline(x)) {
-        p.push_back(app.world_to_window(w));
+        p.push_back(app.view.world_to_window(w));
         finite = finite && p.back().allFinite();
       }
       if (p.size() < 2 || !finite) continue;
@@ -188,7 +188,7 @@ void draw_actuators(const AppState& app, ImDrawList* dl, double s) {
         labels.push_back({centroid / static_cast<double>(p.size()), a});
         continue;
       }
-      const double width = cable_line_width(app.actuator_value(a), app.force_scale()) * s;
+      const double width = cable_line_width(app.session.actuator_value(a), app.session.force_scale()) * s;
       dl->AddPolyline(pts.data(), static_cast<int>(pts.size()), color(kind), ImDrawFlags_None,
                       static_cast<float>(width));
       for (const Vector2d& q : p)
@@ -212,17 +212,17 @@ void draw_actuators(const AppState& app, ImDrawList* dl, double s) {
   for (const auto& [at, a] : labels) tag_text(dl, at, actuator_label(app, a), kind_color(m.actuators[a]->kind_info()), s);
 }
 
-void draw_overlays(const AppState& app, const UiState& ui) {
+void draw_overlays(const App& app, const UiState& ui) {
   ImDrawList* dl = ImGui::GetBackgroundDrawList();
-  const double s = app.geometry().ui_scale();
-  const Model& m = app.model();
-  const Eigen::VectorXd& x = app.x();
-  auto W = [&](const Vector2d& world) { return app.world_to_window(world); };
+  const double s = app.view.geometry().ui_scale();
+  const Model& m = app.session.model();
+  const Eigen::VectorXd& x = app.session.x();
+  auto W = [&](const Vector2d& world) { return app.view.world_to_window(world); };
 
   if (ui.draw_actuators) draw_actuators(app, dl, s);
 
   if (ui.draw_pins && !m.pins.empty()) {
-    const Eigen::VectorXd anchors = pin_anchors(m, app.control());
+    const Eigen::VectorXd anchors = pin_anchors(m, app.session.control());
     for (size_t j = 0; j < m.pins.size(); ++j) {
       const Vector2d a = W(anchors.segment<2>(2 * j)), n = W(node(x, m.pins[j].node));
       dl->AddLine(iv(a), iv(n), color(kPin, 0.8), static_cast<float>(1.0 * s));
@@ -232,15 +232,15 @@ void draw_overlays(const AppState& app, const UiState& ui) {
   }
 
   if (ui.draw_features) {
-    const std::vector<Vector2d> features = app.feature_positions();
-    const auto& targets = app.targets();
+    const std::vector<Vector2d> features = app.session.feature_positions();
+    const auto& targets = app.session.targets();
     const size_t F = std::min(features.size(), targets.size());
     for (size_t f = 0; f < F; ++f)
       dashed_line(dl, W(features[f]), W(targets[f]), color(kCorrespondence), static_cast<float>(1.2 * s), 5.0 * s,
                   4.0 * s);
     for (size_t f = 0; f < targets.size(); ++f) {
-      const bool active = (app.drag().kind == DragKind::move_target && app.drag().index == static_cast<int>(f)) ||
-                          (app.hover().kind == PickKind::target && app.hover().index == static_cast<int>(f));
+      const bool active = (app.view.drag().kind == DragKind::move_target && app.view.drag().index == static_cast<int>(f)) ||
+                          (app.view.hover().kind == PickKind::target && app.view.hover().index == static_cast<int>(f));
       dl->AddCircle(iv(W(targets[f])), static_cast<float>((active ? 9.0 : 7.5) * s), color(kTarget), 32,
                     static_cast<float>((active ? 3.0 : 2.2) * s));
     }
@@ -251,17 +251,17 @@ void draw_overlays(const AppState& app, const UiState& ui) {
   }
 
   for (int h = 0; h < m.num_handles(); ++h) {
-    if (!app.handle_movable(h)) {
-      clamp_marker(dl, W(app.handle_center(h)), s);
+    if (!app.session.handle_movable(h)) {
+      clamp_marker(dl, W(app.session.handle_center(h)), s);
       continue;
     }
-    const Drag& d = app.drag();
-    const Pick& p = app.hover();
+    const Drag& d = app.view.drag();
+    const Pick& p = app.view.hover();
     const bool rotating = (d.kind == DragKind::rotate_handle && d.index == h) ||
                           (d.kind == DragKind::none && p.kind == PickKind::handle_tip && p.index == h);
     const bool moving = (d.kind == DragKind::translate_handle && d.index == h) ||
                         (d.kind == DragKind::none && p.kind == PickKind::handle_center && p.index == h);
-    const Vector2d base = W(app.handle_center(h)), tip = W(app.handle_tip(h));
+    const Vector2d base = W(app.session.handle_center(h)), tip = W(app.session.handle_tip(h));
     arrow(dl, base, tip, color(rotating ? kHandleActive : kHandle), s);
     if (rotating) dl->AddCircle(iv(tip), static_cast<float>(kPickRadius * s), color(kHandleActive, 0.8), 32, 1.5f * s);
     dl->AddCircleFilled(iv(base), static_cast<float>(6.0 * s), color(kWhite), 24);
@@ -270,9 +270,9 @@ void draw_overlays(const AppState& app, const UiState& ui) {
   }
 }
 
-void draw_legend(const AppState& app, const UiState& ui) {
-  const double s = app.geometry().ui_scale();
-  const Vector2d Wsz = app.geometry().window_size;
+void draw_legend(const App& app, const UiState& ui) {
+  const double s = app.view.geometry().ui_scale();
+  const Vector2d Wsz = app.view.geometry().window_size;
   const float w = static_cast<float>(kLegendWidth * s), h = static_cast<float>(Wsz.y() - kStatusHeight * s);
   ImGui::SetNextWindowPos({static_cast<float>(Wsz.x()) - w, 0.0f});
   ImGui::SetNextWindowSize({w, h});
@@ -295,13 +295,13 @@ void draw_legend(const AppState& app, const UiState& ui) {
   bool clamps = false;
   if (ui.draw_actuators)
     for (const ActuatorKind* kind : actuator_kinds())
-      for (const auto& a : app.model().actuators)
+      for (const auto& a : app.session.model().actuators)
         if (&a->kind_info() == kind) {
           kinds.push_back(kind);
           break;
         }
-  for (int hh = 0; hh < app.model().num_handles(); ++hh)
-    clamps = clamps || !app.handle_movable(hh);
+  for (int hh = 0; hh < app.session.model().num_handles(); ++hh)
+    clamps = clamps || !app.session.handle_movable(hh);
   // The bar leaves room for those rows, so a short window does not cut them off.
   const LegendLayout layout = legend_layout(h, font, static_cast<int>(kinds.size()) + int(clamps));
   const float top = o.y + static_cast<float>(layout.bar_top), bottom = o.y + static_cast<float>(layout.bar_bottom);
@@ -317,7 +317,7 @@ void draw_legend(const AppState& app, const UiState& ui) {
     }
     dl->AddRect({x0, top}, {x0 + bar_w, bottom}, color(kText, 0.8), 0.0f, 0, 1.0f);
     // The pictures' range (energy_color_range): [0, 98th percentile], "at rest" when Ψ is round-off.
-    const EnergyColorRange& range = app.energy_range();
+    const EnergyColorRange& range = app.session.energy_range();
     const float label_x = x0 + bar_w + 5.0f * static_cast<float>(s);
     if (range.at_rest) {
       dl->AddText({x0, bottom + 0.4f * font}, color(kText), "at rest");
@@ -333,7 +333,7 @@ void draw_legend(const AppState& app, const UiState& ui) {
       }
     }
     dl->AddText({label_x, bottom - 0.5f * font}, color(kText), "0");
-    if (app.any_inverted()) {
+    if (app.session.any_inverted()) {
       const float y = bottom + 2.2f * font;
       dl->AddRectFilled({x0, y}, {x0 + bar_w, y + font}, color(kInverted));
       dl->AddText({x0 + bar_w + 5.0f * static_cast<float>(s), y}, color(kText), "inverted");
@@ -361,31 +361,31 @@ void draw_legend(const AppState& app, const UiState& ui) {
   ImGui::End();
 }
 
-void draw_status(const AppState& app, const UiState& ui) {
-  const double s = app.geometry().ui_scale();
-  const Vector2d Wsz = app.geometry().window_size;
+void draw_status(const App& app, const UiState& ui) {
+  const double s = app.view.geometry().ui_scale();
+  const Vector2d Wsz = app.view.geometry().window_size;
   (void)Wsz;
   (void)s;
-  const Rect r = app.status_rect_window(); // the whole width: the panel ends above it
+  const Rect r = app.view.status_rect_window(); // the whole width: the panel ends above it
   ImGui::SetNextWindowPos(iv(r.lo));
   ImGui::SetNextWindowSize(iv(r.hi - r.lo));
   const ImGuiWindowFlags flags = ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoInputs |
                                  ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing |
                                  ImGuiWindowFlags_NoNav;
   ImGui::Begin("##status", nullptr, flags);
-  const SolveStatus& st = app.status();
-  const char* what = app.mode() == Mode::manipulate ? "manipulate (IK)"
-                     : app.dynamics()               ? (app.slow_motion() ? "dynamics, slow motion" : "dynamics")
+  const SolveStatus& st = app.session.status();
+  const char* what = app.session.mode() == Mode::manipulate ? "manipulate (IK)"
+                     : app.session.dynamics()               ? (app.session.slow_motion() ? "dynamics, slow motion" : "dynamics")
                                                     : "statics";
   // The fields by importance; those that do not fit the window's width are left out (timings first).
   char buf[160];
   std::vector<std::pair<int, std::string>> fields; // (priority: lower is dropped first, text)
-  std::snprintf(buf, sizeof buf, "%s%s%s", what, app.parameters().gravity ? "" : ", no gravity",
-                app.paused() ? ", PAUSED" : "");
+  std::snprintf(buf, sizeof buf, "%s%s%s", what, app.session.parameters().gravity ? "" : ", no gravity",
+                app.session.paused() ? ", PAUSED" : "");
   fields.push_back({9, buf});
   // Settled in manipulate mode: reached, or not reachable (best fit found), as the CLI says.
-  if (const std::string outcome = app.ik_outcome(); !outcome.empty()) fields.push_back({8, outcome});
-  std::snprintf(buf, sizeof buf, "O %.3e", app.objective());
+  if (const std::string outcome = app.session.ik_outcome(); !outcome.empty()) fields.push_back({8, outcome});
+  std::snprintf(buf, sizeof buf, "O %.3e", app.session.objective());
   fields.push_back({5, buf});
   std::snprintf(buf, sizeof buf, "|grad E| %.2e", st.gradient_norm);
   fields.push_back({4, buf});
@@ -522,30 +522,30 @@ void objective_plot(const std::vector<double>& log, float s) {
     dl->AddCircleFilled(pts[0], 2.5f * s, color(render_detail::series_color(0)));
 }
 
-void draw_panel(AppState& app, UiState& ui) {
-  const float s = static_cast<float>(app.geometry().ui_scale());
-  const Vector2d Wsz = app.geometry().window_size;
+void draw_panel(App& app, UiState& ui) {
+  const float s = static_cast<float>(app.view.geometry().ui_scale());
+  const Vector2d Wsz = app.view.geometry().window_size;
   // Resizable by its right edge (the height is the window's above the status line) and
   // collapsible by its title bar; the app keeps the width and refits the view when it changes.
   const float height = static_cast<float>(Wsz.y() - kStatusHeight * s);
   const float max_w = std::max(static_cast<float>(kMinPanelWidth) * s, static_cast<float>(kMaxPanelFraction * Wsz.x()));
   ImGui::SetNextWindowPos({0.0f, 0.0f});
-  ImGui::SetNextWindowCollapsed(app.panel_collapsed(), ImGuiCond_Once);
-  ImGui::SetNextWindowSize({static_cast<float>(app.panel_width()) * s, height}, ImGuiCond_Once);
+  ImGui::SetNextWindowCollapsed(app.view.panel().collapsed, ImGuiCond_Once);
+  ImGui::SetNextWindowSize({static_cast<float>(app.view.panel_width()) * s, height}, ImGuiCond_Once);
   ImGui::SetNextWindowSizeConstraints({std::min(static_cast<float>(kMinPanelWidth) * s, max_w), height}, {max_w, height});
   const bool open = ImGui::Begin("softmanip-viewer", nullptr,
                                  ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoSavedSettings |
                                      ImGuiWindowFlags_NoBringToFrontOnFocus);
-  app.set_panel(ImGui::GetWindowWidth() / s, ImGui::IsWindowCollapsed());
+  app.view.set_panel(ImGui::GetWindowWidth() / s, ImGui::IsWindowCollapsed());
   if (!open) {
     ImGui::End();
     return;
   }
   ImGui::PushItemWidth(0.55f * ImGui::GetWindowWidth());
-  const Model& m = app.model();
-  ImGui::TextWrapped("%s: %d triangles, %d nodes, %d handles, %d features", app.scene_name().c_str(),
+  const Model& m = app.session.model();
+  ImGui::TextWrapped("%s: %d triangles, %d nodes, %d handles, %d features", app.session.scene_name().c_str(),
                      static_cast<int>(m.triangles.size()), m.num_nodes, m.num_handles(),
-                     static_cast<int>(app.targets().size()));
+                     static_cast<int>(app.session.targets().size()));
   // A failed Load (or Save) shows here, where it is seen, until dismissed or the next success.
   if (ui.message_is_error && !ui.message.empty()) {
     ImGui::PushStyleColor(ImGuiCol_ChildBg, ImVec4(1.0f, 0.90f, 0.90f, 1.0f));
@@ -558,21 +558,21 @@ void draw_panel(AppState& app, UiState& ui) {
     }
   }
 
-  int mode = app.mode() == Mode::simulate ? 0 : 1;
-  if (ImGui::RadioButton("Simulate", &mode, 0)) app.set_mode(Mode::simulate);
+  int mode = app.session.mode() == Mode::simulate ? 0 : 1;
+  if (ImGui::RadioButton("Simulate", &mode, 0)) app.session.set_mode(Mode::simulate);
   ImGui::SameLine();
-  if (ImGui::RadioButton("Manipulate", &mode, 1)) app.set_mode(Mode::manipulate);
+  if (ImGui::RadioButton("Manipulate", &mode, 1)) app.session.set_mode(Mode::manipulate);
   ImGui::SameLine();
   ImGui::TextDisabled("[Space]");
-  if (ImGui::Button(app.paused() ? "Run [p]" : "Pause [p]")) app.set_paused(!app.paused());
+  if (ImGui::Button(app.session.paused() ? "Run [p]" : "Pause [p]")) app.session.set_paused(!app.session.paused());
   ImGui::SameLine();
-  if (ImGui::Button("Step [n]")) app.single_step();
+  if (ImGui::Button("Step [n]")) app.session.single_step();
   ImGui::SameLine();
-  if (ImGui::Button("Reset [r]")) app.reset();
+  if (ImGui::Button("Reset [r]")) app.session.reset();
   ImGui::SameLine();
-  if (ImGui::Button("Fit [f]")) app.fit_view();
+  if (ImGui::Button("Fit [f]")) app.view.fit_view();
 
-  const SolveStatus& st = app.status();
+  const SolveStatus& st = app.session.status();
   if (!st.failure.empty()) {
     ImGui::PushStyleColor(ImGuiCol_Text, kErrorColor);
     ImGui::TextWrapped("%s", st.failure.c_str());
@@ -582,14 +582,14 @@ void draw_panel(AppState& app, UiState& ui) {
   ImGui::Separator();
 
   if (ImGui::CollapsingHeader("Simulation", ImGuiTreeNodeFlags_DefaultOpen)) {
-    bool dyn = app.dynamics(), slow = app.slow_motion();
-    if (ImGui::Checkbox("dynamics [d]", &dyn)) app.set_dynamics(dyn);
+    bool dyn = app.session.dynamics(), slow = app.session.slow_motion();
+    if (ImGui::Checkbox("dynamics [d]", &dyn)) app.session.set_dynamics(dyn);
     ImGui::SameLine();
-    bool grav = app.parameters().gravity;
-    if (ImGui::Checkbox("gravity [g]", &grav)) app.set_gravity(grav);
+    bool grav = app.session.parameters().gravity;
+    if (ImGui::Checkbox("gravity [g]", &grav)) app.session.set_gravity(grav);
     ImGui::SameLine();
-    if (ImGui::Checkbox("slow [s]", &slow)) app.set_slow_motion(slow);
-    Parameters p = app.parameters();
+    if (ImGui::Checkbox("slow [s]", &slow)) app.session.set_slow_motion(slow);
+    Parameters p = app.session.parameters();
     bool changed = false;
     if (ImGui::BeginCombo("material", p.material.model.c_str())) {
       for (const MaterialModelInfo& m : material_models())
@@ -609,45 +609,45 @@ void draw_panel(AppState& app, UiState& ui) {
     ImGui::EndDisabled();
     changed |= ImGui::Checkbox("exact pins (on the anchors, no springs)", &p.exact_pins);
     changed |= log_slider("time step h", p.timestep, 1e-4, 0.1);
-    if (changed) app.set_parameters(p);
-    if (!app.parameter_notice().empty())
-      ImGui::TextColored(ImVec4(1.0f, 0.45f, 0.35f, 1.0f), "%s", app.parameter_notice().c_str());
-    NewtonSettings& ns = app.newton_settings();
+    if (changed) app.session.set_parameters(p);
+    if (!app.session.parameter_notice().empty())
+      ImGui::TextColored(ImVec4(1.0f, 0.45f, 0.35f, 1.0f), "%s", app.session.parameter_notice().c_str());
+    NewtonSettings& ns = app.session.newton_settings();
     ImGui::SliderInt("Newton max it", &ns.max_iterations, 1, 200);
     log_slider("Newton tol (rel)", ns.tolerance, 1e-13, 1e-3, "%.1e");
     ImGui::Text("last solve: %d it, |grad E| = %.3e", st.iterations, st.gradient_norm);
     if (!st.message.empty()) ImGui::TextDisabled("%s", st.message.c_str());
   }
 
-  if (app.num_actuators() > 0 && ImGui::CollapsingHeader("Actuators", ImGuiTreeNodeFlags_DefaultOpen)) {
-    const bool simulate = app.mode() == Mode::simulate;
+  if (app.session.num_actuators() > 0 && ImGui::CollapsingHeader("Actuators", ImGuiTreeNodeFlags_DefaultOpen)) {
+    const bool simulate = app.session.mode() == Mode::simulate;
     if (!simulate) ImGui::TextDisabled("set by the optimizer (read-only while manipulating)");
     ImGui::BeginDisabled(!simulate);
-    for (int a = 0; a < app.num_actuators(); ++a)
-      for (int c = 0; c < app.num_actuator_controls(a); ++c) { // one slider per control
-        const ControlSpec& spec = app.actuator_spec(a, c);
-        const Range r = app.actuator_slider_range(a, c);
-        double v = app.actuator_value(a, c);
+    for (int a = 0; a < app.session.num_actuators(); ++a)
+      for (int c = 0; c < app.session.num_actuator_controls(a); ++c) { // one slider per control
+        const ControlSpec& spec = app.session.actuator_spec(a, c);
+        const Range r = app.session.actuator_slider_range(a, c);
+        double v = app.session.actuator_value(a, c);
         ImGui::PushID(a);
         ImGui::PushID(c);
         // Each slider sets its entry of u; the next frame re-solves, as a handle drag does.
         if (ImGui::SliderScalar(spec.name.c_str(), ImGuiDataType_Double, &v, &r.lower, &r.upper, "%.4g"))
-          app.set_actuator_value(a, v, c);
+          app.session.set_actuator_value(a, v, c);
         ImGui::PopID();
         ImGui::PopID();
       }
     ImGui::EndDisabled();
-    double factor = app.actuator_span_factor();
+    double factor = app.session.actuator_span_factor();
     static constexpr double kFactorMin = 0.1, kFactorMax = 1e4;
-    if (log_slider("span (x weight)", factor, kFactorMin, kFactorMax, "%.3g")) app.set_actuator_span_factor(factor);
+    if (log_slider("span (x weight)", factor, kFactorMin, kFactorMax, "%.3g")) app.session.set_actuator_span_factor(factor);
     if (ImGui::IsItemHovered())
       ImGui::SetTooltip("slider ends where a range is unbounded: this many body weights (W = %.3g) of force;\n"
                         "pressures: that force over the cavity's size sqrt(area)",
-                        app.force_scale());
+                        app.session.force_scale());
   }
 
   if (ImGui::CollapsingHeader("Manipulation", ImGuiTreeNodeFlags_DefaultOpen)) {
-    IkSettings s_ik = app.ik_settings();
+    IkSettings s_ik = app.session.ik_settings();
     bool changed = false;
     static constexpr IkMethod kMethods[] = {IkMethod::gauss_newton, IkMethod::gradient_descent, IkMethod::lbfgs};
     static constexpr GradientPath kPaths[] = {GradientPath::fd_objective,  GradientPath::fd_pieces,
@@ -670,15 +670,15 @@ void draw_panel(AppState& app, UiState& ui) {
       changed |= log_slider("weight", s_ik.regularizer.weight, 1e-8, 1e3);
     }
     changed |= ImGui::SliderInt("max iterations", &s_ik.max_iterations, 1, 2000);
-    if (changed) app.set_ik_settings(s_ik);
-    double budget_ms = 1e3 * app.frame_budget();
+    if (changed) app.session.set_ik_settings(s_ik);
+    double budget_ms = 1e3 * app.session.frame_budget();
     static constexpr double kBudgetMin = 1.0, kBudgetMax = 100.0;
     if (ImGui::SliderScalar("budget [ms/frame]", ImGuiDataType_Double, &budget_ms, &kBudgetMin, &kBudgetMax, "%.0f"))
-      app.set_frame_budget(1e-3 * budget_ms);
+      app.session.set_frame_budget(1e-3 * budget_ms);
 
-    const IkStatus& ik = app.ik_status();
-    if (app.mode() == Mode::manipulate) {
-      objective_plot(app.objective_log(), s);
+    const IkStatus& ik = app.session.ik_status();
+    if (app.session.mode() == Mode::manipulate) {
+      objective_plot(app.session.objective_log(), s);
       ImGui::Text("iterations %d (restarts %d, snap-throughs %d)", ik.iterations, ik.restarts, ik.snaps);
       if (!ik.message.empty()) {
         if (ik.error) ImGui::PushStyleColor(ImGuiCol_Text, kErrorColor);
@@ -699,23 +699,23 @@ void draw_panel(AppState& app, UiState& ui) {
     ImGui::SameLine();
     ImGui::Checkbox("features and targets", &ui.draw_features);
     ImGui::Checkbox("actuators", &ui.draw_actuators);
-    bool keep = app.keep_in_view();
-    if (ImGui::Checkbox("keep in view", &keep)) app.set_keep_in_view(keep);
+    bool keep = app.view.panel().keep_in_view;
+    if (ImGui::Checkbox("keep in view", &keep)) app.view.set_keep_in_view(keep);
     if (ImGui::IsItemHovered())
       ImGui::SetTooltip("the view follows the body, handles and targets (pans back or zooms out when they leave it);\n"
                         "paused while you pan or zoom yourself: Fit [f] resumes it");
-    if (ImGui::Button("Fit to view [f]")) app.fit_view();
+    if (ImGui::Button("Fit to view [f]")) app.view.fit_view();
     ImGui::SameLine();
-    ImGui::TextDisabled("%.4g px / unit", app.window_pixels_per_unit());
+    ImGui::TextDisabled("%.4g px / unit", app.view.window_pixels_per_unit());
   }
 
   if (ImGui::CollapsingHeader("Derivative checks")) {
-    if (ImGui::Button("Check energy gradient / Hessian")) app.start_energy_check();
-    if (app.energy_check_running()) {
+    if (ImGui::Button("Check energy gradient / Hessian")) app.session.start_energy_check();
+    if (app.session.energy_check_running()) {
       ImGui::SameLine();
       ImGui::TextDisabled("running...");
     }
-    if (const auto& r = app.energy_check()) {
+    if (const auto& r = app.session.energy_check()) {
       if (!r->error.empty()) {
         ImGui::TextColored(kErrorColor, "%s", r->error.c_str());
       } else {
@@ -739,12 +739,12 @@ void draw_panel(AppState& app, UiState& ui) {
         }
       }
     }
-    if (ImGui::Button("Check dO/du, every path")) app.start_gradient_check();
-    if (app.gradient_check_running()) {
+    if (ImGui::Button("Check dO/du, every path")) app.session.start_gradient_check();
+    if (app.session.gradient_check_running()) {
       ImGui::SameLine();
       ImGui::TextDisabled("running...");
     }
-    if (const auto& r = app.gradient_check()) {
+    if (const auto& r = app.session.gradient_check()) {
       if (!r->error.empty()) {
         ImGui::TextColored(kErrorColor, "%s", r->error.c_str());
       } else {
@@ -802,19 +802,19 @@ void draw_panel(AppState& app, UiState& ui) {
   if (ImGui::CollapsingHeader("Files", ImGuiTreeNodeFlags_DefaultOpen)) {
     ImGui::TextDisabled("scene file (or \"default\", \"bar 250x21\")");
     file_row("load", ui.scene_path, "Load", s, [&] {
-      const std::string err = app.load_file(ui.scene_path);
+      const std::string err = app.session.load_file(ui.scene_path);
       ui.message = err.empty() ? "loaded " + ui.scene_path : "cannot load: " + err;
       ui.message_is_error = !err.empty();
     });
     ImGui::TextDisabled("save the current state as a scene");
     file_row("save", ui.save_path, "Save scene", s, [&] {
-      const std::string err = app.save_scene(ui.save_path);
+      const std::string err = app.session.save_scene(ui.save_path);
       ui.message = err.empty() ? "saved " + ui.save_path : err;
       ui.message_is_error = !err.empty();
     });
     ImGui::TextDisabled("the shown state as a result (.json, .vtu, .png, .svg, .pdf)");
     file_row("result", ui.result_path, "Save result", s, [&] {
-      const std::string err = app.save_result(ui.result_path);
+      const std::string err = app.session.save_result(ui.result_path);
       ui.message = err.empty() ? "saved " + ui.result_path : err;
       ui.message_is_error = !err.empty();
     });
@@ -873,7 +873,7 @@ void setup_fonts_and_style(float content_scale, float framebuffer_per_window) {
   ImGui::GetStyle() = style;
 }
 
-void draw_ui(AppState& app, UiState& ui) {
+void draw_ui(App& app, UiState& ui) {
   draw_overlays(app, ui);
   draw_legend(app, ui);
   draw_status(app, ui);

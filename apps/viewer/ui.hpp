@@ -4,7 +4,7 @@
 /// panel, the energy legend, the status line, and the scene overlays (pins, handles as arrows,
 /// features, targets) drawn into ImGui's background draw list in window coordinates.
 
-#include "app_state.hpp"
+#include "app.hpp"
 #include "gl_renderer.hpp"
 
 #include <string>
@@ -19,6 +19,6 @@ void setup_fonts_and_style(float content_scale, float framebuffer_per_window);
 
 /// Builds this frame's panel, legend, status line and overlays. Actions change `app` directly;
 /// screenshot and quit requests are left in `ui` for main.cpp.
-void draw_ui(AppState& app, UiState& ui);
+void draw_ui(App& app, UiState& ui);
 
 } // namespace softmanip::viewer

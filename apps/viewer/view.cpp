@@ -2,7 +2,6 @@
 
 #include "view.hpp"
 
-#include "app_state.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -3,10 +3,20 @@
 /// The viewer's view: the window geometry, the world ↔ framebuffer ↔ window transform (pan, zoom,
 /// fit, keep-in-view), the screen areas the panel layout leaves to the scene, and picking and
 /// dragging of handles and targets. It reads what it shows (nodes, handles, targets, mode) from
-/// the AppState and changes it only through AppState's public actions (set_control,
-/// set_target), so it holds no physics; free of GL, GLFW and ImGui, it is unit-tested without a
-/// window (tests/gui/test_viewer_logic.cpp).
+/// a Session and changes it only through the Session's public actions (set_control,
+/// set_target), so it holds no physics; as the Session's observer it refits on a new scene, drops a
+/// drag on a reset and follows the content after each step. Free of GL, GLFW and ImGui, it is
+/// unit-tested without a window (tests/gui/test_viewer_logic.cpp).
+///
+/// Coordinates:
+///   window       — GLFW screen coordinates of the cursor (origin top left, y down);
+///   framebuffer  — pixels of the drawable = window × (framebuffer size / window size)
+///                  (2 on a Retina display, 1 under X11 whatever the DPI);
+///   world        — scene units, y up.
+///   A "logical pixel" (the unit of every size constant below) is content_scale framebuffer pixels
+///   (glfwGetWindowContentScale: 2 on Retina, Xft.dpi / 96 under X11).
 
+#include "session.hpp"
 #include "ui_state.hpp"
 
 #include <Eigen/Core>
@@ -14,7 +24,6 @@
 namespace softmanip::viewer {
 
 using Eigen::Vector2d;
-class AppState;
 
 // ───────────────────────────── window geometry and view ─────────────────────────────
 
@@ -81,10 +90,14 @@ struct Drag {
   Vector2d last_window = Vector2d::Zero(); ///< last cursor position (pan)
 };
 
-class View {
+class View : private SessionObserver {
 public:
-  /// The view of `app`'s content (a reference: the AppState owns its View).
-  explicit View(AppState& app) : app_(app) {}
+  /// The view of `session`'s content, registered as its observer until destroyed (the session
+  /// outlives it: the App declares it first).
+  explicit View(Session& session) : app_(session) { app_.set_observer(this); }
+  ~View() { app_.set_observer(nullptr); }
+  View(const View&) = delete;
+  View& operator=(const View&) = delete;
 
   void set_geometry(const Geometry& g);
   const Geometry& geometry() const { return geometry_; }
@@ -128,7 +141,11 @@ public:
   const Pick& hover() const { return hover_; }
 
 private:
-  AppState& app_;
+  void scene_replaced() override { content_replaced(); }
+  void state_reset() override { cancel_drag(); }
+  void stepped() override { follow_content(); }
+
+  Session& app_; // the session shown
   Geometry geometry_;
   bool have_geometry_ = false;
   bool view_fitted_ = false;

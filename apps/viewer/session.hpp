@@ -1,19 +1,11 @@
 #pragma once
-/// @file app_state.hpp
-/// The viewer's state and logic, free of any GL, GLFW or ImGui: the simulation and manipulation
-/// loops (per-frame statics / implicit Euler / IK within a time budget, last good state on failure),
-/// the view transform (pan, zoom, fit; window ↔ framebuffer ↔ world with the content scale), picking
-/// and dragging of handles and targets, derivative checks in the background, scene and result
-/// saves and the JSON state dump (the benchmark driver is benchmark.hpp). main.cpp, ui.cpp and gl_renderer.cpp only read it and call its actions, so all
-/// of this is unit-tested without a window (tests/gui/test_viewer_logic.cpp).
-///
-/// Coordinates:
-///   window       — GLFW screen coordinates of the cursor (origin top left, y down);
-///   framebuffer  — pixels of the drawable = window × (framebuffer size / window size)
-///                  (2 on a Retina display, 1 under X11 whatever the DPI);
-///   world        — scene units, y up.
-///   A "logical pixel" (the unit of every size constant below) is content_scale framebuffer pixels
-///   (glfwGetWindowContentScale: 2 on Retina, Xft.dpi / 96 under X11).
+/// @file session.hpp
+/// The viewer's session, free of any GL, GLFW, ImGui or view: the scene and model, the simulation
+/// and manipulation loops (per-frame statics / implicit Euler / IK within a time budget, last good
+/// state on failure), derivative checks on a worker thread, scene and result saves. The View
+/// (view.hpp) looks at a Session and drives its controls and targets; the App (app.hpp) holds
+/// both with the panel's UiState and the benchmark driver. All of it is unit-tested without a
+/// window (tests/gui/test_viewer_logic.cpp).
 
 #include "softmanip/derivative_check.hpp"
 #include "softmanip/dynamics.hpp"
@@ -23,7 +15,6 @@
 #include "softmanip/newton.hpp"
 #include "softmanip/render.hpp"
 #include "softmanip/scene.hpp"
-#include "view.hpp"
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
@@ -40,26 +31,6 @@
 namespace softmanip::viewer {
 
 using Eigen::Vector2d;
-
-/// The legend's vertical layout (window units from the legend's top): the heading's two lines
-/// above the color bar [bar_top, bar_bottom], under it the "max"/"at rest" line and the inverted
-/// swatch, then `rows` rows (cable, cavity, fixed) from rows_top, each kLegendRow fonts apart,
-/// ending at `end`. The bar spans the middle 60% of a tall legend and shrinks in a short one, so
-/// the rows stay inside `height` (an 800 × 500 window included) as long as a bar of 2 fonts fits.
-struct LegendLayout {
-  double bar_top = 0.0, bar_bottom = 0.0, rows_top = 0.0, end = 0.0;
-};
-inline constexpr double kLegendRow = 1.6; ///< row pitch under the bar, in fonts
-inline LegendLayout legend_layout(double height, double font, int rows) {
-  const double head = 3.6 * font, below_bar = 4.0 * font, pad = 0.4 * font;
-  const double rows_h = kLegendRow * font * rows;
-  LegendLayout l;
-  l.bar_top = std::max(0.2 * height, head);
-  l.bar_bottom = std::max(l.bar_top + 2.0 * font, std::min(0.8 * height, height - pad - rows_h - below_bar));
-  l.rows_top = l.bar_bottom + below_bar;
-  l.end = l.rows_top + rows_h;
-  return l;
-}
 
 // ───────────────────────────── interaction ─────────────────────────────
 
@@ -151,16 +122,29 @@ Scene load_named_scene(const std::string& name);
 
 // ───────────────────────────── the application state ─────────────────────────────
 
-class AppState {
+/// Told by a Session what its viewers must follow: a new scene, a state reset (handles and targets
+/// back to their start, a new mode: a drag in progress no longer applies), a frame's step done.
+class SessionObserver {
+public:
+  virtual void scene_replaced() = 0;
+  virtual void state_reset() = 0;
+  virtual void stepped() = 0;
+  virtual ~SessionObserver() = default;
+};
+
+class Session {
 public:
   /// Loads `scene` (a validated Scene); `name` is shown and written to the state dump.
-  explicit AppState(Scene scene, std::string name = "default");
-  ~AppState();
-  AppState(const AppState&) = delete;
-  AppState& operator=(const AppState&) = delete;
+  explicit Session(Scene scene, std::string name = "default");
+  ~Session();
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+
+  /// The one observer (the View) told of new scenes, resets and steps; nullptr for none.
+  void set_observer(SessionObserver* o) { observer_ = o; }
 
   // ---- scene ----
-  /// Replaces the scene (keeps mode, view options and settings that still apply), then fits the view.
+  /// Replaces the scene (keeps mode and settings that still apply); the observer refits its view.
   void load(Scene scene, std::string name);
   const Scene& scene() const { return scene_; }
   const std::string& scene_name() const { return scene_name_; }
@@ -176,37 +160,6 @@ public:
   /// Loads the scene named `name` (load_named_scene); on failure the current scene stays and the
   /// error is returned ("" on success).
   std::string load_file(const std::string& name);
-
-  // ---- geometry, view, picking and dragging: the View (view.hpp), which the app owns ----
-  View& view_controller() { return view_; }
-  const View& view_controller() const { return view_; }
-  void set_geometry(const Geometry& g) { view_.set_geometry(g); }
-  const Geometry& geometry() const { return view_.geometry(); }
-  const ViewTransform& view() const { return view_.transform(); }
-  Rect scene_rect_window() const { return view_.scene_rect_window(); }
-  Rect panel_rect_window() const { return view_.panel_rect_window(); }
-  Rect status_rect_window() const { return view_.status_rect_window(); }
-  double panel_width() const { return view_.panel_width(); }
-  bool panel_collapsed() const { return view_.panel().collapsed; }
-  void set_panel(double width_logical, bool collapsed) { view_.set_panel(width_logical, collapsed); }
-  double default_panel_width() const { return view_.default_panel_width(); }
-  bool keep_in_view() const { return view_.panel().keep_in_view; }
-  void set_keep_in_view(bool on) { view_.set_keep_in_view(on); }
-  Rect content_rect_window() const { return view_.content_rect_window(); }
-  Vector2d window_to_framebuffer(const Vector2d& p) const { return view_.window_to_framebuffer(p); }
-  Vector2d framebuffer_to_window(const Vector2d& p) const { return view_.framebuffer_to_window(p); }
-  Vector2d window_to_world(const Vector2d& p) const { return view_.window_to_world(p); }
-  Vector2d world_to_window(const Vector2d& w) const { return view_.world_to_window(w); }
-  double window_pixels_per_unit() const { return view_.window_pixels_per_unit(); }
-  void fit_view() { view_.fit_view(); }
-  void zoom(double steps, const Vector2d& window_pos) { view_.zoom(steps, window_pos); }
-  void pan(const Vector2d& window_delta) { view_.pan(window_delta); }
-  Pick pick(const Vector2d& window_pos) const { return view_.pick(window_pos); }
-  void mouse_down(MouseButton b, const Vector2d& window_pos) { view_.mouse_down(b, window_pos); }
-  void mouse_move(const Vector2d& window_pos) { view_.mouse_move(window_pos); }
-  void mouse_up(MouseButton b, const Vector2d& window_pos) { view_.mouse_up(b, window_pos); }
-  const Drag& drag() const { return view_.drag(); }
-  const Pick& hover() const { return view_.hover(); }
 
   // ---- modes and switches ----
   Mode mode() const { return mode_; }
@@ -332,10 +285,6 @@ public:
   const std::optional<GradientCheckResult>& gradient_check() const { return gradient_check_; }
 
   // ---- output ----
-  /// Everything a test or a script needs: mode, control, handle angles, positions, targets, feature
-  /// errors, window coordinates of handle centers / arrow tips / targets, cable tensions and cavity
-  /// pressures (with their ranges), view, content scale.
-  nlohmann::ordered_json state_json() const;
   /// ½ Σ ‖s_f(x) − t_f‖² at the shown state (no regularizer).
   double target_objective() const;
   /// Manipulate mode: the optimizer has settled at an equilibrium (targets reached or stationary).
@@ -414,26 +363,13 @@ private:
   mutable Eigen::VectorXd psi_;
   mutable EnergyColorRange psi_range_;
 
-  View view_{*this}; // the transform, screen areas, picking and dragging of this state
+  SessionObserver* observer_ = nullptr;
 
   std::future<EnergyCheckResult> energy_job_;
   std::future<GradientCheckResult> gradient_job_;
   std::optional<EnergyCheckResult> energy_check_;
   std::optional<GradientCheckResult> gradient_check_;
 };
-
-/// The keyboard shortcuts (the course apps' keys):
-///   Space  simulate ⇄ manipulate        d  dynamics (implicit Euler) on/off
-///   g      gravity on/off                s  slow motion on/off (dynamics)
-///   r      reset                         p  run / pause
-///   n      single step (while paused)    f  fit the view
-/// Returns true if `key` (lower-case ASCII or ' ') is one of them. Escape (quit) is main.cpp's.
-bool apply_shortcut(AppState& app, char key);
-struct ShortcutHelp {
-  const char* key;
-  const char* action;
-};
-extern const ShortcutHelp kShortcuts[8];
 
 /// Checks an output file before the session starts: the extension (when `extension` is not empty,
 /// case-insensitive), not a directory, an existing writable folder. Returns "" or the problem

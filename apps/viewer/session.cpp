@@ -1,6 +1,6 @@
-// The viewer's state and logic (see app_state.hpp). No GL, GLFW or ImGui in here.
+// The viewer's session (see session.hpp). No GL, GLFW, ImGui or view in here.
 
-#include "app_state.hpp"
+#include "session.hpp"
 
 #include "softmanip/io/writers.hpp"
 
@@ -57,15 +57,6 @@ struct Box {
   double extent() const { return empty() ? 0.0 : (hi - lo).maxCoeff(); }
 };
 
-nlohmann::ordered_json vec2(const Vector2d& p) { return nlohmann::ordered_json::array({p.x(), p.y()}); }
-
-nlohmann::ordered_json vector_json(const Eigen::VectorXd& v) {
-  nlohmann::ordered_json a = nlohmann::ordered_json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i)
-    a.push_back(std::isfinite(v[i]) ? nlohmann::ordered_json(v[i]) : nullptr);
-  return a;
-}
-
 } // namespace
 
 const char* to_string(Mode m) { return m == Mode::simulate ? "simulate" : "manipulate"; }
@@ -82,11 +73,11 @@ bool from_string(const std::string& s, Mode& m) {
 
 // ───────────────────────────── construction, scene ─────────────────────────────
 
-AppState::AppState(Scene scene, std::string name) { load(std::move(scene), std::move(name)); }
+Session::Session(Scene scene, std::string name) { load(std::move(scene), std::move(name)); }
 
-AppState::~AppState() { wait_for_checks(); }
+Session::~Session() { wait_for_checks(); }
 
-void AppState::load(Scene scene, std::string name) {
+void Session::load(Scene scene, std::string name) {
   wait_for_checks();
   energy_check_.reset();
   gradient_check_.reset();
@@ -107,14 +98,14 @@ void AppState::load(Scene scene, std::string name) {
     rest.extend(node(model_->rest, i));
   arrow_length_ = kArrowLengthFraction * (rest.extent() > 0.0 ? rest.extent() : 1.0);
   reset_state();
-  view_.content_replaced();
+  if (observer_) observer_->scene_replaced();
 }
 
-Eigen::VectorXd AppState::gravity_vector() const {
+Eigen::VectorXd Session::gravity_vector() const {
   return params_.gravity ? Eigen::VectorXd(scene_gravity_) : Eigen::VectorXd(Eigen::VectorXd::Zero(2));
 }
 
-Scene AppState::physics_scene() const {
+Scene Session::physics_scene() const {
   Scene s = scene_;
   s.material = params_.material;
   s.pin_stiffness = params_.pin_stiffness;
@@ -124,7 +115,7 @@ Scene AppState::physics_scene() const {
   return s;
 }
 
-void AppState::rebuild_model(bool topology_changed) {
+void Session::rebuild_model(bool topology_changed) {
   live_.reset(); // first: its worker may still be factorizing with the old model
   live_statics_.reset();
   model_ = std::make_unique<Model>(build_model(physics_scene()));
@@ -138,7 +129,7 @@ void AppState::rebuild_model(bool topology_changed) {
   invalidate_x();
 }
 
-void AppState::reset_state() {
+void Session::reset_state() {
   const int m = model_->num_controls();
   x_ = model_->rest;
   v_ = Eigen::VectorXd::Zero(model_->num_dofs());
@@ -157,13 +148,13 @@ void AppState::reset_state() {
   ik_status_ = {};
   objective_log_.clear();
   status_ = {};
-  view_.cancel_drag();
+  if (observer_) observer_->state_reset();
   invalidate_x();
 }
 
-void AppState::reset() { reset_state(); }
+void Session::reset() { reset_state(); }
 
-Scene AppState::current_scene() const {
+Scene Session::current_scene() const {
   Scene s = physics_scene();
   s.control = u_;
   s.targets = targets_;
@@ -171,7 +162,7 @@ Scene AppState::current_scene() const {
   return s;
 }
 
-std::string AppState::save_scene(const std::string& path) const {
+std::string Session::save_scene(const std::string& path) const {
   if (path.empty()) return "no file name given";
   std::string text;
   try {
@@ -189,7 +180,7 @@ std::string AppState::save_scene(const std::string& path) const {
   return "";
 }
 
-std::string AppState::save_result(const std::string& path) const {
+std::string Session::save_result(const std::string& path) const {
   try {
     const Scene scene = current_scene(); // its targets and IK settings: the run as shown
     io::OutputData data;
@@ -204,7 +195,9 @@ std::string AppState::save_result(const std::string& path) const {
       result.u = solved_u_;
       result.x = x_;
       result.objective = target_objective();
-      for (const double e : state_json()["feature_errors"]) result.max_feature_error = std::max(result.max_feature_error, e);
+      const std::vector<Vector2d> fp = feature_positions();
+      for (size_t f = 0; f < fp.size() && f < targets_.size(); ++f)
+        result.max_feature_error = std::max(result.max_feature_error, (fp[f] - targets_[f]).norm());
       result.converged = ik_status_.done;
       result.reachable = result.objective < ik_settings_.tolerance;
       result.iterations = ik_status_.iterations;
@@ -242,7 +235,7 @@ std::string AppState::save_result(const std::string& path) const {
   return "";
 }
 
-std::string AppState::load_file(const std::string& name) {
+std::string Session::load_file(const std::string& name) {
   try {
     Scene scene = load_named_scene(name);
     load(std::move(scene), name);
@@ -261,48 +254,48 @@ bool GradientCheckResult::all_passed() const {
 
 // ───────────────────────────── picking and dragging ─────────────────────────────
 
-Vector2d AppState::handle_translation(int h) const {
+Vector2d Session::handle_translation(int h) const {
   const int k = model_->controls.handles[h].translation;
   return k >= 0 ? Vector2d(u_.segment<2>(k)) : Vector2d::Zero();
 }
 
-double AppState::handle_angle(int h) const {
+double Session::handle_angle(int h) const {
   const int k = model_->controls.handles[h].angle;
   return k >= 0 ? u_[k] : 0.0;
 }
 
-Vector2d AppState::handle_center(int h) const { return model_->handle_centers[h] + handle_translation(h); }
+Vector2d Session::handle_center(int h) const { return model_->handle_centers[h] + handle_translation(h); }
 
-Vector2d AppState::handle_tip(int h) const {
+Vector2d Session::handle_tip(int h) const {
   if (!handle_movable(h)) return handle_center(h);
   return handle_center(h) + rotation(handle_angle(h)) * Vector2d(0.0, arrow_length_);
 }
 
 // ───────────────────────────── energy actuators ─────────────────────────────
 
-int AppState::num_actuator_controls(int a) const {
+int Session::num_actuator_controls(int a) const {
   return a < 0 || a >= num_actuators() ? 0 : static_cast<int>(model_->controls.actuators[a].size());
 }
 
-double AppState::actuator_value(int a, int c) const {
+double Session::actuator_value(int a, int c) const {
   if (c < 0 || c >= num_actuator_controls(a)) return 0.0;
   return u_[model_->controls.actuators[a][c]];
 }
 
-const ControlSpec& AppState::actuator_spec(int a, int c) const {
+const ControlSpec& Session::actuator_spec(int a, int c) const {
   return model_->controls.specs[model_->controls.actuators[a][c]];
 }
 
-void AppState::set_actuator_value(int a, double value, int c) {
+void Session::set_actuator_value(int a, double value, int c) {
   if (mode_ != Mode::simulate || c < 0 || c >= num_actuator_controls(a) || !std::isfinite(value)) return;
   const int k = model_->controls.actuators[a][c];
   u_[k] = std::clamp(value, model_->controls.lower[k], model_->controls.upper[k]);
   ik_dirty_ = true;
 }
 
-double AppState::force_scale() const { return body_weight(*model_, scene_gravity_); }
+double Session::force_scale() const { return body_weight(*model_, scene_gravity_); }
 
-Range AppState::actuator_slider_range(int a, int c) const {
+Range Session::actuator_slider_range(int a, int c) const {
   // A range end that is infinite (a cable's tension has none above, a cavity's pressure none at
   // all by default) still needs a slider end. The natural force scale of a scene is the body's
   // weight W = Σ m |g|: a cable at T = W lifts the body's weight, so a span of
@@ -339,11 +332,11 @@ Range AppState::actuator_slider_range(int a, int c) const {
 
 // ───────────────────────────── switches ─────────────────────────────
 
-void AppState::set_mode(Mode m) {
+void Session::set_mode(Mode m) {
   if (m == mode_) return;
   if (mode_ == Mode::manipulate) v_.setZero(); // the optimizer's iterates are not a motion
   mode_ = m;
-  view_.cancel_drag();
+  if (observer_) observer_->state_reset();
   ik_.reset();
   live_.reset();
   live_statics_.reset();
@@ -354,13 +347,13 @@ void AppState::set_mode(Mode m) {
   time_accumulator_ = 0.0;
 }
 
-void AppState::set_dynamics(bool on) {
+void Session::set_dynamics(bool on) {
   dynamics_ = on;
   v_.setZero();
   time_accumulator_ = 0.0;
 }
 
-void AppState::set_parameters(const Parameters& p) {
+void Session::set_parameters(const Parameters& p) {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (!positive(p.material.mu) || !positive(p.material.kappa) || !positive(p.pin_stiffness) || !positive(p.timestep) ||
       !find_material_model(p.material.model))
@@ -385,50 +378,50 @@ void AppState::set_parameters(const Parameters& p) {
   if (physics || pins) rebuild_model(pins);
 }
 
-void AppState::set_gravity(bool on) {
+void Session::set_gravity(bool on) {
   Parameters p = params_;
   p.gravity = on;
   set_parameters(p);
 }
 
-void AppState::set_ik_settings(const IkSettings& s) {
+void Session::set_ik_settings(const IkSettings& s) {
   ik_settings_ = s;
   ik_dirty_ = true;
 }
 
-void AppState::set_control(const Eigen::VectorXd& u) {
+void Session::set_control(const Eigen::VectorXd& u) {
   if (u.size() != u_.size()) return;
   u_ = model_->controls.project(u);
   ik_dirty_ = true;
 }
 
-void AppState::set_target(int f, const Vector2d& p) {
+void Session::set_target(int f, const Vector2d& p) {
   if (f < 0 || f >= static_cast<int>(targets_.size())) return;
   targets_[f] = p;
   ik_targets_moved_ = true;
 }
 
-std::vector<Vector2d> AppState::feature_positions() const {
+std::vector<Vector2d> Session::feature_positions() const {
   std::vector<Vector2d> out;
   for (const Feature& f : scene_.features)
     out.push_back(f.position(x_));
   return out;
 }
 
-double AppState::objective() const {
+double Session::objective() const {
   if (scene_.features.size() != targets_.size()) return 0.0;
   const double weight = live_ ? live_->weight : ik_ ? ik_->weight : ik_settings_.regularizer.weight;
   return objective_value(*model_, goal(), ik_settings_.regularizer, weight, x_);
 }
 
-double AppState::target_objective() const {
+double Session::target_objective() const {
   if (scene_.features.size() != targets_.size()) return 0.0;
   return 0.5 * feature_residuals(goal(), x_).squaredNorm();
 }
 
 // ───────────────────────────── the per-frame step ─────────────────────────────
 
-void AppState::update(double frame_dt) {
+void Session::update(double frame_dt) {
   poll_checks();
   live_frame_ = {};
   ++frames_;
@@ -454,10 +447,10 @@ void AppState::update(double frame_dt) {
   }
   single_step_ = false;
   solver_seconds_ = seconds_since(t0);
-  view_.follow_content();
+  if (observer_) observer_->stepped();
 }
 
-bool AppState::step_live_statics() {
+bool Session::step_live_statics() {
   // Where a factorization costs more than a quarter of the frame's budget, statics runs as live
   // IK without features: chord steps with the held factorization, refactorized on the worker
   // thread, so that no frame waits for a factorization (a large mesh in an indefinite region
@@ -489,7 +482,7 @@ bool AppState::step_live_statics() {
   return true;
 }
 
-void AppState::step_statics() {
+void Session::step_statics() {
   if (step_live_statics()) return;
   live_statics_.reset();
   Eigen::VectorXd x = x_;
@@ -547,7 +540,7 @@ void AppState::step_statics() {
   }
 }
 
-void AppState::step_dynamics(double frame_dt) {
+void Session::step_dynamics(double frame_dt) {
   live_statics_.reset(); // its x would be stale when statics comes back
   const double h = params_.timestep;
   int steps = 1;
@@ -597,13 +590,13 @@ void AppState::step_dynamics(double frame_dt) {
   }
 }
 
-void AppState::log_objective(double O) {
+void Session::log_objective(double O) {
   objective_log_.push_back(O);
   if (objective_log_.size() > kMaxObjectiveLog)
     objective_log_.erase(objective_log_.begin(), objective_log_.begin() + (objective_log_.size() - kMaxObjectiveLog));
 }
 
-void AppState::retarget_ik() {
+void Session::retarget_ik() {
   // The state ik_start(u, x) would make at the current equilibrium — which the optimizer state
   // already holds, with its factorization — for the new targets: stage 0, fresh memory, O
   // re-evaluated. ik_start itself would also build two new statics workspaces, i.e. two
@@ -667,7 +660,7 @@ void AppState::retarget_ik() {
   log_objective(st.objective);
 }
 
-void AppState::restart_ik() {
+void Session::restart_ik() {
   begin_cold_start();
   std::string snapped;
   try {
@@ -707,7 +700,7 @@ void AppState::restart_ik() {
   invalidate_x();
 }
 
-bool AppState::snap_to_stable(const Eigen::VectorXd& u, const Eigen::VectorXd& x0, StaticsWorkspace& ws,
+bool Session::snap_to_stable(const Eigen::VectorXd& u, const Eigen::VectorXd& x0, StaticsWorkspace& ws,
                               Equilibrium& eq) {
   const Eigen::VectorXd noise = push_direction(x0.size());
   const double size = arrow_length_ / kArrowLengthFraction;
@@ -723,7 +716,7 @@ bool AppState::snap_to_stable(const Eigen::VectorXd& u, const Eigen::VectorXd& x
   return false;
 }
 
-std::unique_ptr<IkState> AppState::start_ik_from_stable_state() {
+std::unique_ptr<IkState> Session::start_ik_from_stable_state() {
   // The push direction, scaled to a small fraction of the size.
   const Eigen::VectorXd noise = push_direction(x_.size());
   const double size = arrow_length_ / kArrowLengthFraction;
@@ -742,7 +735,7 @@ std::unique_ptr<IkState> AppState::start_ik_from_stable_state() {
   return nullptr;
 }
 
-void AppState::begin_cold_start() {
+void Session::begin_cold_start() {
   ik_dirty_ = false;
   ik_targets_moved_ = false;
   ik_.reset();
@@ -754,7 +747,7 @@ void AppState::begin_cold_start() {
   ik_status_.running = false;
 }
 
-void AppState::step_live_ik(double seconds_left) {
+void Session::step_live_ik(double seconds_left) {
   if (ik_dirty_ || !live_ || (ik_targets_moved_ && ik_status_.error)) {
     begin_cold_start();
     try {
@@ -812,13 +805,13 @@ void AppState::step_live_ik(double seconds_left) {
   if (live_->settled) ik_status_.message = ik_outcome_detail();
 }
 
-std::string AppState::ik_outcome() const {
+std::string Session::ik_outcome() const {
   if (!ik_settled()) return "";
   const bool reached = live_ ? live_->reached : ik_ && !ik_->stalled;
   return reached ? "targets reached" : "stationary: the targets are not reachable; best fit found";
 }
 
-std::string AppState::ik_outcome_detail() const {
+std::string Session::ik_outcome_detail() const {
   const std::string outcome = ik_outcome();
   if (outcome.empty()) return outcome;
   const double o = target_objective();
@@ -828,7 +821,7 @@ std::string AppState::ik_outcome_detail() const {
   return outcome + buf;
 }
 
-void AppState::step_ik(double seconds_left) {
+void Session::step_ik(double seconds_left) {
   live_statics_.reset();
   if (ik_settings_.method == IkMethod::gauss_newton) {
     step_live_ik(seconds_left);
@@ -885,7 +878,7 @@ void AppState::step_ik(double seconds_left) {
 
 // ───────────────────────────── energy coloring ─────────────────────────────
 
-const Eigen::VectorXd& AppState::energy_densities() const {
+const Eigen::VectorXd& Session::energy_densities() const {
   if (psi_version_ != x_version_) {
     psi_ = softmanip::energy_densities(*model_, x_);
     psi_range_ = energy_color_range(psi_, model_->material); // the pictures' rule (render.hpp)
@@ -894,14 +887,14 @@ const Eigen::VectorXd& AppState::energy_densities() const {
   return psi_;
 }
 
-const EnergyColorRange& AppState::energy_range() const {
+const EnergyColorRange& Session::energy_range() const {
   energy_densities();
   return psi_range_;
 }
 
 // ───────────────────────────── derivative checks ─────────────────────────────
 
-void AppState::start_energy_check() {
+void Session::start_energy_check() {
   if (energy_job_.valid()) return;
   const bool with_inertia = dynamics_ && mode_ == Mode::simulate;
   energy_job_ = std::async(
@@ -924,7 +917,7 @@ void AppState::start_energy_check() {
       });
 }
 
-void AppState::start_gradient_check() {
+void Session::start_gradient_check() {
   if (gradient_job_.valid()) return;
   const double weight = ik_ ? ik_->weight : ik_settings_.regularizer.weight;
   gradient_job_ = std::async(std::launch::async, [m = *model_, goal = goal(), reg = ik_settings_.regularizer, weight,
@@ -973,161 +966,20 @@ void AppState::start_gradient_check() {
   });
 }
 
-void AppState::poll_checks() {
+void Session::poll_checks() {
   using namespace std::chrono_literals;
   if (energy_job_.valid() && energy_job_.wait_for(0s) == std::future_status::ready) energy_check_ = energy_job_.get();
   if (gradient_job_.valid() && gradient_job_.wait_for(0s) == std::future_status::ready)
     gradient_check_ = gradient_job_.get();
 }
 
-void AppState::wait_for_checks() {
+void Session::wait_for_checks() {
   if (energy_job_.valid()) energy_job_.wait();
   if (gradient_job_.valid()) gradient_job_.wait();
   poll_checks();
 }
 
 // ───────────────────────────── output ─────────────────────────────
-
-nlohmann::ordered_json AppState::state_json() const {
-  using json = nlohmann::ordered_json;
-  const int H = model_->num_handles();
-  const ControlLayout& layout = model_->controls;
-  json j;
-  j["scene"] = scene_name_;
-  j["mode"] = to_string(mode_);
-  j["dynamics"] = dynamics_;
-  j["gravity"] = params_.gravity;
-  j["paused"] = paused_;
-  j["frames"] = frames_;
-  const Geometry& geometry_ = view_.geometry();
-  j["content_scale"] = vec2(geometry_.content_scale);
-  j["window_size"] = vec2(geometry_.window_size);
-  j["framebuffer_size"] = vec2(geometry_.framebuffer_size);
-  j["view"] = {{"framebuffer_pixels_per_unit", view_.transform().scale},
-               {"window_pixels_per_unit", window_pixels_per_unit()},
-               {"origin_framebuffer", vec2(view_.transform().origin)},
-               {"scene_rect_window", json::array({vec2(scene_rect_window().lo), vec2(scene_rect_window().hi)})}};
-  j["control"] = vector_json(u_);
-  j["solved_control"] = vector_json(solved_u_);
-  json angles = json::array(), handles = json::array();
-  for (int h = 0; h < H; ++h) {
-    angles.push_back(handle_angle(h));
-    json nodes = json::array();
-    for (const Pin& p : model_->pins)
-      if (p.handle == h) nodes.push_back(p.node);
-    handles.push_back({{"fixed", !handle_movable(h)},
-                       {"translation", vec2(handle_translation(h))},
-                       {"angle", handle_angle(h)},
-                       {"center", vec2(handle_center(h))},
-                       {"tip", vec2(handle_tip(h))},
-                       {"center_window", vec2(world_to_window(handle_center(h)))},
-                       {"tip_window", vec2(world_to_window(handle_tip(h)))},
-                       {"nodes", nodes}});
-  }
-  j["handle_angles"] = angles;
-  j["handles"] = handles;
-  // The actuators' controls through the layout, one list per kind under its scene key ("cables":
-  // [{"tension": …}], "cavities": [{"pressure": …}], …); the first control under the kind's word,
-  // every one in "controls".
-  for (const ActuatorKind* kind : actuator_kinds()) j[kind->json_key] = json::array();
-  for (int a = 0; a < num_actuators(); ++a) {
-    const Actuator& act = *model_->actuators[a];
-    const ActuatorKind& kind = act.kind_info();
-    json points = json::array();
-    for (const Vector2d& p : act.polyline(x_))
-      points.push_back(vec2(p));
-    json entry, controls = json::array();
-    for (int c = 0; c < num_actuator_controls(a); ++c) {
-      const ControlSpec& spec = actuator_spec(a, c);
-      const int k = layout.actuators[a][c];
-      const Range slider = actuator_slider_range(a, c);
-      json control;
-      control["value"] = actuator_value(a, c);
-      control["name"] = spec.name;
-      control["control_index"] = k;
-      control["range"] = vector_json(Eigen::Vector2d(spec.range.lower, spec.range.upper));
-      control["slider_range"] = vector_json(Eigen::Vector2d(slider.lower, slider.upper));
-      control["solved"] = std::isfinite(solved_u_[k]) ? json(solved_u_[k]) : json(nullptr);
-      if (c == 0) { // the first control also at the top of the entry, named by its kind's word
-        entry[kind.control_word] = control["value"];
-        for (const char* key : {"name", "control_index", "range", "slider_range", "solved"}) entry[key] = control[key];
-      }
-      controls.push_back(std::move(control));
-    }
-    entry["controls"] = std::move(controls);
-    entry["points"] = points;
-    j[kind.json_key].push_back(std::move(entry));
-  }
-  j["arrow_length"] = arrow_length_;
-  json positions = json::array(), rest = json::array();
-  for (int i = 0; i < model_->num_nodes; ++i) {
-    positions.push_back(vec2(node(x_, i)));
-    rest.push_back(vec2(node(model_->rest, i)));
-  }
-  j["positions"] = positions;
-  j["rest_positions"] = rest;
-  json targets = json::array(), targets_w = json::array(), features = json::array(), features_w = json::array(),
-       errors = json::array();
-  const std::vector<Vector2d> fp = feature_positions();
-  for (size_t f = 0; f < targets_.size(); ++f) {
-    targets.push_back(vec2(targets_[f]));
-    targets_w.push_back(vec2(world_to_window(targets_[f])));
-  }
-  for (size_t f = 0; f < fp.size(); ++f) {
-    features.push_back(vec2(fp[f]));
-    features_w.push_back(vec2(world_to_window(fp[f])));
-    errors.push_back(f < targets_.size() ? (fp[f] - targets_[f]).norm() : 0.0);
-  }
-  j["targets"] = targets;
-  j["targets_window"] = targets_w;
-  j["features"] = features;
-  j["features_window"] = features_w;
-  j["feature_errors"] = errors;
-  j["objective"] = objective();
-  j["solve"] = {{"ok", status_.ok},
-                {"partial", status_.partial},
-                {"message", status_.message},
-                {"failure", status_.failure},
-                {"iterations", status_.iterations},
-                {"gradient_norm", status_.gradient_norm},
-                {"failures", status_.failures}};
-  j["ik"] = {{"method", to_string(ik_settings_.method)},
-             {"gradient", to_string(ik_settings_.gradient)},
-             {"running", ik_status_.running},
-             {"done", ik_status_.done},
-             {"iterations", ik_status_.iterations},
-             {"restarts", ik_status_.restarts},
-             {"cold_starts", ik_status_.cold_starts},
-             {"snaps", ik_status_.snaps},
-             {"message", ik_status_.message},
-             {"error", ik_status_.error}};
-  return j;
-}
-
-const ShortcutHelp kShortcuts[8] = {
-    {"Space", "toggle simulate / manipulate"},
-    {"d", "dynamics (implicit Euler) on/off"},
-    {"g", "gravity on/off"},
-    {"s", "slow motion on/off (dynamics)"},
-    {"r", "reset positions, controls, targets"},
-    {"p", "run / pause"},
-    {"n", "single step (while paused)"},
-    {"f", "fit the view"},
-};
-
-bool apply_shortcut(AppState& app, char key) {
-  switch (key) {
-  case ' ': app.toggle_mode(); return true;
-  case 'd': app.set_dynamics(!app.dynamics()); return true;
-  case 'g': app.set_gravity(!app.parameters().gravity); return true;
-  case 's': app.set_slow_motion(!app.slow_motion()); return true;
-  case 'r': app.reset(); return true;
-  case 'p': app.set_paused(!app.paused()); return true;
-  case 'n': app.single_step(); return true;
-  case 'f': app.fit_view(); return true;
-  default: return false;
-  }
-}
 
 Scene parse_bar_scene(const std::string& spec) {
   static const std::regex re(R"(^\s*(\d{1,8})\s*[xX]\s*(\d{1,8})\s*$)");
