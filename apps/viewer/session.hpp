@@ -244,7 +244,7 @@ public:
   /// The spec (name, unit, range) of actuator a's control c, from model.controls.
   const ControlSpec& actuator_spec(int a, int c = 0) const;
   /// Bounds of actuator a's slider: its range where finite; an infinite end is replaced by a span
-  /// of actuator_span_factor() × the body weight in force (see app_state.cpp), and the slider
+  /// of actuator_span_factor() × the body weight in force (see session.cpp), and the slider
   /// always reaches the current value.
   Range actuator_slider_range(int a, int c = 0) const;
   /// The span of the sliders' infinite ends in body weights (default 10; the panel adjusts it).

@@ -1,8 +1,8 @@
 #pragma once
 /// @file ui_state.hpp
-/// The panel's state, apart from the physics and the view: the panel layout (its width as the
-/// user dragged it, collapsed, keep in view), the mesh drawing options, the file fields and the
-/// requests the panel leaves for main.cpp. Plain data, no GL or ImGui.
+/// The panel's state, apart from the physics and the view: the legend's layout, the panel layout
+/// (its width as the user dragged it, collapsed, keep in view), the mesh drawing options, the file
+/// fields and the requests the panel leaves for main.cpp. Plain data, no GL or ImGui.
 
 #include <algorithm>
 #include <string>
