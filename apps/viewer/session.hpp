@@ -126,9 +126,9 @@ Scene load_named_scene(const std::string& name);
 /// back to their start, a new mode: a drag in progress no longer applies), a frame's step done.
 class SessionObserver {
 public:
-  virtual void scene_replaced() = 0;
-  virtual void state_reset() = 0;
-  virtual void stepped() = 0;
+  virtual void scene_replaced() = 0; ///< at the end of load(): a new mesh, controls and targets
+  virtual void state_reset() = 0;    ///< reset(), load() (before scene_replaced) and a set_mode() change
+  virtual void stepped() = 0;        ///< at the end of every update(), failed solves included
   virtual ~SessionObserver() = default;
 };
 

@@ -1086,6 +1086,7 @@ TEST(ViewerSession, TellsItsObserverOfScenesResetsAndSteps) {
   EXPECT_EQ(o.scenes, 0);
   session.load(parse_bar_scene("8x3"), "bar 8x3");
   EXPECT_EQ(o.scenes, 1);
+  EXPECT_EQ(o.resets, 3); // a new scene starts from its rest state
   session.set_observer(nullptr);
   session.update(1.0 / 60.0);
   EXPECT_EQ(o.steps, 2);
