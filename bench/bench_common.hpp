@@ -3,7 +3,7 @@
 // square cells), held by two end handles (every node of the first and last column, rotating about
 // the column's middle-row node), under gravity — the default scene at other resolutions.
 
-#include "softmanip/scene.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <string>
 #include <vector>

@@ -16,11 +16,11 @@
 
 #include "bench_common.hpp"
 
-#include "softmanip/app_solver.hpp"
-#include "softmanip/dynamics.hpp"
-#include "softmanip/memory.hpp"
-#include "softmanip/ik.hpp"
-#include "softmanip/newton.hpp"
+#include "softmanip/solve/app_solver.hpp"
+#include "softmanip/solve/dynamics.hpp"
+#include "softmanip/core/memory.hpp"
+#include "softmanip/ik/ik.hpp"
+#include "softmanip/solve/newton.hpp"
 
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
@@ -398,8 +398,8 @@ const int registered = register_all();
 } // namespace
 
 int main(int argc, char** argv) {
-  softmanip::keep_freed_memory(); // as the applications do (softmanip/memory.hpp)
-  softmanip::use_application_solver_settings(1); // as the applications do (softmanip/app_solver.hpp)
+  softmanip::keep_freed_memory(); // as the applications do (softmanip/core/memory.hpp)
+  softmanip::use_application_solver_settings(1); // as the applications do (softmanip/solve/app_solver.hpp)
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

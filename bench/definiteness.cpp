@@ -2,8 +2,8 @@
 // ::project_elements) on hard static solves from rest: Newton iterations, factorizations, time.
 // Prints a Markdown table (docs/model.md quotes it).
 
-#include "softmanip/app_solver.hpp"
-#include "softmanip/newton.hpp"
+#include "softmanip/solve/app_solver.hpp"
+#include "softmanip/solve/newton.hpp"
 
 #include <chrono>
 #include <cstdio>
@@ -41,7 +41,7 @@ Eigen::VectorXd control(double xl, double xr, double tl, double tr) {
 } // namespace
 
 int main() {
-  use_application_solver_settings(1); // as the applications do (softmanip/app_solver.hpp)
+  use_application_solver_settings(1); // as the applications do (softmanip/solve/app_solver.hpp)
   std::vector<Case> cases = {
       {"default scene, gravity", default_scene(), Eigen::VectorXd::Zero(6)},
       {"default, ends pushed 0.3 inward, ±0.8 rad", default_scene(), control(0.3, -0.3, 0.8, -0.8)},

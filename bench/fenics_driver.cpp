@@ -5,9 +5,9 @@
 
 #include "bench_common.hpp"
 
-#include "softmanip/app_solver.hpp"
-#include "softmanip/memory.hpp"
-#include "softmanip/newton.hpp"
+#include "softmanip/solve/app_solver.hpp"
+#include "softmanip/core/memory.hpp"
+#include "softmanip/solve/newton.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -21,8 +21,8 @@
 using namespace softmanip;
 
 int main(int argc, char** argv) {
-  keep_freed_memory(); // as the applications do (softmanip/memory.hpp)
-  use_application_solver_settings(1); // as the applications do (softmanip/app_solver.hpp)
+  keep_freed_memory(); // as the applications do (softmanip/core/memory.hpp)
+  use_application_solver_settings(1); // as the applications do (softmanip/solve/app_solver.hpp)
   if (argc < 3) {
     std::fprintf(stderr, "usage: %s COLUMNS ROWS [REPEATS] [--mode automatic|eigen_ldlt] [--pin-stiffness K]\n", argv[0]);
     return 2;

@@ -5,9 +5,9 @@
 /// "" when the input behaves as promised and a description of the finding otherwise; an exception
 /// other than InputError escapes (also a finding).
 
-#include "softmanip/model.hpp"
-#include "softmanip/newton.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/core/model.hpp"
+#include "softmanip/solve/newton.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <cmath>
 #include <cstddef>

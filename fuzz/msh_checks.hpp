@@ -4,8 +4,8 @@
 // regression replay (tests/regressions/msh/): the bytes either read into a valid mesh, or are
 // rejected with an InputError whose message names the file. Never a crash, never another exception.
 
-#include "softmanip/mesh_io.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/io/mesh_io.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <nlohmann/json.hpp>
 

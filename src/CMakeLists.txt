@@ -59,7 +59,7 @@ find_library(GMSH_LIBRARY gmsh REQUIRED)
 target_include_directories(softmanip SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
 softmanip_warnings(softmanip)
 
-# The applications' process-wide solver settings (include/softmanip/app_solver.hpp): the BLAS's
+# The applications' process-wide solver settings (include/softmanip/solve/app_solver.hpp): the BLAS's
 # threads and CHOLMOD's OpenMP regions run serially (this target defines GOMP_parallel,
 # omp_get_num_threads and omp_get_thread_num, exported from the executable so that libcholmod binds
 # to them). Linked by the CLI, the viewer, the

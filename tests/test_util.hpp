@@ -1,8 +1,8 @@
 #pragma once
 // Shared helpers for the test suite: scenes built in code and random well-shaped states.
 
-#include "softmanip/model.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/core/model.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <filesystem>
 #include <fstream>

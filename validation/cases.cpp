@@ -3,8 +3,8 @@
 
 #include "cases.hpp"
 
-#include "softmanip/energy.hpp"
-#include "softmanip/material.hpp"
+#include "softmanip/energy/energy.hpp"
+#include "softmanip/energy/material.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>

@@ -6,10 +6,10 @@
 /// (tests/validation/test_validation.cpp) and the report program (validation/validate.cpp, which
 /// writes docs/validation.md) call exactly these functions. The derivations are in docs/validation.md.
 
-#include "softmanip/dynamics.hpp"
-#include "softmanip/model.hpp"
-#include "softmanip/newton.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/solve/dynamics.hpp"
+#include "softmanip/core/model.hpp"
+#include "softmanip/solve/newton.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <Eigen/Core>
 #include <array>

@@ -10,10 +10,10 @@
 #include "cases.hpp"
 #include "plot.hpp"
 
-#include "softmanip/app_solver.hpp"
-#include "softmanip/memory.hpp"
-#include "softmanip/energy.hpp"
-#include "softmanip/render.hpp"
+#include "softmanip/solve/app_solver.hpp"
+#include "softmanip/core/memory.hpp"
+#include "softmanip/energy/energy.hpp"
+#include "softmanip/render/render.hpp"
 
 #include <Eigen/LU>
 

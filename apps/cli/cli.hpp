@@ -15,13 +15,13 @@
 /// On status 2, 3 or 4 no output file is written: inputs and output paths are validated before
 /// solving, and every output is staged in a temporary file and renamed into place only at the end.
 
-#include "softmanip/fields.hpp"
-#include "softmanip/model.hpp"
-#include "softmanip/newton.hpp"
-#include "softmanip/render.hpp"
-#include "softmanip/controls.hpp"
-#include "softmanip/scene.hpp"
-#include "softmanip/validate.hpp" // the argument checks the CLI shares with Python
+#include "softmanip/energy/fields.hpp"
+#include "softmanip/core/model.hpp"
+#include "softmanip/solve/newton.hpp"
+#include "softmanip/render/render.hpp"
+#include "softmanip/actuators/controls.hpp"
+#include "softmanip/core/scene.hpp"
+#include "softmanip/core/validate.hpp" // the argument checks the CLI shares with Python
 #include "softmanip/io/json_writer.hpp"
 #include "softmanip/io/writers.hpp" // the output formats' table
 
@@ -320,7 +320,7 @@ void progress_done();
 /// A NewtonSettings::progress that shows "<what>: Newton iteration k of at most N, |grad E| = …"
 /// through progress(); empty (no callback) when progress lines are off.
 std::function<void(const NewtonProgress&)> newton_progress(const std::string& what);
-/// Refuses a scene whose estimated memory (estimate_memory, softmanip/memory_estimate.hpp) exceeds
+/// Refuses a scene whose estimated memory (estimate_memory, softmanip/core/memory_estimate.hpp) exceeds
 /// what this process may still use: the smaller of /proc/meminfo's MemAvailable and what RLIMIT_AS
 /// (ulimit -v) leaves. Throws OutOfMemoryError (exit 4) naming the bar's columns or rows
 /// ("/mesh/bar/columns: a 1000000 × 3 bar has 4e+06 triangles and needs about 1.6 GB …").

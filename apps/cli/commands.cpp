@@ -5,15 +5,15 @@
 
 #include "cli.hpp"
 
-#include "softmanip/mesh_io.hpp"
+#include "softmanip/io/mesh_io.hpp"
 
-#include "softmanip/derivative_check.hpp"
-#include "softmanip/dynamics.hpp"
-#include "softmanip/energy.hpp"
-#include "softmanip/material.hpp"
-#include "softmanip/model.hpp"
-#include "softmanip/newton.hpp"
-#include "softmanip/render.hpp"
+#include "softmanip/solve/derivative_check.hpp"
+#include "softmanip/solve/dynamics.hpp"
+#include "softmanip/energy/energy.hpp"
+#include "softmanip/energy/material.hpp"
+#include "softmanip/core/model.hpp"
+#include "softmanip/solve/newton.hpp"
+#include "softmanip/render/render.hpp"
 
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>

@@ -5,9 +5,9 @@
 
 #include "cli.hpp"
 
-#include "softmanip/ik.hpp"
-#include "softmanip/newton.hpp"
-#include "softmanip/render.hpp"
+#include "softmanip/ik/ik.hpp"
+#include "softmanip/solve/newton.hpp"
+#include "softmanip/render/render.hpp"
 
 #include <array>
 #include <cmath>

@@ -20,10 +20,10 @@
 
 #include "cli.hpp"
 
-#include "softmanip/app_solver.hpp"
-#include "softmanip/memory.hpp"
-#include "softmanip/derivative_check.hpp"
-#include "softmanip/ik_settings.hpp"
+#include "softmanip/solve/app_solver.hpp"
+#include "softmanip/core/memory.hpp"
+#include "softmanip/solve/derivative_check.hpp"
+#include "softmanip/ik/ik_settings.hpp"
 
 #include <CLI/CLI.hpp>
 #include <tbb/task_arena.h>

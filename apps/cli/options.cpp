@@ -2,7 +2,7 @@
 
 #include "cli.hpp"
 
-#include "softmanip/ik_settings.hpp"
+#include "softmanip/ik/ik_settings.hpp"
 
 #include <algorithm>
 #include <cctype>

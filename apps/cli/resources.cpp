@@ -3,8 +3,8 @@
 
 #include "cli.hpp"
 
-#include "softmanip/linear_solver.hpp"
-#include "softmanip/memory_estimate.hpp"
+#include "softmanip/solve/linear_solver.hpp"
+#include "softmanip/core/memory_estimate.hpp"
 
 #include <sys/resource.h>
 #include <unistd.h>

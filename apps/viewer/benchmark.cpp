@@ -2,7 +2,7 @@
 
 #include "benchmark.hpp"
 
-#include "softmanip/render.hpp"
+#include "softmanip/render/render.hpp"
 
 #include <algorithm>
 #include <cmath>

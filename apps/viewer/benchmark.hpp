@@ -8,7 +8,7 @@
 #include "session.hpp"
 #include "view.hpp" // Geometry
 
-#include "softmanip/live_ik.hpp"
+#include "softmanip/ik/live_ik.hpp"
 
 #include <Eigen/Core>
 #include <cstdint>

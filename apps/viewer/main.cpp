@@ -3,8 +3,8 @@
 // GLFW window + OpenGL 3.3 core (libepoxy) + Dear ImGui. The logic lives in app.hpp's pieces
 // (session.cpp, view.cpp, benchmark.cpp).
 
-#include "softmanip/app_solver.hpp"
-#include "softmanip/memory.hpp"
+#include "softmanip/solve/app_solver.hpp"
+#include "softmanip/core/memory.hpp"
 #include "softmanip/io/writers.hpp"
 #include "app.hpp"
 #include "benchmark.hpp"

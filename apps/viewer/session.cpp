@@ -4,8 +4,8 @@
 
 #include "softmanip/io/writers.hpp"
 
-#include "softmanip/energy.hpp"
-#include "softmanip/material.hpp"
+#include "softmanip/energy/energy.hpp"
+#include "softmanip/energy/material.hpp"
 
 #include <unistd.h>
 

@@ -7,14 +7,14 @@
 /// both with the panel's UiState and the benchmark driver. All of it is unit-tested without a
 /// window (tests/gui/test_viewer_logic.cpp).
 
-#include "softmanip/derivative_check.hpp"
-#include "softmanip/dynamics.hpp"
-#include "softmanip/ik.hpp"
-#include "softmanip/live_ik.hpp"
-#include "softmanip/model.hpp"
-#include "softmanip/newton.hpp"
-#include "softmanip/render.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/solve/derivative_check.hpp"
+#include "softmanip/solve/dynamics.hpp"
+#include "softmanip/ik/ik.hpp"
+#include "softmanip/ik/live_ik.hpp"
+#include "softmanip/core/model.hpp"
+#include "softmanip/solve/newton.hpp"
+#include "softmanip/render/render.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
@@ -83,7 +83,7 @@ struct EnergyCheckResult {
 struct GradientPathCheck {
   GradientPath path = GradientPath::fd_objective;
   Eigen::VectorXd gradient;
-  /// Against fd-objective by gradient_agreement (softmanip/ik.hpp), `softmanip check-gradient`'s
+  /// Against fd-objective by gradient_agreement (softmanip/ik/ik.hpp), `softmanip check-gradient`'s
   /// criterion: rel_error = ‖g − g_fd‖₂ / ‖g_fd‖₂, abs_error = ‖g − g_fd‖∞, passed when
   /// rel_error ≤ GradientCheckResult::tolerance.
   double abs_error = 0.0;

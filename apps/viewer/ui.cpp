@@ -2,7 +2,7 @@
 
 #include "ui.hpp"
 
-#include "softmanip/material.hpp"
+#include "softmanip/energy/material.hpp"
 
 #include "softmanip/render/colormap.hpp" // the library's viridis table, as in the Cairo renderer
 

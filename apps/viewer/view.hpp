@@ -40,7 +40,7 @@ inline constexpr double kStatusHeight = 30.0; ///< status line at the bottom
 inline constexpr double kKeepInViewMargin = 12.0;
 /// Pick radius around handle centers, arrow tips and targets.
 inline constexpr double kPickRadius = 12.0;
-// kViewMargin and kArrowLengthFraction: softmanip/render.hpp, shared with the Cairo pictures.
+// kViewMargin and kArrowLengthFraction: softmanip/render/render.hpp, shared with the Cairo pictures.
 
 struct Geometry {
   Vector2d window_size{1280.0, 720.0};      ///< glfwGetWindowSize

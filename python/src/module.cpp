@@ -14,21 +14,21 @@
 //    (NewtonSettings::progress): Ctrl-C raises KeyboardInterrupt within one iteration, and the
 //    Simulator keeps the state it had before the call.
 
-#include "softmanip/actuator.hpp"
-#include "softmanip/controls.hpp"
-#include "softmanip/derivative_check.hpp"
-#include "softmanip/dynamics.hpp"
-#include "softmanip/energy.hpp"
-#include "softmanip/fields.hpp"
-#include "softmanip/ik.hpp"
+#include "softmanip/actuators/actuator.hpp"
+#include "softmanip/actuators/controls.hpp"
+#include "softmanip/solve/derivative_check.hpp"
+#include "softmanip/solve/dynamics.hpp"
+#include "softmanip/energy/energy.hpp"
+#include "softmanip/energy/fields.hpp"
+#include "softmanip/ik/ik.hpp"
 #include "softmanip/io/writers.hpp"
-#include "softmanip/linear_solver.hpp"
-#include "softmanip/material.hpp"
-#include "softmanip/model.hpp"
-#include "softmanip/newton.hpp"
-#include "softmanip/render.hpp"
-#include "softmanip/scene.hpp"
-#include "softmanip/validate.hpp"
+#include "softmanip/solve/linear_solver.hpp"
+#include "softmanip/energy/material.hpp"
+#include "softmanip/core/model.hpp"
+#include "softmanip/solve/newton.hpp"
+#include "softmanip/render/render.hpp"
+#include "softmanip/core/scene.hpp"
+#include "softmanip/core/validate.hpp"
 
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
@@ -1588,6 +1588,6 @@ PYBIND11_MODULE(_core, m) {
     for (const auto& [name, c] : style.colors) colors[py::str(name)] = py::make_tuple(c[0], c[1], c[2]);
     return py::dict(py::arg("colors") = colors, py::arg("cavity_fill_alpha") = style.cavity_fill_alpha,
                     py::arg("cable_label_offset") = style.cable_label_offset, py::arg("label_shade") = style.label_shade);
-  }, "The Cairo pictures' styles (softmanip/render.hpp, RenderStyle): {'colors': {name: (r, g, b)}, "
+  }, "The Cairo pictures' styles (softmanip/render/render.hpp, RenderStyle): {'colors': {name: (r, g, b)}, "
      "'cavity_fill_alpha', 'cable_label_offset' (points above a cable's middle), 'label_shade'}");
 }

@@ -1,9 +1,9 @@
 // The control layout: every actuator's controls, ordered by group (translations, angles,
 // tensions, pressures), then by actuator, then in the actuator's own order.
 
-#include "softmanip/actuator.hpp"
-#include "softmanip/controls.hpp"
-#include "softmanip/validate.hpp"
+#include "softmanip/actuators/actuator.hpp"
+#include "softmanip/actuators/controls.hpp"
+#include "softmanip/core/validate.hpp"
 
 #include "core/json_tree.hpp"
 

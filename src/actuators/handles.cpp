@@ -1,7 +1,7 @@
 // Rigid handles: the anchors their pins follow, p′_j(u) = c + t + R(θ)(X_j − c) for a movable
 // handle and p′_j = X_j for a fixed one, and ∂p′/∂u. t and θ come from u through the layout.
 
-#include "softmanip/model.hpp"
+#include "softmanip/core/model.hpp"
 
 #include <cassert>
 #include <cmath>

@@ -1,8 +1,8 @@
 #pragma once
 // The actuator kinds (one file each) and what the registry needs of them.
 
-#include "softmanip/actuator.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/actuators/actuator.hpp"
+#include "softmanip/core/scene.hpp"
 
 namespace softmanip {
 

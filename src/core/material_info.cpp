@@ -1,9 +1,9 @@
-// The parts of the material registry that need no density (softmanip/material_info.hpp): lookup by
+// The parts of the material registry that need no density (softmanip/core/material_info.hpp): lookup by
 // name, parameter access and validation. The table itself, which also holds each model's `make`,
 // is material_models() in src/energy/material.cpp.
 
-#include "softmanip/material_info.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/core/material_info.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <cmath>
 #include <charconv>

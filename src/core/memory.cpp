@@ -1,4 +1,4 @@
-#include "softmanip/memory.hpp"
+#include "softmanip/core/memory.hpp"
 
 #include <cstdlib> // defines __GLIBC__ on glibc systems
 

@@ -1,6 +1,6 @@
-#include "softmanip/memory_estimate.hpp"
+#include "softmanip/core/memory_estimate.hpp"
 
-#include "softmanip/linear_solver.hpp"
+#include "softmanip/solve/linear_solver.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "softmanip/mesh.hpp"
+#include "softmanip/core/mesh.hpp"
 
 #include <algorithm>
 #include <cassert>

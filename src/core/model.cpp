@@ -1,6 +1,6 @@
-#include "softmanip/model.hpp"
+#include "softmanip/core/model.hpp"
 
-#include "softmanip/material_info.hpp"
+#include "softmanip/core/material_info.hpp"
 
 #include <Eigen/LU>
 #include <algorithm>
@@ -74,6 +74,7 @@ Model build_model(const Scene& scene) {
     for (int n : handle.nodes) m.pins.push_back({n, h, node(m.rest, n) - handle.center});
   }
   m.actuators = make_actuators(scene);
+  m.actuator_specs = scene.actuators;
   m.controls = make_control_layout(scene);
   m.node_pin.assign(m.num_nodes, -1);
   for (size_t j = m.pins.size(); j-- > 0;) m.node_pin[m.pins[j].node] = static_cast<int>(j);

@@ -1,9 +1,9 @@
 // The built-in default scene and the invariants every Scene must satisfy before a Model is built.
 
-#include "softmanip/actuator.hpp"
-#include "softmanip/controls.hpp"
-#include "softmanip/material_info.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/actuators/actuator.hpp"
+#include "softmanip/actuators/controls.hpp"
+#include "softmanip/core/material_info.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include "core/scene_parse.hpp"
 

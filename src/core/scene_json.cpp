@@ -3,12 +3,12 @@
 // Every reader below takes the JSON value and its JSON pointer, and throws InputError(pointer, …)
 // on the first problem, so that a user sees exactly which entry of which list is wrong.
 
-#include "softmanip/actuator.hpp"
-#include "softmanip/controls.hpp"
-#include "softmanip/ik_settings.hpp"
-#include "softmanip/material_info.hpp"
-#include "softmanip/mesh_io.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/actuators/actuator.hpp"
+#include "softmanip/actuators/controls.hpp"
+#include "softmanip/ik/ik_settings.hpp"
+#include "softmanip/core/material_info.hpp"
+#include "softmanip/io/mesh_io.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include "core/json_tree.hpp"
 #include "core/scene_parse.hpp"
@@ -466,7 +466,7 @@ MeshSource read_mesh(const json& j, const std::string& path, const std::string& 
 // ---------------------------------------------------------------------------------------------
 // "material"
 
-/// A registered material model name (softmanip/material.hpp); an unknown one is an error that
+/// A registered material model name (softmanip/energy/material.hpp); an unknown one is an error that
 /// suggests a close name and lists the registered ones.
 std::string read_material_model(const json& j, const std::string& path) {
   const std::string name = read_string(j, path);

@@ -3,7 +3,7 @@
 // parsers and writers (src/actuators/*.cpp). Every reader takes the JSON value and its JSON
 // pointer, and throws InputError(pointer, …) on the first problem.
 
-#include "softmanip/scene.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <nlohmann/json.hpp>
 

@@ -3,10 +3,10 @@
 // wrote, before anything is solved, instead of surfacing later as an "inverted triangle" (an
 // energy that overflowed to +inf) or a degenerate triangle the input never listed.
 
-#include "softmanip/actuator.hpp"
-#include "softmanip/controls.hpp"
-#include "softmanip/material_info.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/actuators/actuator.hpp"
+#include "softmanip/actuators/controls.hpp"
+#include "softmanip/core/material_info.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,7 +1,7 @@
 // The argument checks every front end shares (validate.hpp): one wording per problem, whichever
 // front end the argument came through.
 
-#include "softmanip/validate.hpp"
+#include "softmanip/core/validate.hpp"
 
 #include <cmath>
 #include <sstream>

@@ -3,7 +3,7 @@
 // stencil positions and the actuator's slice of u, evaluates it, and hands the result on. The
 // assembly scatters it into E, ∇E and ∇²E; the sensitivities take its ∂(∇E)/∂u.
 
-#include "softmanip/model.hpp"
+#include "softmanip/core/model.hpp"
 
 #include <Eigen/Core>
 #include <vector>

@@ -5,7 +5,7 @@
 // each gradient entry and Hessian slot receives at most one addition per color, and the colors come
 // in a fixed order), and energies are summed in fixed chunks (chunked_sum).
 
-#include "softmanip/energy.hpp"
+#include "softmanip/energy/energy.hpp"
 
 #include "energy/actuator_terms.hpp"
 #include "energy/pins.hpp"

@@ -1,7 +1,7 @@
-// Per-triangle output fields (softmanip/fields.hpp): Ψ, J, the plane-strain Cauchy stress and
+// Per-triangle output fields (softmanip/energy/fields.hpp): Ψ, J, the plane-strain Cauchy stress and
 // its von Mises value, all through the MaterialModel interface so every material has them.
 
-#include "softmanip/fields.hpp"
+#include "softmanip/energy/fields.hpp"
 
 #include "energy/triangle.hpp"
 

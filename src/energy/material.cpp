@@ -1,9 +1,9 @@
-// The registry of material models (softmanip/material_info.hpp). A new material is a new file with
+// The registry of material models (softmanip/core/material_info.hpp). A new material is a new file with
 // its MaterialModelInfo and one line in SOFTMANIP_MATERIAL_MODELS below. (An explicit table rather than registration
 // by static initializers: in a static library the linker drops object files that nothing
 // references, and a self-registering material would silently disappear.)
 
-#include "softmanip/material.hpp"
+#include "softmanip/energy/material.hpp"
 
 #include <Eigen/LU>
 #include <array>

@@ -1,4 +1,4 @@
-// The compressible Mooney–Rivlin density in plane strain, "mooney-rivlin" (softmanip/material.hpp).
+// The compressible Mooney–Rivlin density in plane strain, "mooney-rivlin" (softmanip/energy/material.hpp).
 // With C = FᵀF (2×2), J = det F and the invariants of the 3×3 tensor Ĉ = diag(C, 1),
 // I1 = tr C + 1 and I2 = det C + tr C:
 //
@@ -15,7 +15,7 @@
 // λ = κ + 4 c01 (docs/model.md). With c01 = 0 it is the neo-Hookean density with μ = 2 c10.
 // The triangle kernel projects ∂²Ψ/∂F² onto the PSD cone when asked, as for every model.
 
-#include "softmanip/material.hpp"
+#include "softmanip/energy/material.hpp"
 
 #include <Eigen/LU>
 #include <algorithm>

@@ -7,11 +7,11 @@
 //   ∂²Ψ/∂F²    = μ I₄ + (κ(1 − ln J) + μ)/J² vec(C)vec(C)ᵀ + (κ ln J − μ)/J ∂vec(C)/∂vec(F)
 // with C = J F⁻ᵀ the cofactor matrix (∂J/∂F = C). docs/model.md derives these.
 //
-// The registered material "neo-hookean" (the default; softmanip/material.hpp) wraps these
+// The registered material "neo-hookean" (the default; softmanip/energy/material.hpp) wraps these
 // functions; the element kernels reach them only through that interface.
 
-#include "softmanip/material.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/energy/material.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <Eigen/Core>
 

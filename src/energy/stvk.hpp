@@ -12,8 +12,8 @@
 // These formulas are finite for every F; the J ≤ 0 → +∞ rule is the triangle kernel's policy
 // (energy/triangle.hpp), applied to every material.
 
-#include "softmanip/material.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/energy/material.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <Eigen/Core>
 

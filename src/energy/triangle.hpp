@@ -3,12 +3,12 @@
 // 2-vectors in the triangle's order). F = Ds Dm⁻¹ with Ds = [x_b − x_a, x_c − x_a], so vec(F) = B q
 // for a constant 4×6 matrix B built from Dm⁻¹; then
 //   e(q) = A Ψ(F),  ∂e/∂q = A Bᵀ vec(P),  ∂²e/∂q² = A Bᵀ (∂²Ψ/∂F²) B.
-// The density is any MaterialModel (softmanip/material.hpp). Inversion policy, applied here for
+// The density is any MaterialModel (softmanip/energy/material.hpp). Inversion policy, applied here for
 // every material: J = det F ≤ 0 (or NaN) gives e = +∞ (the density is never evaluated there), so
 // line searches back away from inversion; the gradient and Hessian require J > 0.
 
-#include "softmanip/material.hpp"
-#include "softmanip/mesh.hpp"
+#include "softmanip/energy/material.hpp"
+#include "softmanip/core/mesh.hpp"
 
 #include <Eigen/Core>
 

@@ -3,7 +3,7 @@
 // the active set and the Newton-type step on the free controls. Shared by the batch optimizers
 // (optimizers.cpp) and live manipulation (live_ik.cpp).
 
-#include "softmanip/controls.hpp"
+#include "softmanip/actuators/controls.hpp"
 
 #include <Eigen/Core>
 #include <vector>

@@ -2,7 +2,7 @@
 // The regularizer's continuation (RegularizerSettings): the stages' weights and stationarity
 // thresholds, shared by the batch optimizers (optimizers.cpp) and live manipulation (live_ik.cpp).
 
-#include "softmanip/ik_settings.hpp"
+#include "softmanip/ik/ik_settings.hpp"
 
 namespace softmanip {
 

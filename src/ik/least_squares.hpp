@@ -1,7 +1,7 @@
 #pragma once
 // The manipulation objective in least-squares form O = ½‖r‖², for Gauss–Newton.
 
-#include "softmanip/ik.hpp"
+#include "softmanip/ik/ik.hpp"
 
 namespace softmanip {
 

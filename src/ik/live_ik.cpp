@@ -1,7 +1,7 @@
 // Live manipulation: statics and the controls advanced together, at most one factorization per
 // sub-step (or none: chord steps, a worker thread), within a time budget per call (live_ik.hpp).
 
-#include "softmanip/live_ik.hpp"
+#include "softmanip/ik/live_ik.hpp"
 
 #include "ik/box_steps.hpp"
 #include "ik/continuation.hpp"

@@ -1,9 +1,9 @@
 // The manipulation objective as a function of the configuration x: feature residuals, the
 // rigidity and elastic regularizers, and their gradients ∂O/∂x.
 
-#include "softmanip/ik.hpp"
+#include "softmanip/ik/ik.hpp"
 
-#include "softmanip/energy.hpp"
+#include "softmanip/energy/energy.hpp"
 
 #include <cmath>
 

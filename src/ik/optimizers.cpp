@@ -7,7 +7,7 @@
 // controls, and every trial point is projected onto the box. Without bounds the arithmetic is
 // exactly the unbounded method's.
 
-#include "softmanip/ik.hpp"
+#include "softmanip/ik/ik.hpp"
 
 #include "ik/box_steps.hpp"
 #include "ik/continuation.hpp"

@@ -2,7 +2,7 @@
 // energy actuators (cables, cavities), dx/du by sparse solves, the adjoint, and every
 // finite-difference path of the course for checking them.
 
-#include "softmanip/ik.hpp"
+#include "softmanip/ik/ik.hpp"
 
 #include "energy/actuator_terms.hpp"
 #include "energy/triangle.hpp"

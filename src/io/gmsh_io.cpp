@@ -1,11 +1,11 @@
-// Gmsh meshes in and out (include/softmanip/mesh_io.hpp): reading MSH files with softmanip's own
+// Gmsh meshes in and out (include/softmanip/io/mesh_io.hpp): reading MSH files with softmanip's own
 // reader (io/msh_reader.cpp; libgmsh never reads a file), meshing outlines through the Gmsh C API
 // (loaded at first use), and writing MSH 4.1 ASCII text by hand (no Gmsh state needed).
 
-#include "softmanip/mesh_io.hpp"
+#include "softmanip/io/mesh_io.hpp"
 #include "io/msh_reader.hpp"
-#include "softmanip/linear_solver.hpp" // OutOfMemoryError
-#include "softmanip/scene.hpp"
+#include "softmanip/solve/linear_solver.hpp" // OutOfMemoryError
+#include "softmanip/core/scene.hpp"
 
 #include <gmshc.h> // declarations only: libgmsh is loaded at first use (see gm::api)
 

@@ -4,7 +4,7 @@
 
 #include "softmanip/io/writers.hpp"
 
-#include "softmanip/fields.hpp"
+#include "softmanip/energy/fields.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -66,6 +66,26 @@ Eigen::VectorXd handle_angles_degrees(const Eigen::VectorXd& u, const Model& mod
   return Eigen::Map<const Eigen::VectorXd>(angles.data(), static_cast<Eigen::Index>(angles.size()));
 }
 
+ordered_json actuators_json(const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& u) {
+  ordered_json list = ordered_json::array();
+  std::vector<int> per_kind(actuator_kinds().size(), 0);
+  for (std::size_t a = 0; a < model.actuator_specs.size(); ++a) {
+    const ActuatorSpec& spec = model.actuator_specs[a];
+    const ActuatorKind& kind = *spec.kind();
+    ordered_json entry;
+    entry["kind"] = kind.name;
+    entry["index"] = per_kind[static_cast<std::size_t>(actuator_kind_index(kind))]++;
+    ordered_json controls = ordered_json::object();
+    if (a < model.controls.actuators.size())
+      for (const int k : model.controls.actuators[a])
+        if (k >= 0 && k < u.size()) controls[model.controls.specs[static_cast<std::size_t>(k)].name] = u[k];
+    entry["controls"] = std::move(controls);
+    for (const ActuatorMeasure& m : kind.measures) entry[m.name] = m.value(spec, x);
+    list.push_back(std::move(entry));
+  }
+  return list;
+}
+
 ordered_json ik_result_json(const IkRecord& record, const std::vector<std::string>& fields) {
   const Scene& scene = *record.scene;
   const Model& model = *record.model;
@@ -105,6 +125,7 @@ ordered_json ik_result_json(const IkRecord& record, const std::vector<std::strin
                       {"continuation", settings.regularizer.continuation}};
   j["features"] = points_to_json(features);
   j["targets"] = points_to_json(scene.targets);
+  if (!model.actuator_specs.empty()) j["actuators"] = actuators_json(model, result.x, result.u);
   j["rigid_fit"] = {{"angle", fit.angle},
                     {"rms", std::sqrt(fit.mean_square)},
                     {"translation", ordered_json::array({fit.translation.x(), fit.translation.y()})}};
@@ -168,6 +189,7 @@ void write_json_output(const OutputData& d, const OutputTarget& target) {
     write_numbers_json(j.key("control"), d.u);
     if (!d.json_fields.empty())
       write_fields_json(j.key("fields"), cell_fields(*d.model, d.x), d.json_fields, j.indent());
+    if (!d.model->actuator_specs.empty()) j.member("actuators", actuators_json(*d.model, d.x, d.u));
     for (const auto& [key, value] : d.summary.items()) j.member(key, value);
     write_scene_or_members(j, d);
     j.close();

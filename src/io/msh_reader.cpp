@@ -13,7 +13,7 @@
 // Any other section is skipped up to its $End marker.
 
 #include "io/msh_reader.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <algorithm>
 #include <array>

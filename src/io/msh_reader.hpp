@@ -5,7 +5,7 @@
 // outlines: a Gmsh-numbered model (nodes, elements, entities' physical groups) made into an
 // ImportedMesh.
 
-#include "softmanip/mesh_io.hpp"
+#include "softmanip/io/mesh_io.hpp"
 
 #include <cstdint>
 #include <map>

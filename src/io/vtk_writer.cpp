@@ -129,11 +129,26 @@ void write_vtu(Sink& w, const Model& model, const Eigen::VectorXd& x, const Cell
        << "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\""
        << (little_endian() ? "LittleEndian" : "BigEndian") << "\" header_type=\"UInt64\">\n"
        << "  <UnstructuredGrid>\n";
-  if (has_time)
-    head << "    <FieldData>\n"
-         << "      <DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"ascii\">"
-         << exact(time) << "</DataArray>\n"
-         << "    </FieldData>\n";
+  // Field data: the time of a series frame, and each actuator kind's measures at x
+  // ("cable_0_length", "cavity_1_area", …), one value each.
+  std::vector<std::pair<std::string, double>> field_data;
+  if (has_time) field_data.emplace_back("TimeValue", time);
+  {
+    std::vector<int> per_kind(actuator_kinds().size(), 0);
+    for (const ActuatorSpec& spec : model.actuator_specs) {
+      const ActuatorKind& kind = *spec.kind();
+      const int index = per_kind[static_cast<std::size_t>(actuator_kind_index(kind))]++;
+      for (const ActuatorMeasure& m : kind.measures)
+        field_data.emplace_back(std::string(kind.name) + "_" + std::to_string(index) + "_" + m.name, m.value(spec, x));
+    }
+  }
+  if (!field_data.empty()) {
+    head << "    <FieldData>\n";
+    for (const auto& [name, value] : field_data)
+      head << "      <DataArray type=\"Float64\" Name=\"" << xml_escape(name)
+           << "\" NumberOfTuples=\"1\" format=\"ascii\">" << exact(value) << "</DataArray>\n";
+    head << "    </FieldData>\n";
+  }
   head << "    <Piece NumberOfPoints=\"" << N << "\" NumberOfCells=\"" << T << "\">\n"
        << "      <PointData Vectors=\"displacement\">\n";
   section("        ", point_data);

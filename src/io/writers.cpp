@@ -4,7 +4,7 @@
 
 #include "softmanip/io/writers.hpp"
 
-#include "softmanip/mesh_io.hpp"
+#include "softmanip/io/mesh_io.hpp"
 
 #include <algorithm>
 #include <cctype>

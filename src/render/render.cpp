@@ -3,11 +3,11 @@
 /// explicit world→pixel View (instead of a cairo transform) so line widths, dots and text keep their
 /// pixel size whatever the scene's scale.
 
-#include "softmanip/render.hpp"
+#include "softmanip/render/render.hpp"
 
 #include "softmanip/render/colormap.hpp"
-#include "softmanip/actuator.hpp"
-#include "softmanip/energy.hpp"
+#include "softmanip/actuators/actuator.hpp"
+#include "softmanip/energy/energy.hpp"
 
 #include <cairo-pdf.h>
 #include <cairo-svg.h>

@@ -1,10 +1,10 @@
-// The applications' process-wide solver settings (softmanip/app_solver.hpp): target
+// The applications' process-wide solver settings (softmanip/solve/app_solver.hpp): target
 // softmanip::app_solver, never part of the library softmanip. Defines GOMP_parallel,
 // omp_get_num_threads and omp_get_thread_num (the three OpenMP symbols libcholmod imports).
 
-#include "softmanip/app_solver.hpp"
+#include "softmanip/solve/app_solver.hpp"
 
-#include "softmanip/linear_solver.hpp"
+#include "softmanip/solve/linear_solver.hpp"
 
 #include <dlfcn.h>
 #include <link.h>

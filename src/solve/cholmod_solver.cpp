@@ -6,7 +6,7 @@
 // cholmod_solve2 with workspace kept between calls. A solve allocates nothing.
 // Mode::eigen_ldlt puts Eigen's SimplicialLDLT behind the same interface (the benchmark baseline).
 
-#include "softmanip/linear_solver.hpp"
+#include "softmanip/solve/linear_solver.hpp"
 
 #include "solve/ordering.hpp"
 #include "solve/sparse_kernels.hpp"
@@ -36,7 +36,7 @@
 // own: CHOLMOD runs its OpenMP regions through the process's libgomp, and the BLAS keeps its
 // threads unless the application calls set_blas_threads. The applications (CLI, viewer,
 // benchmarks, validation report) opt in to both of their measured settings through
-// softmanip/app_solver.hpp, a separate target linked only into them.
+// softmanip/solve/app_solver.hpp, a separate target linked only into them.
 //
 // Thread safety: each SparseCholesky owns its cholmod_common, factor and workspace, so different
 // objects may be used from different threads at once (std::thread, TBB, or inside a caller's

@@ -1,4 +1,4 @@
-#include "softmanip/derivative_check.hpp"
+#include "softmanip/solve/derivative_check.hpp"
 
 #include <algorithm>
 #include <numeric>

@@ -1,4 +1,4 @@
-#include "softmanip/dynamics.hpp"
+#include "softmanip/solve/dynamics.hpp"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "softmanip/newton.hpp"
+#include "softmanip/solve/newton.hpp"
 
 #include <algorithm>
 #include <chrono>

@@ -2,13 +2,14 @@
 // example entry (ActuatorKind::example_json, on the default bar) parses, validates and round-trips
 // through JSON; its term's gradient, Hessian and mixed derivative ∂(∇E)/∂u match finite
 // differences; its controls agree with the control layout; it has a draw style and finite
-// measures; and every IK gradient path agrees with finite differences of the objective with its
+// measures, which the VTU and JSON outputs carry; and every IK gradient path agrees with finite differences of the objective with its
 // controls active. A kind added to the table (src/actuators/registry.cpp) is tested here by that.
 
-#include "softmanip/actuator.hpp"
-#include "softmanip/energy.hpp"
-#include "softmanip/ik.hpp"
-#include "softmanip/render.hpp"
+#include "softmanip/actuators/actuator.hpp"
+#include "softmanip/energy/energy.hpp"
+#include "softmanip/ik/ik.hpp"
+#include "softmanip/io/writers.hpp"
+#include "softmanip/render/render.hpp"
 
 #include "test_util.hpp"
 
@@ -257,6 +258,46 @@ TEST_P(KindConformance, DrawStyleAndMeasures) {
   EXPECT_NE(test::slurp(with), test::slurp(without));
   std::remove(with.c_str());
   std::remove(without.c_str());
+}
+
+TEST_P(KindConformance, OutputsCarryTheMeasures) {
+  const ActuatorKind& k = kind();
+  const Scene s = example_scene(k);
+  const Model m = build_model(s);
+  const Eigen::VectorXd x = test::perturbed(m.rest, 0.004);
+  io::OutputData data;
+  data.scene = &s;
+  data.model = &m;
+  data.x = x;
+  data.u = s.control;
+  // VTU: one field-data value per measure, "<kind>_0_<measure>", with the measure's value at x.
+  const std::string vtu = testing::TempDir() + "/conformance_" + k.name + ".vtu";
+  io::write_output(vtu, data);
+  const std::string text = test::slurp(vtu);
+  std::remove(vtu.c_str());
+  for (const ActuatorMeasure& measure : k.measures) {
+    const std::string key = std::string("Name=\"") + k.name + "_0_" + measure.name + "\"";
+    const std::size_t at = text.find(key);
+    ASSERT_NE(at, std::string::npos) << key;
+    const std::size_t open = text.find('>', at) + 1;
+    EXPECT_NEAR(std::stod(text.substr(open, text.find('<', open) - open)), measure.value(s.actuators[0], x),
+                1e-15 * (1.0 + std::abs(measure.value(s.actuators[0], x))));
+  }
+  // JSON: "actuators" names the kind, its controls with their values in u, and the measures.
+  const std::string json = testing::TempDir() + "/conformance_" + k.name + ".json";
+  data.content = io::equilibrium; // a statics result (a plain state has no JSON of its own)
+  io::write_output(json, data);
+  const nlohmann::json j = nlohmann::json::parse(test::slurp(json));
+  std::remove(json.c_str());
+  ASSERT_EQ(j.at("actuators").size(), 1u);
+  const nlohmann::json& a = j["actuators"][0];
+  EXPECT_EQ(a.at("kind"), k.name);
+  EXPECT_EQ(a.at("index"), 0);
+  ASSERT_EQ(a.at("controls").size(), m.controls.actuators[0].size());
+  for (const int c : m.controls.actuators[0])
+    EXPECT_EQ(a["controls"].at(m.controls.specs[static_cast<size_t>(c)].name).get<double>(), s.control[c]);
+  for (const ActuatorMeasure& measure : k.measures)
+    EXPECT_DOUBLE_EQ(a.at(measure.name).get<double>(), measure.value(s.actuators[0], x));
 }
 
 TEST_P(KindConformance, IkGradientPathsAgreeWithFiniteDifferences) {

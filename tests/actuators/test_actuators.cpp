@@ -2,8 +2,8 @@
 // derivative (∇E, ∇²E, ∂(∇E)/∂u) against finite differences, every gradient path on scenes with
 // handles, cables and cavities (penalty and exact pins), IK within bounds, and the scene format.
 
-#include "softmanip/derivative_check.hpp"
-#include "softmanip/ik.hpp"
+#include "softmanip/solve/derivative_check.hpp"
+#include "softmanip/ik/ik.hpp"
 
 #include "test_util.hpp"
 

@@ -3,10 +3,10 @@
 // within its range, and bad entries are reported at their JSON path. (Derivatives, JSON round
 // trip and the gradient paths: test_actuator_conformance.cpp, as for every kind.)
 
-#include "softmanip/actuator.hpp"
+#include "softmanip/actuators/actuator.hpp"
 #include "softmanip/actuators/force.hpp"
-#include "softmanip/ik.hpp"
-#include "softmanip/newton.hpp"
+#include "softmanip/ik/ik.hpp"
+#include "softmanip/solve/newton.hpp"
 
 #include "test_util.hpp"
 

@@ -3,8 +3,8 @@
 // hand-written file with clockwise, unused and ignored parts; bad files; outlines; and the MSH 4.1
 // writer read back.
 
-#include "softmanip/mesh_io.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/io/mesh_io.hpp"
+#include "softmanip/core/scene.hpp"
 #include "test_util.hpp"
 
 #include <gmsh.h>

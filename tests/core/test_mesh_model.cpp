@@ -1,9 +1,9 @@
 // make_bar (node numbering, orientation) and build_model (masses, forces, pin anchors and their
 // Jacobian).
 
-#include "softmanip/mesh.hpp"
-#include "softmanip/model.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/core/mesh.hpp"
+#include "softmanip/core/model.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <gtest/gtest.h>
 
@@ -133,7 +133,7 @@ TEST(PinAnchors, JacobianMatchesCentralDifferences) {
   }
 }
 
-#include "softmanip/memory.hpp"
+#include "softmanip/core/memory.hpp"
 
 // Whether this test binary is built with AddressSanitizer (GCC defines the macro, clang has the feature).
 #if defined(__SANITIZE_ADDRESS__)

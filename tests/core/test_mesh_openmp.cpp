@@ -1,7 +1,7 @@
 // Gmsh's initialization sets the calling thread's OpenMP thread count to 1; reading or meshing
 // through softmanip must leave the caller's count as it was (compiled with OpenMP, unlike test_core).
 
-#include "softmanip/mesh_io.hpp"
+#include "softmanip/io/mesh_io.hpp"
 
 #include <gtest/gtest.h>
 #include <omp.h>

@@ -1,9 +1,9 @@
 // The default scene, the JSON scene format (every documented default and every rejected input,
 // each at its JSON pointer), the example scenes in scenes/, and the JSON round trip.
 
-#include "softmanip/ik_settings.hpp"
-#include "softmanip/model.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/ik/ik_settings.hpp"
+#include "softmanip/core/model.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

@@ -1,11 +1,11 @@
 // Numbers that are finite one by one but not together (check_scene_scales), and the memory
 // estimate of a mesh (estimate_memory): each problem is reported at the key that was written.
 
-#include "softmanip/linear_solver.hpp"
-#include "softmanip/memory_estimate.hpp"
-#include "softmanip/model.hpp"
-#include "softmanip/newton.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/solve/linear_solver.hpp"
+#include "softmanip/core/memory_estimate.hpp"
+#include "softmanip/core/model.hpp"
+#include "softmanip/solve/newton.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <gtest/gtest.h>
 

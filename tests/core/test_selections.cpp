@@ -2,10 +2,10 @@
 // cavities along a group's closed curve, on a small explicit mesh with groups; a traction patch
 // test against small-strain elasticity.
 
-#include "softmanip/mesh_io.hpp"
-#include "softmanip/model.hpp"
-#include "softmanip/newton.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/io/mesh_io.hpp"
+#include "softmanip/core/model.hpp"
+#include "softmanip/solve/newton.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <gtest/gtest.h>
 

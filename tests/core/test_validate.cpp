@@ -1,9 +1,9 @@
 // The argument checks shared by the CLI and the Python module (validate.hpp): each problem named
 // at the argument the caller gave, with one wording.
 
-#include "softmanip/controls.hpp"
-#include "softmanip/scene.hpp"
-#include "softmanip/validate.hpp"
+#include "softmanip/actuators/controls.hpp"
+#include "softmanip/core/scene.hpp"
+#include "softmanip/core/validate.hpp"
 
 #include <gtest/gtest.h>
 

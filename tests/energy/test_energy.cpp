@@ -1,9 +1,9 @@
 // Finite-difference checks of every derivative layer (density, triangle kernel, assembled terms)
 // and the energy's physical invariants.
 
-#include "softmanip/derivative_check.hpp"
-#include "softmanip/energy.hpp"
-#include "softmanip/material.hpp"
+#include "softmanip/solve/derivative_check.hpp"
+#include "softmanip/energy/energy.hpp"
+#include "softmanip/energy/material.hpp"
 
 #include "energy/neo_hookean.hpp"
 #include "energy/triangle.hpp"

@@ -1,12 +1,12 @@
-// Per-triangle output fields (softmanip/fields.hpp): P against finite differences of Ψ for every
+// Per-triangle output fields (softmanip/energy/fields.hpp): P against finite differences of Ψ for every
 // material, σ symmetric and zero at rest, σ_zz against the derivative of each model's 3D density,
 // closed-form hydrostatic and uniaxial states, the linear plane-strain fallback, and cell_fields
 // on a deformed mesh against the triangle kernels.
 
-#include "softmanip/energy.hpp"
-#include "softmanip/fields.hpp"
-#include "softmanip/material.hpp"
-#include "softmanip/model.hpp"
+#include "softmanip/energy/energy.hpp"
+#include "softmanip/energy/fields.hpp"
+#include "softmanip/energy/material.hpp"
+#include "softmanip/core/model.hpp"
 
 #include "energy/triangle.hpp"
 #include "test_util.hpp"

@@ -10,9 +10,9 @@
 //     declared parameter list, and the declared bounds refused at their JSON path;
 //   - the IK gradient paths against finite differences of the objective on a small scene.
 
-#include "softmanip/ik.hpp"
-#include "softmanip/material.hpp"
-#include "softmanip/model.hpp"
+#include "softmanip/ik/ik.hpp"
+#include "softmanip/energy/material.hpp"
+#include "softmanip/core/model.hpp"
 
 #include "energy/triangle.hpp"
 #include "test_util.hpp"

@@ -2,10 +2,10 @@
 // checks of every layer (density, triangle kernel, assembled energy), the small-strain moduli of
 // both materials, the inversion policy, the scene's "model" key and a statics solve.
 
-#include "softmanip/derivative_check.hpp"
-#include "softmanip/energy.hpp"
-#include "softmanip/material.hpp"
-#include "softmanip/newton.hpp"
+#include "softmanip/solve/derivative_check.hpp"
+#include "softmanip/energy/energy.hpp"
+#include "softmanip/energy/material.hpp"
+#include "softmanip/solve/newton.hpp"
 
 #include "energy/neo_hookean.hpp"
 #include "energy/stvk.hpp"

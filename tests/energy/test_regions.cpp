@@ -3,10 +3,10 @@
 // with JSON paths, the per-triangle assembly against a hand-built sum over the triangles, and
 // statics with a stiff region.
 
-#include "softmanip/energy.hpp"
-#include "softmanip/material.hpp"
-#include "softmanip/model.hpp"
-#include "softmanip/newton.hpp"
+#include "softmanip/energy/energy.hpp"
+#include "softmanip/energy/material.hpp"
+#include "softmanip/core/model.hpp"
+#include "softmanip/solve/newton.hpp"
 
 #include "energy/triangle.hpp"
 #include "test_util.hpp"

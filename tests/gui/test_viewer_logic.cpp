@@ -5,7 +5,7 @@
 
 #include "app.hpp"
 #include "benchmark.hpp"
-#include "softmanip/material.hpp"
+#include "softmanip/energy/material.hpp"
 
 #include <gtest/gtest.h>
 

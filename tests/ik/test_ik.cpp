@@ -1,7 +1,7 @@
 // Manipulation: every gradient path against finite differences of O(u), the Gauss–Newton
 // Jacobian, the optimizers on reachable and unreachable targets, and the regularized vertical case.
 
-#include "softmanip/ik.hpp"
+#include "softmanip/ik/ik.hpp"
 
 #include "ik/least_squares.hpp"
 #include "test_util.hpp"

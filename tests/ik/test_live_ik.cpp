@@ -2,9 +2,9 @@
 // equilibrium that reaches reachable targets, follows a moving target frame by frame, and
 // respects control bounds.
 
-#include "softmanip/live_ik.hpp"
-#include "softmanip/model.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/ik/live_ik.hpp"
+#include "softmanip/core/model.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <gtest/gtest.h>
 

@@ -2,11 +2,11 @@
 // stored reference images (which would break on any font or anti-aliasing change).
 
 #include "softmanip/render/colormap.hpp"
-#include "softmanip/actuator.hpp"
-#include "softmanip/energy.hpp"
-#include "softmanip/model.hpp"
-#include "softmanip/render.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/actuators/actuator.hpp"
+#include "softmanip/energy/energy.hpp"
+#include "softmanip/core/model.hpp"
+#include "softmanip/render/render.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <cairo.h>
 #include <gtest/gtest.h>

@@ -2,7 +2,7 @@
 // steps when it stalls far from equilibrium, a bounded failure naming the load factor reached,
 // and a deterministic result.
 
-#include "softmanip/newton.hpp"
+#include "softmanip/solve/newton.hpp"
 
 #include <gtest/gtest.h>
 

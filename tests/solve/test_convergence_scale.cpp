@@ -5,8 +5,8 @@
 // the level of round-off in x, to that level. An answer accepted too early (a tolerance looser
 // than the forces acting) or a solve that stalls at the floor both fail here.
 
-#include "softmanip/dynamics.hpp"
-#include "softmanip/newton.hpp"
+#include "softmanip/solve/dynamics.hpp"
+#include "softmanip/solve/newton.hpp"
 
 #include <gtest/gtest.h>
 

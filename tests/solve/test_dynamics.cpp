@@ -1,6 +1,6 @@
 // Implicit Euler: momentum conservation of a free body and the method's energy behaviour.
 
-#include "softmanip/dynamics.hpp"
+#include "softmanip/solve/dynamics.hpp"
 
 #include "test_util.hpp"
 

@@ -11,9 +11,9 @@
 // omp_get_num_threads() and omp_get_thread_num(), must see a team of one and not the caller's team
 // (running them there with libgomp's answers gave wrong factors: "not positive definite").
 
-#include "softmanip/linear_solver.hpp"
+#include "softmanip/solve/linear_solver.hpp"
 #if SOFTMANIP_TEST_APP_SOLVER
-#include "softmanip/app_solver.hpp"
+#include "softmanip/solve/app_solver.hpp"
 #endif
 
 #include "spd_matrices.hpp"

@@ -3,10 +3,10 @@
 // penalty's round-off floor, large handle moves are reached through a spring solution, the
 // derivatives are checked on the constraint set, and the analytic IK gradients refuse them with a clear error.
 
-#include "softmanip/derivative_check.hpp"
-#include "softmanip/dynamics.hpp"
-#include "softmanip/ik.hpp"
-#include "softmanip/newton.hpp"
+#include "softmanip/solve/derivative_check.hpp"
+#include "softmanip/solve/dynamics.hpp"
+#include "softmanip/ik/ik.hpp"
+#include "softmanip/solve/newton.hpp"
 
 #include <gtest/gtest.h>
 

@@ -3,10 +3,10 @@
 // simplicial), the permutation of right-hand sides and solutions, refactorization with new values
 // on the same pattern, re-analysis on a new pattern, shifts, and indefinite matrices.
 
-#include "softmanip/energy.hpp"
-#include "softmanip/linear_solver.hpp"
-#include "softmanip/model.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/energy/energy.hpp"
+#include "softmanip/solve/linear_solver.hpp"
+#include "softmanip/core/model.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,8 +1,8 @@
 // Statics by Newton's method: convergence (quadratic at the end), residuals, warm starts, reuse of
 // the symbolic analysis, the two ways of handling indefinite Hessians, and failures reported as such.
 
-#include "softmanip/linear_solver.hpp"
-#include "softmanip/newton.hpp"
+#include "softmanip/solve/linear_solver.hpp"
+#include "softmanip/solve/newton.hpp"
 
 #include "test_util.hpp"
 

@@ -2,10 +2,10 @@
 // printing anything itself; an exception it throws ends the solve and leaves x unchanged.
 // OutOfMemoryError: what the solver reports when memory runs out (a std::bad_alloc).
 
-#include "softmanip/linear_solver.hpp"
-#include "softmanip/model.hpp"
-#include "softmanip/newton.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/solve/linear_solver.hpp"
+#include "softmanip/core/model.hpp"
+#include "softmanip/solve/newton.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <gtest/gtest.h>
 

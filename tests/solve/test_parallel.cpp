@@ -3,8 +3,8 @@
 // (conjugate gradients preconditioned by an older factor) converges to the same equilibrium and
 // reports honestly what its factorization holds.
 
-#include "softmanip/dynamics.hpp"
-#include "softmanip/newton.hpp"
+#include "softmanip/solve/dynamics.hpp"
+#include "softmanip/solve/newton.hpp"
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>

@@ -10,8 +10,8 @@
 // Debug and sanitizer builds run a reduced set (s ∈ {1e-12, 1e-5, 1} and the upper bounds): the
 // same checks, a third of the solves.
 
-#include "softmanip/newton.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/solve/newton.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <gtest/gtest.h>
 

@@ -4,7 +4,7 @@
 
 #include "cases.hpp"
 
-#include "softmanip/scene.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <gtest/gtest.h>
 

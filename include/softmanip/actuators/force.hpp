@@ -10,7 +10,7 @@
 /// edges the force is spread by rest length like a traction (w_i = Σ_{edges e ∋ i} ℓ_e/2 / Σ_e ℓ_e),
 /// so that f is the total force. Its one control f (unit "force") follows the cavity pressures in u.
 
-#include "softmanip/scene.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <Eigen/Core>
 #include <vector>

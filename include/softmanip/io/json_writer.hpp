@@ -6,7 +6,7 @@
 /// at full (round-trip) precision. Used by the output writers (io/writers.hpp) and the CLI's
 /// streamed outputs.
 
-#include "softmanip/fields.hpp"
+#include "softmanip/energy/fields.hpp"
 
 #include <Eigen/Core>
 #include <cstddef>
@@ -90,7 +90,7 @@ inline void write_numbers_json(Sink& w, const Eigen::VectorXd& v) {
   write_numbers_json(w, v.data(), static_cast<std::size_t>(v.size()));
 }
 
-/// The cell field names a JSON result may carry: the scalar fields (softmanip/fields.hpp),
+/// The cell field names a JSON result may carry: the scalar fields (softmanip/energy/fields.hpp),
 /// "cauchy_stress" and "all".
 std::vector<std::string> json_field_names();
 /// {"energy_density": [per triangle], "cauchy_stress": [[9 numbers row-major] per triangle], …} of

@@ -12,11 +12,11 @@
 /// nothing and an existing file stays as it was. A .pvd series is staged in one hidden folder and
 /// its frames are renamed into place before the index.
 
-#include "softmanip/ik.hpp"
+#include "softmanip/ik/ik.hpp"
 #include "softmanip/io/json_writer.hpp"
-#include "softmanip/model.hpp"
-#include "softmanip/render.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/core/model.hpp"
+#include "softmanip/render/render.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <Eigen/Core>
 #include <functional>
@@ -63,6 +63,10 @@ struct IkRecord {
 /// continuation}, features (their positions at x), targets, rigid_fit {angle, rms, translation},
 /// time_ms and the scene. `fields` lists json_field_names() to include (empty: none).
 nlohmann::ordered_json ik_result_json(const IkRecord& record, const std::vector<std::string>& fields = {});
+/// Per actuator of the model (Model::actuator_specs, in order): {"kind", "index" (among its kind),
+/// "controls": {name: value in u}, and each of its kind's measures (ActuatorKind::measures, e.g. a
+/// cable's "length") at x}. The statics and IK JSON carry it as "actuators" when there are any.
+nlohmann::ordered_json actuators_json(const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& u);
 /// "reached", "stationary" or "iteration-limit": how an IK run ended.
 const char* ik_outcome(const IkResult& result);
 /// The movable handles' angles in degrees, as u holds them or wrapped to (−180°, 180°].

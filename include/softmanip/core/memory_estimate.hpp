@@ -1,11 +1,11 @@
 #pragma once
-/// @file memory_estimate.hpp
+/// @file core/memory_estimate.hpp
 /// How much memory a statics or dynamics solve of a mesh needs, estimated from the mesh's size
 /// alone, before the model, the Hessian or the factorization is allocated. The library only
 /// estimates; comparing with the memory a process may use is the application's business (the
 /// CLI reads /proc/meminfo and RLIMIT_AS).
 
-#include "softmanip/mesh.hpp"
+#include "softmanip/core/mesh.hpp"
 
 namespace softmanip {
 

@@ -1,10 +1,10 @@
 #pragma once
-/// @file material_info.hpp
+/// @file core/material_info.hpp
 /// What a scene may say about a material, without the densities: the registered models by name,
 /// each with its declared parameters (JSON key, unit, bounds, default, description) and its
 /// small-strain relation to the Lamé constants / (E, ν). The scene's parser, validation, the
 /// Python properties, the viewer's sliders and the docs read this table; the densities themselves
-/// (softmanip/material.hpp, src/energy/) are reached only through `MaterialModelInfo::make`.
+/// (softmanip/energy/material.hpp, src/energy/) are reached only through `MaterialModelInfo::make`.
 ///
 /// Layering: the core (scene parsing, validation, the Model) includes this header only; the energy
 /// implements the densities behind it. The table itself is src/energy/material.cpp, one line per model.
@@ -18,7 +18,7 @@
 
 namespace softmanip {
 
-class MaterialModel; // softmanip/material.hpp
+class MaterialModel; // softmanip/energy/material.hpp
 struct MaterialModelInfo;
 
 /// Small-strain (linearized at F = I) Lamé constants: P ≈ 2μ ε + λ tr(ε) I.
@@ -48,7 +48,7 @@ struct MaterialParameter {
 };
 
 /// A material: a registered model name and its parameter values, in the order of the model's
-/// `MaterialModelInfo::parameters`. Plain data; `make_material_model` (softmanip/material.hpp)
+/// `MaterialModelInfo::parameters`. Plain data; `make_material_model` (softmanip/energy/material.hpp)
 /// turns it into a density.
 struct Material {
   std::string model = "neo-hookean";        ///< registered model name (material_models())

@@ -1,5 +1,5 @@
 #pragma once
-/// @file ik.hpp
+/// @file ik/ik.hpp
 /// Soft manipulation: choose handle controls u so that feature points of the static equilibrium
 /// x*(u) reach targets.
 ///
@@ -10,9 +10,9 @@
 /// The pieces are free functions; IkState + ik_iterate run one optimizer iteration (the viewer
 /// calls it once per frame), solve_ik loops it to convergence.
 
-#include "softmanip/ik_settings.hpp"
-#include "softmanip/newton.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/ik/ik_settings.hpp"
+#include "softmanip/solve/newton.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <Eigen/Core>
 #include <memory>

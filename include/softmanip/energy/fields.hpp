@@ -1,5 +1,5 @@
 #pragma once
-/// @file fields.hpp
+/// @file energy/fields.hpp
 /// Per-triangle fields of a deformed state, for output and pictures: the energy density, the
 /// area ratio J, the Cauchy stress and its von Mises value. Pure functions of the rest data and
 /// the positions; no I/O.
@@ -14,8 +14,8 @@
 /// An inverted triangle (J ≤ 0 or not finite) has Ψ = +∞ (the kernels' inversion policy) and NaN
 /// stresses: no material is evaluated there. docs/model.md §13 derives σ_zz for each material.
 
-#include "softmanip/material.hpp"
-#include "softmanip/model.hpp"
+#include "softmanip/energy/material.hpp"
+#include "softmanip/core/model.hpp"
 
 #include <Eigen/Core>
 #include <string>

@@ -1,5 +1,5 @@
 #pragma once
-/// @file live_ik.hpp
+/// @file ik/live_ik.hpp
 /// Manipulation at interactive rates: the controls u and the configuration x advance together,
 /// a bounded amount of work per call, so that a frame of a viewer never waits for a whole
 /// equilibrium (solve_ik and ik_iterate solve statics to convergence for every trial).
@@ -33,7 +33,7 @@
 /// The regularizer and its continuation work as in the batch optimizer: a change of targets
 /// restarts at the given weight, and each settled stage moves to the next weight.
 
-#include "softmanip/ik.hpp"
+#include "softmanip/ik/ik.hpp"
 
 #include <memory>
 #include <string>

@@ -1,12 +1,12 @@
 #pragma once
-/// @file scene.hpp
+/// @file core/scene.hpp
 /// A Scene is plain data describing one problem: mesh, material, handles, loads, features and
 /// targets, and settings. It is what the JSON scene format (docs/scene-format.md) parses into, and
 /// what every front end (CLI, viewer, tests, benchmarks) hands to the library.
 
-#include "softmanip/ik_settings.hpp"
-#include "softmanip/material_info.hpp"
-#include "softmanip/mesh.hpp"
+#include "softmanip/ik/ik_settings.hpp"
+#include "softmanip/core/material_info.hpp"
+#include "softmanip/core/mesh.hpp"
 
 #include <Eigen/Core>
 #include <cstddef>
@@ -19,7 +19,7 @@
 
 namespace softmanip {
 
-/// The elastic material (softmanip/material_info.hpp): a registered model name and its values.
+/// The elastic material (softmanip/core/material_info.hpp): a registered model name and its values.
 /// The default "neo-hookean" is Ψ(F) = μ/2 (‖F‖²_F − 2) − μ ln J + κ/2 (ln J)²; "stvk" is
 /// St. Venant–Kirchhoff. docs/scene-format.md lists every model's parameters.
 

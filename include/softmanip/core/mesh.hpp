@@ -1,5 +1,5 @@
 #pragma once
-/// @file mesh.hpp
+/// @file core/mesh.hpp
 /// Triangle meshes in 2D and the stacked-position convention used everywhere in softmanip:
 /// a configuration of N nodes is one vector x of length 2N, node i at entries 2i and 2i+1.
 

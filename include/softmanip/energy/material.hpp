@@ -1,5 +1,5 @@
 #pragma once
-/// @file material.hpp
+/// @file energy/material.hpp
 /// Layer 1 of the energy behind one interface: a hyperelastic density Ψ(F) of the 2×2 deformation
 /// gradient and its derivatives, and the registry of the available models by name.
 ///
@@ -16,8 +16,8 @@
 /// (triangle_energy, element_density) returns Ψ = +∞ for J ≤ 0 for every material, whether or
 /// not the formula itself would blow up there, so that line searches back away from inversion.
 
-#include "softmanip/material_info.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/core/material_info.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <Eigen/Core>
 #include <memory>

@@ -1,9 +1,9 @@
 #pragma once
-/// @file derivative_check.hpp
+/// @file solve/derivative_check.hpp
 /// Central finite-difference checks of ∇E against E and of ∇²E against ∇E (the course's
 /// CHECK_dEdx / CHECK_d2Edx2), per energy term and in total, at any state.
 
-#include "softmanip/energy.hpp"
+#include "softmanip/energy/energy.hpp"
 
 #include <string>
 #include <vector>

@@ -1,9 +1,9 @@
 #pragma once
-/// @file dynamics.hpp
+/// @file solve/dynamics.hpp
 /// Implicit Euler: x_k = argmin_x E(x; u) + 1/(2h²) ‖x − x_{k−1} − h v_{k−1}‖²_M,
 /// v_k = (x_k − x_{k−1}) / h.
 
-#include "softmanip/newton.hpp"
+#include "softmanip/solve/newton.hpp"
 
 namespace softmanip {
 

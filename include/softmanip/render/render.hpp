@@ -1,13 +1,13 @@
 #pragma once
-/// @file render.hpp
+/// @file render/render.hpp
 /// Anti-aliased pictures (Cairo, no GUI; PNG, SVG or PDF): the deformed mesh colored by energy
 /// density with a color bar (robust default range, percentiles or values, linear or log), edges,
 /// pins, handles as arrows (fixed ones as gray clamps), loads as arrows, cables and cavities with
 /// their tension / pressure, features and targets, a legend, optional axes, scale bar and rest
 /// shape; and convergence plots.
 
-#include "softmanip/model.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/core/model.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <array>
 #include <string>

@@ -1,5 +1,5 @@
 #pragma once
-/// @file validate.hpp
+/// @file core/validate.hpp
 /// The checks of a solve's arguments that do not come from a scene file: a time step, controls,
 /// targets, an initial state, keyframes, thread and iteration counts. Every front end (the CLI,
 /// the Python module) calls these same functions, so an argument is refused with the same words
@@ -11,8 +11,8 @@
 /// before anything is solved, so that a bad argument is named instead of surfacing later as an
 /// "inverted triangle", an infinite objective or a blamed neighbour.
 
-#include "softmanip/controls.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/actuators/controls.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <Eigen/Core>
 #include <string>

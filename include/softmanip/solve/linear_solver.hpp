@@ -1,5 +1,5 @@
 #pragma once
-/// @file linear_solver.hpp
+/// @file solve/linear_solver.hpp
 /// Sparse symmetric positive-definite solves through CHOLMOD: symbolic analysis once per sparsity
 /// pattern, numeric factorization of A + βI on demand, solves with one or many right-hand sides.
 /// Mode::eigen_ldlt runs the same interface on Eigen's SimplicialLDLT (the course code's solver),
@@ -127,7 +127,7 @@ Eigen::MatrixXd solve_AX_equals_B(const Eigen::SparseMatrix<double>& A_lower, co
 /// whole process: a setting for applications, never made by the library itself. A SparseCholesky
 /// leaves the BLAS as the process configured it, so embedding softmanip in a program (or a Python
 /// process) does not change that program's BLAS. softmanip's own applications call
-/// use_application_solver_settings (softmanip/app_solver.hpp), which sets 1: on the 2-core
+/// use_application_solver_settings (softmanip/solve/app_solver.hpp), which sets 1: on the 2-core
 /// development machine a second BLAS thread made every factorization 5–15% slower
 /// (bench/performance_notes.md, change 9). Only OpenBLAS has the call: returns false and changes
 /// nothing with another BLAS, or if threads ≤ 0.
@@ -141,6 +141,6 @@ int blas_threads();
 /// owns its CHOLMOD state; CHOLMOD's own OpenMP regions run through the process's OpenMP runtime
 /// (nested in the caller's team if there is one). The library defines no OpenMP, BLAS or libc
 /// symbol; the serial running of CHOLMOD's regions that the applications use is an opt-in of
-/// softmanip/app_solver.hpp.
+/// softmanip/solve/app_solver.hpp.
 
 } // namespace softmanip

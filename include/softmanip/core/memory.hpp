@@ -1,5 +1,5 @@
 #pragma once
-/// @file memory.hpp
+/// @file core/memory.hpp
 /// Process-wide allocator setting for programs that solve repeatedly (the CLI, the viewer, the
 /// benchmarks and the validation report call it at startup; the library itself never does).
 

@@ -1,5 +1,5 @@
 #pragma once
-/// @file actuator.hpp
+/// @file actuators/actuator.hpp
 /// Actuators that act through an energy E_a(x; u_a): cables, pressure cavities and point forces
 /// (src/actuators/). Each is a list of small elements over a few nodes (its stencil), and gives per
 /// element the value, the gradient, the Hessian in x and the mixed derivative ∂(∇ₓE_e)/∂u_a; one
@@ -14,7 +14,7 @@
 /// its plain data and its ActuatorKind, and one line in the table (src/actuators/registry.cpp);
 /// docs/extending.md walks through the force actuator.
 
-#include "softmanip/controls.hpp"
+#include "softmanip/actuators/controls.hpp"
 
 #include <Eigen/Core>
 #include <nlohmann/json_fwd.hpp>

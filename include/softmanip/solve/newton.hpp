@@ -1,10 +1,10 @@
 #pragma once
-/// @file newton.hpp
+/// @file solve/newton.hpp
 /// Newton's method for x* = argmin_x E(x) with a backtracking (Armijo) line search, and statics
 /// x*(u) = argmin_x E(x; u) on top of it.
 
-#include "softmanip/energy.hpp"
-#include "softmanip/linear_solver.hpp"
+#include "softmanip/energy/energy.hpp"
+#include "softmanip/solve/linear_solver.hpp"
 
 #include <functional>
 #include <limits>

@@ -1,11 +1,11 @@
 #pragma once
-/// @file model.hpp
+/// @file core/model.hpp
 /// The Model is the precomputed, solver-ready form of a Scene: per-triangle rest data (Dm⁻¹, area),
 /// lumped masses, the constant external force, and one pin per handle node. Built once per scene.
 
-#include "softmanip/actuator.hpp"
-#include "softmanip/controls.hpp"
-#include "softmanip/scene.hpp"
+#include "softmanip/actuators/actuator.hpp"
+#include "softmanip/actuators/controls.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
@@ -15,7 +15,7 @@
 
 namespace softmanip {
 
-class MaterialModel; // softmanip/material.hpp
+class MaterialModel; // softmanip/energy/material.hpp
 
 /// A zero-length spring from node `node` to its anchor p′ = c_h + t_h + R(θ_h) offset.
 struct Pin {
@@ -66,7 +66,9 @@ struct Model {
   std::vector<int> node_pin;                   ///< per node: index of its (first) pin, −1 if none
   std::vector<int> pin_triangles;              ///< triangles with at least one pinned node
   std::vector<Eigen::Vector2d> handle_centers; ///< c_h per handle
-  std::vector<std::shared_ptr<const Actuator>> actuators; ///< energy actuators (cables, cavities)
+  std::vector<std::shared_ptr<const Actuator>> actuators; ///< energy actuators (cables, cavities, forces, …)
+  /// The scene's actuator specs, one per entry of `actuators` (for their kinds' output measures).
+  std::vector<ActuatorSpec> actuator_specs;
   ControlLayout controls;                      ///< who owns which entry of u, and its bounds
   int num_handles() const { return static_cast<int>(handle_centers.size()); }
   int num_controls() const { return controls.size(); }

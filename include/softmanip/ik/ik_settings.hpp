@@ -1,5 +1,5 @@
 #pragma once
-/// @file ik_settings.hpp
+/// @file ik/ik_settings.hpp
 /// Settings of the manipulation (inverse kinematics) solver: the scene's "ik" object.
 
 #include <string>

@@ -1,5 +1,5 @@
 #pragma once
-/// @file controls.hpp
+/// @file actuators/controls.hpp
 /// The control vector u and who owns which entry. Every actuator declares its controls (with a
 /// name, a group and bounds); the layout orders them by group, then by actuator, then in the
 /// actuator's own order:
@@ -12,7 +12,7 @@
 /// an actuator reads u through the layout (ControlLayout::handles, ::actuators), never by index
 /// arithmetic of its own.
 
-#include "softmanip/scene.hpp"
+#include "softmanip/core/scene.hpp"
 
 #include <Eigen/Core>
 #include <string>

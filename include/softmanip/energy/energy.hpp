@@ -1,5 +1,5 @@
 #pragma once
-/// @file energy.hpp
+/// @file energy/energy.hpp
 /// The total potential E(x; u) = E_FEM(x) + E_pins(x; u) + E_ext(x) + E_act(x; u) [+ E_inertia(x)]
 /// and its derivatives, assembled from per-element kernels (src/energy/, src/actuators/).
 ///
@@ -9,7 +9,7 @@
 ///   E_act     = Σ_a E_a(x; u_a)    (cables T·L(x), cavities −p·s·A(x); actuator.hpp)
 ///   E_inertia = 1/(2h²) ‖x − x̂‖²_M (implicit Euler, x̂ = x_{k−1} + h v_{k−1})
 
-#include "softmanip/model.hpp"
+#include "softmanip/core/model.hpp"
 
 #include <Eigen/Core>
 #include <cmath>

@@ -1,5 +1,5 @@
 #pragma once
-/// @file mesh_io.hpp
+/// @file io/mesh_io.hpp
 /// Meshes from outside: Gmsh files (MSH 2.2 and 4.1, ASCII or binary) and polygon outlines meshed
 /// by Gmsh, with their physical groups; and the MSH 4.1 text of a mesh, for `softmanip mesh`.
 ///
@@ -22,7 +22,7 @@
 /// which Gmsh's initialization sets to 1, is restored. Do not call it while the calling program
 /// itself holds an initialized Gmsh API session: it would finalize it.
 
-#include "softmanip/mesh.hpp"
+#include "softmanip/core/mesh.hpp"
 
 #include <Eigen/Core>
 #include <string>

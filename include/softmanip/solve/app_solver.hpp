@@ -1,5 +1,5 @@
 #pragma once
-/// @file app_solver.hpp
+/// @file solve/app_solver.hpp
 /// Process-wide solver settings for applications: target softmanip::app_solver, linked by
 /// softmanip's CLI, viewer, benchmarks and validation report — never by the library softmanip,
 /// which changes no process-wide setting and defines no OpenMP, BLAS or libc symbol on its own.
