@@ -20,6 +20,8 @@
 
 #include "cli.hpp"
 
+#include "softmanip/actuators/actuator.hpp"
+#include "softmanip/core/material_info.hpp"
 #include "softmanip/solve/app_solver.hpp"
 #include "softmanip/core/memory.hpp"
 #include "softmanip/solve/derivative_check.hpp"
@@ -200,9 +202,14 @@ int run_cli(int argc, char** argv) {
   remove_temporaries_on_interrupt(); // Ctrl-C during a streamed simulate leaves no temporary behind
   softmanip::keep_freed_memory(); // repeated solves: no page faults for recurring buffers
   softmanip::use_application_solver_settings(1); // BLAS at 1 thread, CHOLMOD's regions serial (app_solver.hpp)
-  CLI::App app{"softmanip: statics, dynamics, manipulation (inverse kinematics: move the handles, cables and "
-               "cavities so that feature points reach targets) and derivative and gradient checks of a soft 2D "
-               "body (neo-Hookean or St. Venant-Kirchhoff finite elements) held by rigid handles.",
+  // The registered materials and actuator kinds, from their tables.
+  std::string kinds;
+  for (const softmanip::ActuatorKind* kind : softmanip::actuator_kinds())
+    kinds += std::string(kinds.empty() ? "" : ", ") + kind->json_key;
+  CLI::App app{"softmanip: statics, dynamics, manipulation (inverse kinematics: move the handles and actuators "
+               "so that feature points reach targets) and derivative and gradient checks of a soft 2D body "
+               "(finite elements of the materials " + softmanip::material_model_names() + ") held by rigid handles and "
+               "driven by actuators (" + kinds + ").",
                "softmanip"};
   app.footer(exit_status_help);
   app.set_version_flag("--version", "softmanip " SOFTMANIP_VERSION, "print the version and exit");

@@ -3,6 +3,8 @@
 // GLFW window + OpenGL 3.3 core (libepoxy) + Dear ImGui. The logic lives in app.hpp's pieces
 // (session.cpp, view.cpp, benchmark.cpp).
 
+#include "softmanip/actuators/actuator.hpp"
+#include "softmanip/core/material_info.hpp"
 #include "softmanip/solve/app_solver.hpp"
 #include "softmanip/core/memory.hpp"
 #include "softmanip/io/writers.hpp"
@@ -148,12 +150,15 @@ int main(int argc, char** argv) {
   softmanip::keep_freed_memory(); // a solve per frame: no page faults for recurring buffers
   softmanip::use_application_solver_settings(1); // BLAS at 1 thread, CHOLMOD's regions serial (app_solver.hpp)
   Options o;
+  std::string kinds; // the registered actuator kinds, from their table
+  for (const softmanip::ActuatorKind* kind : softmanip::actuator_kinds())
+    kinds += std::string(kinds.empty() ? "" : ", ") + kind->json_key;
   CLI::App cli{"softmanip-viewer: simulate and manipulate any softmanip scene (docs/scene-format.md): a soft 2D\n"
-               "body of a hyperelastic material (neo-Hookean or StVK) from a bar, an outline or a mesh, held by\n"
-               "handles (movable or fixed clamps) and pins, under gravity and loads, driven by cables and\n"
-               "pressurized cavities.\n"
+               "body of hyperelastic materials (" + softmanip::material_model_names() + ") from a bar, an outline or a\n"
+               "mesh, held by handles (movable or fixed clamps) and pins, under gravity and loads, driven by\n"
+               "actuators (" + kinds + ").\n"
                "Simulate mode (statics, or dynamics with --dynamics): drag handle centers (translate) and arrow\n"
-               "tips (rotate), set cable tensions and cavity pressures in the panel. Space switches to\n"
+               "tips (rotate), set the actuators' controls in the panel. Space switches to\n"
                "manipulate mode: drag the red targets and the optimizer moves the handles and actuators within\n"
                "their bounds (inverse kinematics). Escape or closing the window quits (writing --state-out /\n"
                "--screenshot first)."};
