@@ -164,12 +164,7 @@ RenderOptions picture_render_options(const Model& model, const Eigen::VectorXd& 
 
 void stage_picture(OutputTransaction& out, const std::string& option, const std::string& path, const Scene& scene,
                    const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& u, const std::string& title) {
-  io::OutputData data;
-  data.content = io::state;
-  data.scene = &scene;
-  data.model = &model;
-  data.x = x;
-  data.u = u;
+  io::OutputData data = io::OutputData::of(io::state, scene, model, x, u);
   data.picture = picture_render_options(model, x);
   data.picture.title = title;
   stage_output(out, option, path, data);
@@ -376,12 +371,7 @@ int run_statics(const StaticsOptions& o) {
   if (!o.output.empty()) {
     // Through the output table: JSON streams the arrays straight to the file, only the small
     // summary members go through nlohmann; a .vtu holds the state and every field.
-    io::OutputData data;
-    data.content = io::equilibrium;
-    data.scene = &scene;
-    data.model = &model;
-    data.x = x;
-    data.u = u;
+    io::OutputData data = io::OutputData::of(io::equilibrium, scene, model, x, u);
     data.json_fields = field_names;
     ordered_json& j = data.summary;
     j["energy"] = report.energy;
@@ -753,12 +743,7 @@ int run_render(const RenderCommandOptions& o) {
               << "wrote:   " << o.output << "\n";
     return exit_success;
   }
-  io::OutputData data;
-  data.content = io::state;
-  data.scene = &loaded.scene;
-  data.model = &model;
-  data.x = x;
-  data.u = loaded.u;
+  io::OutputData data = io::OutputData::of(io::state, loaded.scene, model, x, loaded.u);
   data.picture = picture_render_options(model, x);
   data.picture.width = o.width;
   data.picture.height = o.height;

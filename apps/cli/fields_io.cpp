@@ -86,12 +86,7 @@ void stage_output(OutputTransaction& out, const std::string& option, const std::
 
 void stage_state(OutputTransaction& out, const std::string& option, const std::string& path, const Scene& scene,
                  const Model& model, const Eigen::VectorXd& x, const Eigen::VectorXd& u) {
-  io::OutputData data;
-  data.content = io::state;
-  data.scene = &scene;
-  data.model = &model;
-  data.x = x;
-  data.u = u;
+  io::OutputData data = io::OutputData::of(io::state, scene, model, x, u);
   stage_output(out, option, path, data);
 }
 

@@ -307,12 +307,7 @@ int run_ik(const IkOptions& o) {
     record.settings = settings;
     record.time_ms = ms;
     record.max_stretch_threshold = o.max_stretch;
-    io::OutputData data;
-    data.content = io::ik_result;
-    data.scene = &scene;
-    data.model = &model;
-    data.x = result.x;
-    data.u = result.u;
+    io::OutputData data = io::OutputData::of(io::ik_result, scene, model, result.x, result.u);
     data.ik = &record;
     data.json_fields = field_names;
     stage_output(out, "--output", o.output, data);

@@ -1,6 +1,7 @@
 // The viewer's session (see session.hpp). No GL, GLFW, ImGui or view in here.
 
 #include "session.hpp"
+#include "box.hpp"
 
 #include "softmanip/io/writers.hpp"
 
@@ -44,18 +45,6 @@ Eigen::VectorXd push_direction(Eigen::Index n) {
   for (Eigen::Index k = 0; k < n; ++k) noise[k] = unit(rng);
   return noise;
 }
-
-struct Box {
-  Vector2d lo{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
-  Vector2d hi = -lo;
-  void extend(const Vector2d& p) {
-    if (!p.allFinite()) return;
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
-  bool empty() const { return !(lo.x() <= hi.x()); }
-  double extent() const { return empty() ? 0.0 : (hi - lo).maxCoeff(); }
-};
 
 } // namespace
 
@@ -129,6 +118,16 @@ void Session::rebuild_model(bool topology_changed) {
   invalidate_x();
 }
 
+void Session::clear_ik_state() {
+  ik_.reset();
+  live_.reset();
+  live_statics_.reset();
+  pending_step_.resize(0);
+  ik_dirty_ = true;
+  ik_status_ = {};
+  objective_log_.clear();
+}
+
 void Session::reset_state() {
   const int m = model_->num_controls();
   x_ = model_->rest;
@@ -140,13 +139,7 @@ void Session::reset_state() {
   solved_u_ = Eigen::VectorXd::Zero(m);
   targets_ = scene_.targets;
   time_accumulator_ = 0.0;
-  ik_.reset();
-  live_.reset();
-  live_statics_.reset();
-  pending_step_.resize(0);
-  ik_dirty_ = true;
-  ik_status_ = {};
-  objective_log_.clear();
+  clear_ik_state();
   status_ = {};
   if (observer_) observer_->state_reset();
   invalidate_x();
@@ -337,13 +330,7 @@ void Session::set_mode(Mode m) {
   if (mode_ == Mode::manipulate) v_.setZero(); // the optimizer's iterates are not a motion
   mode_ = m;
   if (observer_) observer_->state_reset();
-  ik_.reset();
-  live_.reset();
-  live_statics_.reset();
-  pending_step_.resize(0);
-  ik_dirty_ = true;
-  ik_status_ = {};
-  objective_log_.clear();
+  clear_ik_state();
   time_accumulator_ = 0.0;
 }
 

@@ -299,6 +299,9 @@ public:
   std::string ik_outcome_detail() const;
 
 private:
+  /// Drops the optimizer, the live IK (and live statics) and a pending step: they belong to the
+  /// state or mode being left.
+  void clear_ik_state();
   void rebuild_model(bool topology_changed);
   void reset_state();
   void invalidate_x() { ++x_version_; }

@@ -1,7 +1,7 @@
 // The viewer's view: transform, screen areas, picking and dragging (see view.hpp).
 
 #include "view.hpp"
-
+#include "box.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -24,18 +24,6 @@ double wrap_angle(double a) {
   if (a < 0) a += two_pi;
   return a - std::numbers::pi;
 }
-
-struct Box {
-  Vector2d lo{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
-  Vector2d hi = -lo;
-  void extend(const Vector2d& p) {
-    if (!p.allFinite()) return;
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
-  bool empty() const { return !(lo.x() <= hi.x()); }
-  double extent() const { return empty() ? 0.0 : (hi - lo).maxCoeff(); }
-};
 
 } // namespace
 

@@ -215,16 +215,9 @@ void write_pvd_output(const OutputData& d, const OutputTarget& target) {
   namespace fs = std::filesystem;
   const fs::path p(target.path);
   const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
-  std::random_device rd;
-  static const char digits[] = "abcdefghijklmnopqrstuvwxyz0123456789";
   StagingFolder staging;
   for (int attempt = 0; attempt < 100 && staging.folder.empty(); ++attempt) {
-    std::string hidden = ".";
-    hidden += p.filename().string();
-    hidden += ".";
-    for (int k = 0; k < 8; ++k) hidden += digits[rd() % 36];
-    hidden += ".tmp";
-    const std::string name = (dir / hidden).string();
+    const std::string name = hidden_sibling(p);
     if (::mkdir(name.c_str(), 0700) == 0) staging.folder = name;
     else if (errno != EEXIST) throw WriteError(target.path, std::strerror(errno));
   }

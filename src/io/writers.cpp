@@ -87,6 +87,18 @@ void write_output(const std::string& path, const OutputData& data) {
 // ---------------------------------------------------------------------------------------------
 // AtomicFile
 
+std::string hidden_sibling(const std::filesystem::path& path) {
+  std::random_device rd;
+  static const char digits[] = "abcdefghijklmnopqrstuvwxyz0123456789";
+  std::string hidden = ".";
+  hidden += path.filename().string();
+  hidden += ".";
+  for (int k = 0; k < 8; ++k) hidden += digits[rd() % 36];
+  hidden += ".tmp";
+  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  return (dir / hidden).string();
+}
+
 void require_replaceable(const std::string& path) {
   // A file renamed into place replaces what is there: only a regular file ever is (a device, a
   // FIFO or a socket, also through a symlink, would be replaced by a regular file).
@@ -105,16 +117,8 @@ AtomicFile::AtomicFile(const OutputTarget& target) : path_(target.path), buffer_
   }
   require_replaceable(path_);
   const std::filesystem::path p(path_);
-  const std::filesystem::path dir = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
-  std::random_device rd;
-  static const char digits[] = "abcdefghijklmnopqrstuvwxyz0123456789";
   for (int attempt = 0; attempt < 100 && fd_ < 0; ++attempt) {
-    std::string hidden = ".";
-    hidden += p.filename().string();
-    hidden += ".";
-    for (int k = 0; k < 8; ++k) hidden += digits[rd() % 36];
-    hidden += ".tmp";
-    const std::string name = (dir / hidden).string();
+    const std::string name = hidden_sibling(p);
     fd_ = ::open(name.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0666);
     if (fd_ >= 0) temporary_ = name;
     else if (errno != EEXIST) throw WriteError(path_, std::strerror(errno));

@@ -265,11 +265,7 @@ TEST_P(KindConformance, OutputsCarryTheMeasures) {
   const Scene s = example_scene(k);
   const Model m = build_model(s);
   const Eigen::VectorXd x = test::perturbed(m.rest, 0.004);
-  io::OutputData data;
-  data.scene = &s;
-  data.model = &m;
-  data.x = x;
-  data.u = s.control;
+  io::OutputData data = io::OutputData::of(io::state, s, m, x, s.control);
   // VTU: one field-data value per measure, "<kind>_0_<measure>", with the measure's value at x.
   const std::string vtu = testing::TempDir() + "/conformance_" + k.name + ".vtu";
   io::write_output(vtu, data);

@@ -19,6 +19,7 @@
 #include "softmanip/core/scene.hpp"
 
 #include <Eigen/Core>
+#include <filesystem>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -82,6 +83,17 @@ struct TimeSeries {
 
 /// What a writer may draw on. Only what `content` needs must be set.
 struct OutputData {
+  /// The data of `content` at the state (x, u) of `scene` (its model built from it); the rest as default.
+  static OutputData of(Content content, const Scene& scene, const Model& model, const Eigen::VectorXd& x,
+                       const Eigen::VectorXd& u) {
+    OutputData d;
+    d.content = content;
+    d.scene = &scene;
+    d.model = &model;
+    d.x = x;
+    d.u = u;
+    return d;
+  }
   Content content = state;
   const Scene* scene = nullptr; ///< always
   const Model* model = nullptr; ///< always (built from scene)
@@ -142,6 +154,10 @@ const OutputFormat& output_format_for(const std::string& path, Content content);
 /// directory, a device, a FIFO or a socket: only regular files are ever replaced).
 void write_output(const std::string& path, const OutputData& data);
 
+/// A new random name ".<file name>.<8 random characters>.tmp" in `path`'s folder, for a temporary
+/// (file or folder) that is renamed over `path` when complete; the caller creates it exclusively
+/// and tries another name if it exists.
+std::string hidden_sibling(const std::filesystem::path& path);
 /// Throws WriteError(path, …) when `path` exists and is not a regular file (also through a symlink).
 void require_replaceable(const std::string& path);
 
