@@ -47,8 +47,9 @@ using namespace softmanip::cli;
 constexpr const char* scene_help =
     "scene JSON file, or the word \"default\" for the built-in scene (a 1 x 0.1 bar held at both ends)";
 constexpr const char* control_help =
-    "handle controls u = t1x,t1y,...,tHx,tHy,theta1,...,thetaH: 3 comma-separated numbers per handle "
-    "(translations, then angles in radians); default: the scene's control. Write --control=-0.1,0,... "
+    "controls u, comma-separated: t1x,t1y,...,tHx,tHy of the movable handles, their angles theta1,...,thetaH "
+    "(radians), then each actuator's controls in the order of the actuator kinds (softmanip --help lists them); "
+    "a wrong count is refused naming what u holds; default: the scene's control. Write --control=-0.1,0,... "
     "or --control -0.1,0,...";
 
 constexpr const char* targets_help =
@@ -225,8 +226,9 @@ int run_cli(int argc, char** argv) {
   CLI::Option* statics_control = cmd_statics->add_option("--control", statics.control, control_help);
   cmd_statics->add_option("-o,--output", statics.output,
                           "write the result here: JSON (.json: positions, control, energy, converged, "
-                          "iterations, gradient_norm, force_scale, message and a reference to the scene file) or "
-                          "VTK (.vtu: the mesh with displacement, energy density, J, Cauchy stress and von Mises, "
+                          "iterations, gradient_norm, force_scale, message, the actuators' controls and measures, and a "
+                          "reference to the scene file) or VTK (.vtu: the mesh with displacement, energy density, J, "
+                          "Cauchy stress, von Mises and the material region, the actuators' measures as field data, "
                           "for ParaView; the smaller and faster one for large meshes)");
   cmd_statics->add_option("--fields", statics.fields, fields_help);
   cmd_statics->add_flag("--embed-scene", statics.embed_scene,
