@@ -3,6 +3,9 @@
 
 #include "softmanip/core/model.hpp"
 #include "softmanip/core/scene.hpp"
+#include "softmanip/solve/newton.hpp"
+
+#include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
@@ -11,6 +14,16 @@
 #include <string>
 
 namespace softmanip::test {
+
+/// x* of a scene at its own control, solved from rest (a test failure when it does not converge).
+inline Eigen::VectorXd statics_at_control(const Scene& s) {
+  const Model m = build_model(s);
+  StaticsWorkspace ws(m);
+  Eigen::VectorXd x = m.rest;
+  const NewtonReport r = solve_statics(m, s.control, x, ws);
+  EXPECT_TRUE(r.converged) << r.message;
+  return x;
+}
 
 /// The bytes of a file ("" when it cannot be read).
 inline std::string slurp(const std::filesystem::path& p) {

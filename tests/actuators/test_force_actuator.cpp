@@ -20,16 +20,6 @@ using namespace softmanip;
 
 namespace {
 
-/// x* of a scene at its own control.
-Eigen::VectorXd statics(const Scene& s) {
-  const Model m = build_model(s);
-  StaticsWorkspace ws(m);
-  Eigen::VectorXd x = m.rest;
-  const NewtonReport r = solve_statics(m, s.control, x, ws);
-  EXPECT_TRUE(r.converged) << r.message;
-  return x;
-}
-
 std::string error_path(const std::string& scene_json) {
   try {
     parse_scene(scene_json);
@@ -63,9 +53,9 @@ TEST(ForceActuator, ActsAsTheEquivalentDeadLoad) {
     ASSERT_EQ(with_force.control.size(), 1);
     with_force.control[0] = 2.5;
     const Scene with_load = parse_scene(clamped_bar(R"("loads": [)" + c.load + "]"));
-    const Eigen::VectorXd a = statics(with_force), b = statics(with_load);
+    const Eigen::VectorXd a = test::statics_at_control(with_force), b = test::statics_at_control(with_load);
     EXPECT_LT((a - b).norm(), 1e-9 * (b - build_model(with_load).rest).norm()) << c.force;
-    EXPECT_GT((a - statics([&] {
+    EXPECT_GT((a - test::statics_at_control([&] {
                  Scene none = with_force;
                  none.control[0] = 0.0;
                  return none;

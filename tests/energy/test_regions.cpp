@@ -165,14 +165,7 @@ TEST(MaterialRegions, AssemblyUsesEachTrianglesMaterial) {
 TEST(MaterialRegions, StaticsWithAStiffRegion) {
   // The default bar, clamped at its left end, sags under gravity. One region over every triangle is
   // exactly the scene with that material; a stiff right half sags between the soft and stiff bars.
-  auto sag = [](Scene s) {
-    const Model m = build_model(s);
-    StaticsWorkspace ws(m);
-    Eigen::VectorXd x = m.rest;
-    const NewtonReport r = solve_statics(m, s.control, x, ws);
-    EXPECT_TRUE(r.converged) << r.message;
-    return x;
-  };
+  const auto sag = [](const Scene& s) { return test::statics_at_control(s); };
   Scene soft = default_scene();
   soft.handles.resize(1); // the left handle only
   soft.control = Eigen::VectorXd::Zero(3);
